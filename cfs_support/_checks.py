@@ -1,0 +1,114 @@
+"""Input validation shared by every ``cfs_support`` module.
+
+Every public function of the package validates its inputs here, so that bad
+input raises a :class:`ValueError` (or :class:`TypeError`) whose message names
+the problem -- a shape, a NaN, an unsorted frequency grid -- instead of a
+traceback from deep inside numpy.
+
+Conventions used throughout the package
+---------------------------------------
+* Frequencies are in rad/s, as a 1-D, finite, strictly increasing array.
+* Frequency-response data ("FRD") are complex arrays of shape ``(nf, ny, nu)``:
+  one ``ny x nu`` matrix per frequency.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["as_frequency_grid", "as_frd_array", "as_finite_matrix"]
+
+
+def as_frequency_grid(omega, name="omega"):
+    """Return ``omega`` as a 1-D float array, checking it is a valid grid.
+
+    Parameters
+    ----------
+    omega : array_like
+        Frequencies in rad/s.
+    name : str
+        Name used in error messages.
+
+    Raises
+    ------
+    ValueError
+        If the grid is not 1-D, is empty, holds NaN/inf, or is not strictly
+        increasing.
+    """
+    w = np.asarray(omega)
+    if np.iscomplexobj(w):
+        raise ValueError(f"{name} must be real frequencies in rad/s, got complex values")
+    try:
+        w = w.astype(float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be numeric frequencies in rad/s") from exc
+    if w.ndim != 1:
+        raise ValueError(f"{name} must be a 1-D frequency grid, got shape {w.shape}")
+    if w.size == 0:
+        raise ValueError(f"{name} is empty: at least one frequency is needed")
+    if not np.all(np.isfinite(w)):
+        raise ValueError(f"{name} contains NaN or inf")
+    if w.size > 1 and np.any(np.diff(w) <= 0):
+        k = int(np.argmax(np.diff(w) <= 0))
+        raise ValueError(
+            f"{name} must be strictly increasing; {name}[{k + 1}]={w[k + 1]!r} "
+            f"does not exceed {name}[{k}]={w[k]!r}"
+        )
+    return w
+
+
+def as_frd_array(H, nf=None, name="H", shape=None):
+    """Return frequency-response data as a complex ``(nf, ny, nu)`` array.
+
+    A 1-D array of length ``nf`` is read as a SISO response ``(nf, 1, 1)``.
+
+    Parameters
+    ----------
+    H : array_like
+        Frequency-response data.
+    nf : int, optional
+        Expected number of frequencies (length of the grid).
+    name : str
+        Name used in error messages.
+    shape : tuple of (int or None), optional
+        Expected ``(ny, nu)``; ``None`` entries are not checked.
+
+    Raises
+    ------
+    ValueError
+        Wrong number of dimensions, a length that does not match the grid,
+        a channel count that does not match ``shape``, or NaN/inf entries.
+    """
+    A = np.asarray(H)
+    if A.ndim == 1:
+        A = A[:, None, None]
+    if A.ndim != 3:
+        raise ValueError(
+            f"{name} must be frequency-response data of shape (nf, ny, nu), got shape {A.shape}"
+        )
+    A = A.astype(complex)
+    if nf is not None and A.shape[0] != nf:
+        raise ValueError(
+            f"{name} has {A.shape[0]} frequencies but the frequency grid has {nf}"
+        )
+    if shape is not None:
+        for axis, (want, got) in enumerate(zip(shape, A.shape[1:])):
+            if want is not None and want != got:
+                what = "outputs (ny)" if axis == 0 else "inputs (nu)"
+                raise ValueError(f"{name} has {got} {what}, expected {want}")
+    if not np.all(np.isfinite(A)):
+        raise ValueError(f"{name} contains NaN or inf")
+    return A
+
+
+def as_finite_matrix(X, name="X", shape=None):
+    """Return ``X`` as a finite 2-D array, optionally checking its shape."""
+    A = np.atleast_2d(np.asarray(X))
+    if A.ndim != 2:
+        raise ValueError(f"{name} must be a 2-D matrix, got shape {A.shape}")
+    if shape is not None:
+        for want, got, what in zip(shape, A.shape, ("rows", "columns")):
+            if want is not None and want != got:
+                raise ValueError(f"{name} has {got} {what}, expected {want}")
+    if not np.all(np.isfinite(A)):
+        raise ValueError(f"{name} contains NaN or inf")
+    return A
