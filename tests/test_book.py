@@ -1,0 +1,143 @@
+"""The executed book, end to end (marked ``pipeline``).
+
+Every chapter notebook is executed with the ``quick`` profile, the book is
+built from those executed copies (warnings as errors), and headless Chromium
+opens every page: no console errors, every image loaded, MathJax typeset at
+least one equation on each chapter page, and no request to a non-local URL.
+Screenshots of the landing page and one chapter page are saved to
+``artifacts/``.  A second execution of every notebook must give an identical
+results JSON.
+"""
+from __future__ import annotations
+
+import functools
+import http.server
+import json
+import shutil
+import threading
+from pathlib import Path
+
+import pytest
+
+from cfs_support import pipeline
+
+pytestmark = pytest.mark.pipeline
+
+ROOT = pipeline.ROOT
+BUILD = ROOT / "build" / "quick"
+ARTIFACTS = ROOT / "artifacts"
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+@pytest.fixture(scope="module")
+def built_book():
+    """Execute all notebooks (quick) and build the book once for this module."""
+    if BUILD.exists():
+        shutil.rmtree(BUILD)
+    index = pipeline.build_book("quick", build_dir=BUILD, results_dir=BUILD / "results")
+    return index
+
+
+def test_every_notebook_has_results(built_book):
+    stems = pipeline.available_notebooks()
+    assert stems, "no chapter notebooks found"
+    for stem in stems:
+        data = json.loads((BUILD / "results" / f"{stem}.json").read_text())
+        assert data["notebook"] == stem and data["profile"] == "quick"
+        assert data["claims"], f"{stem} recorded no claims"
+        for c in data["claims"]:
+            assert set(c) >= {"id", "thesis", "value", "rel_diff", "tol", "pass", "note"}
+
+
+def test_every_chapter_page_built(built_book):
+    html = built_book.parent
+    for stem in pipeline.available_notebooks():
+        page = html / "chapters" / f"{stem}.html"
+        assert page.exists(), f"chapter page {page} missing"
+    assert (html / "scorecard.html").exists()
+    score = (html / "scorecard.html").read_text()
+    for stem in pipeline.available_notebooks():
+        assert stem in score, f"scorecard lacks {stem}"
+
+
+def test_results_are_deterministic(built_book, tmp_path):
+    for stem in pipeline.available_notebooks():
+        pipeline.execute_notebook(stem, "quick", tmp_path / "nb", tmp_path / "res", log=False)
+        first = (BUILD / "results" / f"{stem}.json").read_text()
+        second = (tmp_path / "res" / f"{stem}.json").read_text()
+        assert first == second, f"{stem}: two quick executions gave different results JSON"
+
+
+class _QuietHandler(http.server.SimpleHTTPRequestHandler):
+    def log_message(self, *args):  # noqa: D401 - silence the test log
+        pass
+
+
+@pytest.fixture(scope="module")
+def served_book(built_book):
+    handler = functools.partial(_QuietHandler, directory=str(built_book.parent))
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    yield f"http://127.0.0.1:{server.server_address[1]}"
+    server.shutdown()
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (make test installs it)")
+def test_browser_check(served_book):
+    from playwright.sync_api import sync_playwright
+
+    ARTIFACTS.mkdir(exist_ok=True)
+    pages = ["index.html", "scorecard.html", "rerun.html"] + [
+        f"chapters/{s}.html" for s in pipeline.available_notebooks()
+    ]
+    problems = []
+    with sync_playwright() as p:
+        browser = p.chromium.launch(
+            executable_path=CHROMIUM,
+            args=["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                  "--disable-background-networking", "--disable-component-update",
+                  "--disable-sync"],
+        )
+        page = browser.new_page(viewport={"width": 1280, "height": 900})
+        console_errors, remote = [], []
+        page.on("console", lambda m: console_errors.append(m.text) if m.type == "error" else None)
+        page.on("pageerror", lambda e: console_errors.append(str(e)))
+
+        def guard(route):
+            url = route.request.url
+            if url.startswith(served_book) or url.startswith("data:") or url.startswith("blob:"):
+                route.continue_()
+            else:
+                remote.append(url)
+                route.abort()
+
+        page.route("**/*", guard)
+        for rel in pages:
+            console_errors.clear()
+            remote.clear()
+            page.goto(f"{served_book}/{rel}", wait_until="load")
+            page.wait_for_load_state("networkidle")
+            broken = page.evaluate(
+                "Array.from(document.images).filter(i => !(i.complete && i.naturalWidth > 0)).map(i => i.src)"
+            )
+            if rel.startswith("chapters/"):
+                try:
+                    page.wait_for_selector("mjx-container", timeout=20000)
+                except Exception:
+                    problems.append(f"{rel}: no equation typeset by MathJax")
+                n_img = page.evaluate("document.images.length")
+                if n_img == 0:
+                    problems.append(f"{rel}: chapter page has no figure")
+            if broken:
+                problems.append(f"{rel}: images not loaded {broken}")
+            if console_errors:
+                problems.append(f"{rel}: console errors {console_errors}")
+            if remote:
+                problems.append(f"{rel}: requests to non-local URLs {remote}")
+            if rel == "index.html":
+                page.screenshot(path=str(ARTIFACTS / "landing.png"), full_page=False)
+            if rel == f"chapters/{pipeline.available_notebooks()[0]}.html":
+                page.screenshot(path=str(ARTIFACTS / "chapter.png"), full_page=False)
+        browser.close()
+    assert not problems, "\n".join(problems)

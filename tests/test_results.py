@@ -1,0 +1,70 @@
+"""Tests of cfs_support.results: claims, results JSON, scorecard."""
+import json
+
+import numpy as np
+import pytest
+
+from cfs_support.results import Claim, Results, load_results, scorecard_markdown
+
+
+def test_relative_claim_pass_and_fail():
+    ok = Claim("table_5_1.I.omega_1", value=0.53651, thesis=0.5365, tol=1e-3)
+    assert ok.passed and ok.rel_diff == pytest.approx(1e-5 / 0.5365, rel=1e-6)
+    bad = Claim("table_5_1.I.omega_2", value=2.5, thesis=2.2830, tol=1e-3)
+    assert not bad.passed and bad.rel_diff > 0.09
+
+
+def test_error_measure_claim_without_thesis_value():
+    assert Claim("fig_4_13.connection.max_err", value=1e-14, tol=1e-10).passed
+    assert not Claim("fig_4_13.connection.max_err", value=1e-3, tol=1e-10).passed
+
+
+def test_bool_claim():
+    assert Claim("fig_7_12.docked.stable", value=np.bool_(True)).passed
+    assert not Claim("fig_7_11.docked.stable", value=True, expected=False).passed
+
+
+def test_bad_claims_are_refused():
+    with pytest.raises(ValueError, match="does not follow"):
+        Claim("omega one", value=1.0, tol=1)
+    with pytest.raises(ValueError, match="NaN or inf"):
+        Claim("table_5_1.I.omega_1", value=float("nan"), thesis=1.0, tol=1)
+    with pytest.raises(ValueError, match="needs a tolerance"):
+        Claim("table_5_1.I.omega_1", value=1.0, thesis=1.0)
+    with pytest.raises(TypeError, match="real number"):
+        Claim("table_5_1.I.omega_1", value="1.0", tol=1)
+    r = Results("05a_sdm_coupling", "quick")
+    r.claim("table_5_1.I.omega_1", 1.0, thesis=1.0, tol=0.1)
+    with pytest.raises(ValueError, match="recorded twice"):
+        r.claim("table_5_1.I.omega_1", 1.0, thesis=1.0, tol=0.1)
+
+
+def test_results_file_round_trip_is_deterministic(tmp_path):
+    def run():
+        r = Results("05a_sdm_coupling", "quick")
+        r.claim("table_5_1.I.omega_1", 0.1 + 0.2, thesis=0.3, tol=1e-9, note="float noise")
+        r.claim("fig_5_4.exact.max_err", 3e-16, tol=1e-10)
+        return r
+    p1 = run().write(tmp_path / "a")
+    p2 = run().write(tmp_path / "b")
+    assert p1.read_text() == p2.read_text()
+    data = json.loads(p1.read_text())
+    assert data["notebook"] == "05a_sdm_coupling" and data["profile"] == "quick"
+    assert data["claims"][0]["pass"] is True
+    loaded = load_results(tmp_path / "a")
+    md = scorecard_markdown(loaded)
+    assert "table_5_1.I.omega_1" in md and "2 of 2 claims pass" in md
+
+
+def test_scorecard_marks_failures(tmp_path):
+    r = Results("04_lft_modification", "full")
+    r.claim("fig_4_13.connection.max_err", 1.0, tol=1e-10, note="a | pipe")
+    r.write(tmp_path)
+    md = scorecard_markdown(load_results(tmp_path))
+    assert "**FAIL**" in md and "0 of 1 claims pass" in md and "a \\| pipe" in md
+
+
+def test_load_results_rejects_incomplete_file(tmp_path):
+    (tmp_path / "x.json").write_text(json.dumps({"notebook": "x"}))
+    with pytest.raises(ValueError, match="lacks the 'profile' field"):
+        load_results(tmp_path)
