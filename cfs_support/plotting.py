@@ -1,0 +1,142 @@
+"""Figures and tables in the thesis's style.
+
+The thesis plots frequency responses as log magnitude against frequency in
+rad/s, and summarises many channels by their *RMS sum* (Figs. 3.9, 5.8-5.11,
+7.1): at each frequency, the root-mean-square of the magnitudes over all
+channels.  These helpers draw those figures and render comparison tables as
+Markdown, so that a notebook cell stays one call long.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ._checks import as_frd_array, as_frequency_grid
+
+__all__ = ["rms_sum", "plot_frf_magnitude", "plot_frf_phase", "plot_rms_sums", "markdown_table", "show_table"]
+
+
+def rms_sum(H):
+    """RMS sum over channels of frequency-response data (Figs. 3.9, 7.1).
+
+    Parameters
+    ----------
+    H : array_like, shape (nf, ny, nu)
+        Frequency-response data.
+
+    Returns
+    -------
+    ndarray, shape (nf,)
+        ``sqrt(mean_ij |H_ij(w)|^2)`` at each frequency.
+    """
+    A = as_frd_array(H)
+    return np.sqrt(np.mean(np.abs(A) ** 2, axis=(1, 2)))
+
+
+def _curves(omega, curves):
+    w = as_frequency_grid(omega)
+    if not curves:
+        raise ValueError("no curves to plot")
+    out = {}
+    for label, H in curves.items():
+        h = np.asarray(H)
+        if h.ndim != 1 or h.shape[0] != w.shape[0]:
+            raise ValueError(
+                f"curve {label!r} has shape {h.shape}; expected ({w.shape[0]},) on the frequency grid"
+            )
+        out[label] = h
+    return w, out
+
+
+def plot_frf_magnitude(ax, omega, curves, title=None, styles=None, ylabel="magnitude"):
+    """Log-magnitude plot of SISO responses against frequency (rad/s).
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    omega : array_like, shape (nf,)
+        Frequencies in rad/s.
+    curves : dict
+        ``{label: complex or real array of shape (nf,)}``.
+    title : str, optional
+    styles : dict, optional
+        ``{label: dict of matplotlib keyword arguments}``.
+    """
+    w, cs = _curves(omega, curves)
+    styles = styles or {}
+    for label, h in cs.items():
+        ax.semilogy(w, np.abs(h), label=label, **styles.get(label, {}))
+    ax.set_xlabel("frequency (rad/s)")
+    ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize="small")
+    return ax
+
+
+def plot_frf_phase(ax, omega, curves, title=None, styles=None):
+    """Phase (degrees, wrapped to (-180, 180]) of SISO responses against frequency."""
+    w, cs = _curves(omega, curves)
+    styles = styles or {}
+    for label, h in cs.items():
+        ax.plot(w, np.degrees(np.angle(h)), label=label, **styles.get(label, {}))
+    ax.set_xlabel("frequency (rad/s)")
+    ax.set_ylabel("phase (deg)")
+    ax.set_ylim(-185, 185)
+    if title:
+        ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small")
+    return ax
+
+
+def plot_rms_sums(ax, omega, frds, title=None, styles=None):
+    """RMS sums (:func:`rms_sum`) of several MIMO data sets on one log axis."""
+    return plot_frf_magnitude(ax, omega, {k: rms_sum(v) for k, v in frds.items()},
+                              title=title, styles=styles, ylabel="RMS sum of magnitudes")
+
+
+def _cell(x, digits):
+    if isinstance(x, (bool, np.bool_)):
+        return "yes" if x else "no"
+    if isinstance(x, (int, np.integer)):
+        return str(int(x))
+    if isinstance(x, (float, np.floating)):
+        if not np.isfinite(x):
+            return str(x)
+        if x != 0 and (abs(x) < 1e-3 or abs(x) >= 1e5):
+            return f"{x:.{digits - 1}e}"
+        return f"{x:.{digits}g}"
+    return "--" if x is None else str(x)
+
+
+def markdown_table(rows, columns, digits=5):
+    """A Markdown table (str) from a list of row sequences.
+
+    Parameters
+    ----------
+    rows : list of sequence
+        One sequence per row, ``len(columns)`` entries each.
+    columns : list of str
+        Column headers.
+    digits : int
+        Significant digits for floats.
+    """
+    columns = list(columns)
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    for i, r in enumerate(rows):
+        r = list(r)
+        if len(r) != len(columns):
+            raise ValueError(f"row {i} has {len(r)} entries; the table has {len(columns)} columns")
+        lines.append("| " + " | ".join(_cell(x, digits).replace("|", "\\|") for x in r) + " |")
+    return "\n".join(lines)
+
+
+def show_table(rows, columns, digits=5, caption=None):
+    """Display :func:`markdown_table` in a notebook (rendered by the book)."""
+    from IPython.display import Markdown, display
+
+    text = markdown_table(rows, columns, digits)
+    if caption:
+        text = f"**{caption}**\n\n" + text
+    display(Markdown(text))
