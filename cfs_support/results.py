@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Claim", "Results", "load_results", "scorecard_markdown"]
+__all__ = ["Claim", "Results", "load_results", "scorecard_markdown", "max_rel_diff", "pole_distance"]
 
 _ID_RE = re.compile(r"^(table|fig|eq|sec|bench)_[0-9A-Za-z]+(_[0-9A-Za-z]+)?\.[A-Za-z0-9_.\-]+$")
 _SIGNIFICANT = 10  # digits kept in results JSON, so runs are byte-identical
@@ -254,3 +254,52 @@ def scorecard_markdown(results):
             )
         lines.append("")
     return "\n".join(lines) + "\n"
+
+
+def max_rel_diff(a, b):
+    """Largest difference between two arrays, relative to the largest ``|b|``.
+
+    The comparison measure of the scorecard's "equal to machine precision"
+    claims: ``max |a - b| / max |b|`` over all entries (e.g. all frequencies
+    and channels of two FRD arrays).
+
+    Raises
+    ------
+    ValueError
+        If the shapes differ, or ``b`` is identically zero.
+    """
+    a = np.asarray(a)
+    b = np.asarray(b)
+    if a.shape != b.shape:
+        raise ValueError(f"cannot compare arrays of shapes {a.shape} and {b.shape}")
+    scale = np.max(np.abs(b)) if b.size else 0.0
+    if scale == 0:
+        raise ValueError("reference array is identically zero: a relative difference is undefined")
+    return float(np.max(np.abs(a - b)) / scale)
+
+
+def pole_distance(p, q):
+    """Largest relative distance between two sets of poles, optimally paired.
+
+    The poles are paired by a minimum-cost assignment
+    (:func:`scipy.optimize.linear_sum_assignment`) so that closely spaced
+    poles are not mismatched by sorting; the result is
+    ``max_k |p_k - q_k| / |q_k|`` (absolute distance for a pole at 0).
+
+    Raises
+    ------
+    ValueError
+        If the two sets have different sizes.
+    """
+    from scipy.optimize import linear_sum_assignment
+
+    p = np.ravel(np.asarray(p, dtype=complex))
+    q = np.ravel(np.asarray(q, dtype=complex))
+    if p.shape != q.shape:
+        raise ValueError(f"pole sets differ in size: {p.size} and {q.size}")
+    if p.size == 0:
+        return 0.0
+    cost = np.abs(p[:, None] - q[None, :])
+    i, j = linear_sum_assignment(cost)
+    scale = np.where(np.abs(q[j]) > 0, np.abs(q[j]), 1.0)
+    return float(np.max(cost[i, j] / scale))

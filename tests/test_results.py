@@ -68,3 +68,23 @@ def test_load_results_rejects_incomplete_file(tmp_path):
     (tmp_path / "x.json").write_text(json.dumps({"notebook": "x"}))
     with pytest.raises(ValueError, match="lacks the 'profile' field"):
         load_results(tmp_path)
+
+
+def test_max_rel_diff():
+    from cfs_support.results import max_rel_diff
+    b = np.array([1.0, -4.0, 2.0])
+    assert max_rel_diff(b + [0, 0, 0.4], b) == pytest.approx(0.1)
+    with pytest.raises(ValueError, match="shapes"):
+        max_rel_diff(np.ones(2), np.ones(3))
+    with pytest.raises(ValueError, match="identically zero"):
+        max_rel_diff(np.ones(2), np.zeros(2))
+
+
+def test_pole_distance_pairs_close_poles_correctly():
+    from cfs_support.results import pole_distance
+    q = np.array([-0.01 + 5.557j, -0.01 + 5.602j, -0.02 + 9j])
+    p = q[[2, 0, 1]] * (1 + 1e-9)
+    assert pole_distance(p, q) == pytest.approx(1e-9, rel=1e-3)
+    assert pole_distance(q + [0, 0.056j, 0], q) == pytest.approx(0.056 / abs(q[1]), rel=1e-2)
+    with pytest.raises(ValueError, match="differ in size"):
+        pole_distance(q[:2], q)
