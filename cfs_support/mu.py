@@ -1,0 +1,1010 @@
+"""Structured singular value (mu) bounds on frequency-response data (Chapter 6).
+
+API summary (for :mod:`cfs_support.dk` and the notebooks)
+---------------------------------------------------------
+>>> from cfs_support.mu import BlockStructure, mu_bounds
+>>> structure = BlockStructure([(6, 6), (6, 6), (3, 3), (9, 9)])   # 4 full blocks
+>>> res = mu_bounds(M_frd, structure, progress=False)   # M_frd: (nf, n, n) complex
+>>> res.upper, res.lower          # (nf,) upper and lower bounds of eq. 6.5
+>>> res.d_scales[k]               # block k: (nf,) positive scale for a full block,
+...                               # (nf, n, n) Hermitian PD matrix for scalar blocks;
+...                               # normalised so the LAST block's scale is 1
+>>> res.D_left, res.D_right       # (nf, nz, nz), (nf, nw, nw) block-diagonal D's:
+...                               # upper = sigma_max(D_left @ M @ inv(D_right))
+>>> res.delta                     # (nf, nw, nz) perturbation achieving the lower bound
+
+* ``BlockStructure(blocks)``: ``blocks`` is a list of ``(p, q)`` (complex full
+  block ``Delta_k`` of size ``p x q``), ``(n, n, "scalar")`` (complex repeated
+  scalar ``delta I_n``), ``(n, n, "real")`` (real repeated scalar
+  ``delta I_n``, ``delta in [-1, 1]``) or a plain int ``n`` (``n x n`` full).
+  ``Delta = diag(Delta_k)``; ``M`` maps the outputs ``w`` of ``Delta`` to its
+  inputs ``z`` (``z = M w``, ``w = Delta z``), so ``M`` has ``sum(q)`` rows and
+  ``sum(p)`` columns. ``BlockStructure.from_ab13md(nblock, itype)`` converts
+  SLICOT's description.
+* ``mu_bounds(M, structure, progress=True, ...) -> MuResult`` -- both bounds of
+  eq. 6.5 (plus the D-G upper bound of Fan, Tits & Doyle when real blocks are
+  present) at every frequency.
+* ``mu_upper_bound(M, structure, ...)`` / ``mu_lower_bound(M, structure, ...)``
+  -- the two halves separately (return ``MuResult`` with the other half NaN).
+* ``scaled_matrix(M, res)`` -- ``D_left M D_right^-1`` (recomputes the bound).
+
+For D-K iteration: fit ``res.d_scales[k]`` for the full uncertainty blocks
+with stable minimum-phase rational functions; the last block (normally the
+performance block of Figure 6.10, which is not fitted) is 1 by construction.
+
+Theory (thesis Section 6.3.2-6.3.3)
+-----------------------------------
+``mu_Delta(M) = 1 / min{ sigma_max(Delta) : det(I - M Delta) = 0 }`` (eq. 6.4;
+the sign convention inside the determinant is immaterial because the
+uncertainty sets are symmetric) is bounded as in eq. 6.5::
+
+    max_{Q in Q} rho(Q M) <= mu_Delta(M) <= inf_{D in D} sigma_max(D M D^-1).
+
+Upper bound (right side of eq. 6.5).  The thesis (following the mu-Tools
+[Bmu]) starts from a generalisation of Osborne's balancing.  Here:
+
+1. Osborne balancing of the matrix of squared block Frobenius norms gives the
+   exact minimiser of ``||D M D^-1||_F`` over one scalar per block: the start.
+2. ``sigma_max(D M D^-1)^2 = lambda_max(N)``, ``N = A^* A`` with
+   ``A = D_L M D_R^-1``, is minimised by a damped Newton method on the smooth
+   log-sum-exp approximation ``g_tau = lambda_1 + log(sum_i exp(tau (lambda_i
+   - lambda_1))) / tau`` (``lambda_max <= g_tau <= lambda_max + log(n)/tau``),
+   with continuation ``tau -> 10 tau`` up to a relative smoothing error of
+   about 1e-7.  The exact gradient and Hessian are formed from one Hermitian
+   eigendecomposition per iteration (Daleckii-Krein formula for the second
+   derivative of ``tr F(N)``), batched over all frequencies with numpy.
+   The variables are multiplicative updates ``D <- expm(E) D`` with ``E``
+   block-diagonal Hermitian in the structure (a real scalar per full block, a
+   Hermitian matrix per repeated-scalar block); in these coordinates the
+   full-block problem is convex (log of a diagonal scaling).
+   This is written here (rather than calling SLICOT AB13MD per frequency)
+   because it is vectorised over the frequency grid, supports non-square full
+   blocks and repeated complex scalars, which AB13MD does not, and returns the
+   D-scales directly.  Any D gives a valid upper bound; the reported value is
+   ``sigma_max`` at the best D found, so accuracy affects tightness only.
+3. With real repeated-scalar blocks (the docking block of Section 7.3, which
+   the thesis replaced by a full complex block for lack of software) the
+   bound is the D-G bound of Fan, Tits & Doyle (1991)::
+
+       mu <= beta  if  M^* X_L M + j(G M - M^* G) - beta^2 X_R <= 0,
+
+   minimised in the same way over ``(D, G~)`` with ``N = A^* A + j(G~ A -
+   A^* G~)``, ``G = D^* G~ D`` (``lambda_max(N)`` is quasi-convex in the
+   original ``(X, G)``).  Starting from the complex-only optimum, the mixed
+   bound is never above the complex bound.
+
+Lower bound (left side of eq. 6.5): the power iteration of Packard & Doyle
+(1993) for complex blocks, started from the top singular vectors of the
+scaled matrix of the upper bound plus seeded random restarts.  Every candidate
+``Q`` is evaluated exactly (``rho(M Q)`` by an eigenvalue decomposition), so
+the reported lower bound is always valid.  With real blocks only real
+eigenvalues of ``M Delta`` count (``Delta / lambda`` must stay in the real
+structure); real parameters are then searched on a grid in ``[-1, 1]`` and the
+complex blocks are rotated by a common phase.
+
+References
+----------
+Packard, A. and Doyle, J. C. (1993), "The complex structured singular value",
+Automatica 29(1), 71-109.
+Fan, M. K. H., Tits, A. L. and Doyle, J. C. (1991), "Robustness in the
+presence of mixed parametric uncertainty and unmodeled dynamics", IEEE TAC 36,
+25-38.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.special import exprel
+from tqdm import tqdm
+
+from ._checks import as_frd_array
+
+__all__ = [
+    "BlockStructure",
+    "MuResult",
+    "mu_bounds",
+    "mu_upper_bound",
+    "mu_lower_bound",
+    "scaled_matrix",
+]
+
+_KINDS = {"full": "full", "complex": "full", "scalar": "scalar", "repeated": "scalar",
+          "real": "real"}
+
+
+# --------------------------------------------------------------------------
+# block structure
+# --------------------------------------------------------------------------
+class BlockStructure:
+    """Block-diagonal uncertainty structure ``Delta = diag(Delta_k)``.
+
+    Parameters
+    ----------
+    blocks : sequence
+        One entry per block, in the order of the channels of ``M``:
+
+        * ``n`` (int): ``n x n`` complex full block;
+        * ``(p, q)`` or ``(p, q, "full")``: complex full block
+          ``Delta_k`` of size ``p x q`` (non-square allowed);
+        * ``(n, n, "scalar")``: complex repeated scalar ``delta I_n``;
+        * ``(n, n, "real")``: real repeated scalar ``delta I_n``,
+          ``delta in [-1, 1]`` (e.g. the docking block of Section 7.3).
+
+    Notes
+    -----
+    ``M`` maps ``w`` (outputs of ``Delta``) to ``z`` (inputs of ``Delta``):
+    block ``k`` owns ``q_k`` rows and ``p_k`` columns of ``M``, so ``M`` is
+    ``sum(q) x sum(p)``.
+    """
+
+    def __init__(self, blocks):
+        if isinstance(blocks, BlockStructure):
+            blocks = blocks.blocks
+        try:
+            blocks = list(blocks)
+        except TypeError as exc:
+            raise TypeError("blocks must be a sequence of block descriptions") from exc
+        if not blocks:
+            raise ValueError("block structure is empty: at least one block is needed")
+        parsed = []
+        for i, b in enumerate(blocks):
+            if isinstance(b, (int, np.integer)):
+                p, q, kind = int(b), int(b), "full"
+            else:
+                b = tuple(b)
+                if len(b) == 2:
+                    (p, q), kind = b, "full"
+                elif len(b) == 3:
+                    p, q, kind = b
+                else:
+                    raise ValueError(f"block {i}: expected n, (p, q) or (p, q, kind), got {b!r}")
+                if not isinstance(kind, str) or kind.lower() not in _KINDS:
+                    raise ValueError(f"block {i}: unknown kind {kind!r}; use 'full', 'scalar' or 'real'")
+                kind = _KINDS[kind.lower()]
+                if not (isinstance(p, (int, np.integer)) and isinstance(q, (int, np.integer))):
+                    raise ValueError(f"block {i}: sizes must be integers, got {b!r}")
+                p, q = int(p), int(q)
+            if p < 1 or q < 1:
+                raise ValueError(f"block {i}: sizes must be positive, got {p} x {q}")
+            if kind != "full" and p != q:
+                raise ValueError(f"block {i}: a repeated scalar block ({kind}) must be square, got {p} x {q}")
+            parsed.append((p, q, kind))
+        self.blocks = parsed
+        self.p = np.array([b[0] for b in parsed])
+        self.q = np.array([b[1] for b in parsed])
+        self.kinds = [b[2] for b in parsed]
+        self.n_rows = int(self.q.sum())   # rows of M (Delta inputs z)
+        self.n_cols = int(self.p.sum())   # columns of M (Delta outputs w)
+        qoff = np.concatenate([[0], np.cumsum(self.q)])
+        poff = np.concatenate([[0], np.cumsum(self.p)])
+        self.rows = [slice(int(qoff[k]), int(qoff[k + 1])) for k in range(len(parsed))]
+        self.cols = [slice(int(poff[k]), int(poff[k + 1])) for k in range(len(parsed))]
+        # block index of every row / column
+        self.row_block = np.repeat(np.arange(len(parsed)), self.q)
+        self.col_block = np.repeat(np.arange(len(parsed)), self.p)
+
+    @classmethod
+    def from_ab13md(cls, nblock, itype):
+        """Structure from SLICOT AB13MD's ``nblock`` (sizes) and ``itype`` (1 real, 2 complex)."""
+        nblock = np.atleast_1d(nblock)
+        itype = np.atleast_1d(itype)
+        if nblock.shape != itype.shape:
+            raise ValueError(f"nblock has {nblock.size} entries but itype has {itype.size}")
+        out = []
+        for n, t in zip(nblock, itype):
+            if t == 2:
+                out.append((int(n), int(n), "full"))
+            elif t == 1:
+                out.append((int(n), int(n), "real"))
+            else:
+                raise ValueError(f"itype entries must be 1 (real) or 2 (complex), got {t}")
+        return cls(out)
+
+    def to_ab13md(self):
+        """``(nblock, itype)`` for SLICOT AB13MD (square full blocks, 1x1 real blocks only)."""
+        nblock, itype = [], []
+        for p, q, kind in self.blocks:
+            if kind == "full" and p == q:
+                nblock.append(p)
+                itype.append(2)
+            elif kind == "real" and p == 1:
+                nblock.append(1)
+                itype.append(1)
+            else:
+                raise ValueError(
+                    f"AB13MD handles only square full blocks and 1x1 real blocks, not {p} x {q} {kind}")
+        return np.array(nblock), np.array(itype)
+
+    @property
+    def has_real(self):
+        return "real" in self.kinds
+
+    def __len__(self):
+        return len(self.blocks)
+
+    def __repr__(self):
+        return f"BlockStructure({self.blocks!r})"
+
+    def check_matrix_shape(self, shape, name="M"):
+        """Raise ValueError unless ``shape[-2:]`` is ``(sum q, sum p)``."""
+        r, c = shape[-2:]
+        if (r, c) != (self.n_rows, self.n_cols):
+            sizes = ", ".join(f"{p}x{q}" for p, q, _ in self.blocks)
+            msg = (f"{name} is {r} x {c} but the block sizes ({sizes}) imply "
+                   f"{self.n_rows} x {self.n_cols} (rows = sum of block columns q = {self.n_rows}, "
+                   f"columns = sum of block rows p = {self.n_cols})")
+            if self.n_rows == self.n_cols and r != c:
+                msg += f"; the blocks imply a square M but {name} is not square"
+            raise ValueError(msg)
+
+
+def _as_structure(structure):
+    if isinstance(structure, BlockStructure):
+        return structure
+    return BlockStructure(structure)
+
+
+def _as_M(M, structure, name="M"):
+    A = np.asarray(M)
+    if A.ndim == 2:
+        A = A[None]
+    elif A.ndim != 3:
+        raise ValueError(f"{name} must be a matrix (n, m) or FRD array (nf, n, m), got shape {A.shape}")
+    if A.ndim == 3 and A.shape[0] == 0:
+        raise ValueError(f"{name} has no frequencies")
+    A = as_frd_array(A, name=name)
+    structure.check_matrix_shape(A.shape, name)
+    return A
+
+
+# --------------------------------------------------------------------------
+# result
+# --------------------------------------------------------------------------
+@dataclass
+class MuResult:
+    """Bounds of eq. 6.5 at each frequency.
+
+    Attributes
+    ----------
+    upper, lower : ndarray, shape (nf,)
+        Upper and lower bounds on ``mu``.
+    d_scales : list
+        One entry per block: ``(nf,)`` positive scale for a full block,
+        ``(nf, n, n)`` Hermitian positive-definite matrix for a repeated scalar
+        block; normalised so that the last block's scale is 1 (determinant 1
+        for a matrix block).
+    g_scales : list
+        For real blocks, the Hermitian ``G_k`` ``(nf, n, n)`` of the D-G bound
+        (``M^* X_L M + j(G M - M^* G) <= upper^2 X_R`` with ``X = D^* D``);
+        ``None`` for complex blocks.
+    delta : ndarray, shape (nf, sum p, sum q)
+        Structured perturbation with ``sigma_max(delta) <= 1`` whose
+        ``rho(M delta)`` (real eigenvalues only with real blocks) is ``lower``.
+    structure : BlockStructure
+    """
+
+    upper: np.ndarray
+    lower: np.ndarray
+    d_scales: list
+    g_scales: list
+    delta: np.ndarray
+    structure: BlockStructure
+    info: dict = field(default_factory=dict)
+
+    @property
+    def D_left(self):
+        """Block-diagonal ``D_L`` (nf, sum q, sum q) acting on the rows of M."""
+        return _block_diag_D(self.d_scales, self.structure, left=True)
+
+    @property
+    def D_right(self):
+        """Block-diagonal ``D_R`` (nf, sum p, sum p) acting on the columns of M."""
+        return _block_diag_D(self.d_scales, self.structure, left=False)
+
+    @property
+    def G(self):
+        """Block-diagonal ``G`` (nf, sum p, sum q) of the D-G bound (zero for complex blocks)."""
+        s = self.structure
+        nf = self.upper.shape[0]
+        G = np.zeros((nf, s.n_cols, s.n_rows), complex)
+        for k, g in enumerate(self.g_scales):
+            if g is not None:
+                G[:, s.cols[k], s.rows[k]] = g
+        return G
+
+
+def _block_diag_D(d_scales, s, left):
+    nf = np.shape(d_scales[0])[0]
+    n = s.n_rows if left else s.n_cols
+    D = np.zeros((nf, n, n), complex)
+    for k, d in enumerate(d_scales):
+        sl = s.rows[k] if left else s.cols[k]
+        if s.kinds[k] == "full":
+            size = sl.stop - sl.start
+            D[:, sl, sl] = np.asarray(d)[:, None, None] * np.eye(size)
+        else:
+            D[:, sl, sl] = d
+    return D
+
+
+def scaled_matrix(M, result):
+    """Return ``D_L M D_R^-1`` for the D-scales of ``result`` (eq. 6.5).
+
+    ``sigma_max`` of the returned matrices equals ``result.upper`` for
+    complex structures.
+    """
+    s = result.structure
+    M = _as_M(M, s)
+    return result.D_left @ M @ np.linalg.inv(result.D_right)
+
+
+# --------------------------------------------------------------------------
+# upper bound machinery
+# --------------------------------------------------------------------------
+def _herm_basis(n):
+    """Real basis of n x n Hermitian matrices (orthonormal in <X,Y> = Re tr XY)."""
+    out = []
+    for i in range(n):
+        B = np.zeros((n, n), complex)
+        B[i, i] = 1
+        out.append(B)
+    r = 1 / np.sqrt(2)
+    for i in range(n):
+        for j in range(i + 1, n):
+            B = np.zeros((n, n), complex)
+            B[i, j] = B[j, i] = r
+            out.append(B)
+            B = np.zeros((n, n), complex)
+            B[i, j] = -1j * r
+            B[j, i] = 1j * r
+            out.append(B)
+    return out
+
+
+class _Generators:
+    """Directions of the local (multiplicative) D update and additive G~ update."""
+
+    def __init__(self, s, use_g):
+        gens = []  # (type, block, B) ; B None -> scalar identity (full block)
+        nb = len(s)
+        for k in range(nb):
+            kind = s.kinds[k]
+            last = k == nb - 1
+            if kind == "full":
+                if not last:
+                    gens.append(("D", k, None))
+            else:
+                basis = _herm_basis(s.p[k])
+                if last:
+                    basis = basis[:s.p[k] - 1] + basis[s.p[k]:]   # drop E_nn (gauge)
+                gens += [("D", k, B) for B in basis]
+        if use_g:
+            for k in range(nb):
+                if s.kinds[k] == "real":
+                    gens += [("G", k, B) for B in _herm_basis(s.p[k])]
+        self.gens = gens
+        self.n = len(gens)
+
+
+class _State:
+    """Per-frequency D (and G~) scaling state."""
+
+    def __init__(self, s, nf):
+        self.s = s
+        self.logd = np.zeros((nf, len(s)))        # full blocks (and scalar start)
+        self.Dk = {}                                # scalar/real blocks: (nf, n, n) D_k
+        self.Dki = {}
+        self.Gt = {}                                # real blocks: G~_k (nf, n, n)
+        for k, kind in enumerate(s.kinds):
+            if kind != "full":
+                n = s.p[k]
+                self.Dk[k] = np.broadcast_to(np.eye(n, dtype=complex), (nf, n, n)).copy()
+                self.Dki[k] = self.Dk[k].copy()
+            if kind == "real":
+                n = s.p[k]
+                self.Gt[k] = np.zeros((nf, n, n), complex)
+
+    def take(self, idx):
+        new = _State.__new__(_State)
+        new.s = self.s
+        new.logd = self.logd[idx].copy()
+        new.Dk = {k: v[idx].copy() for k, v in self.Dk.items()}
+        new.Dki = {k: v[idx].copy() for k, v in self.Dki.items()}
+        new.Gt = {k: v[idx].copy() for k, v in self.Gt.items()}
+        return new
+
+    def put(self, idx, other):
+        self.logd[idx] = other.logd
+        for k in self.Dk:
+            self.Dk[k][idx] = other.Dk[k]
+            self.Dki[k][idx] = other.Dki[k]
+        for k in self.Gt:
+            self.Gt[k][idx] = other.Gt[k]
+
+    def scaled(self, M):
+        """A = D_L M D_R^-1 (full-block scalars use logd; matrix blocks use D_k)."""
+        s = self.s
+        ld = self.logd
+        # scalar blocks: the logd entry is folded into D_k at init (kept 0 afterwards)
+        rs = np.exp(ld[:, s.row_block])
+        cs = np.exp(-ld[:, s.col_block])
+        A = M * rs[:, :, None] * cs[:, None, :]
+        for k in self.Dk:
+            r, c = s.rows[k], s.cols[k]
+            A[:, r, :] = self.Dk[k] @ A[:, r, :]
+            A[:, :, c] = A[:, :, c] @ self.Dki[k]
+        return A
+
+    def N(self, A):
+        N = np.conj(np.swapaxes(A, 1, 2)) @ A
+        if self.Gt:
+            X = self._GA(A)
+            N = N + 1j * (X - np.conj(np.swapaxes(X, 1, 2)))
+        return N
+
+    def _GA(self, A, Gt=None):
+        s = self.s
+        Gt = self.Gt if Gt is None else Gt
+        X = np.zeros((A.shape[0], s.n_cols, s.n_cols), complex)
+        for k, g in Gt.items():
+            X[:, s.cols[k], :] = g @ A[:, s.rows[k], :]
+        return X
+
+    def fold_scalars(self):
+        """Move logd of matrix blocks into D_k (after the Osborne start)."""
+        for k in self.Dk:
+            f = np.exp(self.logd[:, k])[:, None, None]
+            self.Dk[k] = self.Dk[k] * f
+            self.Dki[k] = self.Dki[k] / f
+            self.logd[:, k] = 0.0
+
+    def step(self, gens, x):
+        """Return a new state after the update with coefficients x (nf, ngen)."""
+        new = self.take(slice(None))
+        s = self.s
+        E = {}
+        for j, (typ, k, B) in enumerate(gens.gens):
+            if typ == "D":
+                if B is None:
+                    new.logd[:, k] += x[:, j]
+                else:
+                    E[k] = E.get(k, 0) + x[:, j, None, None] * B
+            else:
+                new.Gt[k] = new.Gt[k] + x[:, j, None, None] * B
+        for k, Ek in E.items():
+            w, V = np.linalg.eigh(Ek)
+            ex = (V * np.exp(w)[:, None, :]) @ np.conj(np.swapaxes(V, 1, 2))
+            exi = (V * np.exp(-w)[:, None, :]) @ np.conj(np.swapaxes(V, 1, 2))
+            new.Dk[k] = ex @ new.Dk[k]
+            new.Dki[k] = new.Dki[k] @ exi
+        return new
+
+
+def _osborne(M, s, sweeps=30):
+    """Osborne balancing of block Frobenius norms: minimises ||D M D^-1||_F.
+
+    Returns log-scales (nf, nblocks) with the last block at 0.
+    """
+    nf = M.shape[0]
+    nb = len(s)
+    B = np.zeros((nf, nb, nb))
+    a2 = np.abs(M) ** 2
+    for k in range(nb):
+        for l in range(nb):
+            B[:, k, l] = a2[:, s.rows[k], s.cols[l]].sum(axis=(1, 2))
+    x = np.zeros((nf, nb))
+    if nb == 1:
+        return x
+    tiny = 1e-300
+    off = ~np.eye(nb, dtype=bool)
+    for _ in range(sweeps):
+        for k in range(nb):
+            m = off[k]
+            num = (np.exp(2 * x[:, m]) * B[:, m, k]).sum(axis=1)
+            den = (np.exp(-2 * x[:, m]) * B[:, k, m]).sum(axis=1)
+            x[:, k] = np.where((num > tiny) & (den > tiny),
+                               0.25 * np.log(np.maximum(num, tiny) / np.maximum(den, tiny)), x[:, k])
+        x = np.clip(x - x[:, -1:], -300, 300)
+    return x
+
+
+def _smooth_derivs(A, N, st, gens, tau, need_hess=True):
+    """Value, gradient and Hessian of g_tau at the current point (per frequency)."""
+    s = st.s
+    nf, nz, nw = A.shape
+    lam, W = np.linalg.eigh(N)
+    l1 = lam[:, -1]
+    F = np.exp(tau[:, None] * (lam - l1[:, None]))          # <= 1
+    Phi = F.sum(axis=1)
+    g = l1 + np.log(Phi) / tau
+    Fp = tau[:, None] * F                                     # F'(lambda)
+    Wh = np.conj(np.swapaxes(W, 1, 2))
+    AH = np.conj(np.swapaxes(A, 1, 2))
+    ng = gens.n
+    K = np.empty((nf, ng, nw, nw), complex)
+    avec = {}
+    for j, (typ, k, B) in enumerate(gens.gens):
+        r, c = s.rows[k], s.cols[k]
+        if typ == "D":
+            a = np.zeros_like(A)
+            if B is None:
+                a[:, r, :] += A[:, r, :]
+                a[:, :, c] -= A[:, :, c]
+            else:
+                a[:, r, :] += B @ A[:, r, :]
+                a[:, :, c] -= A[:, :, c] @ B
+            avec[j] = a
+            dN = np.conj(np.swapaxes(a, 1, 2)) @ A
+            dN = dN + np.conj(np.swapaxes(dN, 1, 2))
+            if st.Gt:
+                X = st._GA(a)
+                dN = dN + 1j * (X - np.conj(np.swapaxes(X, 1, 2)))
+        else:
+            X = np.zeros((nf, nw, nw), complex)
+            X[:, c, :] = B @ A[:, r, :]
+            dN = 1j * (X - np.conj(np.swapaxes(X, 1, 2)))
+        K[:, j] = Wh @ dN @ W
+    Kd = np.real(np.einsum("fjii->fji", K))                  # (nf, ng, nw)
+    dPhi = np.einsum("fi,fji->fj", Fp, Kd)
+    grad = dPhi / (tau[:, None] * Phi[:, None])
+    if not need_hess:
+        return g, grad, None, l1
+    # divided differences of F' : tau (F_i - F_k)/(lam_i - lam_k)
+    dl = lam[:, :, None] - lam[:, None, :]
+    Fmax = np.maximum(F[:, :, None], F[:, None, :])
+    DD = tau[:, None, None] ** 2 * Fmax * exprel(-tau[:, None, None] * np.abs(dl))
+    H1 = np.einsum("fik,fjik,flik->fjl", DD, K, np.conj(K)).real
+    Psi = (W * Fp[:, None, :]) @ Wh                          # W F'(L) W^*
+    H2 = np.zeros((nf, ng, ng))
+    # C~ = Psi (A^* + j G^)  (nw x nz)
+    Ghat = np.zeros((nf, nw, nz), complex)
+    for k, gk in st.Gt.items():
+        Ghat[:, s.cols[k], s.rows[k]] = gk
+    Ct = Psi @ (AH + 1j * Ghat)
+    Y = A @ Ct            # (nz, nz): tr(C~ S_L A) = tr(Y S_L)
+    Z = Ct @ A            # (nw, nw): tr(C~ A S_R) = tr(Z S_R)
+    aPsi = {j: a @ Psi for j, a in avec.items()}
+    PsiG = Psi @ Ghat if st.Gt else None
+    for j, (tj, kj, Bj) in enumerate(gens.gens):
+        for l in range(j, ng):
+            tl, kl, Bl = gens.gens[l]
+            val = np.zeros(nf)
+            if tj == "D" and tl == "D":
+                # 2 Re tr(Psi a_j^* a_l) = 2 Re sum(conj(a_j) * (a_l Psi))
+                val += 2 * np.real(np.einsum("fab,fab->f", np.conj(avec[j]), aPsi[l]))
+                # b_jl part: 2 Re tr(C~ b_jl)
+                t = np.zeros(nf, complex)
+                if kj == kl:
+                    r, c = s.rows[kj], s.cols[kj]
+                    SL = _sym_prod(Bj, Bl, s.q[kj])
+                    SR = _sym_prod(Bj, Bl, s.p[kj])
+                    t += np.einsum("fab,ba->f", Y[:, r, r], SL)
+                    t += np.einsum("fab,ba->f", Z[:, c, c], SR)
+                # - tr(C~ GL_j A GR_l) - tr(C~ GL_l A GR_j)
+                t -= _cross(Ct, A, s, kj, Bj, kl, Bl)
+                t -= _cross(Ct, A, s, kl, Bl, kj, Bj)
+                val += 2 * np.real(t)
+            elif tj == "D" and tl == "G":
+                # -2 Im tr(Psi HG_l a_j),  HG_l embedded (cols_l, rows_l)
+                r, c = s.rows[kl], s.cols[kl]
+                # tr(Psi[:, c] Bl a_j[r, :])
+                val += -2 * np.imag(np.einsum("fab,bc,fca->f", Psi[:, :, c], Bl, avec[j][:, r, :]))
+            elif tj == "G" and tl == "D":
+                r, c = s.rows[kj], s.cols[kj]
+                val += -2 * np.imag(np.einsum("fab,bc,fca->f", Psi[:, :, c], Bj, avec[l][:, r, :]))
+            H2[:, j, l] = val
+            H2[:, l, j] = val
+    d2Phi = H1 + H2
+    hess = (d2Phi / Phi[:, None, None] - dPhi[:, :, None] * dPhi[:, None, :] / Phi[:, None, None] ** 2) / tau[:, None, None]
+    return g, grad, hess, l1
+
+
+def _sym_prod(Bj, Bl, n):
+    I = np.eye(n)
+    X = I if Bj is None else Bj
+    Yb = I if Bl is None else Bl
+    return 0.5 * (X @ Yb + Yb @ X)
+
+
+def _cross(Ct, A, s, kj, Bj, kl, Bl):
+    """tr(C~ GL_j A GR_l) = tr(B^R_l C~[c_l, r_j] B^L_j A[r_j, c_l])."""
+    rj, cl = s.rows[kj], s.cols[kl]
+    C = Ct[:, cl, rj]
+    Ab = A[:, rj, cl]
+    if Bj is not None:
+        C = C @ Bj
+    if Bl is not None:
+        C = Bl @ C
+    return np.einsum("fab,fba->f", C, Ab)
+
+
+def _g_value(st, M, tau, l1ref):
+    """Smooth value g_tau and lambda_max at a state (for line search)."""
+    A = st.scaled(M)
+    lam = np.linalg.eigvalsh(st.N(A))
+    l1 = lam[:, -1]
+    g = l1 + np.log(np.exp(tau[:, None] * (lam - l1[:, None])).sum(axis=1)) / tau
+    return g, l1
+
+
+def _newton_stage(M, st, gens, tau, tol, max_iter, best):
+    """Damped Newton on g_tau for all frequencies (in place on st / best)."""
+    nf = M.shape[0]
+    active = np.arange(nf)
+    for _ in range(max_iter):
+        if active.size == 0:
+            break
+        sub = st.take(active)
+        Ms = M[active]
+        A = sub.scaled(Ms)
+        N = sub.N(A)
+        ta = tau[active]
+        g, grad, hess, l1 = _smooth_derivs(A, N, sub, gens, ta)
+        _update_best(best, active, l1, sub)
+        # regularised Newton direction
+        w, V = np.linalg.eigh(hess)
+        wmax = np.maximum(np.abs(w).max(axis=1, keepdims=True), 1e-300)
+        w = np.maximum(w, 1e-10 * wmax + 1e-14 * np.abs(l1)[:, None])
+        gV = np.einsum("fij,fi->fj", V, grad)
+        dx = -np.einsum("fij,fj->fi", V, gV / w)
+        dec = -np.einsum("fi,fi->f", grad, dx)         # Newton decrement^2
+        # limit the step (log-scales) to avoid overflow
+        nrm = np.abs(dx).max(axis=1)
+        dx = dx * np.minimum(1.0, 3.0 / np.maximum(nrm, 1e-300))[:, None]
+        slope = np.einsum("fi,fi->f", grad, dx)
+        done = dec <= tol * np.maximum(np.abs(l1), 1e-300)
+        alpha = np.ones(active.size)
+        accepted = done.copy()
+        pend = np.nonzero(~accepted)[0]
+        newsub = sub.take(slice(None))
+        for _ls in range(30):
+            if pend.size == 0:
+                break
+            trial = sub.take(pend).step(gens, alpha[pend, None] * dx[pend])
+            gt, l1t = _g_value(trial, Ms[pend], ta[pend], None)
+            ok = gt <= g[pend] + 1e-4 * alpha[pend] * slope[pend]
+            ok &= np.isfinite(gt)
+            okidx = pend[ok]
+            if okidx.size:
+                newsub.put(okidx, trial.take(np.nonzero(ok)[0]))
+                _update_best(best, active[okidx], l1t[ok], trial.take(np.nonzero(ok)[0]))
+                accepted[okidx] = True
+            pend = pend[~ok]
+            alpha[pend] *= 0.5
+        # line search failure -> converged to precision
+        done |= ~accepted
+        done |= alpha < 1e-8
+        st.put(active, newsub)
+        active = active[~done]
+    return st
+
+
+def _update_best(best, idx, l1, sub):
+    improve = l1 < best["l1"][idx]
+    if np.any(improve):
+        ii = idx[improve]
+        best["l1"][ii] = l1[improve]
+        best["state"].put(ii, sub.take(np.nonzero(improve)[0]))
+
+
+def _optimise_upper(M, s, use_g, state0=None, t_stages=(10, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7),
+                    max_iter=25):
+    nf = M.shape[0]
+    if state0 is None:
+        st = _State(s, nf)
+        st.logd = _osborne(M, s)
+        st.fold_scalars()
+    else:
+        st = state0
+    gens = _Generators(s, use_g)
+    A = st.scaled(M)
+    l1 = np.linalg.eigvalsh(st.N(A))[:, -1]
+    best = {"l1": l1.copy(), "state": st.take(slice(None))}
+    if gens.n == 0:
+        return best
+    for t in t_stages:
+        scale = np.maximum(best["l1"], 1e-300 + 1e-14 * np.abs(M).max(axis=(1, 2)) ** 2)
+        tau = t / scale
+        tol = 1e-3 / t if t < t_stages[-1] else 1e-12
+        _newton_stage(M, st, gens, tau, tol, max_iter, best)
+        st = best["state"].take(slice(None))
+    return best
+
+
+def _export_scales(st, s):
+    """Normalised per-block D-scales from a state (last block scale 1)."""
+    nf = st.logd.shape[0]
+    d = []
+    for k, kind in enumerate(s.kinds):
+        if kind == "full":
+            d.append(np.exp(st.logd[:, k]))
+        else:
+            X = np.conj(np.swapaxes(st.Dk[k], 1, 2)) @ st.Dk[k]       # D^* D
+            w, V = np.linalg.eigh(X)
+            P = (V * np.sqrt(np.maximum(w, 0))[:, None, :]) @ np.conj(np.swapaxes(V, 1, 2))
+            d.append(P * np.exp(st.logd[:, k])[:, None, None])
+    last = len(s) - 1
+    if s.kinds[last] == "full":
+        c = d[last].copy()
+    else:
+        n = s.p[last]
+        c = np.abs(np.linalg.det(d[last])) ** (1.0 / n)
+    out = []
+    for k, kind in enumerate(s.kinds):
+        if kind == "full":
+            out.append(d[k] / c)
+        else:
+            out.append(d[k] / c[:, None, None])
+    # G = D^* G~ D for real blocks (invariant to the common scaling of D? no:
+    # G scales with c^2; we report it for the normalised D)
+    g = []
+    for k, kind in enumerate(s.kinds):
+        if kind == "real" and k in st.Gt:
+            Dn = st.Dk[k] * (np.exp(st.logd[:, k]) / c)[:, None, None]
+            g.append(np.conj(np.swapaxes(Dn, 1, 2)) @ st.Gt[k] @ Dn)
+        else:
+            g.append(np.zeros((nf, s.p[k], s.p[k]), complex) if kind == "real" else None)
+    return out, g
+
+
+# --------------------------------------------------------------------------
+# lower bound
+# --------------------------------------------------------------------------
+def _q_from_vectors(b, w, s):
+    """Structured Q (nf, sum p, sum q) aligning b (Delta input) to w (Delta output)."""
+    nf = b.shape[0]
+    Q = np.zeros((nf, s.n_cols, s.n_rows), complex)
+    for k, kind in enumerate(s.kinds):
+        r, c = s.rows[k], s.cols[k]
+        bk, wk = b[:, r], w[:, c]
+        if kind == "full":
+            nb_ = np.linalg.norm(bk, axis=1)
+            nw_ = np.linalg.norm(wk, axis=1)
+            den = np.maximum(nb_ * nw_, 1e-300)
+            Q[:, c, r] = wk[:, :, None] * np.conj(bk)[:, None, :] / den[:, None, None]
+            bad = (nb_ * nw_) < 1e-300
+            if np.any(bad):
+                Q[bad, c, r] = 0.0
+        else:
+            ip = np.einsum("fi,fi->f", np.conj(bk), wk)
+            ph = np.where(np.abs(ip) > 1e-300, ip / np.maximum(np.abs(ip), 1e-300), 1.0)
+            if kind == "real":
+                ph = np.sign(ph.real) + (ph.real == 0)
+            n = s.p[k]
+            Q[:, c, r] = ph[:, None, None] * np.eye(n)
+    return Q
+
+
+def _rho(M, Q, real):
+    lam = np.linalg.eigvals(M @ Q)
+    if not real:
+        return np.abs(lam).max(axis=1)
+    isreal = np.abs(lam.imag) <= 1e-9 * np.maximum(np.abs(lam), 1e-300)
+    return np.where(isreal, np.abs(lam.real), 0.0).max(axis=1)
+
+
+def _power_iteration(M, s, a, z, iters):
+    """Packard-Doyle power iteration for complex mu (real blocks treated as complex)."""
+    MH = np.conj(np.swapaxes(M, 1, 2))
+    w = np.einsum("fij,fj->fi", MH, z)
+    b = None
+    for _ in range(iters):
+        b = np.einsum("fij,fj->fi", M, a)
+        b /= np.maximum(np.linalg.norm(b, axis=1), 1e-300)[:, None]
+        z = np.empty_like(b)
+        for k, kind in enumerate(s.kinds):
+            r, c = s.rows[k], s.cols[k]
+            if kind == "full":
+                f = np.linalg.norm(w[:, c], axis=1) / np.maximum(np.linalg.norm(b[:, r], axis=1), 1e-300)
+                z[:, r] = f[:, None] * b[:, r]
+            else:
+                ip = np.einsum("fi,fi->f", np.conj(b[:, r]), w[:, c])
+                q = ip / np.maximum(np.abs(ip), 1e-300)
+                z[:, r] = np.conj(q)[:, None] * w[:, c]
+        w = np.einsum("fij,fj->fi", MH, z)
+        w /= np.maximum(np.linalg.norm(w, axis=1), 1e-300)[:, None]
+        a = np.empty_like(w)
+        for k, kind in enumerate(s.kinds):
+            r, c = s.rows[k], s.cols[k]
+            if kind == "full":
+                f = np.linalg.norm(b[:, r], axis=1) / np.maximum(np.linalg.norm(w[:, c], axis=1), 1e-300)
+                a[:, c] = f[:, None] * w[:, c]
+            else:
+                ip = np.einsum("fi,fi->f", np.conj(b[:, r]), w[:, c])
+                q = ip / np.maximum(np.abs(ip), 1e-300)
+                a[:, c] = q[:, None] * b[:, r]
+    return b, w
+
+
+def _lower(M, s, starts, iters, rng, n_random):
+    """Best valid lower bound over power-iteration runs from the given starts."""
+    nf = M.shape[0]
+    real = s.has_real
+    best = np.zeros(nf)
+    bestQ = np.zeros((nf, s.n_cols, s.n_rows), complex)
+    runs = list(starts)
+    for _ in range(n_random):
+        a = rng.standard_normal((nf, s.n_cols)) + 1j * rng.standard_normal((nf, s.n_cols))
+        z = rng.standard_normal((nf, s.n_rows)) + 1j * rng.standard_normal((nf, s.n_rows))
+        runs.append((a, z))
+    for a, z in runs:
+        b, w = _power_iteration(M, s, a, z, iters)
+        Q = _q_from_vectors(b, w, s)
+        cands = [Q]
+        if real:
+            cands += _real_candidates(M, s, Q)
+        for Qc in cands:
+            r = _rho(M, Qc, real)
+            imp = r > best
+            best[imp] = r[imp]
+            bestQ[imp] = Qc[imp]
+    return best, bestQ
+
+
+def _real_candidates(M, s, Q, n_grid=9, n_phase=16):
+    """Candidates for mixed structures: grid of real parameters, common complex phase."""
+    out = []
+    real_k = [k for k, kind in enumerate(s.kinds) if kind == "real"]
+    cplx_k = [k for k, kind in enumerate(s.kinds) if kind != "real"]
+    grid = np.linspace(-1, 1, n_grid)
+    phases = np.exp(2j * np.pi * np.arange(n_phase) / n_phase) if cplx_k else np.array([1.0])
+    for ph in phases:
+        Qp = Q.copy()
+        for k in cplx_k:
+            Qp[:, s.cols[k], s.rows[k]] *= ph
+        out.append(Qp)
+        # coordinate grid on each real block
+        for k in real_k:
+            for v in grid:
+                Qv = Qp.copy()
+                Qv[:, s.cols[k], s.rows[k]] = v * np.eye(s.p[k])
+                out.append(Qv)
+    return out
+
+
+# --------------------------------------------------------------------------
+# public functions
+# --------------------------------------------------------------------------
+def _chunks(nf, chunk):
+    return [slice(i, min(i + chunk, nf)) for i in range(0, nf, chunk)]
+
+
+def mu_upper_bound(M, structure, *, progress=True, chunk=250, mixed=True):
+    """Upper bound ``inf_D sigma_max(D M D^-1)`` of eq. 6.5 at every frequency.
+
+    Parameters
+    ----------
+    M : array_like, shape (nf, nz, nw) or (nz, nw)
+        Closed-loop frequency-response data ("M" of Figure 6.1).
+    structure : BlockStructure or sequence
+        Uncertainty structure (see :class:`BlockStructure`).
+    progress : bool
+        Show a tqdm progress bar over frequency chunks.
+    chunk : int
+        Number of frequencies processed together (batched numpy).
+    mixed : bool
+        With real blocks, use the D-G bound (True) or treat them as complex.
+
+    Returns
+    -------
+    MuResult
+        ``lower`` is NaN; see :func:`mu_bounds` for both bounds.
+    """
+    s = _as_structure(structure)
+    M = _as_M(M, s)
+    res, _ = _upper_impl(M, s, progress, chunk, mixed)
+    return res
+
+
+def _upper_impl(M, s, progress, chunk, mixed):
+    nf = M.shape[0]
+    upper = np.empty(nf)
+    full_state = _State(s, nf)
+    with tqdm(total=nf, desc="mu upper bound", disable=not progress, unit="freq") as bar:
+        for sl in _chunks(nf, chunk):
+            Mc = M[sl]
+            best = _optimise_upper(Mc, s, use_g=False)
+            if mixed and s.has_real:
+                best = _optimise_upper(Mc, s, use_g=True, state0=best["state"].take(slice(None)))
+                # rescue the best found point (already tracked)
+            st = best["state"]
+            idx = np.arange(sl.start, sl.stop)
+            full_state.put(idx, st)
+            bar.update(sl.stop - sl.start)
+    d, g = _export_scales(full_state, s)
+    A = full_state.scaled(M)
+    if mixed and s.has_real:
+        l1 = np.linalg.eigvalsh(full_state.N(A))[:, -1]
+        upper[:] = np.sqrt(np.maximum(l1, 0.0))
+    else:
+        upper[:] = np.linalg.svd(A, compute_uv=False)[:, 0]
+        g = [np.zeros((nf, s.p[k], s.p[k]), complex) if kind == "real" else None
+             for k, kind in enumerate(s.kinds)]
+    res = MuResult(upper=upper, lower=np.full(nf, np.nan), d_scales=d, g_scales=g,
+                   delta=np.full((nf, s.n_cols, s.n_rows), np.nan + 0j), structure=s)
+    return res, (full_state, A)
+
+
+def mu_lower_bound(M, structure, *, progress=True, n_restarts=3, iters=30, seed=0, chunk=250,
+                   _starts=None):
+    """Lower bound ``max_Q rho(Q M)`` of eq. 6.5 by power iteration.
+
+    Parameters
+    ----------
+    M : array_like, shape (nf, nz, nw) or (nz, nw)
+    structure : BlockStructure or sequence
+    progress : bool
+        tqdm progress bar over frequency chunks.
+    n_restarts : int
+        Random restarts (seeded by ``seed``) besides the given starts.
+    iters : int
+        Power iterations per run.
+    seed : int
+        Seed of the random restarts.
+
+    Returns
+    -------
+    MuResult
+        ``upper`` is NaN.
+    """
+    s = _as_structure(structure)
+    M = _as_M(M, s)
+    nf = M.shape[0]
+    rng = np.random.default_rng(seed)
+    lower = np.zeros(nf)
+    delta = np.zeros((nf, s.n_cols, s.n_rows), complex)
+    with tqdm(total=nf, desc="mu lower bound", disable=not progress, unit="freq") as bar:
+        for sl in _chunks(nf, chunk):
+            starts = []
+            if _starts is not None:
+                starts = [(a[sl], z[sl]) for a, z in _starts]
+            lb, Q = _lower(M[sl], s, starts, iters, rng, n_restarts)
+            lower[sl] = lb
+            delta[sl] = Q
+            bar.update(sl.stop - sl.start)
+    d = [np.full(nf, np.nan) if kind == "full" else np.full((nf, s.p[k], s.p[k]), np.nan)
+         for k, kind in enumerate(s.kinds)]
+    return MuResult(upper=np.full(nf, np.nan), lower=lower, d_scales=d,
+                    g_scales=[None] * len(s), delta=delta, structure=s)
+
+
+def mu_bounds(M, structure, *, progress=True, n_restarts=3, iters=30, seed=0, chunk=250,
+              mixed=True):
+    """Upper and lower bounds of mu (eq. 6.5) and the D-scales at every frequency.
+
+    Parameters
+    ----------
+    M : array_like, shape (nf, nz, nw) or (nz, nw)
+        Closed-loop frequency-response data (``M`` of Figure 6.1), ``nz =
+        sum q_k`` rows, ``nw = sum p_k`` columns.
+    structure : BlockStructure or sequence
+        Uncertainty structure (see :class:`BlockStructure`).
+    progress : bool
+        tqdm progress bars (upper, then lower bound).
+    n_restarts, iters, seed : int
+        Lower-bound power iteration: random restarts, iterations, seed.
+    chunk : int
+        Frequencies processed together.
+    mixed : bool
+        With real blocks, use the D-G (mixed mu) upper bound.
+
+    Returns
+    -------
+    MuResult
+    """
+    s = _as_structure(structure)
+    M = _as_M(M, s)
+    res, (st, A) = _upper_impl(M, s, progress, chunk, mixed)
+    # start the power iteration from the top singular vectors of D M D^-1
+    U, S, Vh = np.linalg.svd(A)
+    u = U[:, :, 0]
+    v = np.conj(Vh[:, 0, :])
+    DL, DR = res.D_left, res.D_right
+    a0 = np.linalg.solve(DR, v[:, :, None])[:, :, 0]
+    z0 = np.einsum("fji,fj->fi", np.conj(DL), u)
+    lo = mu_lower_bound(M, s, progress=progress, n_restarts=n_restarts, iters=iters, seed=seed,
+                        chunk=chunk, _starts=[(a0, z0)])
+    res.lower = np.minimum(lo.lower, res.upper)
+    res.delta = lo.delta
+    return res
