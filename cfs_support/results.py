@@ -17,6 +17,13 @@ the run computed.  A claim passes when
   is then an error measure, e.g. the largest difference between two methods);
 * ``value`` is a bool: ``value == expected`` (default ``True``).
 
+Where the printed thesis value is a typo (it disagrees with the physics it
+describes, while its neighbours agree), the claim is marked
+``thesis_typo=True`` and must carry a ``reference`` computed by an
+independent method; it then passes when ``value`` agrees with that reference,
+``rel_diff`` still shows the distance from the printed number, and the note
+says why the printed number is taken to be wrong.
+
 The scorecard page of the book (:func:`scorecard_markdown`) is generated from
 all results files: one row per claim, grouped by chapter.
 """
@@ -30,9 +37,10 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Claim", "Results", "load_results", "scorecard_markdown", "max_rel_diff", "pole_distance"]
+__all__ = ["Claim", "Results", "load_results", "scorecard_markdown", "max_rel_diff", "pole_distance",
+           "thesis_values"]
 
-_ID_RE = re.compile(r"^(table|fig|eq|sec|bench)_[0-9A-Za-z]+(_[0-9A-Za-z]+)?\.[A-Za-z0-9_.\-]+$")
+_ID_RE = re.compile(r"^(table|fig|eq|sec|bench)_[0-9A-Za-z]+(_[0-9A-Za-z]+)*\.[A-Za-z0-9_.\-]+$")
 _SIGNIFICANT = 10  # digits kept in results JSON, so runs are byte-identical
 
 
@@ -80,6 +88,11 @@ class Claim:
         Explains the claim or any disagreement (e.g. a thesis typo).
     expected : bool
         For bool claims, the value that passes.
+    reference : float, optional
+        The same quantity computed by an independent method.
+    thesis_typo : bool
+        The printed thesis value is judged a typo: pass/fail is decided
+        against ``reference`` instead, and ``note`` must explain.
     """
 
     id: str
@@ -88,6 +101,8 @@ class Claim:
     tol: float | None = None
     note: str = ""
     expected: bool = True
+    reference: float | None = None
+    thesis_typo: bool = False
     rel_diff: float | None = field(init=False, default=None)
     passed: bool = field(init=False, default=False)
 
@@ -109,12 +124,22 @@ class Claim:
             raise ValueError(f"claim {self.id!r} needs a tolerance 'tol' to decide pass/fail")
         if self.tol < 0:
             raise ValueError(f"claim {self.id!r} has a negative tolerance {self.tol}")
+        if self.thesis_typo:
+            if self.reference is None or self.thesis is None or not self.note:
+                raise ValueError(
+                    f"claim {self.id!r}: a thesis typo needs the printed value, an independently "
+                    "computed 'reference' and a note saying why"
+                )
+        if self.reference is not None:
+            self.reference = _as_number(self.reference, f"{self.id!r} reference")
         if self.thesis is not None:
             if self.thesis == 0:
                 self.rel_diff = abs(self.value)
             else:
                 self.rel_diff = abs(self.value - self.thesis) / abs(self.thesis)
             self.passed = self.rel_diff <= self.tol
+            if self.thesis_typo:
+                self.passed = abs(self.value - self.reference) <= self.tol * abs(self.reference)
         else:
             self.passed = self.value <= self.tol
 
@@ -128,6 +153,8 @@ class Claim:
             "tol": _round(self.tol),
             "pass": bool(self.passed),
             "note": self.note,
+            **({"reference": _round(self.reference)} if self.reference is not None else {}),
+            **({"thesis_typo": True} if self.thesis_typo else {}),
         }
 
 
@@ -147,7 +174,8 @@ class Results:
         self.profile = str(profile)
         self.claims: list[Claim] = []
 
-    def claim(self, id, value, thesis=None, tol=None, note="", expected=True):
+    def claim(self, id, value, thesis=None, tol=None, note="", expected=True,
+              reference=None, thesis_typo=False):
         """Record a claim (see :class:`Claim`) and return it.
 
         Raises
@@ -157,7 +185,8 @@ class Results:
         """
         if any(c.id == id for c in self.claims):
             raise ValueError(f"claim {id!r} recorded twice")
-        c = Claim(id=id, value=value, thesis=thesis, tol=tol, note=note, expected=expected)
+        c = Claim(id=id, value=value, thesis=thesis, tol=tol, note=note, expected=expected,
+                  reference=reference, thesis_typo=thesis_typo)
         self.claims.append(c)
         return c
 
@@ -248,6 +277,8 @@ def scorecard_markdown(results):
         for c in r["claims"]:
             note = str(c.get("note", "")).replace("|", "\\|").replace("\n", " ")
             mark = "pass" if c["pass"] else "**FAIL**"
+            if c.get("thesis_typo"):
+                mark += " (thesis typo)"
             lines.append(
                 f"| `{c['id']}` | {_fmt(c['thesis'])} | {_fmt(c['value'])} | "
                 f"{_fmt(c['rel_diff'])} | {_fmt(c['tol'])} | {mark} | {note} |"
@@ -303,3 +334,25 @@ def pole_distance(p, q):
     i, j = linear_sum_assignment(cost)
     scale = np.where(np.abs(q[j]) > 0, np.abs(q[j]), 1.0)
     return float(np.max(cost[i, j] / scale))
+
+
+THESIS_VALUES_FILE = Path(__file__).resolve().parent.parent / "data" / "thesis_values.yaml"
+
+
+def thesis_values(table, path=THESIS_VALUES_FILE):
+    """Values printed in the thesis for ``table`` (targets, never outputs).
+
+    They live in ``data/thesis_values.yaml``, labelled by table, so that no
+    notebook types a thesis number into its code.
+
+    Raises
+    ------
+    KeyError
+        If the file has no entry for ``table``.
+    """
+    import yaml
+
+    data = yaml.safe_load(Path(path).read_text())
+    if table not in data:
+        raise KeyError(f"data/thesis_values.yaml has no entry {table!r}; it has {sorted(data)}")
+    return data[table]

@@ -88,3 +88,26 @@ def test_pole_distance_pairs_close_poles_correctly():
     assert pole_distance(q + [0, 0.056j, 0], q) == pytest.approx(0.056 / abs(q[1]), rel=1e-2)
     with pytest.raises(ValueError, match="differ in size"):
         pole_distance(q[:2], q)
+
+
+def test_thesis_values_file():
+    from cfs_support.results import thesis_values
+    t51 = thesis_values("table_5_1")
+    assert len(t51["I"]["omega"]) == 2 and t51["II"]["m"] == [5.0, 7.0]
+    with pytest.raises(KeyError, match="no entry 'table_9_9'"):
+        thesis_values("table_9_9")
+
+
+def test_thesis_typo_claims_are_judged_against_an_independent_reference():
+    c = Claim("table_5_2.I.theory.omega_2", value=2.246297, thesis=2.2436, tol=1e-4,
+              reference=2.246296, thesis_typo=True, note="digits transposed")
+    assert c.passed and c.rel_diff > 1e-3
+    bad = Claim("table_5_2.I.theory.omega_2", value=2.3, thesis=2.2436, tol=1e-4,
+                reference=2.246296, thesis_typo=True, note="digits transposed")
+    assert not bad.passed
+    with pytest.raises(ValueError, match="needs the printed value"):
+        Claim("table_5_2.I.theory.omega_2", value=2.2, thesis=2.2436, tol=1e-4, thesis_typo=True)
+    r = Results("05a_sdm_coupling", "quick")
+    r.claims.append(c)
+    md = scorecard_markdown([r.as_dict()])
+    assert "pass (thesis typo)" in md
