@@ -165,7 +165,9 @@ def mdk_statespace(M, D, K, force_map=None, sensor_map=None, outputs=_DEFAULT_OU
         identity).
     outputs : tuple of str
         Quantities sensed, out of ``OUTPUT_KINDS``; outputs are grouped by
-        quantity in this order, ``C0 q`` / ``C0 q'`` / ``C0 q''``.
+        quantity in this order, ``C0 q`` / ``C0 q'`` / ``C0 q''``.  Signal
+        labels are ``f[j]`` for inputs and ``x[i]``, ``v[i]``, ``a[i]`` for
+        outputs (``i`` = sensor / degree-of-freedom index, from 0).
 
     Returns
     -------
@@ -209,7 +211,10 @@ def mdk_statespace(M, D, K, force_map=None, sensor_map=None, outputs=_DEFAULT_OU
         else:
             Cs.append(C0 @ np.hstack([-MinvK, -MinvD]))
             Ds.append(C0 @ MinvB)
-    return _make_ss(A, B, np.vstack(Cs), np.vstack(Ds))
+    sym = {"displacement": "x", "velocity": "v", "acceleration": "a"}
+    labels = [f"{sym[o]}[{i}]" for o in outputs for i in range(r)]
+    return _make_ss(A, B, np.vstack(Cs), np.vstack(Ds), 0,
+                    inputs=[f"f[{j}]" for j in range(m)], outputs=labels)
 
 
 def _sdm_params(m, d, k):

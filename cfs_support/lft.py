@@ -89,15 +89,18 @@ def _ss_mats(sys):
     return A, B, C, D
 
 
-def _make_ss(A, B, C, D, dt=0):
-    """Build a StateSpace, coping with zero states / zero channels."""
+def _make_ss(A, B, C, D, dt=0, **names):
+    """Build a StateSpace, coping with zero states / zero channels.
+
+    ``names`` may hold ``inputs=[...]``/``outputs=[...]`` signal labels.
+    """
     D = np.asarray(D, dtype=float)
     p, m = D.shape
     n = np.asarray(A).shape[0] if np.asarray(A).size else 0
     A = np.asarray(A, dtype=float).reshape(n, n)
     B = np.asarray(B, dtype=float).reshape(n, m)
     C = np.asarray(C, dtype=float).reshape(p, n)
-    return control.StateSpace(A, B, C, D, dt)
+    return control.StateSpace(A, B, C, D, dt, **names)
 
 
 def static_system(K, dt=0):

@@ -473,6 +473,19 @@ def test_connect_mimo_random_structures(seed, n1, n2, ndof):
     L = np.vstack([np.hstack([np.eye(n1), np.zeros((n1, n - n1))]), L2])   # q_all = L q
     exact = mdk_statespace(M, D, Kj, force_map=L.T, sensor_map=L, outputs=ACC)
     assert_same_frf(con, exact, 1e-8)
+    # eq. 4.12 on the (z1, f1) block, with K restricted to its attachment
+    K11 = control.ss(K.A, np.asarray(K.B)[:, d2], np.asarray(K.C)[d2],
+                     np.asarray(K.D)[np.ix_(d2, d2)])
+    rest = np.setdiff1d(np.arange(n1), d1)
+    if rest.size:
+        cl = connect_lft(P, K11, pp)
+        np.testing.assert_allclose(frd(cl, W), frd(con, W)[:, rest][:, :, rest],
+                                   rtol=0, atol=1e-9 * np.abs(frd(con, W)).max())
+    # realisation invariance: connecting similarity-transformed models
+    T1 = rng.standard_normal((2 * n1, 2 * n1)) + 3 * np.eye(2 * n1)
+    T2 = rng.standard_normal((2 * n2, 2 * n2)) + 3 * np.eye(2 * n2)
+    con_t = connect(sim(P, T1), sim(K, T2), pp, kp, channel_order="original")
+    assert_same_frf(con_t, con, 1e-8)
     red = remove_dropped_modes(con, ndof)
     assert red.nstates == 2 * n
     assert_same_eigs(red, exact, 1e-7)
@@ -522,3 +535,67 @@ def test_connect_errors():
         remove_dropped_modes(Pa, 1)
     with pytest.raises(ValueError, match="method must be"):
         remove_dropped_modes(Pa, 1, method="x")
+
+
+def test_fig_4_13_blocks_with_corrected_signs():
+    """Entries of the connected realisation, written out as in Fig. 4.13.
+
+    The printed figure has a minus sign on every entry coupling the two
+    structures or carrying f2/f3; these are the corrected (+) entries.
+    """
+    rng = np.random.default_rng(21)
+    P = mdk_statespace(*random_structure(rng, 3), outputs=ACC)
+    K = mdk_statespace(*random_structure(rng, 2), outputs=ACC)
+    # P: f1 = inputs (0, 1), f2 = input 2; K: f3 = input 0, f4 = input 1
+    con = connect(P, K, Port((2,), (2,)), Port((0,), (0,)))
+    A, B, C, D = (np.asarray(x) for x in (P.A, P.B, P.C, P.D))
+    E, F, G, H = (np.asarray(x) for x in (K.A, K.B, K.C, K.D))
+    B1, B2, C1, C2 = B[:, :2], B[:, 2:], C[:2], C[2:]
+    D11, D12, D21, D22 = D[:2, :2], D[:2, 2:], D[2:, :2], D[2:, 2:]
+    F1, F2, G1, G2 = F[:, :1], F[:, 1:], G[:1], G[1:]
+    H11, H12, H21, H22 = H[:1, :1], H[:1, 1:], H[1:, :1], H[1:, 1:]
+    Q = np.linalg.inv(D22 + H11)
+    sysm = np.block([
+        [A - B2 @ Q @ C2, B2 @ Q @ G1, B1 - B2 @ Q @ D21, B2 @ Q @ H11, B2 @ Q @ H11, B2 @ Q @ H12],
+        [F1 @ Q @ C2, E - F1 @ Q @ G1, F1 @ Q @ D21, F1 @ Q @ D22, F1 @ Q @ D22, F2 - F1 @ Q @ H12],
+        [C1 - D12 @ Q @ C2, D12 @ Q @ G1, D11 - D12 @ Q @ D21, D12 @ Q @ H11, D12 @ Q @ H11, D12 @ Q @ H12],
+        [H11 @ Q @ C2, D22 @ Q @ G1, H11 @ Q @ D21, H11 @ Q @ D22, H11 @ Q @ D22, D22 @ Q @ H12],
+        [H11 @ Q @ C2, D22 @ Q @ G1, H11 @ Q @ D21, H11 @ Q @ D22, H11 @ Q @ D22, D22 @ Q @ H12],
+        [H21 @ Q @ C2, G2 - H21 @ Q @ G1, H21 @ Q @ D21, H21 @ Q @ D22, H21 @ Q @ D22, H22 - H21 @ Q @ H12],
+    ])
+    got = np.block([[np.asarray(con.A), np.asarray(con.B)], [np.asarray(con.C), np.asarray(con.D)]])
+    np.testing.assert_allclose(got, sysm, rtol=1e-10, atol=1e-12)
+
+
+def test_more_input_errors():
+    with pytest.raises(ValueError, match="A must be square"):
+        modal_properties(np.ones((2, 3)))
+    with pytest.raises(ValueError, match="mass matrix M is not symmetric"):
+        mdk_statespace([[1.0, 0.5], [0.0, 1.0]], np.eye(2), np.eye(2))
+    with pytest.raises(ValueError, match="D has 3 rows, expected 2"):
+        mdk_statespace(np.eye(2), np.eye(3), np.eye(2))
+    with pytest.raises(ValueError, match="force_map has 3 rows, expected 2"):
+        mdk_statespace(np.eye(2), np.eye(2), np.eye(2), force_map=np.ones((3, 1)))
+    with pytest.raises(ValueError, match="damping must be >= 0"):
+        sdm_chain((1.0,), (-0.1,), (1.0,))
+    with pytest.raises(ValueError, match="K contains NaN or inf"):
+        mdk_statespace(np.eye(1), np.eye(1), [[np.nan]])
+    with pytest.raises(ValueError, match="sdm_block takes scalar m"):
+        sdm_block([1.0, 2.0], 0.1, 1.0)
+    with pytest.raises(ValueError, match="2 blocks need 1 couplings, got 2"):
+        series_sdm_lft([(1, 0.1, 1), (1, 0.1, 1)], couplings=[(1, 0.1), (1, 0.1)])
+    with pytest.raises(ValueError, match="outputs repeats a quantity"):
+        sdm_chain(**STRUCT_I, outputs=("velocity", "velocity"))
+    with pytest.raises(ValueError, match="stiffness and damping must be"):
+        plate_on_beam(2.0, 0.5, (1.0, 1.0), (0.1, 0.1, 0.1), SENSORS, ACTUATORS)
+    with pytest.raises(ValueError, match="radii r must be >= 0"):
+        plate_on_beam(**PLATE, sensors=SENSORS, actuators=[(-0.1, 0.0, 0.0)])
+    with pytest.raises(ValueError, match="dofs1 and dofs2 must have the same length"):
+        join_mdk(*chain_mdk(**STRUCT_I), *chain_mdk(**STRUCT_II), [0, 1], [1])
+    with pytest.raises(ValueError, match="dofs2=\\[2\\] is out of range"):
+        join_mdk(*chain_mdk(**STRUCT_I), *chain_mdk(**STRUCT_II), [1], [2])
+    with pytest.raises(ValueError, match="geometry has 2 columns, expected 1"):
+        modify(sdm_chain(**STRUCT_I), np.eye(2), Port((1,), (5,)), geometry=np.eye(2))
+    P, K = two_structures()
+    with pytest.raises(ValueError, match="singular at frequency index 0"):
+        connect_lft(frd(P, W), -frd(P, W)[:, 1:, 1:], Port((1,), (1,)))
