@@ -16,7 +16,9 @@ Contents, in the order of the chapter:
   Fig. 4.10): :func:`add_mass_off_cg`.
 * Connection of two structures by constraints (Section 4.4.3, Figs.
   4.11-4.13, eq. 4.12): :func:`connect`, :func:`connect_lft`,
-  :func:`remove_dropped_modes`, and the direct reference :func:`join_mdk`.
+  :func:`remove_dropped_modes`, the direct reference :func:`join_mdk`, and
+  :func:`interface_system` (joint through an interface element, for
+  flexible/uncertain docking).
 
 Conventions
 -----------
@@ -77,6 +79,7 @@ __all__ = [
     "add_mass_off_cg",
     "connect",
     "connect_lft",
+    "interface_system",
     "remove_dropped_modes",
     "join_mdk",
 ]
@@ -532,6 +535,12 @@ def add_mass(P, mass, port, geometry=None, cond_limit=DEFAULT_COND_LIMIT):
     ------
     ValueError
         Zero or negative mass, non-positive-definite mass matrix, bad port.
+
+    Notes
+    -----
+    On FRD data this is Fig. 5.1, ``T_mod = T_ij + [T_ix T_iy] (-m I)
+    (I - T_xx (-m I))^-1 [T_xj; T_yj]`` (the printed figure repeats
+    ``T_yj`` in the last factor: a typo).
     """
     ins, _ = _port(port, P)
     npt = ins.size if geometry is None else np.atleast_2d(np.asarray(geometry)).shape[0]
@@ -841,20 +850,11 @@ def connect(P, K, p_port, k_port, channel_order="thesis", remove_dropped=False,
             "the attachment ports must match"
         )
     n = pin.size
-    r1_in, r1_out = _partition(pin, pout, mP, pP)
-    r4_in, r4_out = _partition(kin, kout, mK, pK)
-    # thesis ordering of the augmented channels
-    in_order = np.r_[r1_in, pin, mP + kin, mP + r4_in].astype(int)
-    out_order = np.r_[r1_out, pout, pP + kout, pP + r4_out].astype(int)
     m_tot, p_tot = mP + mK, pP + pK
-    # R on inputs (constraint forces f - R lambda) and R^* on outputs,
-    # expressed in the ORIGINAL concatenated channel numbering
-    Rin = np.zeros((m_tot, n))
-    Rin[pin, np.arange(n)] = 1.0
-    Rin[mP + kin, np.arange(n)] = -1.0
-    Rs = np.zeros((n, p_tot))
-    Rs[np.arange(n), pout] = 1.0
-    Rs[np.arange(n), pP + kout] = -1.0
+    # thesis ordering of the augmented channels; R on inputs (constraint
+    # forces f - R lambda) and R^* on outputs, in the ORIGINAL concatenated
+    # channel numbering
+    in_order, out_order, Rin, Rs = _constraint_maps(pin, pout, kin, kout, mP, pP, mK, pK)
 
     if frd_mode:
         nf = P.shape[0]
@@ -898,6 +898,104 @@ def connect(P, K, p_port, k_port, channel_order="thesis", remove_dropped=False,
     if remove_dropped:
         sysc = remove_dropped_modes(sysc, n, tol=tol)
     return sysc
+
+
+def interface_system(P, K, p_port, k_port, channel_order="thesis"):
+    """Two structures with an open interface loop, for flexible or uncertain joints.
+
+    Returns ``G`` such that joining the ports through an interface element
+    with force law ``u = Z e`` is the lower LFT ``F_l(G, Z)``:
+
+    * upper channels: all inputs ``f`` and outputs ``z`` of ``P`` and ``K``
+      (ordered as in :func:`connect`),
+    * lower output ``e = z2 - z3``: the relative sensed motion of the
+      attachment points (``n`` directions),
+    * lower input ``u``: the interface force, applied as ``-u`` on ``P``'s
+      port and ``+u`` on ``K``'s (``f - R u`` with the ``R`` of
+      :func:`connect`).
+
+    ``G = [[T, -T R], [R^* T, -R^* T R]]`` and
+    ``F_l(G, Z) = T - T R Z (I + R^* T R Z)^-1 R^* T``.  ``Z = 0`` leaves the
+    structures apart; ``Z = k`` on displacement outputs is a spring of
+    stiffness ``k`` between the points; as ``Z -> infinity`` the result
+    tends to the rigid connection :func:`connect`
+    (``T - T R (R^* T R)^-1 R^* T``, Fig. 4.12).  A docking model with
+    uncertain joint stiffness (Chapter 7) is ``F_l(G, Z)`` with ``Z``
+    itself an LFT in the uncertainty.
+
+    Parameters
+    ----------
+    P, K, p_port, k_port, channel_order
+        As for :func:`connect`.
+
+    Returns
+    -------
+    control.StateSpace or ndarray (nf, ny, nu)
+        State ``(x_P, x_K)``; ``n`` extra outputs and inputs at the end.
+    """
+    if channel_order not in ("thesis", "original"):
+        raise ValueError(f"channel_order must be 'thesis' or 'original', got {channel_order!r}")
+    frd_mode = isinstance(P, np.ndarray) or isinstance(K, np.ndarray)
+    if frd_mode:
+        if not (isinstance(P, np.ndarray) and isinstance(K, np.ndarray)):
+            raise TypeError("P and K must both be StateSpace or both FRD arrays (nf, ny, nu)")
+        P = as_frd_array(P, name="P")
+        K = as_frd_array(K, name="K", nf=P.shape[0])
+        pP, mP = P.shape[1:]
+        pK, mK = K.shape[1:]
+    else:
+        for nm, S in (("P", P), ("K", K)):
+            if not isinstance(S, control.StateSpace):
+                raise TypeError(f"{nm} must be a control.StateSpace or an FRD array, got {type(S).__name__}")
+        pP, mP, pK, mK = P.noutputs, P.ninputs, K.noutputs, K.ninputs
+    pin, pout = _port(p_port, P, "p_port")
+    kin, kout = _port(k_port, K, "k_port")
+    if pin.size != kin.size:
+        raise ValueError(
+            f"p_port has {pin.size} directions but k_port has {kin.size}: "
+            "the attachment ports must match"
+        )
+    in_order, out_order, Rin, Rs = _constraint_maps(pin, pout, kin, kout, mP, pP, mK, pK)
+    if channel_order == "original":
+        in_order, out_order = np.arange(mP + mK), np.arange(pP + pK)
+    if frd_mode:
+        nf = P.shape[0]
+        T = np.zeros((nf, pP + pK, mP + mK), complex)
+        T[:, :pP, :mP] = P
+        T[:, pP:, mP:] = K
+        TR = T @ Rin[None]
+        RT = Rs[None] @ T
+        top = np.concatenate([T[:, out_order][:, :, in_order], -TR[:, out_order]], axis=2)
+        bot = np.concatenate([RT[:, :, in_order], -(Rs[None] @ TR)], axis=2)
+        return np.concatenate([top, bot], axis=1)
+    Ap, Bp, Cp, Dp = _ss_mats(P)
+    Ak, Bk, Ck, Dk = _ss_mats(K)
+    A = sla.block_diag(Ap, Ak)
+    ns = A.shape[0]
+    B = sla.block_diag(Bp, Bk).reshape(ns, mP + mK)
+    C = sla.block_diag(Cp, Ck).reshape(pP + pK, ns)
+    D = sla.block_diag(Dp, Dk).reshape(pP + pK, mP + mK)
+    Bg = np.hstack([B[:, in_order], -B @ Rin])
+    Cg = np.vstack([C[out_order], Rs @ C])
+    Dg = np.block([[D[np.ix_(out_order, in_order)], -D[out_order] @ Rin],
+                   [Rs @ D[:, in_order], -Rs @ D @ Rin]])
+    return _make_ss(A, Bg, Cg, Dg, P.dt)
+
+
+def _constraint_maps(pin, pout, kin, kout, mP, pP, mK, pK):
+    """Thesis channel orders and the constraint matrices R (inputs), R^* (outputs)."""
+    n = pin.size
+    r1_in, r1_out = _partition(pin, pout, mP, pP)
+    r4_in, r4_out = _partition(kin, kout, mK, pK)
+    in_order = np.r_[r1_in, pin, mP + kin, mP + r4_in].astype(int)
+    out_order = np.r_[r1_out, pout, pP + kout, pP + r4_out].astype(int)
+    Rin = np.zeros((mP + mK, n))
+    Rin[pin, np.arange(n)] = 1.0
+    Rin[mP + kin, np.arange(n)] = -1.0
+    Rs = np.zeros((n, pP + pK))
+    Rs[np.arange(n), pout] = 1.0
+    Rs[np.arange(n), pP + kout] = -1.0
+    return in_order, out_order, Rin, Rs
 
 
 def connect_lft(P, K, p_port, cond_limit=DEFAULT_COND_LIMIT):

@@ -13,6 +13,7 @@ from cfs_support.assembly import (
     chain_mdk,
     connect,
     connect_lft,
+    interface_system,
     join_mdk,
     mdk_statespace,
     modal_properties,
@@ -27,7 +28,7 @@ from cfs_support.assembly import (
 from cfs_support.lft import frd, lft_lower
 
 W = np.linspace(0.05, 3.0, 61)
-HSET = settings(max_examples=15, deadline=None)
+HSET = settings(max_examples=15, deadline=None, derandomize=True)
 
 STRUCT_I = dict(m=(1.0, 2.0), d=(0.001, 0.002), k=(1.0, 3.0))
 STRUCT_II = dict(m=(5.0, 7.0), d=(0.002, 0.003), k=(4.0, 8.0))
@@ -457,7 +458,7 @@ def random_structure(rng, n):
     return M, D, K
 
 
-@settings(max_examples=12, deadline=None)
+@settings(max_examples=12, deadline=None, derandomize=True)
 @given(st.integers(0, 2**31 - 1), st.integers(2, 4), st.integers(2, 4), st.integers(1, 2))
 def test_connect_mimo_random_structures(seed, n1, n2, ndof):
     rng = np.random.default_rng(seed)
@@ -599,3 +600,35 @@ def test_more_input_errors():
     P, K = two_structures()
     with pytest.raises(ValueError, match="singular at frequency index 0"):
         connect_lft(frd(P, W), -frd(P, W)[:, 1:, 1:], Port((1,), (1,)))
+
+
+def test_interface_system_spring_rigid_limit_and_open():
+    # displacement outputs: a spring k_c between m2 of I and m2 of II
+    PI = sdm_chain(**STRUCT_I, outputs=("displacement",))
+    PII = sdm_chain(**STRUCT_II, outputs=("displacement",))
+    G = interface_system(PI, PII, Port((1,), (1,)), Port((1,), (1,)), channel_order="original")
+    assert (G.noutputs, G.ninputs) == (5, 5)
+    kc = 0.7
+    sprung = lft_lower(G, np.array([[kc]]))
+    M1, D1, K1 = chain_mdk(**STRUCT_I)
+    M2, D2, K2 = chain_mdk(**STRUCT_II)
+    import scipy.linalg as sla
+    M, D, K = sla.block_diag(M1, M2), sla.block_diag(D1, D2), sla.block_diag(K1, K2)
+    e = np.array([0.0, 1.0, 0.0, -1.0])
+    assert_same_frf(sprung, mdk_statespace(M, D, K + kc * np.outer(e, e), outputs=("displacement",)))
+    # Z = 0: the two structures apart
+    apart = lft_lower(G, np.zeros((1, 1)))
+    assert_same_frf(apart, control.append(PI, PII))
+    # acceleration outputs: a very stiff joint (force = kappa * relative acceleration)
+    P, Kst = two_structures()
+    Ga = interface_system(P, Kst, Port((1,), (1,)), Port((1,), (1,)))
+    rigid = connect(P, Kst, Port((1,), (1,)), Port((1,), (1,)))
+    stiff = lft_lower(Ga, np.array([[1e7]]))
+    Hr = frd(rigid, W)
+    np.testing.assert_allclose(frd(stiff, W), Hr, rtol=0, atol=1e-5 * np.abs(Hr).max())
+    # FRD version
+    np.testing.assert_allclose(
+        interface_system(frd(P, W), frd(Kst, W), Port((1,), (1,)), Port((1,), (1,))),
+        frd(Ga, W), rtol=1e-12, atol=1e-14)
+    with pytest.raises(ValueError, match="p_port has 1 directions but k_port has 2"):
+        interface_system(P, Kst, Port((1,), (1,)), Port((0, 1), (0, 1)))

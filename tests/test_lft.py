@@ -16,7 +16,7 @@ from cfs_support.lft import (
 )
 
 W = np.logspace(-1, 1.3, 23)
-HSET = settings(max_examples=20, deadline=None)
+HSET = settings(max_examples=20, deadline=None, derandomize=True)
 
 
 def rand_stable(rng, n, p, m, d_scale=0.5):
@@ -133,7 +133,7 @@ def test_lft_upper_matches_formula(d):
                                rtol=1e-8, atol=1e-9)
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=15, deadline=None, derandomize=True)
 @given(st.integers(0, 2**31 - 1), st.integers(1, 2), st.integers(1, 2), st.integers(1, 2),
        st.integers(1, 2), st.integers(1, 2), st.integers(1, 2))
 def test_star_product_associative(seed, a, b, c, dd, e, f):
