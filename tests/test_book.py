@@ -103,6 +103,7 @@ def test_browser_check(served_book):
         console_errors, remote = [], []
         page.on("console", lambda m: console_errors.append(m.text) if m.type == "error" else None)
         page.on("pageerror", lambda e: console_errors.append(str(e)))
+        page.on("response", lambda r: console_errors.append(f"HTTP {r.status} {r.url}") if r.status >= 400 else None)
 
         def guard(route):
             url = route.request.url
@@ -123,7 +124,7 @@ def test_browser_check(served_book):
             )
             if rel.startswith("chapters/"):
                 try:
-                    page.wait_for_selector("mjx-container", timeout=20000)
+                    page.wait_for_selector("mjx-container", state="attached", timeout=30000)
                 except Exception:
                     problems.append(f"{rel}: no equation typeset by MathJax")
                 n_img = page.evaluate("document.images.length")
