@@ -755,8 +755,15 @@ def proof_mass_loop(params=None):
 
 def _butterworth_bank(n_channels, cutoff_hz=100.0, order=4):
     """Block-diagonal bank of analog Butterworth low-passes (3.4.3)."""
-    from scipy.signal import butter
-    a, b, c, d = butter(order, 2 * np.pi * cutoff_hz, analog=True, output="ss")
+    from scipy.signal import butter, zpk2ss
+    a, b, c, d = zpk2ss(*butter(order, 2 * np.pi * cutoff_hz, analog=True, output="zpk"))
+    # balance the companion form (coefficients up to wc^4 ~ 1e11)
+    _, (sc, _) = sla.matrix_balance(a, permute=False, separate=True)
+    a = a * (1.0 / sc)[:, None] * sc[None, :]
+    b = b / sc[:, None]
+    c = c * sc[None, :]
+    wc = 2 * np.pi * cutoff_hz
+    b, c = b * wc ** 2, c / wc ** 2
     A = sla.block_diag(*([a] * n_channels))
     B = sla.block_diag(*([b] * n_channels))
     C = sla.block_diag(*([c] * n_channels))

@@ -1,0 +1,296 @@
+"""Tests of the CFS truth simulator (thesis 3.4-3.5, Table 3.3) and of the
+committed data files it generates (tools/make_data.py)."""
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import control
+
+from cfs_support import truth
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# --- thesis targets, transcribed from Table 3.3 ("Experimental" column) ------
+TABLE_3_3 = {  # mode: (frequency rad/s, damping fraction, shape)
+    1: (5.557, 0.0118, "bending"),
+    2: (5.602, 0.0107, "bending"),
+    3: (10.2577, 0.0111, "torsion"),
+    4: (14.04, 0.0190, "bending"),
+    5: (14.50, 0.0190, "bending"),
+    6: (22.81, 0.0186, "torsion"),
+    7: (24.75, 0.0132, "bending"),
+    8: (24.88, 0.0135, "bending"),
+    9: (39.99, 0.0151, "torsion"),
+}
+TOTAL_MASS_5_5_1 = 7.78      # kg, 5.5.1 "primary structure's mass of approximately 7.78kg"
+HEIGHT_3_4 = 2.32            # m
+SIDE_3_4 = 0.4064            # m
+MASS_5_5_3 = 0.953           # kg placed at the bottom-plate centre
+
+
+def _sig4(x):
+    return float(f"{x:.4g}")
+
+
+@pytest.fixture(scope="module")
+def params():
+    return truth.load_parameters()
+
+
+@pytest.fixture(scope="module")
+def sys_nom(params):
+    return truth.cfs_truth(params)
+
+
+def _structural_poles(sys, n=9):
+    lam = np.linalg.eigvals(sys.A)
+    lam = lam[lam.imag > 0]
+    lam = lam[np.argsort(np.abs(lam))]
+    return lam[:n]
+
+
+def test_state_space_modes_match_table_3_3(sys_nom):
+    lam = _structural_poles(sys_nom)
+    w = np.abs(lam)
+    z = -lam.real / w
+    for m, (wt, zt, _) in TABLE_3_3.items():
+        assert _sig4(w[m - 1]) == _sig4(wt), f"mode {m} frequency {w[m - 1]} vs {wt}"
+        assert _sig4(z[m - 1]) == _sig4(zt), f"mode {m} damping {z[m - 1]} vs {zt}"
+
+
+def test_modal_properties_and_shapes_in_table_order(params):
+    mp = truth.modal_properties(params)
+    assert mp["shape"] == [v[2] for v in TABLE_3_3.values()]
+    assert np.allclose(mp["omega"], [v[0] for v in TABLE_3_3.values()], rtol=1e-9)
+    d = truth.build_mdk(params)
+    Phi = mp["Phi"]
+    assert np.allclose(Phi.T @ d["M"] @ Phi, np.eye(9), atol=1e-10)
+    # classical damping: Phi^T D Phi is diagonal with 2 zeta w
+    PDP = Phi.T @ d["D"] @ Phi
+    assert np.allclose(PDP, np.diag(2 * mp["zeta"] * mp["omega"]), atol=1e-10)
+    # torsion modes are torsion (>99 % of kinetic energy), bending ones are not
+    tf = mp["torsion_fraction"]
+    assert np.all(tf[[2, 5, 8]] > 0.99) and np.all(tf[[0, 1, 3, 4, 6, 7]] < 0.01)
+
+
+def test_total_mass_geometry_and_bottom_mass(params):
+    mb = truth.mass_budget(params)
+    assert mb["total"] == pytest.approx(TOTAL_MASS_5_5_1, rel=1e-3)
+    M = truth.build_mdk(params)["M"]
+    assert np.trace(M[np.ix_([0, 3, 6], [0, 3, 6])]) == pytest.approx(mb["moving"], rel=1e-12)
+    assert mb["moving"] < mb["total"]   # the top half of bay 1 sits on the ceiling
+    g = params["geometry"]
+    assert 3 * g["bay_height"] == pytest.approx(HEIGHT_3_4)
+    assert g["side"] == SIDE_3_4
+    M2 = truth.build_mdk(params, mass_at_bottom_centre=MASS_5_5_3)["M"]
+    dM = M2 - M
+    assert dM[6, 6] == pytest.approx(MASS_5_5_3) and dM[7, 7] == pytest.approx(MASS_5_5_3)
+    assert np.count_nonzero(np.abs(dM) > 1e-15) == 2
+
+
+def test_sensor_condition_ii_and_layout(params):
+    """4.4.1 (ii): each accelerometer axis is perpendicular to its radius."""
+    r_in = SIDE_3_4 / (2 * np.sqrt(3))
+    plats = []
+    for s in params["sensors"]:
+        p = np.array(s["position"])
+        n = np.array(s["direction"])
+        assert abs(np.dot(p, n)) < 1e-12 * np.linalg.norm(p)
+        assert np.linalg.norm(p) == pytest.approx(r_in)       # half way between longerons
+        assert np.linalg.norm(n) == pytest.approx(1.0)
+        plats.append(s["platform"])
+    assert plats == [2, 2, 2, 3, 3, 3]
+    # sin(theta_i - phi_i) = +1: the torsion influence is +r_in for every sensor
+    C = truth.build_mdk(params)["C_acc"]
+    assert np.allclose(C[:3, 5], r_in) and np.allclose(C[3:, 8], r_in)
+    # proof masses colocated with accelerometers 4-6 (Fig. 7.6)
+    B_pm = truth.build_mdk(params)["B_pm"]
+    assert np.allclose(B_pm.T, C[3:])
+
+
+def test_quadratic_radial_term_vanishes(params):
+    """Eq. 4.7's r phi_dot^2 cos(theta - phi) term is zero with condition (ii)."""
+    for s in params["sensors"]:
+        p = np.array(s["position"])
+        n = np.array(s["direction"])
+        phi = np.arctan2(p[1], p[0])
+        th = np.arctan2(n[1], n[0])
+        assert abs(np.cos(th - phi)) < 1e-12
+        assert np.sin(th - phi) == pytest.approx(1.0)
+
+
+def test_first_pair_distinct_shapes(params):
+    mp = truth.modal_properties(params)
+    Phi = mp["Phi"]
+    p1, p2 = Phi[:, 0], Phi[:, 1]
+    mac = abs(p1 @ p2) ** 2 / ((p1 @ p1) * (p2 @ p2))
+    assert mac < 0.05
+    # bottom-centre participations point in clearly different directions
+    b = mp["bottom_centre"][:2, :2]
+    cosang = abs(b[:, 0] @ b[:, 1]) / (np.linalg.norm(b[:, 0]) * np.linalg.norm(b[:, 1]))
+    assert cosang < 0.3
+    # the two FRF contributions are not proportional: the 6x6 residue matrices
+    # of modes 1 and 2 at the accelerometers / voice coils differ in rank-1 direction
+    c1, c2 = mp["accelerometers"][:, 0], mp["accelerometers"][:, 1]
+    assert abs(c1 @ c2) / (np.linalg.norm(c1) * np.linalg.norm(c2)) < 0.3
+
+
+def test_frf_against_modal_formula(params, sys_nom):
+    """StateSpace FRF (voice coils) equals the mass-normalised modal sum."""
+    mp = truth.modal_properties(params)
+    w = np.array([3.0, 5.58, 12.0, 24.8, 60.0])
+    Hs = np.stack([sys_nom(1j * wk) for wk in w])[:, :, :3]
+    Cphi, phiB = mp["accelerometers"], mp["voice_coils"]
+    wn, z = mp["omega"], mp["zeta"]
+    Hm = np.zeros_like(Hs)
+    for k, wk in enumerate(w):
+        s = 1j * wk
+        g = s ** 2 / (s ** 2 + 2 * z * wn * s + wn ** 2)
+        Hm[k] = Cphi @ np.diag(g) @ phiB
+    assert np.allclose(Hs, Hm, rtol=1e-9, atol=1e-12 * np.max(np.abs(Hm)))
+
+
+def test_proof_mass_loop_roll_up_and_pole(params):
+    pl = params["proof_mass_loop"]
+    p1, p2, mp_ = pl["p1"], pl["p2"], pl["moving_mass"]
+    assert 24.88 < p1 < 39.99                 # between modes 8 and 9 (3.5.2)
+    loop = truth.proof_mass_loop(params)
+    for w in (0.5, 5.0, 30.0, 300.0):
+        s = 1j * w
+        expect = mp_ * (-w ** 2) * p1 * p2 / ((s + p1) * (s + p2))     # eq. 3.14 / 5.2
+        assert loop(s)[0, 0] == pytest.approx(expect, rel=1e-10)
+        assert abs(loop(s)[0, 1]) < 1e-14
+    # two-zero roll-up: force/command ~ w^2 at low frequency
+    r = abs(loop(1j * 0.2)[1, 1]) / abs(loop(1j * 0.1)[1, 1])
+    assert r == pytest.approx(4.0, rel=1e-3)
+    # the truth's proof-mass channel = force channel times the loop
+    sd = truth.cfs_truth(params)
+    sf = truth.cfs_truth(params, proof_mass_input="force")
+    s = 1j * 7.3
+    assert np.allclose(sd(s)[:, 3:], sf(s)[:, 3:] @ loop(s), rtol=1e-10)
+    assert np.allclose(sd(s)[:, :3], sf(s)[:, :3], rtol=1e-12)
+
+
+def test_ports_and_mass_addition_by_feedback(params):
+    """Adding m at the bottom centre = closing F = -m a around the ports."""
+    m = MASS_5_5_3
+    P = truth.cfs_truth(params, extra_ports=True)
+    assert list(P.input_labels[-3:]) == list(truth.PORT_INPUT_NAMES)
+    assert list(P.output_labels[-3:]) == list(truth.PORT_OUTPUT_NAMES)
+    direct = truth.cfs_truth(params, mass_at_bottom_centre=m, extra_ports=True)
+    for w in (2.0, 5.2, 14.0, 40.0):
+        s = 1j * w
+        G = P(s)
+        G11, G12, G21, G22 = G[:6, :6], G[:6, 6:], G[6:, :6], G[6:, 6:]
+        Z = np.diag([m, m, 0.0])
+        # u_p = -Z a_p, a_p = G21 u + G22 u_p  ->  a = G11 u + G12 u_p
+        Hlft = G11 - G12 @ Z @ np.linalg.solve(np.eye(3) + G22 @ Z, G21)
+        assert np.allclose(Hlft, direct(s)[:6, :6], rtol=1e-8, atol=1e-10)
+    # modified frequencies drop for the bending modes and keep torsion
+    mm = truth.modal_properties(params, mass_at_bottom_centre=m)
+    w0 = np.array([v[0] for v in TABLE_3_3.values()])
+    assert np.all(mm["omega"][[0, 1]] < 0.95 * w0[[0, 1]])
+    assert np.allclose(mm["omega"][[2, 5, 8]], w0[[2, 5, 8]], rtol=2e-3)
+
+
+def test_port_participation_reproduces_port_frf(params):
+    mp = truth.modal_properties(params)
+    P = truth.cfs_truth(params, extra_ports=True)
+    phi = mp["bottom_centre"]
+    s = 1j * 9.0
+    g = s ** 2 / (s ** 2 + 2 * mp["zeta"] * mp["omega"] * s + mp["omega"] ** 2)
+    assert np.allclose(P(s)[6:, 6:], phi @ np.diag(g) @ phi.T, rtol=1e-9)
+
+
+def test_antialias_option(params):
+    s0 = truth.cfs_truth(params)
+    s1 = truth.cfs_truth(params, antialias=True)
+    assert s1.nstates == s0.nstates + 24
+    w = 2 * np.pi * 100.0
+    ratio = abs(s1(1j * w)[0, 0] / s0(1j * w)[0, 0])
+    assert ratio == pytest.approx(1 / np.sqrt(2), rel=1e-6)     # -3 dB at the cutoff
+    r1 = s1(1j * 1.0)[0, 0] / s0(1j * 1.0)[0, 0]
+    assert abs(abs(r1) - 1) < 1e-9                        # flat pass band
+    # phase lag of a 4-pole Butterworth at low frequency: 2.6131 w / wc
+    assert -np.angle(r1) == pytest.approx(2.6131259 * 1.0 / w, rel=1e-4)
+
+
+def test_bad_inputs(params):
+    with pytest.raises(ValueError, match="mass_at_bottom_centre"):
+        truth.cfs_truth(params, mass_at_bottom_centre=-1.0)
+    with pytest.raises(ValueError, match="mass_at_bottom_centre"):
+        truth.build_mdk(params, mass_at_bottom_centre=np.nan)
+    with pytest.raises(ValueError, match="proof_mass_input"):
+        truth.cfs_truth(params, proof_mass_input="voltage")
+    with pytest.raises(ValueError, match="stiffness is not set"):
+        truth.build_mdk(truth.default_parameters())
+    with pytest.raises(TypeError, match="parameter dict"):
+        truth.build_mdk([1, 2, 3])
+    with pytest.raises(ValueError, match="does not exist"):
+        truth.load_parameters("/nonexistent/cfs_truth.json")
+    bad = truth.default_parameters()
+    bad["modal_targets"]["frequencies"] = list(bad["modal_targets"]["frequencies"])[::-1]
+    with pytest.raises(ValueError, match="strictly increasing"):
+        truth.tune_parameters(bad)
+
+
+# --- regeneration of the committed data files --------------------------------
+def _load_make_data():
+    spec = importlib.util.spec_from_file_location("make_data", ROOT / "tools" / "make_data.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _flatten(obj, prefix=""):
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            yield from _flatten(v, f"{prefix}/{k}")
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            yield from _flatten(v, f"{prefix}[{i}]")
+    else:
+        yield prefix, obj
+
+
+def test_regeneration_reproduces_committed_files(tmp_path):
+    from cfs_support.uff import read_frf_uff
+    md = _load_make_data()
+    md.main(["--outdir", str(tmp_path)])
+    with open(ROOT / "data" / "cfs_truth.json") as fh:
+        old = dict(_flatten(json.load(fh)))
+    with open(tmp_path / "cfs_truth.json") as fh:
+        new = dict(_flatten(json.load(fh)))
+    assert old.keys() == new.keys()
+    for k in old:
+        if isinstance(old[k], float):
+            assert new[k] == pytest.approx(old[k], rel=1e-9, abs=1e-12), k
+        else:
+            assert new[k] == old[k], k
+    total = 0
+    for name in ("cfs_frf_full.uff", "cfs_frf_massmod_0953.uff"):
+        w0, H0, i0, o0 = read_frf_uff(ROOT / "data" / name)
+        w1, H1, i1, o1 = read_frf_uff(tmp_path / name)
+        assert (i0, o0) == (i1, o1) == (list(truth.INPUT_NAMES), list(truth.OUTPUT_NAMES))
+        assert H0.shape == (811, 6, 6)
+        assert np.allclose(w0, w1, rtol=1e-12, atol=0)
+        assert np.max(np.abs(H1 - H0)) <= 1e-9 * np.max(np.abs(H0))
+        total += (ROOT / "data" / name).stat().st_size
+    assert total < 10e6
+
+
+def test_committed_massmod_file_shows_the_mass(params):
+    """The mass-modified data set peaks lower than the nominal one near mode 1."""
+    from cfs_support.uff import read_frf_uff
+    w, H0, _, _ = read_frf_uff(ROOT / "data" / "cfs_frf_full.uff")
+    _, H1, _, _ = read_frf_uff(ROOT / "data" / "cfs_frf_massmod_0953.uff")
+    band = (w > 3.5) & (w < 7.0)
+    rms0 = np.sqrt(np.sum(np.abs(H0[band, :, :3]) ** 2, axis=(1, 2)))
+    rms1 = np.sqrt(np.sum(np.abs(H1[band, :, :3]) ** 2, axis=(1, 2)))
+    w_pk0, w_pk1 = w[band][np.argmax(rms0)], w[band][np.argmax(rms1)]
+    mm = truth.modal_properties(params, mass_at_bottom_centre=MASS_5_5_3)
+    assert w_pk0 == pytest.approx(5.58, abs=0.2)
+    assert w_pk1 == pytest.approx(mm["omega"][0], abs=0.2)
