@@ -1,0 +1,191 @@
+"""Tests for cfs_support.implementation (thesis 7.2.2: HSV reduction, modal form, ZOH, 200 Hz loop)."""
+import numpy as np
+import pytest
+import scipy.linalg
+import control
+
+from cfs_support.implementation import (
+    closed_loop_discrete, discretize, highest_mode_hz, implement_controller, modal_realization,
+    reduce_controller,
+)
+from cfs_support.synthesis import hinfsyn_checked, synthesis_setup
+
+
+def flex_plant(n=3, accel=False):
+    """Chain of n masses from M, D, K; force inputs, displacement/acceleration outputs."""
+    M = np.diag([1.0, 1.2, 0.8][:n])
+    k = [40.0, 30.0, 20.0][:n]
+    K = np.zeros((n, n))
+    for i in range(n):
+        K[i, i] += k[i]
+        if i + 1 < n:
+            K[i, i] += k[i + 1]
+            K[i, i + 1] -= k[i + 1]
+            K[i + 1, i] -= k[i + 1]
+    Dm = 0.002 * K + 0.01 * M
+    Mi = np.linalg.inv(M)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Mi @ K, -Mi @ Dm]])
+    B = np.vstack([np.zeros((n, n)), Mi])
+    if accel:
+        C, D = A[n:, :], Mi
+    else:
+        C, D = np.hstack([np.eye(n), np.zeros((n, n))]), np.zeros((n, n))
+    return control.StateSpace(A, B, C, D)
+
+
+@pytest.fixture(scope="module")
+def hinf_controller():
+    S = synthesis_setup(flex_plant(), disturbance_gain=10.0, delay=1.5 / 200)
+    return hinfsyn_checked(S.P, S.nmeas, S.ncon, rho_max=0.45).K
+
+
+def frd(sys, w):
+    return np.moveaxis(np.asarray(sys(1j * w)).reshape(sys.noutputs, sys.ninputs, -1), -1, 0)
+
+
+def hinf_err(A, B):
+    return max(np.linalg.norm(A[k] - B[k], 2) for k in range(A.shape[0]))
+
+
+W = np.logspace(-2, 3.5, 1500)
+
+
+def test_reduction_error_within_hsv_tail_bound(hinf_controller):
+    K = hinf_controller
+    full = reduce_controller(K)
+    # HSVs agree with python-control's (stable controller)
+    # (python-control's Gramian-eigenvalue HSVs lose accuracy below ~1e-7 of
+    # the largest one, where they even turn complex: compare above that)
+    ref = np.sort(np.abs(control.hankel_singular_values(K)))[::-1]
+    big = full.hsv > 1e-6 * full.hsv[0]
+    assert np.allclose(full.hsv[big], ref[big], rtol=1e-6)
+    assert full.K.nstates == int(np.sum(full.hsv > 1e-4))
+    for thr in (1e-4, 1e-3, 1e-2, 1.0):
+        red = reduce_controller(K, thr)
+        discarded = full.hsv[full.hsv <= thr]
+        assert np.isclose(red.error_bound, 2 * discarded.sum())
+        err = hinf_err(frd(K, W), frd(red.K, W))
+        assert err <= red.error_bound * (1 + 1e-6) + 1e-12
+        assert red.K.nstates == K.nstates - discarded.size
+
+
+def test_reduction_keeps_unstable_part_exactly():
+    # stable 6-state system plus an unstable pole at +0.5
+    rng = np.random.default_rng(3)
+    G = control.rss(6, 2, 2, strictly_proper=False)
+    G = control.StateSpace(G.A - 0.1 * np.eye(6) - np.max(np.linalg.eigvals(G.A).real) * np.eye(6),
+                           G.B, G.C, G.D)
+    U = control.StateSpace([[0.5]], rng.standard_normal((1, 2)), rng.standard_normal((2, 1)),
+                           np.zeros((2, 2)))
+    K = control.parallel(G, U)
+    red = reduce_controller(K, 1e-1)
+    assert red.n_unstable == 1
+    p = np.linalg.eigvals(red.K.A)
+    assert np.min(np.abs(p - 0.5)) < 1e-8
+    # error bound holds for the stable part (unstable part is exact)
+    err = hinf_err(frd(K, W), frd(red.K, W))
+    assert err <= red.error_bound * (1 + 1e-6) + 1e-10
+
+
+def test_modal_form_is_block_diagonal_and_same_system(hinf_controller):
+    K = reduce_controller(hinf_controller).K
+    Km = modal_realization(K)
+    A = Km.A
+    # real block-diagonal: nothing outside 2x2 diagonal blocks
+    n = A.shape[0]
+    mask = np.zeros_like(A, dtype=bool)
+    i = 0
+    while i < n:
+        b = 2 if i + 1 < n and abs(A[i + 1, i]) > 1e-12 else 1
+        mask[i:i + b, i:i + b] = True
+        i += b
+    assert np.allclose(A[~mask], 0.0, atol=1e-9 * np.abs(A).max())
+    assert np.allclose(frd(Km, W[::50]), frd(K, W[::50]), rtol=1e-7, atol=1e-10)
+
+
+def test_discretization_matches_matrix_exponential(hinf_controller):
+    K = reduce_controller(hinf_controller).K
+    Kd = discretize(K, 200.0)
+    T = 1 / 200.0
+    n, m = K.nstates, K.ninputs
+    E = scipy.linalg.expm(np.block([[K.A, K.B], [np.zeros((m, n + m))]]) * T)
+    assert Kd.dt == T
+    assert np.allclose(Kd.A, E[:n, :n], atol=1e-12)
+    assert np.allclose(Kd.B, E[:n, n:], atol=1e-12)
+    assert np.allclose(Kd.C, K.C) and np.allclose(Kd.D, K.D)
+    Kd2 = control.c2d(K, T, "zoh")
+    wv = np.array([1.0, 10.0, 300.0])
+    z = np.exp(1j * wv * T)
+    assert np.allclose(Kd(z), Kd2(z))
+
+
+def _delay_bank(n, dt):
+    z1 = control.ss(control.tf([1], [1, 0], dt))
+    return control.append(*([z1] * n))
+
+
+def test_closed_loop_matches_control_feedback(hinf_controller):
+    G = flex_plant()
+    Kd, red = implement_controller(hinf_controller)
+    w = np.logspace(-1, 2.7, 60)
+    res = closed_loop_discrete(G, Kd, omega=w)
+    Gd = control.sample_system(G, Kd.dt, "zoh")
+    L = control.feedback(Gd, _delay_bank(3, Kd.dt) * Kd, sign=1)
+    z = np.exp(1j * w * Kd.dt)
+    F = np.moveaxis(L(z), -1, 0)
+    assert np.allclose(res.frd, F, rtol=1e-8, atol=1e-12 * np.abs(F).max())
+    assert np.allclose(np.sort_complex(res.poles), np.sort_complex(L.poles()), atol=1e-7)
+    assert res.stable and res.spectral_radius < 1
+    # the controller damps the modes: peak response reduced (Fig. 7.1 style)
+    assert np.abs(res.frd).max() < 0.2 * np.abs(res.frd_open).max()
+    # without the computation delay, compare with feedback(Gd, Kd)
+    res0 = closed_loop_discrete(G, Kd, omega=w, computation_delay=False)
+    L0 = control.feedback(Gd, Kd, sign=1)
+    assert np.allclose(res0.frd, np.moveaxis(L0(z), -1, 0), rtol=1e-8, atol=1e-12)
+    # sign convention: u = -(-K) y is the same loop
+    res_m = closed_loop_discrete(G, -Kd, omega=w, sign=-1)
+    assert np.allclose(res_m.frd, res.frd)
+
+
+def test_closed_loop_subchannels_and_instability_detected():
+    G = flex_plant(accel=False)
+    # collocated controller on input/output 0 only, from disturbance 2 to output 1
+    Kc = control.StateSpace([[-50.0]], [[50.0]], [[-40.0]], [[0.0]])  # low-pass negative gain
+    Kd = discretize(Kc, 200.0)
+    w = np.array([1.0, 5.0])
+    res = closed_loop_discrete(G, Kd, control_inputs=[0], measured_outputs=[0],
+                               disturbance_inputs=[2], performance_outputs=[1], omega=w)
+    assert res.frd.shape == (2, 1, 1)
+    Gd = control.sample_system(G, Kd.dt)
+    # independent: full closed loop with feedback on sub-channels via interconnection
+    Gd_in = control.StateSpace(Gd.A, Gd.B[:, [0, 2]], Gd.C[[0, 1]], Gd.D[np.ix_([0, 1], [0, 2])], Kd.dt)
+    Kfull = control.append(_delay_bank(1, Kd.dt) * Kd, control.ss([], [], [], [[0.0]], Kd.dt))
+    L = control.feedback(Gd_in, Kfull, sign=1)
+    z = np.exp(1j * w * Kd.dt)
+    F = np.moveaxis(L(z), -1, 0)[:, 1:2, 1:2]
+    assert np.allclose(res.frd, F, rtol=1e-9)
+    # a large positive-feedback gain destabilises the loop and is reported
+    bad = closed_loop_discrete(G, control.StateSpace([], [], [], 1e3 * np.eye(3), 0.005))
+    assert not bad.stable and bad.spectral_radius > 1
+
+
+def test_bad_inputs():
+    G = flex_plant()
+    Kd = control.StateSpace([], [], [], np.zeros((2, 3)), 0.005)
+    with pytest.raises(ValueError, match=r"controller is 2x3 .* needs 3x3"):
+        closed_loop_discrete(G, Kd)
+    # highest mode ~1.5 Hz: 2 Hz sampling is below twice that
+    Kslow = control.StateSpace([], [], [], np.zeros((3, 3)), 0.5)
+    assert 1.4 < highest_mode_hz(G) < 1.6
+    with pytest.raises(ValueError, match="below twice the highest modelled mode"):
+        closed_loop_discrete(G, Kslow)
+    with pytest.raises(ValueError, match="discrete-time controller"):
+        closed_loop_discrete(G, control.StateSpace([], [], [], np.zeros((3, 3))))
+    with pytest.raises(ValueError, match="hsv_threshold"):
+        reduce_controller(G, -1.0)
+    with pytest.raises(TypeError, match="StateSpace"):
+        reduce_controller(np.eye(2))
+    with pytest.raises(ValueError, match="fs"):
+        discretize(G, 0.0)
+    with pytest.raises(ValueError, match="continuous-time"):
+        discretize(control.sample_system(G, 0.01))
