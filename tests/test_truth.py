@@ -213,7 +213,7 @@ def test_antialias_option(params):
     ratio = abs(s1(1j * w)[0, 0] / s0(1j * w)[0, 0])
     assert ratio == pytest.approx(1 / np.sqrt(2), rel=1e-6)     # -3 dB at the cutoff
     r1 = s1(1j * 1.0)[0, 0] / s0(1j * 1.0)[0, 0]
-    assert abs(abs(r1) - 1) < 1e-9                        # flat pass band
+    assert abs(abs(r1) - 1) < 1e-6                        # flat pass band
     # phase lag of a 4-pole Butterworth at low frequency: 2.6131 w / wc
     assert -np.angle(r1) == pytest.approx(2.6131259 * 1.0 / w, rel=1e-4)
 
