@@ -27,6 +27,7 @@ sphinx:
     - sphinx-mathjax-offline
   config:
     nb_output_stderr: remove
+    nb_render_markdown_format: myst
     html_show_sourcelink: false
     html_context:
       default_mode: light

@@ -76,12 +76,14 @@ __all__ = [
     "add_damping",
     "plate_on_beam",
     "plate_cg_port",
+    "plate_frf_eq_4_10",
     "add_mass_off_cg",
     "connect",
     "connect_lft",
     "interface_system",
     "remove_dropped_modes",
     "join_mdk",
+    "similar_realisations",
 ]
 
 #: Quantities an SDM output may measure (Fig. 4.2).
@@ -671,6 +673,41 @@ def plate_on_beam(mass, inertia, stiffness, damping, sensors, actuators,
                           outputs=("acceleration",))
 
 
+def plate_frf_eq_4_10(omega, mass, inertia, stiffness, damping, sensors, actuators):
+    """Accelerometer/actuator FRFs of the plate written directly from eq. (4.10).
+
+    ``T_ij(s) = cos t_i cos t_j s^2 / (M_x s^2 + D_x s + K_x)
+    + sin t_i sin t_j s^2 / (M_y s^2 + D_y s + K_y)
+    + r_i sin(t_i - p_i) r_j sin(t_j - p_j) s^2 / (I_r s^2 + D_r s + K_r)``,
+    evaluated at ``s = j omega``.  This is the frequency-domain statement of
+    the thesis, independent of any state-space realisation: it is the check
+    of :func:`plate_on_beam` (Fig. 4.9) and of :func:`add_mass_off_cg`.
+
+    Parameters are as in :func:`plate_on_beam`; condition (ii) is assumed
+    (eq. 4.10 holds only then) and checked by :func:`plate_on_beam`.
+
+    Returns
+    -------
+    ndarray, shape (nf, n_sensors, n_actuators)
+    """
+    from ._checks import as_frequency_grid
+
+    w = as_frequency_grid(omega)
+    Mx, My = (float(mass), float(mass)) if np.ndim(mass) == 0 else tuple(map(float, mass))
+    Ks = np.asarray(stiffness, dtype=float).reshape(3)
+    Ds = np.asarray(damping, dtype=float).reshape(3)
+    S = _triples(sensors, "sensors")
+    Aj = _triples(actuators, "actuators")
+    s = 1j * w
+    out = np.zeros((w.size, len(S), len(Aj)), dtype=complex)
+    gi = [np.cos(S[:, 2]), np.sin(S[:, 2]), S[:, 0] * np.sin(S[:, 2] - S[:, 1])]
+    gj = [np.cos(Aj[:, 2]), np.sin(Aj[:, 2]), Aj[:, 0] * np.sin(Aj[:, 2] - Aj[:, 1])]
+    for q, inert in enumerate((Mx, My, float(inertia))):
+        h = s**2 / (inert * s**2 + Ds[q] * s + Ks[q])
+        out += h[:, None, None] * np.outer(gi[q], gj[q])[None]
+    return out
+
+
 def plate_cg_port(n_sensors, n_actuators):
     """Port of the artificial c.g. channels of ``plate_on_beam(..., cg_channels=True)``."""
     return Port(inputs=tuple(range(n_actuators, n_actuators + 3)),
@@ -1227,3 +1264,42 @@ def join_mdk(M1, D1, K1, M2, D2, K2, dofs1, dofs2):
     L2[rest2, n1 + np.arange(rest2.size)] = 1.0
     out = [L1.T @ X1 @ L1 + L2.T @ X2 @ L2 for X1, X2 in zip(mats1, mats2)]
     return out[0], out[1], out[2], L2
+
+
+def similar_realisations(sys, seed=0):
+    """Other internal realisations of the same input/output model (Section 5.4).
+
+    The thesis checks that the LFT operations do not depend on the internal
+    realisation ``[S^-1 A S, S^-1 B, C S, D]`` of an identified model, using
+    diagonal and block-modal forms.  python-control holds *real*
+    realisations (a complex diagonal ``A`` would be cast to real, silently
+    dropping its imaginary part), so the diagonal form is represented by its
+    real equivalent, the block-modal form.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+    seed : int
+        Seed of the random similarity transform.
+
+    Returns
+    -------
+    dict
+        ``{"original", "block-modal", "balanced", "random S"}`` to StateSpace:
+        the block-modal form (:func:`control.canonical_form`), a balanced
+        realisation (:func:`control.balred` at full order) and a random,
+        well-conditioned similarity transform.
+    """
+    if not isinstance(sys, control.StateSpace):
+        raise TypeError(f"similar_realisations needs a StateSpace, got {type(sys).__name__}")
+    if sys.nstates == 0:
+        raise ValueError("a static system has no internal realisation to transform")
+    n = sys.nstates
+    block_modal, _ = control.canonical_form(sys, "modal")
+    balanced = control.balred(sys, n, method="truncate")
+    rng = np.random.default_rng(seed)
+    S = rng.normal(size=(n, n)) + 3 * np.sqrt(n) * np.eye(n)
+    A = np.linalg.solve(S, sys.A @ S)
+    B = np.linalg.solve(S, sys.B)
+    similar = control.ss(A, B, sys.C @ S, sys.D)
+    return {"original": sys, "block-modal": block_modal, "balanced": balanced, "random S": similar}

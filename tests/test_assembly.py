@@ -632,3 +632,32 @@ def test_interface_system_spring_rigid_limit_and_open():
         frd(Ga, W), rtol=1e-12, atol=1e-14)
     with pytest.raises(ValueError, match="p_port has 1 directions but k_port has 2"):
         interface_system(P, Kst, Port((1,), (1,)), Port((0, 1), (0, 1)))
+
+
+def test_similar_realisations_share_the_transfer_function_but_not_the_matrices():
+    from cfs_support.assembly import similar_realisations, sdm_chain
+    from cfs_support.lft import frd
+    P = sdm_chain((1.0, 2.0), (0.001, 0.002), (1.0, 3.0), outputs=("acceleration",))
+    w = np.geomspace(0.2, 4, 300)
+    H = frd(P, w)
+    reals = similar_realisations(P, seed=3)
+    assert set(reals) == {"original", "block-modal", "balanced", "random S"}
+    for name, R in reals.items():
+        assert np.max(np.abs(frd(R, w) - H)) <= 1e-10 * np.max(np.abs(H)), name
+        if name != "original":
+            assert np.max(np.abs(R.A - P.A)) > 1e-3, f"{name} is not a different realisation"
+    with pytest.raises(TypeError, match="needs a StateSpace"):
+        similar_realisations(np.eye(2))
+
+
+def test_plate_state_space_equals_eq_4_10_written_in_the_frequency_domain():
+    from cfs_support.assembly import plate_frf_eq_4_10, plate_on_beam
+    from cfs_support.lft import frd
+    geom = dict(mass=1.5, inertia=0.04, stiffness=(30.0, 45.0, 2.0), damping=(0.01, 0.02, 0.002))
+    sensors = [(0.1, 0.3, 0.3 + np.pi / 2), (0.2, 2.0, 2.0 - np.pi / 2)]
+    actuators = [(0.15, 1.0, 0.2), (0.0, 0.0, 1.1), (0.1, 4.0, 4.5)]
+    w = np.geomspace(0.5, 50, 400)
+    H = plate_frf_eq_4_10(w, **geom, sensors=sensors, actuators=actuators)
+    G = frd(plate_on_beam(**geom, sensors=sensors, actuators=actuators), w)
+    assert H.shape == (400, 2, 3)
+    assert np.max(np.abs(G - H)) <= 1e-12 * np.max(np.abs(H))
