@@ -1,0 +1,206 @@
+"""Tests for cfs_support.dk (thesis 6.3.3-6.3.4: D-scale fits and D-K iteration)."""
+import numpy as np
+import pytest
+import control
+from hypothesis import given, settings, strategies as st
+
+from cfs_support import dk
+from cfs_support import mu as mumod
+from cfs_support.dk import closed_loop_frd, dk_iteration, dscale_system, fit_dscale, to_mu_structure
+from cfs_support.synthesis import synthesis_setup
+
+
+def flex_plant(n=3, accel=False):
+    """Chain of n masses from M, D, K; force inputs, displacement/acceleration outputs."""
+    M = np.diag([1.0, 1.2, 0.8][:n])
+    k = [40.0, 30.0, 20.0][:n]
+    K = np.zeros((n, n))
+    for i in range(n):
+        K[i, i] += k[i]
+        if i + 1 < n:
+            K[i, i] += k[i + 1]
+            K[i, i + 1] -= k[i + 1]
+            K[i + 1, i] -= k[i + 1]
+    Dm = 0.002 * K + 0.01 * M
+    Mi = np.linalg.inv(M)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Mi @ K, -Mi @ Dm]])
+    B = np.vstack([np.zeros((n, n)), Mi])
+    if accel:
+        C, D = A[n:, :], Mi
+    else:
+        C, D = np.hstack([np.eye(n), np.zeros((n, n))]), np.zeros((n, n))
+    return control.StateSpace(A, B, C, D)
+
+
+W = np.logspace(-1, 3, 120)
+
+
+# --------------------------------------------------------------------- D fits
+@pytest.mark.parametrize("num,den", [
+    ([3.0, 6.0], [1.0, 20.0]),                                  # order 1
+    ([2.0, 62.0, 60.0], [1.0, 105.0, 500.0]),                   # order 2, real roots
+    ([0.5, 0.5 * 3.0, 0.5 * 100.0], [1.0, 8.0, 16.0]),          # order 2, complex zeros
+    (np.polymul([1, 1.0], [1, 4.0, 400.0]), np.polymul([1, 30.0], [1, 2.0, 25.0])),  # order 3
+])
+def test_dfit_recovers_known_min_phase_magnitude(num, den):
+    true = control.tf(num, den)
+    d = np.abs(true(1j * W)).ravel()
+    order = len(den) - 1
+    f = fit_dscale(W, d, order)
+    assert f.order == order
+    assert np.allclose(f.magnitude(), d, rtol=1e-5)
+    assert np.allclose(np.abs(f.sys(1j * W)).ravel(), d, rtol=1e-5)
+    assert np.allclose(np.sort_complex(f.poles), np.sort_complex(np.roots(den)), rtol=1e-3)
+    assert np.allclose(np.sort_complex(f.zeros), np.sort_complex(np.roots(num)), rtol=1e-3)
+    # off-grid too: the magnitude of a stable min-phase TF determines it
+    w2 = np.array([0.05, 7.77, 2000.0])
+    assert np.allclose(f.magnitude(w2), np.abs(true(1j * w2)).ravel(), rtol=1e-4)
+    # inverse is D^-1
+    assert np.allclose(np.abs(f.inverse(1j * W)).ravel(), 1 / d, rtol=1e-5)
+
+
+def test_dfit_order0_is_weighted_log_mean():
+    d = np.exp(np.linspace(-1, 2, W.size))
+    f = fit_dscale(W, d, 0)
+    assert f.sys.nstates == 0
+    assert np.isclose(f.gain, np.exp(np.mean(np.log(d))))
+    wts = np.zeros(W.size); wts[10] = 1.0
+    assert np.isclose(fit_dscale(W, d, 0, weights=wts).gain, d[10])
+
+
+@settings(max_examples=20, deadline=None)
+@given(order=st.integers(0, 4), seed=st.integers(0, 10_000))
+def test_dfit_is_stable_and_minimum_phase_and_no_worse_than_constant(order, seed):
+    rng = np.random.default_rng(seed)
+    # rough, positive "D-scale data": smooth trend times noise
+    logd = np.cumsum(rng.normal(0, 0.15, W.size)) + rng.normal(0, 0.05, W.size)
+    d = np.exp(logd)
+    f = fit_dscale(W, d, order)
+    assert np.all(f.poles.real < 0) and np.all(f.zeros.real < 0)
+    if f.sys.nstates:
+        assert np.all(np.linalg.eigvals(f.sys.A).real < 0)
+        assert np.all(np.linalg.eigvals(f.inverse.A).real < 0)
+    f0 = fit_dscale(W, d, 0)
+    assert f.log_rms <= f0.log_rms + 1e-9
+
+
+def test_dfit_bad_inputs():
+    d = np.ones(W.size)
+    with pytest.raises(ValueError, match="order must be >= 0"):
+        fit_dscale(W, d, -1)
+    with pytest.raises(ValueError, match="order must be <= 4"):
+        fit_dscale(W, d, 5)
+    with pytest.raises(ValueError, match="integer"):
+        fit_dscale(W, d, 1.5)
+    with pytest.raises(ValueError, match="positive"):
+        fit_dscale(W, -d, 1)
+    with pytest.raises(ValueError, match="frequencies"):
+        fit_dscale(W, d[:-1], 1)
+    with pytest.raises(ValueError, match="strictly increasing"):
+        fit_dscale(W[::-1], d, 1)
+    with pytest.raises(ValueError, match="omega must be positive"):
+        fit_dscale(np.linspace(0, 1, W.size), d, 1)
+
+
+def test_dfit_rejects_unstable_result(monkeypatch):
+    # force the optimiser to return a marginal pole (e^theta underflows to 0)
+    def fake(fun, x0, **kw):
+        class R:  # noqa: D401 - minimal stand-in
+            pass
+        r = R()
+        r.x = np.array([0.0, 0.0, -800.0])
+        r.cost = 0.0
+        return r
+
+    monkeypatch.setattr(dk.scipy.optimize, "least_squares", fake)
+    with pytest.raises(ValueError, match="imaginary-axis poles"):
+        fit_dscale(W, np.ones(W.size), 1)
+
+
+def test_dscale_system_assembles_blocks():
+    s = to_mu_structure([(2, 2), (1, 1, "real"), (3, 3)])
+    f1 = fit_dscale(W, np.abs(control.tf([1, 2], [1, 10])(1j * W)).ravel(), 1)
+    f2 = fit_dscale(W, 2 * np.ones(W.size), 0)
+    DL = dscale_system([f1, [f2], None], s, left=True)
+    DRi = dscale_system([f1, [f2], None], s, left=False)
+    H = DL(1j * 3.0)
+    assert H.shape == (6, 6)
+    assert np.allclose(np.diag(H)[:2], f1.sys(1j * 3.0))
+    assert np.isclose(np.diag(H)[2], 2.0) and np.allclose(np.diag(H)[3:], 1.0)
+    assert np.allclose(DRi(1j * 3.0) @ H, np.eye(6))
+
+
+# --------------------------------------------------------------------- D-K
+@pytest.fixture(scope="module")
+def setup3():
+    return synthesis_setup(flex_plant(), disturbance_gain=10.0, delay=1.5 / 200)
+
+
+@pytest.fixture(scope="module")
+def dk_run(setup3):
+    return dk_iteration(setup3, W, n_iter=3, order=1, progress=False)
+
+
+def test_dk_keeps_the_best_and_does_not_increase_best_mu(setup3, dk_run):
+    r = dk_run
+    peaks = [it.mu_peak for it in r.iterations]
+    assert len(peaks) == 3
+    assert r.best == int(np.argmin(peaks))
+    assert r.mu_peak == min(peaks) <= peaks[0]
+    # running best is non-increasing
+    assert np.all(np.diff(np.minimum.accumulate(peaks)) <= 0)
+    # D-K actually helps on this problem (mu rises above 1 with D = I)
+    assert r.mu_peak < peaks[0]
+    # records: gamma, rho, lower <= upper, state counts (6.5.5: order-1 fits of a
+    # 3x3 additive and 3x3 multiplicative block add 2*(3+3) states)
+    for it in r.iterations:
+        assert 0 < it.rho < 1 and it.gamma > 0
+        assert np.all(it.mu_lower <= it.mu_upper * (1 + 1e-9))
+        assert it.d_data[-1] is None and it.d_data[0].shape == (W.size,)
+    assert r.iterations[0].n_states_plant == setup3.P.nstates
+    assert r.iterations[1].n_states_plant == setup3.P.nstates + 12
+    assert r.K is r.iterations[r.best].K
+
+
+def test_dk_mu_is_recomputable_from_returned_controller(setup3, dk_run):
+    """Independent check: close the loop with the returned K and recompute mu."""
+    r = dk_run
+    M = setup3.P.lft(r.K, ny=setup3.nmeas, nu=setup3.ncon)
+    Mf = np.moveaxis(M(1j * W), -1, 0)
+    assert np.allclose(closed_loop_frd(M, W), Mf, rtol=1e-9, atol=1e-12)
+    res = mumod.mu_bounds(Mf, to_mu_structure(setup3.blocks), progress=False)
+    assert np.isclose(res.upper.max(), r.mu_peak, rtol=1e-3)
+    # the upper bound is at least the lower bound and at most sigma_max(M)
+    smax = np.linalg.norm(Mf, 2, axis=(1, 2))
+    assert np.all(res.upper <= smax * (1 + 1e-6))
+
+
+def test_dk_interrupt_returns_best_so_far(setup3, monkeypatch):
+    real = mumod.mu_bounds
+    calls = {"n": 0}
+
+    def flaky(*a, **k):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise KeyboardInterrupt
+        return real(*a, **k)
+
+    monkeypatch.setattr(dk._mu, "mu_bounds", flaky)
+    r = dk_iteration(setup3, W[::4], n_iter=3, order=0, progress=False)
+    assert r.interrupted and len(r.iterations) == 1 and r.best == 0
+    calls["n"] = 1  # next call (the first) raises -> nothing to return
+    with pytest.raises(KeyboardInterrupt):
+        dk_iteration(setup3, W[::4], n_iter=2, order=0, progress=False)
+
+
+def test_dk_bad_inputs(setup3):
+    with pytest.raises(ValueError, match="order must be a nonnegative integer"):
+        dk_iteration(setup3, W, order=-1, progress=False)
+    with pytest.raises(ValueError, match="one order per fitted block"):
+        dk_iteration(setup3, W, order=[1, 1, 1], progress=False)
+    with pytest.raises(ValueError, match="block structure covers"):
+        dk_iteration(setup3.P, W, nmeas=3, ncon=3, blocks=[(3, 3), (6, 6)], progress=False)
+    with pytest.raises(ValueError, match="nmeas, ncon and blocks"):
+        dk_iteration(setup3.P, W, progress=False)
+    with pytest.raises(ValueError, match="n_iter"):
+        dk_iteration(setup3, W, n_iter=0, progress=False)
