@@ -1,0 +1,413 @@
+"""The modal model of the Caltech Flexible Structure (thesis eqs. 3.1, 5.1, 5.2).
+
+The frequency response from input ``j`` to output ``i`` is modelled as a sum
+of ``M`` classically damped modes plus a quasi-static residual (eq. 3.1):
+
+.. math::
+
+    T_{ij}(\\omega) = \\Big[\\sum_{m=1}^{M}
+        \\frac{c_i^{(m)} b_j^{(m)}\\, n(\\omega)}
+             {(f_m^2-\\omega^2) + 2\\sqrt{-1} f_m \\zeta_m \\omega}
+        + R_{ij}\\Big]\\; A_j(\\omega)
+
+with the numerator ``n(w) = -w**2`` (``'inertance'``: force in, acceleration
+out), ``j*w`` (``'mobility'``, velocity out) or ``1`` (``'receptance'``,
+displacement out); for the last two the residual is removed (5.3).  ``R`` is
+the quasi-static residual ``b^r c^r`` of eq. 3.1 (stored as a full
+``ny x nu`` matrix, which includes the thesis's rank-one product).  ``A_j`` is
+the actuator-dynamics factor of a displacement-commanded input (3.4.2,
+eq. 5.2), applied only to the columns of those inputs:
+
+.. math::
+
+    A_j(\\omega) = \\frac{m_j(-\\omega^2)}{(\\sqrt{-1}\\omega+p_1)(\\sqrt{-1}\\omega+p_2)},
+
+and ``A_j = 1`` for every other input.
+
+The model is unique up to one *modal weight* per mode (5.3.1):
+``c^(m) -> alpha^(m) c^(m)``, ``b^(m) -> b^(m) / alpha^(m)`` leaves every
+``T_ij`` unchanged (:meth:`ModalModel.scale_modal_weights`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ._checks import as_finite_matrix, as_frequency_grid
+
+__all__ = ["ModalModel", "FORMS", "modal_factor", "actuator_factor"]
+
+FORMS = ("inertance", "mobility", "receptance")
+
+
+def _numerator(omega, form):
+    """Numerator ``n(w)`` of the modal fraction for a response ``form``."""
+    if form == "inertance":
+        return -(omega**2) + 0j
+    if form == "mobility":
+        return 1j * omega
+    if form == "receptance":
+        return np.ones_like(omega) + 0j
+    raise ValueError(f"form must be one of {FORMS}, got {form!r}")
+
+
+def modal_factor(omega, f, zeta, form="inertance"):
+    """Modal fractions ``Q(m, k)`` of Fig. 5.1 on a frequency grid.
+
+    ``Q[k, m] = n(w_k) / ((f_m**2 - w_k**2) + 2j f_m zeta_m w_k)``.
+
+    Parameters
+    ----------
+    omega : (nf,) array
+        Frequencies in rad/s.
+    f, zeta : (M,) arrays
+        Natural frequencies (rad/s) and damping ratios.
+    form : {'inertance', 'mobility', 'receptance'}
+
+    Returns
+    -------
+    Q : (nf, M) complex array
+    """
+    w = np.asarray(omega, float)[:, None]
+    f = np.asarray(f, float)[None, :]
+    z = np.asarray(zeta, float)[None, :]
+    den = (f**2 - w**2) + 2j * f * z * w
+    return _numerator(w, form) / den
+
+
+def actuator_factor(omega, gain, poles):
+    """Actuator-dynamics factor of eq. 5.2 for one displacement-commanded input.
+
+    ``gain * (-w**2) / ((j w + p1) (j w + p2))``.
+
+    Parameters
+    ----------
+    omega : (nf,) array
+    gain : float
+        Actuator gain ``m_j``.
+    poles : (2,) array_like
+        ``(p1, p2)``; real, or a complex-conjugate pair.  Stable poles
+        (left half plane ``s = -p``) need ``Re p > 0``.
+    """
+    w = np.asarray(omega, float)
+    p1, p2 = poles
+    return gain * (-(w**2)) / ((1j * w + p1) * (1j * w + p2))
+
+
+@dataclass
+class ModalModel:
+    """Modal model of eq. 3.1 / 5.1 with optional actuator dynamics (eq. 5.2).
+
+    Parameters
+    ----------
+    f : (M,) array
+        Natural frequencies ``f_m`` in rad/s.
+    zeta : (M,) array
+        Damping ratios ``zeta_m`` (per unit of critical).
+    c : (ny, M) array
+        Output weights ``c_i^(m)``.
+    b : (M, nu) array
+        Input weights ``b_j^(m)``.
+    residual : (ny, nu) array, optional
+        Quasi-static residual ``b_j^r c_i^r`` of eq. 3.1 (any ``ny x nu``
+        matrix).  Must be zero unless ``form='inertance'``.
+    form : {'inertance', 'mobility', 'receptance'}
+        Numerator ``-w**2``, ``j w`` or ``1`` (5.3).
+    actuator_inputs : sequence of int, optional
+        Indices of displacement-commanded inputs that carry the actuator
+        factor of eq. 5.2 (3.4.2).
+    actuator_gain : (na,) array, optional
+        Gains ``m_j`` of those inputs (default 1).
+    actuator_poles : (na, 2) array, optional
+        Poles ``(p1, p2)`` of each of those inputs; real or a conjugate pair.
+
+    Notes
+    -----
+    Evaluate with :meth:`frd` (or call the model); convert with
+    :meth:`to_statespace`.
+    """
+
+    f: np.ndarray
+    zeta: np.ndarray
+    c: np.ndarray
+    b: np.ndarray
+    residual: np.ndarray | None = None
+    form: str = "inertance"
+    actuator_inputs: tuple = ()
+    actuator_gain: np.ndarray | None = None
+    actuator_poles: np.ndarray | None = None
+    info: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def __post_init__(self):
+        f = np.atleast_1d(np.asarray(self.f, dtype=float))
+        zeta = np.atleast_1d(np.asarray(self.zeta, dtype=float))
+        if f.ndim != 1 or zeta.shape != f.shape:
+            raise ValueError(
+                f"f and zeta must be 1-D arrays of the same length (one per mode), "
+                f"got shapes {f.shape} and {zeta.shape}"
+            )
+        if not (np.all(np.isfinite(f)) and np.all(np.isfinite(zeta))):
+            raise ValueError("f and zeta contain NaN or inf")
+        if np.any(f <= 0):
+            raise ValueError("natural frequencies f must be positive (rad/s)")
+        if np.any(zeta < 0):
+            raise ValueError("damping ratios zeta must be non-negative")
+        M = f.size
+        c = as_finite_matrix(np.asarray(self.c, dtype=float).reshape(-1, M) if np.ndim(self.c) < 2 else self.c,
+                             name="c", shape=(None, M)).astype(float)
+        b = as_finite_matrix(np.asarray(self.b, dtype=float).reshape(M, -1) if np.ndim(self.b) < 2 else self.b,
+                             name="b", shape=(M, None)).astype(float)
+        ny, nu = c.shape[0], b.shape[1]
+        if self.form not in FORMS:
+            raise ValueError(f"form must be one of {FORMS}, got {self.form!r}")
+        if self.residual is None:
+            R = np.zeros((ny, nu))
+        else:
+            R = as_finite_matrix(self.residual, name="residual", shape=(ny, nu)).astype(float)
+        if self.form != "inertance" and np.any(R != 0):
+            raise ValueError(
+                f"a quasi-static residual is only part of the inertance model (5.3); "
+                f"form={self.form!r} needs residual = 0"
+            )
+        act = tuple(int(j) for j in np.atleast_1d(np.asarray(self.actuator_inputs, dtype=int)))
+        if len(set(act)) != len(act) or any(j < 0 or j >= nu for j in act):
+            raise ValueError(f"actuator_inputs {act} must be distinct input indices in 0..{nu - 1}")
+        na = len(act)
+        if na:
+            g = np.ones(na) if self.actuator_gain is None else np.atleast_1d(np.asarray(self.actuator_gain, float))
+            if g.shape != (na,) or not np.all(np.isfinite(g)):
+                raise ValueError(f"actuator_gain must hold {na} finite gains, got {g!r}")
+            if self.actuator_poles is None:
+                raise ValueError("actuator_poles (p1, p2) are needed for each actuator input")
+            p = np.asarray(self.actuator_poles, dtype=complex).reshape(-1, 2) if np.size(self.actuator_poles) else None
+            if p is None or p.shape != (na, 2) or not np.all(np.isfinite(p)):
+                raise ValueError(f"actuator_poles must have shape ({na}, 2), got {np.shape(self.actuator_poles)}")
+            for k in range(na):
+                s = p[k, 0] + p[k, 1]
+                pr = p[k, 0] * p[k, 1]
+                if abs(s.imag) > 1e-9 * max(1.0, abs(s)) or abs(pr.imag) > 1e-9 * max(1.0, abs(pr)):
+                    raise ValueError("actuator_poles must be real or a complex-conjugate pair")
+            if np.all(p.imag == 0):
+                p = p.real
+        else:
+            g, p = None, None
+        self.f, self.zeta, self.c, self.b, self.residual = f, zeta, c, b, R
+        self.actuator_inputs, self.actuator_gain, self.actuator_poles = act, g, p
+
+    # ------------------------------------------------------------------ sizes
+    @property
+    def n_modes(self):
+        """Number of modes ``M``."""
+        return self.f.size
+
+    @property
+    def ny(self):
+        """Number of outputs."""
+        return self.c.shape[0]
+
+    @property
+    def nu(self):
+        """Number of inputs."""
+        return self.b.shape[1]
+
+    @property
+    def n_states(self):
+        """Number of states of :meth:`to_statespace` (2 per mode, 2 per actuator)."""
+        return 2 * self.n_modes + 2 * len(self.actuator_inputs)
+
+    # ------------------------------------------------------------- evaluation
+    def actuator_factors(self, omega):
+        """Per-input factors ``A_j(w)`` (eq. 5.2) as an ``(nf, nu)`` array (1 where none)."""
+        w = as_frequency_grid(omega)
+        A = np.ones((w.size, self.nu), dtype=complex)
+        for k, j in enumerate(self.actuator_inputs):
+            A[:, j] = actuator_factor(w, self.actuator_gain[k], self.actuator_poles[k])
+        return A
+
+    def frd(self, omega, modes=None):
+        """Frequency response on a grid, eq. 3.1 (times eq. 5.2 where applicable).
+
+        Parameters
+        ----------
+        omega : (nf,) array
+            Strictly increasing frequencies in rad/s.
+        modes : sequence of int, optional
+            Evaluate only these modes (the residual is then omitted).
+
+        Returns
+        -------
+        H : (nf, ny, nu) complex array
+        """
+        w = as_frequency_grid(omega)
+        idx = np.arange(self.n_modes) if modes is None else np.asarray(modes, int)
+        Q = modal_factor(w, self.f[idx], self.zeta[idx], self.form)
+        H = np.einsum("km,im,mj->kij", Q, self.c[:, idx], self.b[idx, :], optimize=True)
+        if modes is None:
+            H = H + self.residual[None, :, :]
+        if self.actuator_inputs:
+            H = H * self.actuator_factors(w)[:, None, :]
+        return H
+
+    __call__ = frd
+
+    def mode_contributions(self, omega):
+        """Each mode's response alone: ``(M, nf, ny, nu)`` (without residual)."""
+        return np.stack([self.frd(omega, modes=[m]) for m in range(self.n_modes)])
+
+    # --------------------------------------------------------- modal weights
+    def scale_modal_weights(self, alpha):
+        """Rescale by modal weights ``alpha`` (5.3.1): ``c*alpha``, ``b/alpha``.
+
+        The frequency response is unchanged; only the split of each mode's
+        residue ``c^(m) b^(m)`` between outputs and inputs changes.
+
+        Parameters
+        ----------
+        alpha : (M,) array_like
+            Non-zero modal weights, one per mode.
+
+        Returns
+        -------
+        ModalModel
+        """
+        a = np.atleast_1d(np.asarray(alpha, dtype=float))
+        if a.shape != (self.n_modes,):
+            raise ValueError(f"alpha must hold one modal weight per mode ({self.n_modes}), got shape {a.shape}")
+        if not np.all(np.isfinite(a)) or np.any(a == 0):
+            raise ValueError("modal weights alpha must be finite and non-zero")
+        return replace(self, c=self.c * a[None, :], b=self.b / a[:, None], info=dict(self.info))
+
+    def normalized(self, input=None, output=None):
+        """Fix the modal-weight gauge so ``b[m, input] = 1`` (or ``c[output, m] = 1``).
+
+        This is the normalisation used in Table 3.2 (actuator 1 weights
+        equal to 1).  Returns ``(model, alpha)`` with
+        ``model = self.scale_modal_weights(alpha)``.
+        """
+        if (input is None) == (output is None):
+            raise ValueError("give exactly one of input= or output=")
+        if input is not None:
+            ref = self.b[:, int(input)]
+            alpha = ref.copy()
+        else:
+            ref = self.c[int(output), :]
+            alpha = 1.0 / ref
+        if np.any(ref == 0):
+            raise ValueError("cannot normalise: a reference weight is zero for some mode")
+        return self.scale_modal_weights(alpha), alpha
+
+    def balanced(self):
+        """Gauge with ``||c^(m)|| = ||b^(m)||`` for every mode (well conditioned)."""
+        nc = np.linalg.norm(self.c, axis=0)
+        nb = np.linalg.norm(self.b, axis=1)
+        alpha = np.where((nc > 0) & (nb > 0), np.sqrt(np.where(nc > 0, nb / np.where(nc > 0, nc, 1), 1)), 1.0)
+        return self.scale_modal_weights(alpha)
+
+    def sorted(self):
+        """Copy with the modes sorted by increasing frequency."""
+        o = np.argsort(self.f, kind="stable")
+        return replace(self, f=self.f[o], zeta=self.zeta[o], c=self.c[:, o], b=self.b[o, :], info=dict(self.info))
+
+    def select(self, modes=None, outputs=None, inputs=None):
+        """Sub-model with a subset of modes / outputs / inputs.
+
+        Selecting modes keeps the residual; selecting inputs keeps the
+        actuator dynamics of the selected inputs.
+        """
+        m = np.arange(self.n_modes) if modes is None else np.atleast_1d(np.asarray(modes, int))
+        o = np.arange(self.ny) if outputs is None else np.atleast_1d(np.asarray(outputs, int))
+        i = np.arange(self.nu) if inputs is None else np.atleast_1d(np.asarray(inputs, int))
+        act, g, p = [], [], []
+        for k, j in enumerate(self.actuator_inputs):
+            if j in i:
+                act.append(int(np.flatnonzero(i == j)[0]))
+                g.append(self.actuator_gain[k])
+                p.append(self.actuator_poles[k])
+        return ModalModel(
+            f=self.f[m], zeta=self.zeta[m], c=self.c[np.ix_(o, m)], b=self.b[np.ix_(m, i)],
+            residual=self.residual[np.ix_(o, i)], form=self.form, actuator_inputs=tuple(act),
+            actuator_gain=np.array(g) if act else None, actuator_poles=np.array(p) if act else None,
+        )
+
+    def copy(self):
+        """Deep copy."""
+        return replace(
+            self, f=self.f.copy(), zeta=self.zeta.copy(), c=self.c.copy(), b=self.b.copy(),
+            residual=self.residual.copy(), info=dict(self.info),
+            actuator_gain=None if self.actuator_gain is None else self.actuator_gain.copy(),
+            actuator_poles=None if self.actuator_poles is None else self.actuator_poles.copy(),
+        )
+
+    # ------------------------------------------------------------ state space
+    def to_statespace(self):
+        """Exact real state-space realisation (python-control ``StateSpace``).
+
+        Each mode is one 2x2 block of a block-diagonal ``A`` in the scaled
+        states ``x = (f_m q_m, dq_m/dt)`` (``q_m`` the modal displacement):
+        ``A_m = [[0, f_m], [-f_m, -2 zeta_m f_m]]``, ``B_m = [0; b^(m)]``.  The
+        output rows are ``c^(m) [-f_m, -2 zeta_m f_m]`` with feedthrough
+        ``c^(m) b^(m)`` (inertance), ``c^(m) [0, 1]`` (mobility) or
+        ``c^(m) [1/f_m, 0]`` (receptance); the residual adds to ``D``.
+        Each actuator of eq. 5.2 adds two states in series in front of its
+        input (companion form of ``m s^2 / (s^2 + (p1+p2) s + p1 p2)``).
+        The realisation is written out directly (rather than with
+        ``control.series``) so the block structure is kept and exact.
+
+        Returns
+        -------
+        control.StateSpace
+            States ordered: 2 per mode (mode order), then 2 per actuator.
+        """
+        import control
+
+        M, ny, nu = self.n_modes, self.ny, self.nu
+        n = 2 * M
+        As = np.zeros((n, n))
+        Bs = np.zeros((n, nu))
+        Cs = np.zeros((ny, n))
+        Ds = self.residual.copy()
+        for m in range(M):
+            f, z = self.f[m], self.zeta[m]
+            s = slice(2 * m, 2 * m + 2)
+            As[s, s] = [[0.0, f], [-f, -2.0 * z * f]]
+            Bs[2 * m + 1, :] = self.b[m, :]
+            cm = self.c[:, m]
+            if self.form == "inertance":
+                Cs[:, 2 * m] = -f * cm
+                Cs[:, 2 * m + 1] = -2.0 * z * f * cm
+                Ds += np.outer(cm, self.b[m, :])
+            elif self.form == "mobility":
+                Cs[:, 2 * m + 1] = cm
+            else:
+                Cs[:, 2 * m] = cm / f
+        na = len(self.actuator_inputs)
+        if na == 0:
+            return control.ss(As, Bs, Cs, Ds)
+        # Actuator pre-filter: nu -> nu, identity on plain inputs.
+        Aa = np.zeros((2 * na, 2 * na))
+        Ba = np.zeros((2 * na, nu))
+        Ca = np.zeros((nu, 2 * na))
+        Da = np.eye(nu)
+        for k, j in enumerate(self.actuator_inputs):
+            p1, p2 = self.actuator_poles[k]
+            a1 = float(np.real(p1 + p2))
+            a0 = float(np.real(p1 * p2))
+            g = float(self.actuator_gain[k])
+            s = slice(2 * k, 2 * k + 2)
+            Aa[s, s] = [[0.0, 1.0], [-a0, -a1]]
+            Ba[2 * k + 1, j] = 1.0
+            Ca[j, s] = [-g * a0, -g * a1]
+            Da[j, j] = g
+        A = np.block([[As, Bs @ Ca], [np.zeros((2 * na, n)), Aa]])
+        B = np.vstack([Bs @ Da, Ba])
+        C = np.hstack([Cs, Ds @ Ca])
+        D = Ds @ Da
+        return control.ss(A, B, C, D)
+
+    def poles(self):
+        """Continuous-time structural poles, roots of ``s^2 + 2 zeta f s + f^2`` (2M,)."""
+        disc = np.sqrt((self.zeta**2 - 1).astype(complex))
+        p = self.f * (-self.zeta + disc)
+        q = self.f * (-self.zeta - disc)
+        return np.concatenate([p, q])

@@ -1,0 +1,152 @@
+"""Tests of cfs_support.modal: the modal model of eqs. 3.1 / 5.1 / 5.2."""
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from cfs_support.modal import ModalModel, actuator_factor, modal_factor
+
+
+def _random_model(seed, M=3, ny=2, nu=3, form="inertance", actuators=True):
+    rng = np.random.default_rng(seed)
+    kw = {}
+    if actuators:
+        kw = dict(actuator_inputs=(0, 2), actuator_gain=[2.0, 0.5], actuator_poles=[[3.0, 8.0], [2 + 1j, 2 - 1j]])
+    return ModalModel(
+        f=np.sort(rng.uniform(1, 10, M)),
+        zeta=rng.uniform(0.005, 0.05, M),
+        c=rng.normal(size=(ny, M)),
+        b=rng.normal(size=(M, nu)),
+        residual=rng.normal(size=(ny, nu)) if form == "inertance" else None,
+        form=form,
+        **kw,
+    )
+
+
+W = np.linspace(0.1, 15, 200)
+
+
+@pytest.mark.parametrize("form", ["inertance", "mobility", "receptance"])
+@pytest.mark.parametrize("actuators", [False, True])
+def test_statespace_matches_frd(form, actuators):
+    model = _random_model(1, form=form, actuators=actuators)
+    sys = model.to_statespace()
+    assert sys.nstates == model.n_states
+    H_ss = np.moveaxis(np.asarray(sys(1j * W)), -1, 0)
+    H = model.frd(W)
+    assert np.max(np.abs(H_ss - H)) <= 1e-10 * np.max(np.abs(H))
+
+
+def test_statespace_poles_are_modal_poles():
+    model = _random_model(2, actuators=False)
+    eig = np.sort_complex(np.linalg.eigvals(model.to_statespace().A))
+    assert np.allclose(eig, np.sort_complex(model.poles()), rtol=1e-12)
+    # |pole| = f and -Re/|pole| = zeta
+    p = model.poles()[: model.n_modes]
+    assert np.allclose(np.abs(p), model.f)
+    assert np.allclose(-p.real / np.abs(p), model.zeta)
+
+
+def test_frd_direct_formula_eq_3_1():
+    model = _random_model(3, actuators=False)
+    w = 4.2
+    T = np.zeros((model.ny, model.nu), complex)
+    for m in range(model.n_modes):
+        f, z = model.f[m], model.zeta[m]
+        T += np.outer(model.c[:, m], model.b[m]) * (-w**2) / ((f**2 - w**2) + 2j * f * z * w)
+    T += model.residual
+    assert np.allclose(model.frd([w])[0], T, rtol=1e-13)
+
+
+def test_forms_are_related_by_jw():
+    inert = _random_model(4, actuators=False)
+    inert = ModalModel(f=inert.f, zeta=inert.zeta, c=inert.c, b=inert.b)  # no residual
+    mob = ModalModel(f=inert.f, zeta=inert.zeta, c=inert.c, b=inert.b, form="mobility")
+    rec = ModalModel(f=inert.f, zeta=inert.zeta, c=inert.c, b=inert.b, form="receptance")
+    jw = 1j * W[:, None, None]
+    assert np.allclose(rec.frd(W) * jw, mob.frd(W), rtol=1e-12)
+    assert np.allclose(mob.frd(W) * jw, inert.frd(W), rtol=1e-12)
+
+
+def test_actuator_factor_only_on_its_columns():
+    model = _random_model(5)
+    plain = ModalModel(f=model.f, zeta=model.zeta, c=model.c, b=model.b, residual=model.residual)
+    H, H0 = model.frd(W), plain.frd(W)
+    assert np.allclose(H[:, :, 1], H0[:, :, 1])
+    A0 = actuator_factor(W, 2.0, (3.0, 8.0))
+    assert np.allclose(H[:, :, 0], H0[:, :, 0] * A0[:, None])
+    # eq. 5.2 at one frequency, written out
+    w = 2.0
+    assert np.isclose(actuator_factor([w], 2.0, (3.0, 8.0))[0], 2.0 * (-w**2) / ((1j * w + 3) * (1j * w + 8)))
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 10_000), log_alpha=st.lists(st.floats(-3, 3), min_size=3, max_size=3),
+       signs=st.lists(st.sampled_from([-1.0, 1.0]), min_size=3, max_size=3))
+def test_modal_weight_scaling_leaves_frd_invariant(seed, log_alpha, signs):
+    """5.3.1: (alpha c)(b / alpha) = c b for every mode."""
+    model = _random_model(seed)
+    alpha = np.asarray(signs) * np.exp(log_alpha)
+    scaled = model.scale_modal_weights(alpha)
+    assert np.allclose(scaled.c, model.c * alpha)
+    assert np.allclose(scaled.frd(W), model.frd(W), rtol=1e-12, atol=1e-12 * np.max(np.abs(model.frd(W))))
+
+
+def test_normalized_gauge():
+    model = _random_model(6)
+    norm, alpha = model.normalized(input=1)
+    assert np.allclose(norm.b[:, 1], 1.0)
+    assert np.allclose(norm.frd(W), model.frd(W))
+    norm2, _ = model.normalized(output=0)
+    assert np.allclose(norm2.c[0], 1.0)
+    bal = model.balanced()
+    assert np.allclose(np.linalg.norm(bal.c, axis=0), np.linalg.norm(bal.b, axis=1))
+    assert np.allclose(bal.frd(W), model.frd(W))
+
+
+def test_select_and_sorted():
+    model = _random_model(7)
+    sub = model.select(outputs=[1], inputs=[2, 1])
+    assert np.allclose(sub.frd(W)[:, 0, :], model.frd(W)[:, 1, [2, 1]])
+    rev = model.select(modes=[2, 1, 0]).sorted()
+    assert np.allclose(rev.f, model.f) and np.allclose(rev.frd(W), model.frd(W))
+    contrib = model.mode_contributions(W).sum(axis=0) + model.residual * model.actuator_factors(W)[:, None, :]
+    assert np.allclose(contrib, model.frd(W))
+
+
+def test_modal_factor_q():
+    Q = modal_factor([1.0, 2.0], [2.0], [0.1])
+    assert np.isclose(Q[1, 0], -4.0 / (2j * 2 * 0.1 * 2))
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(f=[1.0, 2.0], zeta=[0.01], c=np.ones((2, 2)), b=np.ones((2, 1))), "same length"),
+        (dict(f=[-1.0], zeta=[0.01], c=np.ones((1, 1)), b=np.ones((1, 1))), "positive"),
+        (dict(f=[1.0], zeta=[np.nan], c=np.ones((1, 1)), b=np.ones((1, 1))), "NaN"),
+        (dict(f=[1.0, 2.0], zeta=[0.01, 0.01], c=np.ones((2, 3)), b=np.ones((2, 1))), "c has 3 columns"),
+        (dict(f=[1.0], zeta=[0.01], c=np.ones((1, 1)), b=np.ones((1, 1)), residual=np.ones((1, 1)),
+              form="receptance"), "residual"),
+        (dict(f=[1.0], zeta=[0.01], c=np.ones((1, 1)), b=np.ones((1, 1)), form="velocity"), "form must be"),
+        (dict(f=[1.0], zeta=[0.01], c=np.ones((1, 1)), b=np.ones((1, 2)), actuator_inputs=(3,),
+              actuator_poles=[[1, 2]]), "actuator_inputs"),
+        (dict(f=[1.0], zeta=[0.01], c=np.ones((1, 1)), b=np.ones((1, 2)), actuator_inputs=(1,)), "actuator_poles"),
+        (dict(f=[1.0], zeta=[0.01], c=np.ones((1, 1)), b=np.ones((1, 2)), actuator_inputs=(1,),
+              actuator_poles=[[1 + 1j, 2]]), "conjugate"),
+    ],
+)
+def test_bad_model_input(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        ModalModel(**kwargs)
+
+
+def test_bad_evaluation_input():
+    model = _random_model(8)
+    with pytest.raises(ValueError, match="strictly increasing"):
+        model.frd([1.0, 3.0, 2.0])
+    with pytest.raises(ValueError, match="NaN"):
+        model.frd([1.0, np.nan])
+    with pytest.raises(ValueError, match="one modal weight per mode"):
+        model.scale_modal_weights([1.0, 2.0])
+    with pytest.raises(ValueError, match="non-zero"):
+        model.scale_modal_weights([1.0, 0.0, 2.0])
