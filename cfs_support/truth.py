@@ -135,8 +135,10 @@ __all__ = [
     "build_mdk",
     "modal_properties",
     "bottom_centre_map",
+    "bolted_assembly",
     "proof_mass_loop",
     "cfs_truth",
+    "cfs_truth_with_structure",
     "cfs_truth_matrices",
     "INPUT_NAMES",
     "OUTPUT_NAMES",
@@ -350,6 +352,10 @@ def default_parameters():
             "Accelerometers at mid-sides along the sides: condition (ii) of 4.4.1 (axis perpendicular to radius); "
             "axes at 0/+-60 deg (the thesis's +-45 deg is incompatible with (ii) at a mid-side).",
             "Sensor dynamics neglected (3.4.3); the 4-pole 100 Hz Butterworth is optional.",
+            "Mass added at the bottom centre changes M only (D, K kept) unless gravity_stiffening=True, "
+            "which also adds its weight to every bay's tension.",
+            "Secondary structures bolt to the bottom-plate centre (x, y, theta constrained; the platform "
+            "does not tilt): bolted_assembly / cfs_truth_with_structure.",
         ],
     }
     return params
@@ -396,16 +402,19 @@ def _mass_matrix(params):
     return sla.block_diag(*_platform_mass_matrices(params))
 
 
-def _stiffness_matrix(params, elastic=None):
+def _stiffness_matrix(params, elastic=None, extra_hanging_mass=0.0):
     """Assemble K from bay shear/torsion springs plus gravity stiffness.
 
     ``elastic`` (optional, shape (3, 3): rows = bays, columns = k_u, k_v,
     k_theta) overrides the values in ``params`` (used by the tuner).
+    ``extra_hanging_mass`` (kg) hangs from the bottom platform and adds its
+    weight to the tension of every bay (pendulum stiffening).
     """
     g = params["gravity"]
     L = params["geometry"]["bay_height"]
     R = params["geometry"]["longeron_radius"]
-    plat_mass = mass_budget(params)["platform"]
+    plat_mass = list(mass_budget(params)["platform"])
+    plat_mass[2] += extra_hanging_mass
     K = np.zeros((_NDOF, _NDOF))
     for b, bay in enumerate(params["bays"]):
         if elastic is not None:
@@ -622,7 +631,8 @@ def bottom_centre_map(params=None):
     return np.array(rows)
 
 
-def build_mdk(params=None, mass_at_bottom_centre=0.0, inertia_at_bottom_centre=0.0):
+def build_mdk(params=None, mass_at_bottom_centre=0.0, inertia_at_bottom_centre=0.0,
+              gravity_stiffening=False):
     """Build M, D, K and the input/output maps of the CFS from a parameter dict.
 
     Parameters
@@ -631,9 +641,16 @@ def build_mdk(params=None, mass_at_bottom_centre=0.0, inertia_at_bottom_centre=0
         Tuned parameters (default: ``data/cfs_truth.json``).
     mass_at_bottom_centre : float
         Rigid mass (kg) added at the bottom-plate centre (Chapter 5 uses
-        0.953 kg, 5.5.3).  It adds to M only; D and K are kept.
+        0.953 kg, 5.5.3).  It adds to M; D is kept (a property of the
+        structure).
     inertia_at_bottom_centre : float
         Its own polar moment of inertia (kg m^2) about the vertical axis.
+    gravity_stiffening : bool
+        Also add the pendulum stiffening by the added mass's weight, which
+        raises the tension of every bay by ``m g`` (physically present on the
+        hanging hardware, about +12 N/m per bay for 0.953 kg; it is *not* a
+        pure mass modification, so Chapter 4's mass LFT does not contain
+        it).  Default False: a pure mass modification.
 
     Returns
     -------
@@ -650,14 +667,16 @@ def build_mdk(params=None, mass_at_bottom_centre=0.0, inertia_at_bottom_centre=0
         if not np.isscalar(val) or not np.isfinite(val) or val < 0:
             raise ValueError(f"{name} must be a finite non-negative number, got {val!r}")
     M0 = _mass_matrix(params)
-    K = _stiffness_matrix(params)
-    w, Phi = _eig(K, M0)
+    K0 = _stiffness_matrix(params)
+    w, Phi = _eig(K0, M0)
     zeta = np.asarray(params["modal_targets"]["dampings"], float)
     if zeta.shape != (_NDOF,):
         raise ValueError("modal_targets.dampings must hold 9 values")
     # classical damping with exactly the target modal dampings
     D = M0 @ Phi @ np.diag(2.0 * zeta * w) @ Phi.T @ M0
     D = 0.5 * (D + D.T)
+    K = _stiffness_matrix(params, extra_hanging_mass=mass_at_bottom_centre) \
+        if gravity_stiffening else K0
     T_bc = bottom_centre_map(params)
     M = M0 + T_bc.T @ np.diag([mass_at_bottom_centre, mass_at_bottom_centre,
                                inertia_at_bottom_centre]) @ T_bc
@@ -674,13 +693,26 @@ def build_mdk(params=None, mass_at_bottom_centre=0.0, inertia_at_bottom_centre=0
             "C_acc": C_acc, "C_bc": T_bc, "omega": w, "zeta": zeta, "Phi": Phi}
 
 
-def cfs_truth_matrices(params=None, mass_at_bottom_centre=0.0, inertia_at_bottom_centre=0.0):
+def cfs_truth_matrices(params=None, mass_at_bottom_centre=0.0, inertia_at_bottom_centre=0.0,
+                       gravity_stiffening=False):
     """Return ``(M, D, K)`` of the truth (9x9, SI), optionally with added mass."""
-    d = build_mdk(params, mass_at_bottom_centre, inertia_at_bottom_centre)
+    d = build_mdk(params, mass_at_bottom_centre, inertia_at_bottom_centre, gravity_stiffening)
     return d["M"], d["D"], d["K"]
 
 
-def modal_properties(params=None, mass_at_bottom_centre=0.0, inertia_at_bottom_centre=0.0):
+def _damped_modes(M, D, K):
+    n = M.shape[0]
+    A = np.block([[np.zeros((n, n)), np.eye(n)],
+                  [-np.linalg.solve(M, K), -np.linalg.solve(M, D)]])
+    lam = np.linalg.eigvals(A)
+    lam = lam[lam.imag > 0]
+    lam = lam[np.argsort(np.abs(lam))]
+    w = np.abs(lam)
+    return w, -lam.real / w
+
+
+def modal_properties(params=None, mass_at_bottom_centre=0.0, inertia_at_bottom_centre=0.0,
+                     gravity_stiffening=False):
     """Natural frequencies, dampings, mass-normalised shapes and participations.
 
     For the nominal structure the frequencies and dampings are Table 3.3's;
@@ -700,19 +732,13 @@ def modal_properties(params=None, mass_at_bottom_centre=0.0, inertia_at_bottom_c
         ``voice_coils`` and ``proof_masses`` (9x3 input participation
         ``Phi^T B``).
     """
-    d = build_mdk(params, mass_at_bottom_centre, inertia_at_bottom_centre)
+    d = build_mdk(params, mass_at_bottom_centre, inertia_at_bottom_centre, gravity_stiffening)
     M, D, K = d["M"], d["D"], d["K"]
     w_u, Phi = _eig(K, M)
     if mass_at_bottom_centre == 0 and inertia_at_bottom_centre == 0:
         w, z = d["omega"], d["zeta"]
     else:
-        A = np.block([[np.zeros((_NDOF, _NDOF)), np.eye(_NDOF)],
-                      [-np.linalg.solve(M, K), -np.linalg.solve(M, D)]])
-        lam = np.linalg.eigvals(A)
-        lam = lam[lam.imag > 0]
-        lam = lam[np.argsort(np.abs(lam))]
-        w = np.abs(lam)
-        z = -lam.real / w
+        w, z = _damped_modes(M, D, K)
     tf = _torsion_fraction(Phi, M)
     return {"omega": w, "zeta": z, "Phi": Phi, "undamped_omega": w_u,
             "shape": ["torsion" if f > 0.5 else "bending" for f in tf],
@@ -723,9 +749,88 @@ def modal_properties(params=None, mass_at_bottom_centre=0.0, inertia_at_bottom_c
             "proof_masses": Phi.T @ d["B_pm"]}
 
 
-# ----------------------------------------------------------------------------
-# state space
-# ----------------------------------------------------------------------------
+_PORT_AXES = {"x": 0, "y": 1, "theta": 2}
+
+
+def bolted_assembly(M2, D2, K2, interface, params=None, constrain=("x", "y", "theta"),
+                    gravity_stiffening=False):
+    """Bolt a secondary M-D-K structure to the bottom-plate centre (5.5-5.6).
+
+    The secondary structure (e.g. Str2) has ``n2`` DOFs; ``interface`` (3 x
+    n2) maps them to the (x, y, theta) of its attachment point.  The joint
+    enforces ``interface[a] q2 = bottom_centre_map[a] q`` for every axis
+    ``a`` in ``constrain`` (all three: a bolt; dropping ``"theta"``: a
+    hinge about the vertical, as in 5.6.1's discussion; the CFS platform
+    does not tilt, so rotations about horizontal axes are locked by the
+    model itself).  The constraint is eliminated exactly with an orthonormal
+    null-space basis ``L`` of the constraint matrix:
+    ``[q; q2] = L r``, ``M_r = L^T blkdiag(M, M2) L`` (and D, K alike).
+
+    Parameters
+    ----------
+    M2, D2, K2 : array_like (n2, n2)
+        Secondary structure's matrices (symmetric; K2 may be singular for
+        free-free rigid-body modes).
+    interface : array_like (3, n2)
+    params : dict, optional
+    constrain : sequence of {"x", "y", "theta"}
+    gravity_stiffening : bool
+        Add the secondary structure's weight to the tension of every bay
+        (pendulum stiffening; the hanging mass is estimated as in the Notes).
+        Default False.
+
+    Returns
+    -------
+    dict
+        ``M``, ``D``, ``K`` (reduced), ``L`` ((9+n2) x nr), and the maps
+        ``B_vc``, ``B_pm``, ``B_bc``, ``C_acc``, ``C_bc`` expressed on the
+        reduced coordinates, plus ``n2``.
+
+    Notes
+    -----
+    With ``gravity_stiffening`` the hanging weight is taken as the mass
+    that moves with a unit x translation of the interface, i.e.
+    ``m2 = t^T M2 t`` with ``t`` the least-squares DOF vector realising a
+    unit interface x displacement (exact for a rigid secondary structure).
+    """
+    d = build_mdk(params)
+    M2 = as_finite_matrix(M2, name="M2")
+    n2 = M2.shape[0]
+    D2 = as_finite_matrix(D2, name="D2", shape=(n2, n2))
+    K2 = as_finite_matrix(K2, name="K2", shape=(n2, n2))
+    T2 = as_finite_matrix(interface, name="interface", shape=(3, n2))
+    if M2.shape != (n2, n2):
+        raise ValueError(f"M2 must be square, got shape {M2.shape}")
+    for X, nm in ((M2, "M2"), (D2, "D2"), (K2, "K2")):
+        if not np.allclose(X, X.T, rtol=1e-10, atol=1e-12 * max(1.0, np.max(np.abs(X)))):
+            raise ValueError(f"{nm} must be symmetric")
+    if np.min(np.linalg.eigvalsh(M2)) <= 0:
+        raise ValueError("M2 must be positive definite")
+    constrain = list(constrain)
+    if not constrain or any(c not in _PORT_AXES for c in constrain) or len(set(constrain)) != len(constrain):
+        raise ValueError(f"constrain must list distinct axes among 'x', 'y', 'theta', got {constrain!r}")
+    rows = [_PORT_AXES[c] for c in constrain]
+    K = d["K"]
+    if gravity_stiffening:
+        t = np.linalg.lstsq(T2, np.array([1.0, 0.0, 0.0]), rcond=None)[0]
+        K = _stiffness_matrix(_resolve(params), extra_hanging_mass=float(t @ M2 @ t))
+    G = np.hstack([d["C_bc"][rows], -T2[rows]])
+    L = sla.null_space(G)
+    M_all = sla.block_diag(d["M"], M2)
+    D_all = sla.block_diag(d["D"], D2)
+    K_all = sla.block_diag(K, K2)
+    out = {"M": L.T @ M_all @ L, "D": L.T @ D_all @ L, "K": L.T @ K_all @ L, "L": L, "n2": n2}
+    Z = np.zeros
+    out["B_vc"] = L.T @ np.vstack([d["B_vc"], Z((n2, 3))])
+    out["B_pm"] = L.T @ np.vstack([d["B_pm"], Z((n2, 3))])
+    out["B_bc"] = L.T @ np.vstack([d["B_bc"], Z((n2, 3))])
+    out["C_acc"] = np.hstack([d["C_acc"], Z((d["C_acc"].shape[0], n2))]) @ L
+    out["C_bc"] = np.hstack([d["C_bc"], Z((3, n2))]) @ L
+    for k in ("M", "D", "K"):
+        out[k] = 0.5 * (out[k] + out[k].T)
+    return out
+
+
 def proof_mass_loop(params=None):
     """State space of the three proof-mass local loops (eq. 3.14 / 5.2).
 
@@ -771,9 +876,51 @@ def _butterworth_bank(n_channels, cutoff_hz=100.0, order=4):
     return A, B, C, D
 
 
+def _mdk_state_space(M, D, K, Bq, C_out, i_pm, params, proof_mass_input, antialias,
+                     n_acc, inputs, outputs, name):
+    """Second-order model -> StateSpace with acceleration outputs.
+
+    States ``[q, q_dot]``; outputs ``C_out q_ddot``; the proof-mass inputs
+    (columns ``i_pm`` of ``Bq``) are optionally put behind the local loop
+    (eq. 3.14) and the first ``n_acc`` outputs behind the anti-alias filter.
+    """
+    n = M.shape[0]
+    Minv = np.linalg.inv(M)
+    A_s = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ K, -Minv @ D]])
+    B_s = np.vstack([np.zeros((n, Bq.shape[1])), Minv @ Bq])
+    C_s = C_out @ np.hstack([-Minv @ K, -Minv @ D])
+    D_s = C_out @ Minv @ Bq
+    A, B, C, Dm = A_s, B_s, C_s, D_s
+    if proof_mass_input == "displacement":
+        pml = proof_mass_loop(params)
+        nf = pml.nstates
+        Bs_pm, Ds_pm = B_s[:, i_pm], D_s[:, i_pm]
+        A = np.block([[A_s, Bs_pm @ pml.C], [np.zeros((nf, 2 * n)), pml.A]])
+        B = np.vstack([B_s.copy(), np.zeros((nf, B_s.shape[1]))])
+        B[:2 * n, i_pm] = Bs_pm @ pml.D
+        B[2 * n:, i_pm] = pml.B
+        C = np.hstack([C_s, Ds_pm @ pml.C])
+        Dm = D_s.copy()
+        Dm[:, i_pm] = Ds_pm @ pml.D
+    if antialias:
+        Af, Bf, Cf, Df = _butterworth_bank(n_acc)
+        nx, nfil = A.shape[0], Af.shape[0]
+        A = np.block([[A, np.zeros((nx, nfil))], [Bf @ C[:n_acc], Af]])
+        B = np.vstack([B, Bf @ Dm[:n_acc]])
+        C_new = np.zeros((C.shape[0], nx + nfil))
+        C_new[:n_acc, :nx] = Df @ C[:n_acc]
+        C_new[:n_acc, nx:] = Cf
+        C_new[n_acc:, :nx] = C[n_acc:]
+        Dm = np.vstack([Df @ Dm[:n_acc], Dm[n_acc:]])
+        C = C_new
+    for M_, nm in ((A, "A"), (B, "B"), (C, "C"), (Dm, "D")):
+        as_finite_matrix(M_, name=nm)
+    return control.ss(A, B, C, Dm, inputs=inputs, outputs=outputs, name=name)
+
+
 def cfs_truth(params=None, mass_at_bottom_centre=0.0, extra_ports=False,
               inertia_at_bottom_centre=0.0, proof_mass_input="displacement",
-              antialias=False):
+              antialias=False, gravity_stiffening=False):
     """StateSpace of the CFS truth.
 
     Parameters
@@ -795,6 +942,8 @@ def cfs_truth(params=None, mass_at_bottom_centre=0.0, extra_ports=False,
     antialias : bool
         Put the 4-pole 100 Hz Butterworth of 3.4.3 on the six accelerometer
         outputs (not on the port outputs).
+    gravity_stiffening : bool
+        See :func:`build_mdk` (default False: pure mass modification).
 
     Returns
     -------
@@ -808,47 +957,64 @@ def cfs_truth(params=None, mass_at_bottom_centre=0.0, extra_ports=False,
     if proof_mass_input not in ("displacement", "force"):
         raise ValueError(f"proof_mass_input must be 'displacement' or 'force', got {proof_mass_input!r}")
     params = _resolve(params)
-    d = build_mdk(params, mass_at_bottom_centre, inertia_at_bottom_centre)
-    M, D, K = d["M"], d["D"], d["K"]
-    Minv = np.linalg.inv(M)
-    n = _NDOF
-    B_in = [d["B_vc"], d["B_pm"]]
-    if extra_ports:
-        B_in.append(d["B_bc"])
-    Bq = np.hstack(B_in)                                   # generalised forces
+    d = build_mdk(params, mass_at_bottom_centre, inertia_at_bottom_centre, gravity_stiffening)
+    B_in = [d["B_vc"], d["B_pm"]] + ([d["B_bc"]] if extra_ports else [])
     C_out = np.vstack([d["C_acc"], d["C_bc"]]) if extra_ports else d["C_acc"]
-    A_s = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ K, -Minv @ D]])
-    B_s = np.vstack([np.zeros((n, Bq.shape[1])), Minv @ Bq])
-    C_s = C_out @ np.hstack([-Minv @ K, -Minv @ D])
-    D_s = C_out @ Minv @ Bq
-    A, B, C, Dm = A_s, B_s, C_s, D_s
-    if proof_mass_input == "displacement":
-        pml = proof_mass_loop(params)
-        nf = pml.nstates
-        npm = pml.ninputs
-        i_pm = slice(3, 3 + npm)
-        Bs_pm, Ds_pm = B_s[:, i_pm], D_s[:, i_pm]
-        A = np.block([[A_s, Bs_pm @ pml.C], [np.zeros((nf, 2 * n)), pml.A]])
-        B = np.vstack([B_s.copy(), np.zeros((nf, B_s.shape[1]))])
-        B[:2 * n, i_pm] = Bs_pm @ pml.D
-        B[2 * n:, i_pm] = pml.B
-        C = np.hstack([C_s, Ds_pm @ pml.C])
-        Dm = D_s.copy()
-        Dm[:, i_pm] = Ds_pm @ pml.D
-    if antialias:
-        nacc = d["C_acc"].shape[0]
-        Af, Bf, Cf, Df = _butterworth_bank(nacc)
-        nx, nfil = A.shape[0], Af.shape[0]
-        A = np.block([[A, np.zeros((nx, nfil))], [Bf @ C[:nacc], Af]])
-        B = np.vstack([B, Bf @ Dm[:nacc]])
-        C_new = np.zeros((C.shape[0], nx + nfil))
-        C_new[:nacc, :nx] = Df @ C[:nacc]
-        C_new[:nacc, nx:] = Cf
-        C_new[nacc:, :nx] = C[nacc:]
-        Dm = np.vstack([Df @ Dm[:nacc], Dm[nacc:]])
-        C = C_new
     inputs = list(INPUT_NAMES) + (list(PORT_INPUT_NAMES) if extra_ports else [])
     outputs = list(OUTPUT_NAMES) + (list(PORT_OUTPUT_NAMES) if extra_ports else [])
-    for M_, nm in ((A, "A"), (B, "B"), (C, "C"), (Dm, "D")):
-        as_finite_matrix(M_, name=nm)
-    return control.ss(A, B, C, Dm, inputs=inputs, outputs=outputs, name="cfs_truth")
+    return _mdk_state_space(d["M"], d["D"], d["K"], np.hstack(B_in), C_out, slice(3, 6), params,
+                            proof_mass_input, antialias, d["C_acc"].shape[0], inputs, outputs,
+                            "cfs_truth")
+
+
+def cfs_truth_with_structure(M2, D2, K2, interface, B2=None, C2=None, params=None,
+                             constrain=("x", "y", "theta"), proof_mass_input="displacement",
+                             antialias=False, gravity_stiffening=False, input_names2=None,
+                             output_names2=None):
+    """StateSpace of the CFS with a secondary structure bolted on (5.5-5.6).
+
+    Parameters
+    ----------
+    M2, D2, K2, interface, constrain, gravity_stiffening
+        See :func:`bolted_assembly`.
+    B2 : array_like (n2, m2), optional
+        Force inputs acting on the secondary structure's DOFs.
+    C2 : array_like (p2, n2), optional
+        Acceleration outputs of the secondary structure (rows act on its
+        DOF accelerations, e.g. Str2's accelerometers).
+    input_names2, output_names2 : sequence of str, optional
+
+    Returns
+    -------
+    control.StateSpace
+        Inputs ``vc1..vc3, pm1..pm3`` [+ B2 inputs]; outputs ``acc1..acc6``
+        [+ C2 outputs].
+    """
+    if proof_mass_input not in ("displacement", "force"):
+        raise ValueError(f"proof_mass_input must be 'displacement' or 'force', got {proof_mass_input!r}")
+    params = _resolve(params)
+    a = bolted_assembly(M2, D2, K2, interface, params, constrain, gravity_stiffening)
+    n2, L = a["n2"], a["L"]
+    B_in = [a["B_vc"], a["B_pm"]]
+    C_out = [a["C_acc"]]
+    inputs, outputs = list(INPUT_NAMES), list(OUTPUT_NAMES)
+    if B2 is not None:
+        B2 = as_finite_matrix(B2, name="B2")
+        if B2.shape[0] != n2:
+            raise ValueError(f"B2 has {B2.shape[0]} rows, the secondary structure has {n2} DOFs")
+        B_in.append(L.T @ np.vstack([np.zeros((_NDOF, B2.shape[1])), B2]))
+        inputs += list(input_names2) if input_names2 is not None else \
+            [f"str2_u{k + 1}" for k in range(B2.shape[1])]
+    if C2 is not None:
+        C2 = as_finite_matrix(C2, name="C2")
+        if C2.shape[1] != n2:
+            raise ValueError(f"C2 has {C2.shape[1]} columns, the secondary structure has {n2} DOFs")
+        C_out.append(np.hstack([np.zeros((C2.shape[0], _NDOF)), C2]) @ L)
+        outputs += list(output_names2) if output_names2 is not None else \
+            [f"str2_y{k + 1}" for k in range(C2.shape[0])]
+    Bq, Cq = np.hstack(B_in), np.vstack(C_out)
+    if len(inputs) != Bq.shape[1] or len(outputs) != Cq.shape[0]:
+        raise ValueError("input_names2/output_names2 do not match the columns of B2 / rows of C2")
+    return _mdk_state_space(a["M"], a["D"], a["K"], Bq, Cq, slice(3, 6), params,
+                            proof_mass_input, antialias, a["C_acc"].shape[0], inputs, outputs,
+                            "cfs_truth_with_structure")

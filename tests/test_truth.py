@@ -294,3 +294,81 @@ def test_committed_massmod_file_shows_the_mass(params):
     mm = truth.modal_properties(params, mass_at_bottom_centre=MASS_5_5_3)
     assert w_pk0 == pytest.approx(5.58, abs=0.2)
     assert w_pk1 == pytest.approx(mm["omega"][0], abs=0.2)
+
+
+# --- bolting a secondary structure on (5.5-5.6) -------------------------------
+def _str2_like():
+    """A Str2-like secondary structure: interface body (x, y, theta) + a
+    second mass hanging on flexible strips in x (about 12 rad/s, 5.5.1)."""
+    m1, m2, J1, k = 0.6, 0.614, 2e-4, 0.614 * 12.0 ** 2
+    M2 = np.diag([m1, m1, J1, m2])
+    K2 = np.zeros((4, 4))
+    K2[np.ix_([0, 3], [0, 3])] = k * np.array([[1, -1], [-1, 1]])
+    D2 = 0.002 * K2
+    T2 = np.hstack([np.eye(3), np.zeros((3, 1))])
+    return M2, D2, K2, T2
+
+
+def test_bolted_rigid_body_equals_added_mass(params):
+    m, J = 0.953, 3e-4
+    M2 = np.diag([m, m, J])
+    Z = np.zeros((3, 3))
+    sb = truth.cfs_truth_with_structure(M2, Z, Z, np.eye(3), params=params)
+    sm = truth.cfs_truth(params, mass_at_bottom_centre=m, inertia_at_bottom_centre=J)
+    for w in (3.0, 5.2, 11.0, 30.0):
+        assert np.allclose(sb(1j * w), sm(1j * w), rtol=1e-8, atol=1e-10)
+
+
+def test_bolted_structure_equals_port_impedance_feedback(params):
+    """Constraint elimination agrees with closing the bottom-centre ports
+    through the secondary structure's interface apparent mass."""
+    M2, D2, K2, T2 = _str2_like()
+    C2 = np.array([[0.0, 0.0, 0.0, 1.0]])            # accelerometer on the lower mass
+    sb = truth.cfs_truth_with_structure(M2, D2, K2, T2, C2=C2, params=params,
+                                        output_names2=["s2acc"])
+    assert sb.output_labels[-1] == "s2acc"
+    P = truth.cfs_truth(params, extra_ports=True)
+    i, o = [0, 1, 2], [3]
+    for w in (2.0, 4.7, 11.0, 14.2, 25.0):
+        s = 1j * w
+        Zd = s ** 2 * M2 + s * D2 + K2                # dynamic stiffness
+        S = Zd[np.ix_(i, i)] - Zd[np.ix_(i, o)] @ np.linalg.solve(Zd[np.ix_(o, o)], Zd[np.ix_(o, i)])
+        Zm = S / s ** 2                               # apparent mass: F = -Zm a at the port
+        G = P(s)
+        G11, G12, G21, G22 = G[:6, :6], G[:6, 6:], G[6:, :6], G[6:, 6:]
+        X = np.linalg.solve(np.eye(3) + G22 @ Zm, G21)
+        H = G11 - G12 @ Zm @ X
+        assert np.allclose(sb(s)[:6, :6], H, rtol=1e-7, atol=1e-9 * np.max(np.abs(H)))
+        # the secondary accelerometer: q2 = -Zd_oo^-1 Zd_oi q_i
+        a_port = X                                    # port accelerations per unit input
+        a2 = -np.linalg.solve(Zd[np.ix_(o, o)], Zd[np.ix_(o, i)]) @ a_port
+        assert np.allclose(sb(s)[6:, :6], a2, rtol=1e-7, atol=1e-9 * np.max(np.abs(a2)))
+
+
+def test_gravity_stiffening_option(params):
+    m = MASS_5_5_3
+    pure = truth.modal_properties(params, mass_at_bottom_centre=m)["omega"]
+    grav = truth.modal_properties(params, mass_at_bottom_centre=m, gravity_stiffening=True)["omega"]
+    bend = [0, 1, 3, 4, 6, 7]
+    assert np.all(grav[bend] > pure[bend])
+    assert np.all(grav[bend] < 1.05 * pure[bend])
+    K0 = truth.cfs_truth_matrices(params)[2]
+    K1 = truth.cfs_truth_matrices(params, mass_at_bottom_centre=m, gravity_stiffening=True)[2]
+    g, L = params["gravity"], params["geometry"]["bay_height"]
+    assert (K1 - K0)[0, 0] == pytest.approx(2 * m * g / L)    # bays 1 and 2 meet at platform 1
+
+
+def test_bolted_bad_inputs(params):
+    M2, D2, K2, T2 = _str2_like()
+    with pytest.raises(ValueError, match="constrain"):
+        truth.bolted_assembly(M2, D2, K2, T2, params, constrain=("z",))
+    with pytest.raises(ValueError, match="interface has 2 rows"):
+        truth.bolted_assembly(M2, D2, K2, T2[:2], params)
+    with pytest.raises(ValueError, match="symmetric"):
+        bad = K2.copy()
+        bad[0, 3] += 1.0
+        truth.bolted_assembly(M2, D2, bad, T2, params)
+    with pytest.raises(ValueError, match="positive definite"):
+        truth.bolted_assembly(np.diag([1.0, 1.0, 0.0, 1.0]), D2, K2, T2, params)
+    with pytest.raises(ValueError, match="B2 has 3 rows"):
+        truth.cfs_truth_with_structure(M2, D2, K2, T2, B2=np.ones((3, 1)), params=params)
