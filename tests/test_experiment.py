@@ -223,3 +223,10 @@ def test_bad_inputs(sys2):
         ex.simulate_siso_experiments(sys2, np.ones((3, 3)))
     with pytest.raises(ValueError, match="NaN"):
         ex.simulate_siso_experiments(sys2, np.array([0.0, np.nan, 1.0]))
+
+
+def test_hard_wall_experiment_does_not_import_truth():
+    import inspect
+    src = inspect.getsource(ex)
+    for bad in ("from .truth", "from . import truth", "cfs_support.truth", "import truth"):
+        assert bad not in src
