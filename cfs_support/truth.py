@@ -650,7 +650,9 @@ def build_mdk(params=None, mass_at_bottom_centre=0.0, inertia_at_bottom_centre=0
         raises the tension of every bay by ``m g`` (physically present on the
         hanging hardware, about +12 N/m per bay for 0.953 kg; it is *not* a
         pure mass modification, so Chapter 4's mass LFT does not contain
-        it).  Default False: a pure mass modification.
+        it).  Default False: a pure mass modification.  With True and
+        0.953 kg the torsion modes rise by about 1 % (a pure mass can only
+        lower frequencies), as Table 5.5's "Modified" torsion frequencies do.
 
     Returns
     -------

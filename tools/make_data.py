@@ -16,7 +16,7 @@ Files
     pm1-pm3 to accelerometers acc1-acc6), UFF 58b, one record per pair.
 ``data/cfs_frf_massmod_0953.uff``
     The same experiment on the truth with 0.953 kg at the bottom-plate
-    centre (5.5.3).
+    centre (5.5.3), as a pure mass modification (``GRAVITY_STIFFENING``).
 
 Experiment (both FRF files): the eq. 3.13 chirp, 0.2-20 Hz, T = 40.96 s at
 200 Hz, applied to one input at a time, exact ZOH time simulation, white
@@ -50,6 +50,11 @@ from cfs_support.uff import write_frf_uff           # noqa: E402
 SEED_FULL = 1992
 SEED_MASSMOD = 1993
 MASS_MODIFICATION = 0.953            # kg at the bottom-plate centre (5.5.3)
+#: The mass-modified data are a pure mass modification (Chapter 4's LFT
+#: model of it is exact).  True would also add the mass's weight to the bay
+#: tensions (pendulum stiffening), which the hanging hardware has: it raises
+#: the torsion modes by ~1 %, as Table 5.5's "Modified" torsion frequencies do.
+GRAVITY_STIFFENING = False
 EXPERIMENT = dict(noise=0.01, n_avg=3, record=163.84, fs=200.0, excitation="chirp",
                   excitation_length=40.96, band=(0.2, 20.0), hold="zoh", grid="excitation")
 DESCRIPTION = "CFS sim: chirp 0.2-20Hz 40.96s+silence to 163.84s, 200Hz, ZOH, 3 avg, 1% noise"
@@ -72,7 +77,8 @@ def make_truth_json(outdir):
 
 
 def _measure_and_write(params, path, mass, seed):
-    sys_ = truth.cfs_truth(params, mass_at_bottom_centre=mass)
+    sys_ = truth.cfs_truth(params, mass_at_bottom_centre=mass,
+                           gravity_stiffening=GRAVITY_STIFFENING and mass > 0)
     omega, H = measure_frf(sys_, rng=np.random.default_rng(seed), **EXPERIMENT)
     desc = DESCRIPTION if mass == 0 else f"{DESCRIPTION[:60]}; +{mass}kg bc"
     write_frf_uff(path, omega, H, list(sys_.input_labels), list(sys_.output_labels),
