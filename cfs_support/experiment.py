@@ -38,7 +38,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.linalg as sla
 from scipy.signal import cont2discrete
 
 import control
