@@ -29,6 +29,8 @@ sphinx:
     nb_output_stderr: remove
     nb_render_markdown_format: myst
     html_show_sourcelink: false
+    html_static_path: ["_static"]
+    html_css_files: ["custom.css"]
     html_context:
       default_mode: light
     suppress_warnings: ["mystnb.unknown_mime_type"]
@@ -36,3 +38,6 @@ sphinx:
     html_theme_options:
       navigation_with_keys: false
       search_bar_text: "Search this book..."
+      secondary_sidebar_items:
+        "**": ["page-toc"]
+        scorecard: []

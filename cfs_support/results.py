@@ -230,7 +230,7 @@ def _fmt(x):
         return "0"
     if 1e-3 <= abs(x) < 1e5:
         return f"{x:.6g}"
-    return f"{x:.4e}"
+    return f"{x:.2e}"
 
 
 _CHAPTER_TITLES = {
