@@ -187,20 +187,27 @@ def assemble_simo(simo_frfs, nf=None):
     return np.concatenate(cols, axis=2)
 
 
-def peak_pick(omega, H, n_peaks, zeta_max=0.2):
+def peak_pick(omega, H, n_peaks, zeta_max=0.2, prominence=0.35):
     """Peak picking on the RMS sum over channels (3.5.2 'plots of magnitude').
 
-    Local maxima of :func:`rms_response` ranked by height; the damping of each
-    is estimated from the half-power bandwidth ``zeta = (w2 - w1) / (2 f)``
-    (clipped to ``[1e-4, zeta_max]``).
+    Local maxima of :func:`rms_response` that stand out by at least
+    ``prominence`` in natural-log amplitude (0.35 ~ 3 dB, the half-power
+    level; :func:`scipy.signal.find_peaks`), ranked by height; the damping
+    of each is estimated from the half-power bandwidth
+    ``zeta = (w2 - w1) / (2 f)`` (clipped to ``[1e-4, zeta_max]``).
 
     Returns
     -------
     f, zeta : arrays of length <= n_peaks (sorted by frequency)
     """
+    from scipy.signal import find_peaks
+
     w, A = _check_data(omega, H)
     r = rms_response(A)
-    idx = [k for k in range(1, w.size - 1) if r[k] >= r[k - 1] and r[k] > r[k + 1]]
+    if w.size < 3 or not np.any(r > 0):
+        return np.zeros(0), np.zeros(0)
+    lr = np.log(np.maximum(r, np.max(r) * 1e-300))
+    idx, _ = find_peaks(lr, prominence=prominence)
     idx = sorted(idx, key=lambda k: -r[k])[: int(n_peaks)]
     f, z = [], []
     for k in idx:
@@ -927,7 +934,8 @@ def initial_estimates(
         Fit a quasi-static residual (inertance only).
     actuator_inputs, actuator_poles, actuator_gain :
         Actuator dynamics (eq. 5.2) of displacement-commanded inputs; the
-        poles are taken as given (initial values).
+        poles are taken as given (initial values).  Without poles, the
+        thesis's first guess is used: above the band, ``(2, 4) * max(omega)``.
     return_info : bool
         Also return a dict with the stabilisation data.
 
@@ -941,6 +949,9 @@ def initial_estimates(
         raise ValueError(f"form must be one of {FORMS}, got {form!r}")
     _check_n_modes(n_modes, w.size, ny * nu, n_unknowns=n_modes * (ny + nu + 2))
     M = int(n_modes)
+    if len(tuple(np.atleast_1d(actuator_inputs))) and actuator_poles is None:
+        # 3.5.2: "The first estimate was that the poles were above the frequency range of interest"
+        actuator_poles = np.tile([2.0 * w[-1], 4.0 * w[-1]], (len(tuple(np.atleast_1d(actuator_inputs))), 1))
     template = ModalModel(f=np.ones(1), zeta=np.full(1, 0.01), c=np.zeros((ny, 1)), b=np.zeros((1, nu)),
                           form=form, actuator_inputs=actuator_inputs, actuator_gain=actuator_gain,
                           actuator_poles=actuator_poles)
@@ -970,7 +981,9 @@ def initial_estimates(
         )
     Rc, _ = fit_residues(w, A, f_c, z_c, form=form, residual=residual, actuator=template)
     score = np.linalg.norm(Rc.reshape(f_c.size, -1), axis=1) / (2 * z_c)
-    rank = np.lexsort((-score, ~stable))
+    # stable LSCF poles first, then resonance peaks no stable pole explains, then the rest
+    tier = np.where(stable, np.where(np.asarray(source) == "lscf", 0, 1), 2)
+    rank = np.lexsort((-score, tier))
     chosen = np.sort(rank[:M])
     f0, z0 = f_c[chosen], z_c[chosen]
     if f0.size < M:
@@ -1099,6 +1112,7 @@ def fit_modal(
     varpro=True,
     max_nfev=200,
     tol=1e-12,
+    allow_unstable=False,
     progress=True,
 ):
     """Best-practice modal fit: variable projection + Levenberg-Marquardt polish.
@@ -1150,6 +1164,10 @@ def fit_modal(
         Run stage 1.
     max_nfev : int
         Function-evaluation limit per stage.
+    tol : float
+        Relative cost / step / gradient tolerance of the polish.
+    allow_unstable : bool
+        Passed to :func:`initial_estimates`.
     progress : bool
         tqdm progress bar.
 
@@ -1166,7 +1184,7 @@ def fit_modal(
             raise ValueError("give n_modes or an initial ModalModel")
         initial = initial_estimates(w, A, n_modes, form=form, residual=residual != "none",
                                     actuator_inputs=actuator_inputs, actuator_poles=actuator_poles,
-                                    actuator_gain=actuator_gain)
+                                    actuator_gain=actuator_gain, allow_unstable=allow_unstable)
     elif not isinstance(initial, ModalModel):
         raise TypeError("initial must be a ModalModel")
     if (initial.ny, initial.nu) != (ny, nu):
@@ -1543,8 +1561,11 @@ def _check_nonsingular(S):
         raise ValueError(f"singular term I - T_xx(-m_hat) at frequency index {k} in the mass-attachment LFT")
 
 
-def _alpha_from_frequencies(base, cx, mh, f_mod):
-    """Modal weights whose mass-loaded undamped frequencies equal ``f_mod`` (5.3.3)."""
+def _alpha_from_frequencies(base, cx, mh, f_mod, free):
+    """Modal weights whose mass-loaded undamped frequencies equal ``f_mod`` (5.3.3).
+
+    Modes not in ``free`` keep ``alpha = 1``.
+    """
     M = base.n_modes
     G = cx.T @ mh @ cx  # (M, M): C_x^T m_hat C_x
     Om2 = np.diag(base.f**2)
@@ -1554,14 +1575,23 @@ def _alpha_from_frequencies(base, cx, mh, f_mod):
     fm = np.empty(M)
     fm[o] = f_mod
     a_start = np.clip((base.f**2 / fm**2 - 1) / g, 1e-8 / g, None)
+    a_start[~free] = 1.0
+    if not np.any(free):
+        return a_start
+
+    def alpha_of(la):
+        a = np.ones(M)
+        a[free] = np.exp(la)
+        return a
 
     def resid(la):
-        Ma = np.eye(M) + np.exp(la)[:, None] * G
+        Ma = np.eye(M) + alpha_of(la)[:, None] * G
         ev = np.sort(np.real(sla.eigvals(Om2, Ma)))
         return np.sqrt(np.clip(ev, 0, None)) / f_mod - 1
 
-    sol = least_squares(resid, np.log(a_start), method="trf", xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=200)
-    return np.exp(sol.x)
+    sol = least_squares(resid, np.log(a_start[free]), method="trf", xtol=1e-14, ftol=1e-14, gtol=1e-14,
+                        max_nfev=200)
+    return alpha_of(sol.x)
 
 
 @dataclass
@@ -1581,6 +1611,9 @@ class ModalWeightResult:
         explains is the difference).
     n_iter : int
     wall_time : float
+    identifiable : (M,) bool array
+        Modes whose ``alpha`` was fitted (the others were held, see
+        ``shift_tol``).
     """
 
     alpha: np.ndarray
@@ -1590,6 +1623,7 @@ class ModalWeightResult:
     error_unmodified: float
     n_iter: int
     wall_time: float
+    identifiable: np.ndarray = None
 
     @property
     def relative_error(self):
@@ -1606,6 +1640,8 @@ def identify_modal_weights(
     *,
     alpha0=None,
     f_modified=None,
+    shift_tol=1e-4,
+    fixed_modes=None,
     max_nfev=200,
     max_relative_error=0.1,
     strict=False,
@@ -1652,6 +1688,14 @@ def identify_modal_weights(
         Starting modal weights.
     f_modified : (M,) array, optional
         Natural frequencies of the modified structure (else identified).
+    shift_tol : float
+        Modes whose natural frequency moved by less than this fraction (or
+        with ``c_attach`` zero) are not identifiable from the experiment
+        (e.g. torsional modes under a mass at the centre, 5.3.3); their
+        ``alpha`` is held at 1 (or ``alpha0``) and flagged in
+        ``result.identifiable``.
+    fixed_modes : sequence of int, optional
+        Further modes whose ``alpha`` is held.
     max_relative_error : float
         Convergence requires ``error <= max_relative_error * error_unmodified``.
     strict : bool
@@ -1677,24 +1721,43 @@ def identify_modal_weights(
     # dT_ix/dalpha_m = Q_m c_im c_xm ; dT_xx/dalpha_m = Q_m c_xm c_ym
     Pix = np.einsum("km,im,xm->mkix", Q, base.c, cx, optimize=True)
     Pxx = np.einsum("km,xm,ym->mkxy", Q, cx, cx, optimize=True)
+    g = np.einsum("xm,xy,ym->m", cx, mh, cx)
+    free = np.abs(g) > 1e-12 * np.max(np.abs(g)) if np.any(g != 0) else np.zeros(M, bool)
     if alpha0 is None:
         if f_modified is None:
             fm = fit_modal(w, Hm, M, form=base.form, residual="full" if base.form == "inertance" else "none",
                            actuator_inputs=base.actuator_inputs, actuator_poles=base.actuator_poles,
-                           actuator_gain=base.actuator_gain, progress=False).model.f
+                           actuator_gain=base.actuator_gain, allow_unstable=True, progress=False).model.f
         else:
-            fm = np.sort(np.atleast_1d(np.asarray(f_modified, float)))
+            fm = np.atleast_1d(np.asarray(f_modified, float))
             if fm.shape != (M,) or not np.all(np.isfinite(fm)) or np.any(fm <= 0):
                 raise ValueError(f"f_modified must hold {M} positive finite frequencies")
-        a0 = _alpha_from_frequencies(base, cx, mh, np.sort(fm))
+        fm = np.sort(fm)
+        shift = np.empty(M)
+        shift[np.argsort(base.f)] = np.abs(1 - fm / np.sort(base.f))
+        free &= shift >= shift_tol
+        a0 = _alpha_from_frequencies(base, cx, mh, fm, free)
     else:
         a0 = np.atleast_1d(np.asarray(alpha0, float))
         if a0.shape != (M,) or not np.all(np.isfinite(a0)):
             raise ValueError(f"alpha0 must hold {M} finite modal weights")
+    if fixed_modes is not None:
+        free[np.asarray(fixed_modes, int)] = False
+    if not np.any(free):
+        raise ValueError("no modal weight is identifiable: the attached mass does not load any mode "
+                         "(c_attach is zero or no natural frequency moved)")
     bar = tqdm(total=max_nfev, desc="modal weights", disable=not progress, leave=False)
     hist = []
 
+    idx = np.flatnonzero(free)
+
+    def full_alpha(af):
+        a = a0.copy()
+        a[idx] = af
+        return a
+
     def parts(a):
+        a = full_alpha(a)
         Tix = np.einsum("mkix,m->kix", Pix, a)
         Txx = np.einsum("mkxy,m->kxy", Pxx, a)
         S = np.eye(nd)[None] - Txx @ K[None]
@@ -1711,26 +1774,27 @@ def identify_modal_weights(
         L = Tix @ K[None]  # (nf, ny, nd)
         LSi = np.linalg.solve(np.swapaxes(S, 1, 2), np.swapaxes(L, 1, 2))
         LSi = np.swapaxes(LSi, 1, 2)  # L S^-1
-        J = np.empty((w.size, base.ny, base.nu, M), complex)
-        for m in range(M):
-            J[..., m] = Pix[m] @ K[None] @ SiT + LSi @ (Pxx[m] @ K[None]) @ SiT
+        J = np.empty((w.size, base.ny, base.nu, idx.size), complex)
+        for n, m in enumerate(idx):
+            J[..., n] = Pix[m] @ K[None] @ SiT + LSi @ (Pxx[m] @ K[None]) @ SiT
         bar.update(1)
         r = fun(a)
         hist.append(float(r @ r))
         bar.set_postfix(error=f"{hist[-1]:.4g}")
-        return np.vstack([J.real.reshape(-1, M), J.imag.reshape(-1, M)])
+        return np.vstack([J.real.reshape(-1, idx.size), J.imag.reshape(-1, idx.size)])
 
     try:
-        sol = least_squares(fun, a0, jac=jac, method="trf", x_scale="jac", ftol=1e-14, xtol=1e-14,
+        sol = least_squares(fun, a0[idx], jac=jac, method="trf", x_scale="jac", ftol=1e-14, xtol=1e-14,
                             gtol=1e-14, max_nfev=max_nfev)
         alpha, status, msg, nfev = sol.x, sol.status, sol.message, sol.nfev
     except KeyboardInterrupt:
-        alpha, status, msg, nfev = a0, -2, "interrupted by user (KeyboardInterrupt)", 0
+        alpha, status, msg, nfev = a0[idx], -2, "interrupted by user (KeyboardInterrupt)", 0
     except np.linalg.LinAlgError as exc:
-        alpha, status, msg, nfev = a0, -3, f"singular term I - T_xx(-m_hat) during the fit ({exc})", 0
+        alpha, status, msg, nfev = a0[idx], -3, f"singular term I - T_xx(-m_hat) during the fit ({exc})", 0
     finally:
         bar.close()
     r = fun(alpha)
+    alpha = full_alpha(alpha)
     err = float(r @ r)
     ok = status > 0 and np.all(np.isfinite(alpha)) and err <= max_relative_error * err_unmod
     message = f"least_squares: {msg}; error {err:.4g} vs {err_unmod:.4g} without the mass model"
@@ -1740,7 +1804,8 @@ def identify_modal_weights(
             raise RuntimeError(message)
         warnings.warn(message, RuntimeWarning, stacklevel=2)
     return ModalWeightResult(alpha=alpha, converged=bool(ok), message=message, error=err,
-                             error_unmodified=err_unmod, n_iter=len(hist), wall_time=time.perf_counter() - t0)
+                             error_unmodified=err_unmod, n_iter=len(hist), wall_time=time.perf_counter() - t0,
+                             identifiable=free.copy())
 
 
 # =========================================================== benchmarks (3.3)
