@@ -59,6 +59,14 @@ dependency (benchmarks/bench_dk.py runs both) and not built upon because:
 The loop itself is ~150 lines; owning it lets us plug in our mu, our checked
 synthesis, and keep the per-iteration records notebook 06 plots.
 
+Repeated-scalar and real blocks (the docking block of Chapter 7): mu is
+computed for the true structure (mixed mu with D-G scales for real blocks,
+in :mod:`cfs_support.mu`), but the D-step fits only the *diagonal* of the
+block's D matrix, one scalar fit per channel (a diagonal D commutes with
+``delta I``, so it is a valid -- if not optimal -- scaling), and G-scales are
+not fitted: the K-step treats the block as complex.  This is the usual
+complex D-K approximation and is conservative.
+
 Interruption: :func:`dk_iteration` catches ``KeyboardInterrupt`` between or
 inside iterations and returns the best result so far with
 ``result.interrupted = True`` (re-raised if not even the first iteration

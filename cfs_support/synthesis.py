@@ -48,10 +48,13 @@ Decisions where the thesis is not explicit (documented here once)
   ``g/(s+a)`` or ``g/(s+a)^2`` with a small corner ``a`` (default 1 rad/s,
   below the first CFS modes at ~5.5 rad/s): a pure integrator would be an
   uncontrollable pole on the imaginary axis and violate assumption (A1).
-* The computer delay is modelled as one sample (1/200 s) by a second-order
-  Pade approximation placed between the controller and the plant, i.e. inside
-  ``P22`` (it is a physical part of the loop, 6.5.1).  Pass
-  ``delay=1.5/200`` to also account for the half-sample of the zero-order hold.
+* The computer delay is modelled as 1.5 samples of the 200 Hz computer
+  (7.5 ms: one sample of computation plus the half-sample lag of the
+  zero-order hold) by a second-order Pade approximation placed between the
+  controller and the plant, i.e. inside ``P22`` (it is a physical part of the
+  loop, 6.5.1).  This is exactly what
+  :func:`cfs_support.implementation.closed_loop_discrete` later evaluates
+  (ZOH-discretised truth plant plus a one-sample computation delay).
 * Sensor noise weight default 0.01 (not given in the thesis; it must be
   nonzero so that ``D21`` has full row rank).
 * The optimality indicator reported as ``rho`` is the *normalised*
@@ -87,6 +90,9 @@ __all__ = [
     "hinf_hamiltonians",
     "hinf_riccati",
     "hinf_gamma_opt",
+    "fi_hamiltonian",
+    "riccati_from_hamiltonian",
+    "sensing_comparison_example",
     "hinfsyn_checked",
 ]
 
@@ -295,13 +301,14 @@ def noise_weight(level=0.01):
     return float(level)
 
 
-def delay_model(delay=1.0 / FS_CFS, order=2):
+def delay_model(delay=1.5 / FS_CFS, order=2):
     """Pade approximation of the computer delay (6.5.1), via :func:`control.pade`.
 
     Parameters
     ----------
     delay : float
-        Delay in seconds (default one sample of the 200 Hz computer).
+        Delay in seconds (default 1.5 samples of the 200 Hz computer: one
+        sample of computation plus the half-sample lag of the ZOH).
     order : int
         Pade order (thesis: second order).
     """
@@ -352,7 +359,7 @@ def synthesis_setup(
     performance_gain=1.0,
     noise=0.01,
     max_controller_gain=10.0,
-    delay=1.0 / FS_CFS,
+    delay=1.5 / FS_CFS,
     pade_order=2,
     structural=None,
 ):
@@ -777,6 +784,77 @@ def hinf_hamiltonians(P, nmeas, ncon, gamma):
     J = np.block([[A.T, np.zeros((n, n))], [-B1 @ B1.T, -A]]) - np.vstack([C.T, -B1 @ Dd1.T]) @ \
         np.linalg.solve(Rt, np.hstack([Dd1 @ B1.T, C]))
     return H, J
+
+
+def fi_hamiltonian(A, B1, B2, C1, D12, gamma=1.0):
+    """Full-information Hamiltonian of Appendix i, Fig. i.1 (``D11 = 0``, ``D12^T D12 = I``).
+
+    ::
+
+        [ A - B2 D12^T C1                    B1 B1^T / gamma^2 - B2 B2^T ]
+        [ -C1^T (I - D12 D12^T)^T (I - D12 D12^T) C1   -(A - B2 D12^T C1)^T ]
+
+    (the appendix has ``gamma = 1``: cost ``||z||^2 - ||w||^2``, eq. i.2).  Its
+    stable invariant subspace ``[I; X_inf]`` gives the Riccati equation
+    (i.11); in this normalised case it equals ``H_X`` of
+    :func:`hinf_hamiltonians`.
+
+    Raises
+    ------
+    ValueError
+        If ``D12^T D12 != I`` (the appendix's assumption).
+    """
+    A = as_finite_matrix(A, "A")
+    n = A.shape[0]
+    B1 = as_finite_matrix(B1, "B1", shape=(n, None))
+    B2 = as_finite_matrix(B2, "B2", shape=(n, None))
+    C1 = as_finite_matrix(C1, "C1", shape=(None, n))
+    D12 = as_finite_matrix(D12, "D12", shape=(C1.shape[0], B2.shape[1]))
+    if not np.allclose(D12.T @ D12, np.eye(D12.shape[1]), atol=1e-10):
+        raise ValueError("fi_hamiltonian assumes D12^T D12 = I (Appendix i); normalise D12 first")
+    At = A - B2 @ D12.T @ C1
+    Pp = np.eye(D12.shape[0]) - D12 @ D12.T
+    return np.block([[At, B1 @ B1.T / gamma ** 2 - B2 @ B2.T],
+                     [-C1.T @ Pp.T @ Pp @ C1, -At.T]])
+
+
+def riccati_from_hamiltonian(H):
+    """Stabilising Riccati solution ``X = X2 X1^-1`` from a Hamiltonian's stable subspace.
+
+    Ordered real Schur form (scipy), as used for ``X_inf``/``Y_inf``.
+
+    Raises
+    ------
+    ValueError
+        Imaginary-axis eigenvalues, or a stable subspace that is not a graph.
+    """
+    H = as_finite_matrix(H, "H")
+    if H.shape[0] != H.shape[1] or H.shape[0] % 2:
+        raise ValueError(f"H must be square of even size, got {H.shape}")
+    return _ric(H, "H")
+
+
+def sensing_comparison_example(omegas=(3.0, 12.0), zetas=(0.02, 0.02)):
+    """Two-mode system of Fig. 6.2: force input, acceleration and displacement outputs.
+
+    Returns
+    -------
+    G_acc, G_disp : control.StateSpace
+        Force-to-acceleration (proper, flat: no roll-off) and
+        force-to-displacement (strictly proper, -40 dB/decade) models of the
+        same two modes (input participations 1 and 0.5, unit output ones).
+    """
+    w = np.asarray(omegas, float)
+    z = np.asarray(zetas, float)
+    if w.shape != (2,) or z.shape != (2,) or np.any(w <= 0) or np.any(z <= 0):
+        raise ValueError("omegas and zetas must be two positive values each")
+    A = np.block([[np.zeros((2, 2)), np.eye(2)], [-np.diag(w ** 2), -np.diag(2 * z * w)]])
+    b = np.array([[1.0], [0.5]])
+    B = np.vstack([np.zeros((2, 1)), b])
+    c = np.array([[1.0, 1.0]])
+    G_disp = control.StateSpace(A, B, np.hstack([c, np.zeros((1, 2))]), np.zeros((1, 1)))
+    G_acc = control.StateSpace(A, B, c @ A[2:, :], c @ b)
+    return G_acc, G_disp
 
 
 def _ric(H, what, axis_tol=1e-9):

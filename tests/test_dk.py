@@ -204,3 +204,18 @@ def test_dk_bad_inputs(setup3):
         dk_iteration(setup3.P, W, progress=False)
     with pytest.raises(ValueError, match="n_iter"):
         dk_iteration(setup3, W, n_iter=0, progress=False)
+
+
+def test_dk_with_real_structural_block_runs_and_keeps_best():
+    G0 = flex_plant()
+    B = np.hstack([G0.B, G0.B[:, [2]]])
+    C = np.vstack([G0.C, G0.C[[2]]])
+    G = control.StateSpace(G0.A, B, C, np.zeros((4, 4)))
+    S = synthesis_setup(G, control_inputs=[0, 1, 2], disturbance_gain=10.0,
+                        structural={"inputs": [3], "outputs": [3], "kind": "repeated_real"})
+    w = np.logspace(-1, 3, 25)
+    r = dk_iteration(S, w, n_iter=2, order=[1, 1, 0], progress=False)
+    assert r.structure.kinds[2] == "real"
+    assert r.iterations[1].n_states_plant == S.P.nstates + 12  # order-0 fit on the real block
+    assert r.iterations[0].d_data[2].shape == (w.size, 1)
+    assert r.mu_peak == min(it.mu_peak for it in r.iterations)

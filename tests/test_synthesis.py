@@ -303,3 +303,30 @@ def test_rho_max_backs_gamma_off(setup3):
         hinfsyn_checked(S.P, S.nmeas, S.ncon, rho_max=1.5)
     with pytest.raises(ValueError, match="gamma_factor"):
         hinfsyn_checked(S.P, S.nmeas, S.ncon, gamma_factor=0.5)
+
+
+def test_appendix_i_full_information_hamiltonian_matches_hinf_hamiltonian():
+    P, (A, B1, B2, C1, C2, D12, D21) = small_problem()
+    g = 1.7
+    H = syn.fi_hamiltonian(A, B1, B2, C1, D12, gamma=g)
+    HX, _ = hinf_hamiltonians(P, 1, 1, g)
+    assert np.allclose(H, HX)
+    X = syn.riccati_from_hamiltonian(H)
+    # Riccati equation (i.11), generalised with 1/gamma^2 on B1 B1^T
+    At = A - B2 @ D12.T @ C1
+    Pp = np.eye(2) - D12 @ D12.T
+    res = X @ At + At.T @ X + C1.T @ Pp.T @ Pp @ C1 + X @ (B1 @ B1.T / g ** 2 - B2 @ B2.T) @ X
+    assert np.allclose(res, 0, atol=1e-10)
+    assert np.allclose(X, hinfsyn_checked(P, 1, 1, gamma=g).X)
+    with pytest.raises(ValueError, match="D12"):
+        syn.fi_hamiltonian(A, B1, B2, C1, 2 * D12)
+
+
+def test_sensing_comparison_fig_6_2():
+    Ga, Gd = syn.sensing_comparison_example()
+    w = np.array([100.0, 1000.0])
+    # acceleration stays flat at high frequency, displacement rolls off 40 dB/dec
+    ma, md = np.abs(Ga(1j * w)).ravel(), np.abs(Gd(1j * w)).ravel()
+    assert np.isclose(ma[1] / ma[0], 1.0, rtol=0.05)
+    assert np.isclose(md[1] / md[0], 0.01, rtol=0.05)
+    assert np.allclose(Ga(1j * w).ravel(), -(w ** 2) * Gd(1j * w).ravel())
