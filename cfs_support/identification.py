@@ -64,7 +64,9 @@ __all__ = [
     "fit_thesis",
     "fit_modal",
     "fit_staged",
+    "attachment_weights",
     "attach_mass_frd",
+    "run_benchmark",
     "identify_modal_weights",
     "thesis_benchmarks",
     "benchmark_problem",
@@ -405,7 +407,10 @@ class IdentificationResult:
         The fitted model.
     history : ndarray
         Scalar error ``||F||_1 = sum_ij f_ij`` (eq. 3.5) after each iteration;
-        ``history[0]`` is the error of the starting model.
+        ``history[0]`` is the error of the starting model.  For
+        :func:`fit_modal` the variable-projection entries are the errors
+        with the residues at their least-squares values for the current
+        poles.
     n_iter : int
         Number of iterations (thesis: Newton/steepest-descent steps; LM:
         Jacobian evaluations, i.e. accepted trust-region steps).
@@ -514,7 +519,11 @@ def fit_thesis(
       scaled (Table 3.1 stalls near error 319 after 150 iterations instead
       of reaching ~6 with percent);
     * the residual of eq. 3.1 is the rank-one product ``b^r c^r``
-      (``residual='rank1'``, eq. 3.4); ``'none'`` drops it.  Actuator gains
+      (``residual='rank1'``, eq. 3.4); ``'none'`` drops it.  A zero initial
+      residual is started as ``b^r = 1, c^r = 0`` (same model; ``0, 0`` is a
+      saddle from which neither factor can move);
+    * ``converged`` means the stopping rule "parameters stop changing"
+      fired; check ``final_error`` for the quality of the fit.  Actuator gains
       ``m_j`` are iterated (3.4.2); the actuator poles are held at the values
       in ``initial`` (chosen by the user in the thesis).
 
@@ -562,6 +571,10 @@ def fit_thesis(
         raise ValueError(f"pattern must be a non-empty string of 'N' and 'S', got {pattern!r}")
     lay = _Layout(initial.n_modes, initial.ny, initial.nu, initial.form, residual, initial.actuator_inputs)
     x0 = lay.pack(initial)
+    if residual == "rank1" and not np.any(x0[lay.sl["br"]]) and not np.any(x0[lay.sl["cr"]]):
+        # b^r = c^r = 0 is a saddle of the bilinear term (zero gradient for both); start from
+        # b^r = 1, c^r = 0 instead: the same model, but c^r can move.
+        x0[lay.sl["br"]] = 1.0
     mask = _free_mask(lay, free, default_fixed=("a1", "a0"))
     _check_n_modes(initial.n_modes, w.size, initial.ny * initial.nu)
     fmin, fmax = _resolve_freq_bounds(freq_bounds, initial.f)
@@ -1196,6 +1209,7 @@ def fit_modal(
     t0 = time.perf_counter()
     hist = []
     stages = []
+    _INTERRUPT_BEST.clear()
     bar = tqdm(total=2 * max_nfev, desc="modal fit", disable=not progress, leave=False)
     model = initial
     interrupted = False
@@ -1513,6 +1527,24 @@ def _check_attach(base, c_attach, m_hat):
         mh = mh * np.eye(nd)
     mh = as_finite_matrix(mh, name="m_hat", shape=(nd, nd))
     return cx, mh
+
+
+def attachment_weights(base, sensor_map):
+    """Output weights at the attachment point from the sensor geometry (5.3.3).
+
+    ``c_attach = sensor_map @ base.c``: row ``x`` of ``sensor_map`` (nd x ny)
+    combines the sensors into an artificial sensor along direction ``x`` at
+    the attachment point (as in the plate-at-the-end-of-the-beam example of
+    Chapter 4).
+
+    Returns
+    -------
+    (nd, M) array
+    """
+    if not isinstance(base, ModalModel):
+        raise TypeError("base must be a ModalModel")
+    S = as_finite_matrix(sensor_map, name="sensor_map", shape=(None, base.ny))
+    return S @ base.c
 
 
 def attach_mass_frd(base, omega, c_attach, alpha, m_hat):
@@ -1912,3 +1944,35 @@ def benchmark_problem(name, seed=0, damping_reading="fraction"):
         sigma = np.sqrt(0.05 * np.max(np.abs(H0)))
         H = H0 + sigma * (rng.standard_normal(H0.shape) + 1j * rng.standard_normal(H0.shape))
     return {"omega": omega, "H": H, "H_exact": H0, "exact": exact, "initial": initial, "thesis": t}
+
+
+def run_benchmark(name, method="thesis", max_iter=150, seed=0, damping_reading="fraction", progress=False):
+    """Run one 3.3 benchmark from the thesis's initial estimates and summarise it.
+
+    Parameters
+    ----------
+    name : str
+        See :func:`benchmark_problem`.
+    method : {'thesis', 'best'}
+        :func:`fit_thesis` (``max_iter`` iterations) or :func:`fit_modal`.
+
+    Returns
+    -------
+    dict
+        ``result`` (IdentificationResult), ``model`` (normalised to actuator
+        1 weights = 1 as in Table 3.2), ``initial_error``, ``final_error``,
+        ``noise_floor`` (error of the exact model), ``iterations``,
+        ``wall_time`` and ``problem``.
+    """
+    P = benchmark_problem(name, seed=seed, damping_reading=damping_reading)
+    w, H = P["omega"], P["H"]
+    if method == "thesis":
+        res = fit_thesis(w, H, P["initial"], residual="none", max_iter=max_iter, progress=progress)
+    elif method == "best":
+        res = fit_modal(w, H, initial=P["initial"], residual="none", progress=progress)
+    else:
+        raise ValueError(f"method must be 'thesis' or 'best', got {method!r}")
+    model, _ = res.model.normalized(input=0)
+    return {"result": res, "model": model, "initial_error": res.initial_error, "final_error": res.final_error,
+            "noise_floor": total_error(P["exact"], w, H), "iterations": res.n_iter, "wall_time": res.wall_time,
+            "problem": P}

@@ -339,6 +339,30 @@ class ModalModel:
             actuator_poles=None if self.actuator_poles is None else self.actuator_poles.copy(),
         )
 
+    # ---------------------------------------------------------- serialising
+    def to_dict(self):
+        """Plain-JSON dictionary (lists of floats); inverse of :meth:`from_dict`."""
+        d = {
+            "f": self.f.tolist(), "zeta": self.zeta.tolist(), "c": self.c.tolist(), "b": self.b.tolist(),
+            "residual": self.residual.tolist(), "form": self.form,
+            "actuator_inputs": list(self.actuator_inputs),
+        }
+        if self.actuator_inputs:
+            p = np.asarray(self.actuator_poles, complex)
+            d["actuator_gain"] = self.actuator_gain.tolist()
+            d["actuator_poles"] = [[[z.real, z.imag] for z in row] for row in p]
+        return d
+
+    @classmethod
+    def from_dict(cls, d):
+        """Model from :meth:`to_dict` output."""
+        kw = {k: d[k] for k in ("f", "zeta", "c", "b", "residual", "form") if k in d}
+        if d.get("actuator_inputs"):
+            kw["actuator_inputs"] = tuple(d["actuator_inputs"])
+            kw["actuator_gain"] = d["actuator_gain"]
+            kw["actuator_poles"] = [[complex(re, im) for re, im in row] for row in d["actuator_poles"]]
+        return cls(**kw)
+
     # ------------------------------------------------------------ state space
     def to_statespace(self):
         """Exact real state-space realisation (python-control ``StateSpace``).

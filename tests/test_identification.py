@@ -3,7 +3,6 @@
 Numbers measured with these tests are in the docstrings (thesis values in
 parentheses).
 """
-import warnings
 
 import numpy as np
 import pytest
@@ -382,3 +381,30 @@ def test_bad_input_modal_weights():
         identify_modal_weights(ini, w, H[:, :1], ini.c[[0]], 0.3, progress=False)
     with pytest.raises(ValueError, match="alpha must hold"):
         attach_mass_frd(ini, w, ini.c[[0]], [1.0], 0.3)
+
+
+def test_fit_modal_interrupt_returns_a_model(monkeypatch):
+    P = benchmark_problem("table_3_2")
+    orig = ident._Layout.evaluate
+    calls = {"n": 0}
+
+    def flaky(self, x, w, jac=False):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise KeyboardInterrupt
+        return orig(self, x, w, jac)
+
+    monkeypatch.setattr(ident._Layout, "evaluate", flaky)
+    res = fit_modal(P["omega"], P["H"], initial=P["initial"], residual="none", progress=False)
+    assert not res.converged and "interrupted" in res.message
+    assert res.final_error < res.initial_error  # the poles were already found by variable projection
+
+
+def test_run_benchmark_and_attachment_weights():
+    out = ident.run_benchmark("table_3_1_uncorrupted", method="best")
+    assert out["final_error"] < 1e-12 and np.isclose(out["model"].c[0, 0], 1.0)
+    base = benchmark_problem("table_3_2")["exact"]
+    S = np.array([[0.5, 0.5]])
+    assert np.allclose(ident.attachment_weights(base, S), 0.5 * (base.c[0] + base.c[1]))
+    with pytest.raises(ValueError, match="sensor_map has 3 columns"):
+        ident.attachment_weights(base, np.ones((1, 3)))

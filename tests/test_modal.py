@@ -150,3 +150,12 @@ def test_bad_evaluation_input():
         model.scale_modal_weights([1.0, 2.0])
     with pytest.raises(ValueError, match="non-zero"):
         model.scale_modal_weights([1.0, 0.0, 2.0])
+
+
+def test_dict_roundtrip_json():
+    import json
+
+    model = _random_model(9)
+    back = ModalModel.from_dict(json.loads(json.dumps(model.to_dict())))
+    assert np.allclose(back.frd(W), model.frd(W), rtol=1e-15)
+    assert back.actuator_inputs == model.actuator_inputs
