@@ -408,3 +408,48 @@ def test_run_benchmark_and_attachment_weights():
     assert np.allclose(ident.attachment_weights(base, S), 0.5 * (base.c[0] + base.c[1]))
     with pytest.raises(ValueError, match="sensor_map has 3 columns"):
         ident.attachment_weights(base, np.ones((1, 3)))
+
+
+def test_modal_weights_two_directions_fig_5_1():
+    """Fig. 5.1 with two directions: a 4-DOF chain with Rayleigh damping, the same mass 0.2
+    added at DOFs 1 and 2 (x and y); alphas = 1/phi_0m^2 recovered (measured ~1e-9)."""
+    Mb = np.diag([1.0, 1.5, 0.8, 1.2])
+    k = [2.0, 3.0, 1.5, 2.5, 1.0]
+    K = np.zeros((4, 4))
+    for i in range(4):
+        K[i, i] += k[i] + k[i + 1]
+        if i < 3:
+            K[i, i + 1] -= k[i + 1]
+            K[i + 1, i] -= k[i + 1]
+    D = 0.002 * Mb + 0.001 * K
+    lam, Phi = sla.eigh(K, Mb)
+    Mmod = Mb.copy()
+    Mmod[1, 1] += 0.2
+    Mmod[2, 2] += 0.2
+    w = np.geomspace(0.3, 5, 300)
+    for p in np.concatenate([np.sqrt(lam), np.sqrt(sla.eigh(K, Mmod)[0])]):
+        w = np.concatenate([w, p * (1 + np.linspace(-0.02, 0.02, 41))])
+    w = np.unique(w)
+    B = np.eye(4)[:, [0, 3]]
+    H = _accelerance(Mb, D, K, w) @ B
+    Hm = _accelerance(Mmod, D, K, w) @ B
+    base, _ = fit_modal(w, H, 4, progress=False).model.normalized(input=0)
+    res = identify_modal_weights(base, w, Hm, base.c[[1, 2]], 0.2, progress=False)
+    assert res.converged and np.all(res.identifiable)
+    assert _relerr(res.alpha, 1 / Phi[0] ** 2) < 1e-6
+
+
+def test_modal_weight_of_unloaded_mode_is_flagged():
+    """A mode with c_attach = 0 (e.g. torsion under a central mass) is held and flagged;
+    the others are recovered exactly from self-consistent LFT data."""
+    rng = np.random.default_rng(4)
+    base = ModalModel(f=[2.0, 3.0, 5.0], zeta=[0.01, 0.02, 0.01], c=rng.normal(size=(3, 3)), b=rng.normal(size=(3, 2)))
+    cx = rng.normal(size=(1, 3))
+    cx[0, 1] = 0.0
+    alpha = np.array([0.7, 5.0, 1.8])
+    w = np.linspace(0.5, 7, 400)
+    Hm = attach_mass_frd(base, w, cx, alpha, 0.3)
+    res = identify_modal_weights(base, w, Hm, cx, 0.3, progress=False)
+    assert res.converged
+    assert list(res.identifiable) == [True, False, True]
+    assert np.allclose(res.alpha[[0, 2]], alpha[[0, 2]], rtol=1e-8)
