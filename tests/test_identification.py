@@ -202,8 +202,8 @@ def test_staged_procedure_3_5_2():
 # ------------------------------------------- automatic estimates, close modes
 def test_automatic_estimates_cfs_like_close_modes_with_noise():
     """6x6, 9 modes with Table 3.3 frequencies (pair 5.557 / 5.602 at zeta 0.5 %, pair
-    24.75 / 24.88), 1 % proportional noise: all frequencies < 0.05 % (measured < 4e-5 rel),
-    dampings < 3 % (measured < 0.3 %)."""
+    24.75 / 24.88), 1 % proportional noise: all frequencies < 0.05 % (measured max 7e-5 rel),
+    dampings < 3 % (measured max 0.34 %)."""
     rng = np.random.default_rng(1)
     f = np.array([5.557, 5.602, 10.2577, 14.04, 14.50, 22.81, 24.75, 24.88, 39.99])
     z = np.array([0.005, 0.005, 0.0111, 0.019, 0.019, 0.0186, 0.0132, 0.0135, 0.0151])
