@@ -95,7 +95,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.special import exprel
 from tqdm import tqdm
 
 from ._checks import as_frd_array
@@ -509,11 +508,18 @@ def _osborne(M, s, sweeps=30):
     return x
 
 
-def _smooth_derivs(A, N, st, gens, tau, need_hess=True):
-    """Value, gradient and Hessian of g_tau at the current point (per frequency)."""
+def _smooth_derivs(A, N, st, gens, tau, need_hess=True, pre=None):
+    """Value, gradient and Hessian of g_tau at the current point (per frequency).
+
+    General path (any block kinds, D and G~ generators).  ``pre`` is the
+    tau-independent part (the eigendecomposition of N) of a previous call at
+    the same point.  Returns ``(g, grad, hess, lambda_max, pre)``.
+    """
     s = st.s
     nf, nz, nw = A.shape
-    lam, W = np.linalg.eigh(N)
+    if pre is None:
+        pre = np.linalg.eigh(N)
+    lam, W = pre
     l1 = lam[:, -1]
     F = np.exp(tau[:, None] * (lam - l1[:, None]))          # <= 1
     Phi = F.sum(axis=1)
@@ -549,7 +555,7 @@ def _smooth_derivs(A, N, st, gens, tau, need_hess=True):
     dPhi = np.einsum("fi,fji->fj", Fp, Kd)
     grad = dPhi / (tau[:, None] * Phi[:, None])
     if not need_hess:
-        return g, grad, None, l1
+        return g, grad, None, l1, pre
     # divided differences of F' : tau (F_i - F_k)/(lam_i - lam_k)
     dl = lam[:, :, None] - lam[:, None, :]
     Fmax = np.maximum(F[:, :, None], F[:, None, :])
@@ -597,7 +603,94 @@ def _smooth_derivs(A, N, st, gens, tau, need_hess=True):
             H2[:, l, j] = val
     d2Phi = H1 + H2
     hess = (d2Phi / Phi[:, None, None] - dPhi[:, :, None] * dPhi[:, None, :] / Phi[:, None, None] ** 2) / tau[:, None, None]
-    return g, grad, hess, l1
+    return g, grad, hess, l1, pre
+
+
+def exprel(x):
+    """(exp(x) - 1) / x, elementwise (faster than scipy.special.exprel)."""
+    small = np.abs(x) < 1e-6
+    xs = np.where(small, 1.0, x)
+    return np.where(small, 1.0 + 0.5 * x, np.expm1(xs) / xs)
+
+
+def _fit(X, r, c):
+    """Crop / zero-pad the last two axes of X to (r, c)."""
+    R, C = X.shape[-2:]
+    if (R, C) == (r, c):
+        return X
+    out = np.zeros(X.shape[:-2] + (r, c), X.dtype)
+    rr, cc = min(r, R), min(c, C)
+    out[..., :rr, :cc] = X[..., :rr, :cc]
+    return out
+
+
+def _smooth_derivs_full(A, st, gens, tau, need_hess=True, pre=None):
+    """Fast path of :func:`_smooth_derivs` for complex full blocks only.
+
+    Works in the singular-vector basis ``A = U S V^*``: the generator of
+    block j gives ``U^* a_j V = P_j S - S Q_j`` with the block Gram matrices
+    ``P_j = U_j^* U_j``, ``Q_j = V_j^* V_j``, so that the derivative of
+    ``N = A^* A`` in its eigenbasis is ``K_j = S^T X_j + X_j^* S`` and all
+    Hessian terms are elementwise (O(n^2) per pair of blocks).  ``pre`` holds
+    the tau-independent part of a previous call at the same point.
+    """
+    s_ = st.s
+    nf, nq, npp = A.shape
+    ng = gens.n
+    if pre is None:
+        U, sv, Vh = np.linalg.svd(A)
+        k = sv.shape[1]
+        sq = np.zeros((nf, nq))
+        sq[:, :k] = sv
+        sp = np.zeros((nf, npp))
+        sp[:, :k] = sv
+        X = np.empty((nf, ng, nq, npp), complex)
+        P = np.empty((nf, ng, nq, nq), complex)
+        Q = np.empty((nf, ng, npp, npp), complex)
+        for j, (_, kb, _) in enumerate(gens.gens):
+            Uj = U[:, s_.rows[kb], :]
+            Vj = np.swapaxes(np.conj(Vh[:, :, s_.cols[kb]]), 1, 2)   # rows c_j of V
+            P[:, j] = np.conj(np.swapaxes(Uj, 1, 2)) @ Uj
+            Q[:, j] = np.conj(np.swapaxes(Vj, 1, 2)) @ Vj
+            X[:, j] = _fit(P[:, j], nq, npp) * sp[:, None, :] - sq[:, :, None] * _fit(Q[:, j], nq, npp)
+        SX = _fit(X, npp, npp) * sp[:, None, :, None]
+        K = SX + np.conj(np.swapaxes(SX, 2, 3))
+        Kd = np.real(np.einsum("fjii->fji", K))
+        lam = sp ** 2
+        pre = dict(sv=sv, k=k, P=P, Q=Q, X=X, K=K, Kd=Kd, lam=lam)
+    sv, k, P, Q, X, K, Kd, lam = (pre[n] for n in ("sv", "k", "P", "Q", "X", "K", "Kd", "lam"))
+    l1 = lam[:, 0]
+    F = np.exp(tau[:, None] * (lam - l1[:, None]))
+    Phi = F.sum(axis=1)
+    g = l1 + np.log(Phi) / tau
+    Fp = tau[:, None] * F
+    dPhi = np.einsum("fi,fji->fj", Fp, Kd)
+    grad = dPhi / (tau[:, None] * Phi[:, None])
+    if not need_hess:
+        return g, grad, None, l1, pre
+    dl = lam[:, :, None] - lam[:, None, :]
+    Fmax = np.maximum(F[:, :, None], F[:, None, :])
+    DD = tau[:, None, None] ** 2 * Fmax * exprel(-tau[:, None, None] * np.abs(dl))
+    Ks = (K * np.sqrt(DD)[:, None]).reshape(nf, ng, -1)
+    H1 = np.real(Ks @ np.conj(np.swapaxes(Ks, 1, 2)))
+    # 2 Re sum_i F'_i sum_m conj(X_j[m,i]) X_l[m,i]
+    Xw = X * np.sqrt(Fp)[:, None, None, :]
+    Xw = Xw.reshape(nf, ng, -1)
+    Ta = 2 * np.real(np.conj(Xw) @ np.swapaxes(Xw, 1, 2))
+    # b-term: 2 Re[ delta_jl sum_i w_i (P_j,ii + Q_j,ii) s_i - sum_i w_i (P_j S Q_l + P_l S Q_j)_ii ]
+    wgt = Fp[:, :k] * sv                                         # F'_i s_i, i < k
+    Pk = P[:, :, :k, :k]
+    Qk = Q[:, :, :k, :k]
+    Pt = Pk * wgt[:, None, :, None] * sv[:, None, None, :]      # w_i P_j[i,m] s_m
+    T = np.einsum("fjim,flmi->fjl", Pt, Qk)                     # sum_i w_i (P_j S Q_l)_ii
+    diagPQ = np.real(np.einsum("fjii->fji", Pk) + np.einsum("fjii->fji", Qk))
+    Tb = -2 * np.real(T + np.swapaxes(T, 1, 2))
+    Tb += np.einsum("fjl,fj->fjl", np.broadcast_to(np.eye(ng), (nf, ng, ng)),
+                    2 * np.einsum("fi,fji->fj", wgt * sv, diagPQ))
+    d2Phi = H1 + Ta + Tb
+    hess = (d2Phi / Phi[:, None, None]
+            - dPhi[:, :, None] * dPhi[:, None, :] / Phi[:, None, None] ** 2) / tau[:, None, None]
+    return g, grad, hess, l1, pre
 
 
 def _sym_prod(Bj, Bl, n):
@@ -619,18 +712,50 @@ def _cross(Ct, A, s, kj, Bj, kl, Bl):
     return np.einsum("fab,fba->f", C, Ab)
 
 
-def _g_value(st, M, tau, l1ref):
-    """Smooth value g_tau and lambda_max at a state (for line search)."""
+def _g_value(st, M, tau, fast=False):
+    """Smooth value g_tau and lambda_max at a state (for the line search)."""
     A = st.scaled(M)
-    lam = np.linalg.eigvalsh(st.N(A))
-    l1 = lam[:, -1]
+    if fast:
+        sv = np.linalg.svd(A, compute_uv=False)
+        lam = np.zeros((A.shape[0], A.shape[2]))
+        lam[:, :sv.shape[1]] = sv ** 2
+    else:
+        lam = np.linalg.eigvalsh(st.N(A))
+    l1 = lam.max(axis=1)
     g = l1 + np.log(np.exp(tau[:, None] * (lam - l1[:, None])).sum(axis=1)) / tau
     return g, l1
 
 
-def _newton_stage(M, st, gens, tau, tol, max_iter, best):
-    """Damped Newton on g_tau for all frequencies (in place on st / best)."""
+def _take_pre(pre, idx):
+    if isinstance(pre, dict):
+        return {k: (v if k == "k" else v[idx]) for k, v in pre.items()}
+    return tuple(v[idx] for v in pre)
+
+
+def _newton(M, st, gens, t_levels, best, stats, max_iter=80, ctol=1e-2, max_per_level=12,
+            max_halvings=12, max_step=1.0):
+    """Damped Newton on g_tau with per-frequency continuation in tau.
+
+    Each frequency starts at smoothing level ``t_levels[0]`` (``tau = t /
+    lambda_max``); once its Newton decrement is below ``ctol * lambda / t``
+    (the optimum of g_tau is then found to a small fraction of its smoothing
+    error ``log(n) lambda / t``) it moves to the next level, reusing the same
+    decomposition.  Frequencies converged at the last level leave the active
+    set.  A level is also left after ``max_per_level`` Newton steps or a line
+    search failing after ``max_halvings`` halvings (slowly converging valleys
+    when the bound is attained only in the limit; the value is then already
+    converged to far better than the smoothing error).  ``st`` and ``best`` are
+    updated in place.
+    """
     nf = M.shape[0]
+    fast = not st.Gt and all(k == "full" for k in st.s.kinds)
+    levels = np.asarray(t_levels, float)
+    lev = np.zeros(nf, int)
+    lev_it = np.zeros(nf, int)        # Newton iterations at the current level
+    # lambda_max can reach <= 0 with G-scales (mu = 0, e.g. a real block facing
+    # a complex M); stop a frequency once lambda_max < floor
+    floor = 1e-14 * np.maximum(np.abs(best["l1"]), 1e-300)
+    tau = levels[0] / np.maximum(best["l1"], floor)
     active = np.arange(nf)
     for _ in range(max_iter):
         if active.size == 0:
@@ -638,45 +763,100 @@ def _newton_stage(M, st, gens, tau, tol, max_iter, best):
         sub = st.take(active)
         Ms = M[active]
         A = sub.scaled(Ms)
-        N = sub.N(A)
+        N = None if fast else sub.N(A)
+        pre = None
         ta = tau[active]
-        g, grad, hess, l1 = _smooth_derivs(A, N, sub, gens, ta)
-        _update_best(best, active, l1, sub)
-        # regularised Newton direction
-        w, V = np.linalg.eigh(hess)
-        wmax = np.maximum(np.abs(w).max(axis=1, keepdims=True), 1e-300)
-        w = np.maximum(w, 1e-10 * wmax + 1e-14 * np.abs(l1)[:, None])
-        gV = np.einsum("fij,fi->fj", V, grad)
-        dx = -np.einsum("fij,fj->fi", V, gV / w)
-        dec = -np.einsum("fi,fi->f", grad, dx)         # Newton decrement^2
-        # limit the step (log-scales) to avoid overflow
-        nrm = np.abs(dx).max(axis=1)
-        dx = dx * np.minimum(1.0, 3.0 / np.maximum(nrm, 1e-300))[:, None]
-        slope = np.einsum("fi,fi->f", grad, dx)
-        done = dec <= tol * np.maximum(np.abs(l1), 1e-300)
-        alpha = np.ones(active.size)
-        accepted = done.copy()
-        pend = np.nonzero(~accepted)[0]
-        newsub = sub.take(slice(None))
-        for _ls in range(30):
-            if pend.size == 0:
+        todo = np.arange(active.size)        # positions (in active) needing derivatives
+        g = np.empty(active.size)
+        grad = np.empty((active.size, gens.n))
+        hess = np.empty((active.size, gens.n, gens.n))
+        l1 = np.empty(active.size)
+        finished = np.zeros(active.size, bool)
+        while todo.size:
+            pt = None if pre is None else _take_pre(pre, todo)
+            if fast:
+                out = _smooth_derivs_full(A[todo], sub, gens, ta[todo], pre=pt)
+            else:
+                subt = sub if todo.size == active.size else sub.take(todo)
+                out = _smooth_derivs(A[todo], N[todo], subt, gens, ta[todo], pre=pt)
+            if pre is None:
+                pre = out[4]
+                _update_best(best, active, out[3], sub)
+                stats["decompositions"] = stats.get("decompositions", 0) + active.size
+            g[todo], grad[todo], hess[todo], l1[todo] = out[:4]
+            stats["iterations"] += 1
+            stats["work"] += todo.size
+            bad = ~(np.isfinite(hess[todo]).all(axis=(1, 2)) & np.isfinite(grad[todo]).all(axis=1))
+            bad |= l1[todo] <= floor[active[todo]]
+            if np.any(bad):
+                finished[todo[bad]] = True
+                hess[todo[bad]] = np.eye(gens.n)
+                grad[todo[bad]] = 0.0
+                todo = todo[~bad]
+                if not todo.size:
+                    break
+            # regularised Newton decrement
+            w, V = np.linalg.eigh(hess[todo])
+            wmax = np.maximum(np.abs(w).max(axis=1, keepdims=True), 1e-300)
+            w = np.maximum(w, 1e-10 * wmax + 1e-14 * np.abs(l1[todo])[:, None])
+            gV = np.einsum("fij,fi->fj", V, grad[todo])
+            dec = np.einsum("fj,fj->f", gV, gV / w)
+            lv = lev[active[todo]]
+            conv = dec <= ctol * np.abs(l1[todo]) / levels[lv]
+            conv |= lev_it[active[todo]] >= max_per_level
+            up = conv & (lv < levels.size - 1)
+            finished[todo[conv & ~up]] = True
+            if not np.any(up):
                 break
-            trial = sub.take(pend).step(gens, alpha[pend, None] * dx[pend])
-            gt, l1t = _g_value(trial, Ms[pend], ta[pend], None)
-            ok = gt <= g[pend] + 1e-4 * alpha[pend] * slope[pend]
-            ok &= np.isfinite(gt)
-            okidx = pend[ok]
-            if okidx.size:
-                newsub.put(okidx, trial.take(np.nonzero(ok)[0]))
-                _update_best(best, active[okidx], l1t[ok], trial.take(np.nonzero(ok)[0]))
-                accepted[okidx] = True
-            pend = pend[~ok]
-            alpha[pend] *= 0.5
-        # line search failure -> converged to precision
-        done |= ~accepted
-        done |= alpha < 1e-8
-        st.put(active, newsub)
-        active = active[~done]
+            ii = active[todo[up]]
+            lev[ii] += 1
+            lev_it[ii] = 0
+            tau[ii] = levels[lev[ii]] / np.maximum(best["l1"][ii], floor[ii])
+            ta = tau[active]
+            todo = todo[up]
+        # Newton step for the unfinished
+        run = np.nonzero(~finished)[0]
+        lev_it[active[run]] += 1
+        if run.size:
+            w, V = np.linalg.eigh(hess[run])
+            wmax = np.maximum(np.abs(w).max(axis=1, keepdims=True), 1e-300)
+            w = np.maximum(w, 1e-10 * wmax + 1e-14 * np.abs(l1[run])[:, None])
+            gV = np.einsum("fij,fi->fj", V, grad[run])
+            # per-direction trust region: at most `max_step` along flat eigen-directions
+            w = np.maximum(w, np.abs(gV) / max_step)
+            dx = -np.einsum("fij,fj->fi", V, gV / w)
+            nrm = np.abs(dx).max(axis=1)
+            dx = dx * np.minimum(1.0, 3.0 / np.maximum(nrm, 1e-300))[:, None]
+            slope = np.einsum("fi,fi->f", grad[run], dx)
+            alpha = np.ones(run.size)
+            newsub = sub.take(slice(None))
+            pend = np.arange(run.size)
+            for _ls in range(max_halvings):
+                if pend.size == 0:
+                    break
+                rp = run[pend]
+                trial = sub.take(rp).step(gens, alpha[pend, None] * dx[pend])
+                gt, l1t = _g_value(trial, Ms[rp], ta[rp], fast)
+                stats["line_search"] = stats.get("line_search", 0) + rp.size
+                ok = np.isfinite(gt) & (gt <= g[rp] + 1e-4 * alpha[pend] * slope[pend])
+                if np.any(ok):
+                    okk = np.nonzero(ok)[0]
+                    tk = trial.take(okk)
+                    newsub.put(rp[okk], tk)
+                    _update_best(best, active[rp[okk]], l1t[okk], tk)
+                pend = pend[~ok]
+                alpha[pend] *= 0.5
+            # line-search failure: the level is solved to rounding precision
+            fail = np.zeros(active.size, bool)
+            fail[run[pend]] = True
+            ii = active[fail]
+            last = lev[ii] >= levels.size - 1
+            finished[fail] = last
+            lev[ii[~last]] += 1
+            lev_it[ii[~last]] = 0
+            tau[ii[~last]] = levels[lev[ii[~last]]] / np.maximum(best["l1"][ii[~last]], floor[ii[~last]])
+            st.put(active, newsub)
+        active = active[~finished]
     return st
 
 
@@ -688,8 +868,8 @@ def _update_best(best, idx, l1, sub):
         best["state"].put(ii, sub.take(np.nonzero(improve)[0]))
 
 
-def _optimise_upper(M, s, use_g, state0=None, t_stages=(10, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7),
-                    max_iter=25):
+def _optimise_upper(M, s, use_g, state0=None, t_levels=(30, 1e3, 3e4, 1e6, 3e7)):
+    """Minimise lambda_max(N) over the scalings; returns the best state per frequency."""
     nf = M.shape[0]
     if state0 is None:
         st = _State(s, nf)
@@ -700,15 +880,11 @@ def _optimise_upper(M, s, use_g, state0=None, t_stages=(10, 1e2, 1e3, 1e4, 1e5, 
     gens = _Generators(s, use_g)
     A = st.scaled(M)
     l1 = np.linalg.eigvalsh(st.N(A))[:, -1]
-    best = {"l1": l1.copy(), "state": st.take(slice(None))}
+    best = {"l1": l1.copy(), "state": st.take(slice(None)),
+            "stats": {"iterations": 0, "work": 0}}
     if gens.n == 0:
         return best
-    for t in t_stages:
-        scale = np.maximum(best["l1"], 1e-300 + 1e-14 * np.abs(M).max(axis=(1, 2)) ** 2)
-        tau = t / scale
-        tol = 1e-3 / t if t < t_stages[-1] else 1e-12
-        _newton_stage(M, st, gens, tau, tol, max_iter, best)
-        st = best["state"].take(slice(None))
+    _newton(M, st, gens, t_levels, best, best["stats"])
     return best
 
 
@@ -751,7 +927,7 @@ def _export_scales(st, s):
 # --------------------------------------------------------------------------
 # lower bound
 # --------------------------------------------------------------------------
-def _q_from_vectors(b, w, s):
+def _q_from_vectors(b, w, s, real_as_complex=False):
     """Structured Q (nf, sum p, sum q) aligning b (Delta input) to w (Delta output)."""
     nf = b.shape[0]
     Q = np.zeros((nf, s.n_cols, s.n_rows), complex)
@@ -769,7 +945,7 @@ def _q_from_vectors(b, w, s):
         else:
             ip = np.einsum("fi,fi->f", np.conj(bk), wk)
             ph = np.where(np.abs(ip) > 1e-300, ip / np.maximum(np.abs(ip), 1e-300), 1.0)
-            if kind == "real":
+            if kind == "real" and not real_as_complex:
                 ph = np.sign(ph.real) + (ph.real == 0)
             n = s.p[k]
             Q[:, c, r] = ph[:, None, None] * np.eye(n)
@@ -828,39 +1004,122 @@ def _lower(M, s, starts, iters, rng, n_random):
         a = rng.standard_normal((nf, s.n_cols)) + 1j * rng.standard_normal((nf, s.n_cols))
         z = rng.standard_normal((nf, s.n_rows)) + 1j * rng.standard_normal((nf, s.n_rows))
         runs.append((a, z))
+    cplx_best = np.zeros(nf)       # complex mu lower bound (real blocks as complex)
+    signs = []
     for a, z in runs:
         b, w = _power_iteration(M, s, a, z, iters)
         Q = _q_from_vectors(b, w, s)
-        cands = [Q]
+        r = _rho(M, Q, real)
+        imp = r > best
+        best[imp] = r[imp]
+        bestQ[imp] = Q[imp]
         if real:
-            cands += _real_candidates(M, s, Q)
-        for Qc in cands:
-            r = _rho(M, Qc, real)
-            imp = r > best
-            best[imp] = r[imp]
-            bestQ[imp] = Qc[imp]
+            cplx_best = np.maximum(cplx_best, _rho(M, _q_from_vectors(b, w, s, real_as_complex=True), False))
+            signs.append(np.stack([Q[:, s.cols[k], s.rows[k]][:, 0, 0].real
+                                   for k, kind in enumerate(s.kinds) if kind == "real"], axis=1))
+    if real:
+        lb, Q = _mixed_lower(M, s, cplx_best, signs, rng, iters)
+        imp = lb > best
+        best[imp] = lb[imp]
+        bestQ[imp] = Q[imp]
     return best, bestQ
 
 
-def _real_candidates(M, s, Q, n_grid=9, n_phase=16):
-    """Candidates for mixed structures: grid of real parameters, common complex phase."""
-    out = []
+def _mixed_lower(M, s, scale, signs, rng, iters,
+                 multipliers=(0.8, 0.9, 1.0, 1.1, 1.25, 1.5, 2.0, 3.0, 5.0, 10.0)):
+    """Lower bound with real blocks: scan the real parameters, complex mu of the rest.
+
+    For real values ``delta_R`` (``max |delta_i| = rho``) the loop through the
+    real blocks is closed, ``T = M_CC + M_CR D_R (I - M_RR D_R)^-1 M_RC``, and
+    a complex-block perturbation ``Q_C / beta`` with ``det(I - T Q_C/beta) = 0``
+    is found by power iteration on ``T``.  ``Delta = diag(D_R, Q_C / beta)``
+    then makes ``I - M Delta`` singular, so ``mu >= 1 / max(rho, 1/beta)``.
+    ``rho`` is scanned on a grid relative to ``1 / scale`` (``scale`` = complex
+    mu lower bound, an upper estimate of the mixed mu), along each real
+    block alone and along the sign pattern of the complex power iteration.
+    Without complex blocks the vertices ``delta_i = +-1`` (all of them for at
+    most 6 real blocks) and the same one-block scans are used, scored by the
+    largest real eigenvalue of ``M Delta``.
+    """
+    nf = M.shape[0]
     real_k = [k for k, kind in enumerate(s.kinds) if kind == "real"]
     cplx_k = [k for k, kind in enumerate(s.kinds) if kind != "real"]
-    grid = np.linspace(-1, 1, n_grid)
-    phases = np.exp(2j * np.pi * np.arange(n_phase) / n_phase) if cplx_k else np.array([1.0])
-    for ph in phases:
-        Qp = Q.copy()
-        for k in cplx_k:
-            Qp[:, s.cols[k], s.rows[k]] *= ph
-        out.append(Qp)
-        # coordinate grid on each real block
-        for k in real_k:
-            for v in grid:
-                Qv = Qp.copy()
-                Qv[:, s.cols[k], s.rows[k]] = v * np.eye(s.p[k])
-                out.append(Qv)
-    return out
+    best = np.zeros(nf)
+    bestQ = np.zeros((nf, s.n_cols, s.n_rows), complex)
+    nr = len(real_k)
+    # directions of the real parameter vector
+    dirs = [np.eye(nr)[i] for i in range(nr)]
+    dirs += [-d for d in dirs]
+    for sg in signs:
+        sg = np.where(sg >= 0, 1.0, -1.0)
+        dirs.append(sg)          # per-frequency (nf, nr)
+        dirs.append(-sg)
+    if not cplx_k:
+        if nr <= 6:
+            import itertools
+            dirs += [np.array(v, float) for v in itertools.product((-1.0, 1.0), repeat=nr)]
+        for d in dirs:
+            d = np.broadcast_to(d, (nf, nr))
+            Q = np.zeros((nf, s.n_cols, s.n_rows), complex)
+            for i, k in enumerate(real_k):
+                Q[:, s.cols[k], s.rows[k]] = d[:, i, None, None] * np.eye(s.p[k])
+            # scale so that the real block of largest |delta| is +-1
+            m = np.maximum(np.abs(d).max(axis=1), 1e-300)
+            Q /= m[:, None, None]
+            r = _rho(M, Q, True)
+            imp = r > best
+            best[imp] = r[imp]
+            bestQ[imp] = Q[imp]
+        return best, bestQ
+    rR = np.concatenate([np.arange(s.rows[k].start, s.rows[k].stop) for k in real_k])
+    cR = np.concatenate([np.arange(s.cols[k].start, s.cols[k].stop) for k in real_k])
+    rC = np.concatenate([np.arange(s.rows[k].start, s.rows[k].stop) for k in cplx_k])
+    cC = np.concatenate([np.arange(s.cols[k].start, s.cols[k].stop) for k in cplx_k])
+    sC = BlockStructure([s.blocks[k] for k in cplx_k])
+    M_RR = M[:, rR][:, :, cR]
+    M_RC = M[:, rR][:, :, cC]
+    M_CR = M[:, rC][:, :, cR]
+    M_CC = M[:, rC][:, :, cC]
+    nR = rR.size
+    rep = np.concatenate([np.full(s.p[k], i) for i, k in enumerate(real_k)])
+    a = rng.standard_normal((nf, sC.n_cols)) + 1j * rng.standard_normal((nf, sC.n_cols))
+    z = rng.standard_normal((nf, sC.n_rows)) + 1j * rng.standard_normal((nf, sC.n_rows))
+    inv_scale = 1.0 / np.maximum(scale, 1e-300)
+    for d in dirs:
+        d = np.broadcast_to(d, (nf, nr))
+        for mult in multipliers:
+            rho = mult * inv_scale
+            dR = d[:, rep] * rho[:, None]                     # (nf, nR) diagonal of D_R
+            Iz = np.eye(nR) - M_RR * dR[:, None, :]
+            try:
+                X = np.linalg.solve(Iz, M_RC)
+            except np.linalg.LinAlgError:
+                continue
+            T = M_CC + (M_CR * dR[:, None, :]) @ X
+            b, w = _power_iteration(T, sC, a, z, iters)
+            QC = _q_from_vectors(b, w, sC)
+            lam = np.linalg.eigvals(T @ QC)
+            i1 = np.argmax(np.abs(lam), axis=1)
+            l1 = lam[np.arange(nf), i1]
+            beta = np.abs(l1)
+            ok = beta > 1e-300
+            ph = np.where(ok, np.conj(l1) / np.maximum(beta, 1e-300), 1.0)
+            sig = np.maximum(rho, 1.0 / np.maximum(beta, 1e-300))     # sigma_max(Delta)
+            Q = np.zeros((nf, s.n_cols, s.n_rows), complex)
+            for i, k in enumerate(real_k):
+                Q[:, s.cols[k], s.rows[k]] = (d[:, i] * rho / sig)[:, None, None] * np.eye(s.p[k])
+            # Q_C e^{-i arg l1} / beta, normalised by sig
+            QCn = QC * (ph / (np.maximum(beta, 1e-300) * sig))[:, None, None]
+            for j, k in enumerate(cplx_k):
+                Q[:, s.cols[k], s.rows[k]] = QCn[:, sC.cols[j], sC.rows[j]]
+            r = np.where(ok, _rho(M, Q, True), 0.0)
+            imp = r > best
+            best[imp] = r[imp]
+            bestQ[imp] = Q[imp]
+            # warm start the next power iteration
+            a = np.einsum("fij,fj->fi", QC, b)
+            z = w
+    return best, bestQ
 
 
 # --------------------------------------------------------------------------
