@@ -24,10 +24,11 @@ Channel ordering (Fig. 6.10)
 ----------------------------
 Exogenous inputs ``w`` then controls ``u``; error outputs ``z`` then
 measurements ``y``.  ``w`` and ``z`` are grouped per Delta block, in the order
-additive, multiplicative, structural (if any), performance::
+additive, output multiplicative, input multiplicative (if any), structural
+(if any), performance::
 
-    w = [w_add (ny_p) | w_mult (ny_p) | w_struct (p) | d (nd) , n (ny)]
-    z = [z_add (nu)   | z_mult (ny_p) | z_struct (q) | e (ne) , z_u (nu)]
+    w = [w_add (ny_p) | w_mult (ny_p) | w_imult (nu) | w_struct (p) | d (nd) , n (ny)]
+    z = [z_add (nu)   | z_mult (ny_p) | z_imult (nu) | z_struct (q) | e (ne) , z_u (nu)]
 
 where the Delta blocks map ``z_i -> w_i``.  The performance block is the last
 one, a full complex block from ``z_perf = [e; z_u]`` to ``w_perf = [d; n]``
@@ -113,7 +114,8 @@ class DeltaBlock:
     Attributes
     ----------
     name : str
-        ``"additive"``, ``"multiplicative"``, ``"structural"``, ``"performance"``.
+        ``"additive"``, ``"multiplicative"``, ``"input_multiplicative"``,
+        ``"structural"``, ``"performance"``.
     n_in, n_out : int
         Number of z-channels feeding the block / w-channels it drives.
     kind : str
@@ -194,6 +196,17 @@ class SynthesisSetup:
     def n_z(self):
         """Number of error outputs ``z`` (= sum of block ``n_in``)."""
         return self.P.noutputs - self.nmeas
+
+    def mu_spec(self):
+        """Block list for :class:`cfs_support.mu.BlockStructure`: ``(p, q)`` per
+        full block, ``(n, n, "real")`` / ``(n, n, "scalar")`` per repeated one."""
+        out = []
+        for b in self.blocks:
+            if b.kind == "full":
+                out.append((b.n_out, b.n_in))
+            else:
+                out.append((b.n_in, b.n_in, "real" if b.kind == "repeated_real" else "scalar"))
+        return out
 
     def block_slices(self):
         """Return ``[(z_slice, w_slice), ...]`` of each block, in order."""
@@ -353,6 +366,7 @@ def synthesis_setup(
     additive_zero=50.0,
     additive_pole=250.0,
     multiplicative=0.06,
+    input_multiplicative=None,
     disturbance_integrators=0,
     disturbance_gain=1.0,
     disturbance_corner=1.0,
@@ -390,6 +404,12 @@ def synthesis_setup(
     multiplicative : float or None
         Output multiplicative uncertainty level (6 %), full ``ny_p x ny_p``
         block, split ``sqrt`` on both sides.  ``None`` omits it.
+    input_multiplicative : float or None
+        Input multiplicative (actuator) uncertainty level, full ``nu x nu``
+        block at the plant control inputs (after the delay), split ``sqrt``
+        on both sides -- "significant actuator uncertainty ... is needed
+        because the proof masses have nonlinear responses" (6.5.2).  Default
+        None (not used for the voice coils).
     disturbance_integrators, disturbance_gain, disturbance_corner
         Disturbance weight, see :func:`disturbance_weight` (Fig. 6.4).
     performance_gain : float
@@ -541,6 +561,20 @@ def synthesis_setup(
         add_group(in_groups, inplist, "w_mult", names("w_mult", nyp))
         add_group(out_groups, outlist, "z_mult", names("z_mult", nyp))
         blocks.append(DeltaBlock("multiplicative", n_in=nyp, n_out=nyp, kind="full"))
+
+    if input_multiplicative is not None:
+        wi = multiplicative_weight(input_multiplicative, split=True)
+        weights["input_multiplicative"] = wi
+        # actuator uncertainty (6.5.2): z_imult = wi * up; v[cu] += wi * w_imult
+        syslist.append(control.ss([], [], [], wi * np.eye(nu), inputs=names("up", nu),
+                                  outputs=names("z_imult", nu), name="Wmi_in"))
+        syslist.append(control.ss([], [], [], wi * np.eye(nu), inputs=names("w_imult", nu),
+                                  outputs=names("vi", nu), name="Wmi_out"))
+        for k, i in enumerate(cu):
+            v_expr[i].append(f"vi[{k}]")
+        add_group(in_groups, inplist, "w_imult", names("w_imult", nu))
+        add_group(out_groups, outlist, "z_imult", names("z_imult", nu))
+        blocks.append(DeltaBlock("input_multiplicative", n_in=nu, n_out=nu, kind="full"))
 
     if structural is not None:
         p, q = len(s_in), len(s_out)

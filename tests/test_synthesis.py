@@ -330,3 +330,31 @@ def test_sensing_comparison_fig_6_2():
     assert np.isclose(ma[1] / ma[0], 1.0, rtol=0.05)
     assert np.isclose(md[1] / md[0], 0.01, rtol=0.05)
     assert np.allclose(Ga(1j * w).ravel(), -(w ** 2) * Gd(1j * w).ravel())
+
+
+def test_input_multiplicative_block_for_proof_masses():
+    G = flex_plant()
+    S = synthesis_setup(G, input_multiplicative=0.2, delay=None)
+    assert [b.name for b in S.blocks] == ["additive", "multiplicative", "input_multiplicative",
+                                          "performance"]
+    assert S.mu_spec() == [(3, 3), (3, 3), (3, 3), (6, 6)]
+    wv = np.array([1.5])
+    H = S.P(1j * wv)[..., 0]
+    ig, og = S.input_groups, S.output_groups
+    Gf = G(1j * wv)[..., 0]
+    assert np.allclose(H[og["z_imult"], ig["u"]], np.sqrt(0.2) * np.eye(3))
+    assert np.allclose(H[og["e"], ig["w_imult"]], np.sqrt(0.2) * Gf)
+    assert sum(b.n_out for b in S.blocks) == S.n_w and sum(b.n_in for b in S.blocks) == S.n_z
+
+
+def test_hinfsyn_bad_plant_inputs(setup3):
+    S = setup3
+    A = np.array(S.P.A); A[0, 0] = np.nan
+    with pytest.raises(ValueError, match="NaN"):
+        hinfsyn_checked(control.StateSpace(A, S.P.B, S.P.C, S.P.D), S.nmeas, S.ncon)
+    with pytest.raises(ValueError, match="nmeas"):
+        hinfsyn_checked(S.P, 0, 3)
+    with pytest.raises(ValueError, match="D21 is 3x2"):
+        hinfsyn_checked(control.StateSpace(S.P.A, S.P.B[:, -5:], S.P.C, S.P.D[:, -5:]), 3, 3)
+    with pytest.raises(TypeError, match="StateSpace"):
+        hinfsyn_checked(np.eye(3), 1, 1)
