@@ -10,6 +10,10 @@ STAMP := $(VENV)/.installed
 NB ?= 04_lft_modification
 PROFILE ?= quick
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
+# one BLAS thread: the machine has 2 cores, and results stay bit-for-bit repeatable
+export OPENBLAS_NUM_THREADS := 1
+export OMP_NUM_THREADS := 1
+export MKL_NUM_THREADS := 1
 
 .PHONY: book test chapter venv browser clean data bench
 

@@ -57,3 +57,15 @@ def test_toc_lists_chapters_in_order(tmp_path):
     toc = yaml.safe_load((tmp_path / "_toc.yml").read_text())
     files = [c["file"] for part in toc["parts"] for c in part["chapters"]]
     assert files == ["chapters/04_lft_modification", "chapters/05a_sdm_coupling", "scorecard", "rerun"]
+
+
+def test_every_notebook_matches_its_percent_source():
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("nbsource", pipeline.ROOT / "tools" / "nbsource.py")
+    nbsource = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(nbsource)
+    for stem in pipeline.available_notebooks():
+        src = pipeline.NOTEBOOKS / "src" / f"{stem}.py"
+        assert src.exists(), f"{stem} has no source notebooks/src/{stem}.py"
+        assert (pipeline.NOTEBOOKS / f"{stem}.ipynb").read_text() == nbsource.render(stem), (
+            f"notebooks/{stem}.ipynb is stale: run .venv/bin/python tools/nbsource.py {stem}")
