@@ -485,6 +485,10 @@ class DKResult:
     interrupted : bool
         True if stopped by KeyboardInterrupt (results are best-so-far).
     seconds : float
+        Wall time.
+    stopped_reason : str
+        Non-empty if the iteration stopped early because a later K-step
+        failed (the best controller so far is returned).
     """
 
     K: control.StateSpace
@@ -495,6 +499,7 @@ class DKResult:
     structure: object
     interrupted: bool = False
     seconds: float = 0.0
+    stopped_reason: str = ""
 
     def table(self):
         """Per-iteration summary rows (dicts) for printing/JSON."""
@@ -604,6 +609,7 @@ def dk_iteration(setup, omega, *, n_iter=4, order=1, nmeas=None, ncon=None, bloc
     records: List[DKIteration] = []
     best = None
     interrupted = False
+    stopped = ""
     fits = None
     bar = tqdm(range(int(n_iter)), desc="D-K iteration", disable=not progress)
     try:
@@ -614,7 +620,13 @@ def dk_iteration(setup, omega, *, n_iter=4, order=1, nmeas=None, ncon=None, bloc
             else:
                 Ps = _scaled_plant(P, dscale_system(fits, structure, left=True),
                                    dscale_system(fits, structure, left=False), nmeas, ncon)
-            res = hinfsyn_checked(Ps, nmeas, ncon, **hopt)
+            try:
+                res = hinfsyn_checked(Ps, nmeas, ncon, **hopt)
+            except ValueError as exc:
+                if best is None:
+                    raise
+                stopped = f"iteration {it}: H-infinity synthesis on the D-scaled plant failed: {exc}"
+                break
             K = res.K
             M = P.lft(K, ny=nmeas, nu=ncon)
             Mf = closed_loop_frd(M, w)
@@ -660,4 +672,4 @@ def dk_iteration(setup, omega, *, n_iter=4, order=1, nmeas=None, ncon=None, bloc
         bar.close()
     return DKResult(K=records[best].K, best=best, mu_peak=records[best].mu_peak,
                     iterations=records, omega=w, structure=structure, interrupted=interrupted,
-                    seconds=time.perf_counter() - t_start)
+                    seconds=time.perf_counter() - t_start, stopped_reason=stopped)

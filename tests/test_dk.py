@@ -219,3 +219,22 @@ def test_dk_with_real_structural_block_runs_and_keeps_best():
     assert r.iterations[1].n_states_plant == S.P.nstates + 12  # order-0 fit on the real block
     assert r.iterations[0].d_data[2].shape == (w.size, 1)
     assert r.mu_peak == min(it.mu_peak for it in r.iterations)
+
+
+def test_dk_stops_cleanly_if_a_later_k_step_fails(setup3, monkeypatch):
+    real = dk.hinfsyn_checked
+    calls = {"n": 0}
+
+    def failing(*a, **k):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise ValueError("D12 (9x3) is rank deficient: rank 2 < 3")
+        return real(*a, **k)
+
+    monkeypatch.setattr(dk, "hinfsyn_checked", failing)
+    r = dk_iteration(setup3, W[::4], n_iter=3, order=0, progress=False)
+    assert len(r.iterations) == 1 and r.best == 0
+    assert "rank deficient" in r.stopped_reason
+    calls["n"] = 1
+    with pytest.raises(ValueError, match="rank deficient"):
+        dk_iteration(setup3, W[::4], n_iter=2, order=0, progress=False)
