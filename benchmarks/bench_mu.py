@@ -133,12 +133,12 @@ def main(argv=None):
     ap.add_argument("--out", default=str(Path(__file__).with_name("results_mu.json")))
     args = ap.parse_args(argv)
     nf = 200 if args.quick else 1000
-    n_dkpy = 4 if args.quick else 12
+    # dkpy needs ~40-80 s per frequency on this machine: a few frequencies only
     cases = [
-        ("CFS-like 24x24: 6,6,3 + 9 perf", [6, 6, 3, 9]),
-        ("28x28: 6,6,3,3 + 10 perf", [6, 6, 3, 3, 10]),
+        ("CFS-like 24x24: 6,6,3 + 9 perf", [6, 6, 3, 9], 2 if args.quick else 5),
+        ("28x28: 6,6,3,3 + 10 perf", [6, 6, 3, 3, 10], 0 if args.quick else 2),
     ]
-    rows = [run_case(name, st, nf, n_dkpy, seed=i) for i, (name, st) in enumerate(cases)]
+    rows = [run_case(name, st, nf, n_dkpy, seed=i) for i, (name, st, n_dkpy) in enumerate(cases)]
 
     hdr = f"{'method':34s} {'time [s]':>10s} {'x ours':>8s} {'max |rel| vs ours':>18s}"
     for row in rows:

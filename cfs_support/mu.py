@@ -726,6 +726,18 @@ def _g_value(st, M, tau, fast=False):
     return g, l1
 
 
+def _gen_scales(st, gens):
+    """Variable scaling per generator: 1 for D, max(1, ||G~_k||_2) for G~ of block k."""
+    nf = st.logd.shape[0]
+    sc = np.ones((nf, gens.n))
+    if st.Gt:
+        norms = {k: np.maximum(1.0, np.linalg.norm(g, 2, axis=(1, 2))) for k, g in st.Gt.items()}
+        for j, (typ, k, _) in enumerate(gens.gens):
+            if typ == "G":
+                sc[:, j] = norms[k]
+    return sc
+
+
 def _take_pre(pre, idx):
     if isinstance(pre, dict):
         return {k: (v if k == "k" else v[idx]) for k, v in pre.items()}
@@ -798,7 +810,7 @@ def _newton(M, st, gens, t_levels, best, stats, max_iter=80, ctol=1e-2, max_per_
             # regularised Newton decrement
             w, V = np.linalg.eigh(hess[todo])
             wmax = np.maximum(np.abs(w).max(axis=1, keepdims=True), 1e-300)
-            w = np.maximum(w, 1e-10 * wmax + 1e-14 * np.abs(l1[todo])[:, None])
+            w = np.maximum(np.abs(w), 1e-10 * wmax + 1e-14 * np.abs(l1[todo])[:, None])
             gV = np.einsum("fij,fi->fj", V, grad[todo])
             dec = np.einsum("fj,fj->f", gV, gV / w)
             lv = lev[active[todo]]
@@ -818,15 +830,21 @@ def _newton(M, st, gens, t_levels, best, stats, max_iter=80, ctol=1e-2, max_per_
         run = np.nonzero(~finished)[0]
         lev_it[active[run]] += 1
         if run.size:
-            w, V = np.linalg.eigh(hess[run])
+            # G~ directions are scaled by the current size of G~ (the D-G
+            # optimum may lie far out, |G~| -> infinity when mu -> 0)
+            sc = _gen_scales(sub.take(run), gens)
+            hs = hess[run] * sc[:, :, None] * sc[:, None, :]
+            w, V = np.linalg.eigh(hs)
             wmax = np.maximum(np.abs(w).max(axis=1, keepdims=True), 1e-300)
-            w = np.maximum(w, 1e-10 * wmax + 1e-14 * np.abs(l1[run])[:, None])
-            gV = np.einsum("fij,fi->fj", V, grad[run])
+            # |w| on directions of negative curvature (the D-G problem is only
+            # quasi-convex), floored
+            w = np.maximum(np.abs(w), 1e-10 * wmax + 1e-14 * np.abs(l1[run])[:, None])
+            gV = np.einsum("fij,fi->fj", V, grad[run] * sc)
             # per-direction trust region: at most `max_step` along flat eigen-directions
             w = np.maximum(w, np.abs(gV) / max_step)
             dx = -np.einsum("fij,fj->fi", V, gV / w)
             nrm = np.abs(dx).max(axis=1)
-            dx = dx * np.minimum(1.0, 3.0 / np.maximum(nrm, 1e-300))[:, None]
+            dx = dx * np.minimum(1.0, 3.0 / np.maximum(nrm, 1e-300))[:, None] * sc
             slope = np.einsum("fi,fi->f", grad[run], dx)
             alpha = np.ones(run.size)
             newsub = sub.take(slice(None))
@@ -1129,7 +1147,7 @@ def _chunks(nf, chunk):
     return [slice(i, min(i + chunk, nf)) for i in range(0, nf, chunk)]
 
 
-def mu_upper_bound(M, structure, *, progress=True, chunk=250, mixed=True):
+def mu_upper_bound(M, structure, *, progress=True, chunk=2000, mixed=True):
     """Upper bound ``inf_D sigma_max(D M D^-1)`` of eq. 6.5 at every frequency.
 
     Parameters
@@ -1156,21 +1174,73 @@ def mu_upper_bound(M, structure, *, progress=True, chunk=250, mixed=True):
     return res
 
 
+_WARM_LEVELS = (1e3, 3e4, 1e6, 3e7)
+
+
+def _solve_subset(M, s, mixed, warm=None):
+    """Complex (then, with real blocks, D-G) upper-bound optimisation of a set of M's."""
+    if warm is None:
+        best = _optimise_upper(M, s, use_g=False)
+    else:
+        best = _optimise_upper(M, s, use_g=False, state0=warm, t_levels=_WARM_LEVELS)
+    if mixed and s.has_real:
+        # start at the complex optimum with G~ = 0: the mixed bound never exceeds it
+        best = _optimise_upper(M, s, use_g=True, state0=best["state"].take(slice(None)))
+    return best["state"]
+
+
+def _interp_state(stc, coarse, rest, s):
+    """Warm start at indices ``rest`` from the solution at ``coarse`` (sorted) indices.
+
+    Log-scales of full blocks are interpolated linearly in the index (the grid
+    is ordered in frequency); matrix D-blocks are copied from the nearest
+    coarse frequency; G~ starts at zero.
+    """
+    st = _State(s, rest.size)
+    for k in range(len(s)):
+        st.logd[:, k] = np.interp(rest, coarse, stc.logd[:, k])
+    if stc.Dk:
+        pos = np.clip(np.searchsorted(coarse, rest), 1, coarse.size - 1)
+        left = coarse[pos - 1]
+        near = np.where(rest - left <= coarse[pos] - rest, pos - 1, pos)
+        for k in stc.Dk:
+            st.Dk[k] = stc.Dk[k][near].copy()
+            st.Dki[k] = stc.Dki[k][near].copy()
+    return st
+
+
+def _multilevel(M, s, mixed, bar, stride=4, min_size=48):
+    """Coarse-to-fine solution over the (ordered) frequency grid.
+
+    Every ``stride``-th frequency is solved first (recursively), the others
+    start from the interpolated coarse D-scales at a sharper smoothing level,
+    which roughly halves the work compared with an Osborne start everywhere.
+    """
+    nf = M.shape[0]
+    if nf <= min_size:
+        st = _solve_subset(M, s, mixed)
+        bar.update(nf)
+        return st
+    coarse = np.unique(np.r_[np.arange(0, nf, stride), nf - 1])
+    rest = np.setdiff1d(np.arange(nf), coarse)
+    stc = _multilevel(M[coarse], s, mixed, bar, stride, min_size)
+    warm = _interp_state(stc, coarse, rest, s)
+    str_ = _solve_subset(M[rest], s, mixed, warm)
+    bar.update(rest.size)
+    st = _State(s, nf)
+    st.put(coarse, stc)
+    st.put(rest, str_)
+    return st
+
+
 def _upper_impl(M, s, progress, chunk, mixed):
     nf = M.shape[0]
     upper = np.empty(nf)
     full_state = _State(s, nf)
     with tqdm(total=nf, desc="mu upper bound", disable=not progress, unit="freq") as bar:
         for sl in _chunks(nf, chunk):
-            Mc = M[sl]
-            best = _optimise_upper(Mc, s, use_g=False)
-            if mixed and s.has_real:
-                best = _optimise_upper(Mc, s, use_g=True, state0=best["state"].take(slice(None)))
-                # rescue the best found point (already tracked)
-            st = best["state"]
-            idx = np.arange(sl.start, sl.stop)
-            full_state.put(idx, st)
-            bar.update(sl.stop - sl.start)
+            st = _multilevel(M[sl], s, mixed, bar)
+            full_state.put(np.arange(sl.start, sl.stop), st)
     d, g = _export_scales(full_state, s)
     A = full_state.scaled(M)
     if mixed and s.has_real:
@@ -1185,7 +1255,7 @@ def _upper_impl(M, s, progress, chunk, mixed):
     return res, (full_state, A)
 
 
-def mu_lower_bound(M, structure, *, progress=True, n_restarts=3, iters=30, seed=0, chunk=250,
+def mu_lower_bound(M, structure, *, progress=True, n_restarts=3, iters=30, seed=0, chunk=2000,
                    _starts=None):
     """Lower bound ``max_Q rho(Q M)`` of eq. 6.5 by power iteration.
 
@@ -1228,7 +1298,7 @@ def mu_lower_bound(M, structure, *, progress=True, n_restarts=3, iters=30, seed=
                     g_scales=[None] * len(s), delta=delta, structure=s)
 
 
-def mu_bounds(M, structure, *, progress=True, n_restarts=3, iters=30, seed=0, chunk=250,
+def mu_bounds(M, structure, *, progress=True, n_restarts=3, iters=30, seed=0, chunk=2000,
               mixed=True):
     """Upper and lower bounds of mu (eq. 6.5) and the D-scales at every frequency.
 
