@@ -501,6 +501,11 @@ class DKResult:
     seconds: float = 0.0
     stopped_reason: str = ""
 
+    def fits_from(self, i):
+        """D-scale fits made from iteration ``i``'s mu data (used by the K-step
+        of iteration ``i+1``); None for the last iteration."""
+        return self.iterations[i + 1].d_fits_used if i + 1 < len(self.iterations) else None
+
     def table(self):
         """Per-iteration summary rows (dicts) for printing/JSON."""
         rows = []

@@ -524,7 +524,6 @@ def synthesis_setup(
     # true plant output yt[j] for j in reg_out
     yt_expr = {j: [f"g[{j}]"] for j in reg_out}
 
-    w_names, z_names = [], []
     in_groups, out_groups = {}, {}
     inplist, outlist = [], []
 

@@ -160,6 +160,9 @@ def test_dk_keeps_the_best_and_does_not_increase_best_mu(setup3, dk_run):
     assert r.iterations[0].n_states_plant == setup3.P.nstates
     assert r.iterations[1].n_states_plant == setup3.P.nstates + 12
     assert r.K is r.iterations[r.best].K
+    f = r.fits_from(0)[0]
+    assert f.order == 1 and np.array_equal(f.data, r.iterations[0].d_data[0])
+    assert r.fits_from(2) is None
 
 
 def test_dk_mu_is_recomputable_from_returned_controller(setup3, dk_run):
