@@ -30,6 +30,8 @@ import warnings
 import numpy as np
 import control
 
+from cfs_support.assembly import chain_mdk, mdk_statespace
+
 from cfs_support.dk import closed_loop_frd, dk_iteration, to_mu_structure
 from cfs_support.mu import mu_bounds
 from cfs_support.synthesis import synthesis_setup
@@ -42,22 +44,9 @@ CFS_ZETA = np.array([1.18, 1.07, 1.11, 1.90, 1.90, 1.86, 1.32, 1.35, 1.51]) / 10
 
 
 def chain_plant():
-    n = 3
-    M = np.diag([1.0, 1.2, 0.8])
-    k = [40.0, 30.0, 20.0]
-    K = np.zeros((n, n))
-    for i in range(n):
-        K[i, i] += k[i]
-        if i + 1 < n:
-            K[i, i] += k[i + 1]
-            K[i, i + 1] -= k[i + 1]
-            K[i + 1, i] -= k[i + 1]
-    Dm = 0.002 * K + 0.01 * M
-    Mi = np.linalg.inv(M)
-    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Mi @ K, -Mi @ Dm]])
-    B = np.vstack([np.zeros((n, n)), Mi])
-    C = np.hstack([np.eye(n), np.zeros((n, n))])
-    return control.StateSpace(A, B, C, np.zeros((n, n)))
+    """Three-mass chain (the tests' plant), displacement outputs, built from M, D, K."""
+    M, _, K = chain_mdk([1.0, 1.2, 0.8], [0.0] * 3, [40.0, 30.0, 20.0])
+    return mdk_statespace(M, 0.002 * K + 0.01 * M, K, outputs=("displacement",))
 
 
 def cfs_like_plant(seed=1):

@@ -9,27 +9,9 @@ from cfs_support import mu as mumod
 from cfs_support.dk import closed_loop_frd, dk_iteration, dscale_system, fit_dscale, to_mu_structure
 from cfs_support.synthesis import synthesis_setup
 
+from _plants import flex_plant
 
-def flex_plant(n=3, accel=False):
-    """Chain of n masses from M, D, K; force inputs, displacement/acceleration outputs."""
-    M = np.diag([1.0, 1.2, 0.8][:n])
-    k = [40.0, 30.0, 20.0][:n]
-    K = np.zeros((n, n))
-    for i in range(n):
-        K[i, i] += k[i]
-        if i + 1 < n:
-            K[i, i] += k[i + 1]
-            K[i, i + 1] -= k[i + 1]
-            K[i + 1, i] -= k[i + 1]
-    Dm = 0.002 * K + 0.01 * M
-    Mi = np.linalg.inv(M)
-    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Mi @ K, -Mi @ Dm]])
-    B = np.vstack([np.zeros((n, n)), Mi])
-    if accel:
-        C, D = A[n:, :], Mi
-    else:
-        C, D = np.hstack([np.eye(n), np.zeros((n, n))]), np.zeros((n, n))
-    return control.StateSpace(A, B, C, D)
+
 
 
 W = np.logspace(-1, 3, 120)
