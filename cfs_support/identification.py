@@ -70,6 +70,8 @@ __all__ = [
     "identify_modal_weights",
     "thesis_benchmarks",
     "benchmark_problem",
+    "zoh_factor",
+    "sampled_frd",
 ]
 
 
@@ -117,7 +119,7 @@ def _check_channel_weight(weight, ny, nu):
 
 
 # ======================================================= small utilities
-def channel_errors(model, omega, H):
+def channel_errors(model, omega, H, hold_fs=None):
     """Channel errors ``f_ij = sum_k |T_ij(w_k) - gamma_ij(w_k)|^2`` (eqs. 3.3, 3.5).
 
     Parameters
@@ -126,6 +128,9 @@ def channel_errors(model, omega, H):
     omega : (nf,) array
     H : (nf, ny, nu) array
         Measured FRF ``gamma_ij`` (eq. 3.2).
+    hold_fs : float, optional
+        Compare the data with the model as measured through a zero-order
+        hold at this sampling rate (Hz), :func:`sampled_frd`.
 
     Returns
     -------
@@ -133,13 +138,13 @@ def channel_errors(model, omega, H):
         ``F[i, j] = f_ij``; ``F.sum()`` is the scalar error ``||F||_1``.
     """
     w, A = _check_data(omega, H, shape=(model.ny, model.nu))
-    E = model.frd(w) - A
+    E = sampled_frd(model, w, hold_fs) - A
     return np.sum(E.real**2 + E.imag**2, axis=0)
 
 
-def total_error(model, omega, H):
+def total_error(model, omega, H, hold_fs=None):
     """Scalar error ``||F||_1 = sum_ij f_ij`` used by the thesis's line search (3.2.2)."""
-    return float(channel_errors(model, omega, H).sum())
+    return float(channel_errors(model, omega, H, hold_fs=hold_fs).sum())
 
 
 def rms_response(H):
@@ -252,6 +257,119 @@ def _act_factor(w, g, a1, a0):
     return A, A1, -A * s / den, -A / den
 
 
+# ============================================ sampled-data (ZOH) measurement
+def _check_hold_fs(hold_fs, w=None):
+    if hold_fs is None:
+        return None
+    if isinstance(hold_fs, bool) or not np.isscalar(hold_fs) or not np.isfinite(hold_fs) or hold_fs <= 0:
+        raise ValueError(f"hold_fs must be a positive sampling rate in Hz (or None), got {hold_fs!r}")
+    if w is not None and np.max(w) >= np.pi * hold_fs:
+        raise ValueError(f"frequencies up to {np.max(w):.4g} rad/s reach the Nyquist frequency "
+                         f"{np.pi * hold_fs:.4g} rad/s of hold_fs={hold_fs} Hz")
+    return 1.0 / float(hold_fs)
+
+
+def zoh_factor(omega, hold_fs):
+    """Frequency response of the zero-order hold, ``Z(w) = (1 - exp(-j w T)) / (j w T)``.
+
+    ``T = 1/hold_fs``; ``Z = exp(-j w T/2) sinc(w T/2)``: the half-sample
+    delay of a D/A converter that holds each sample (3.4.4).
+    """
+    w = as_frequency_grid(omega)
+    T = _check_hold_fs(hold_fs, w)
+    x = w * T
+    return -np.expm1(-1j * x) / (1j * x)
+
+
+def _act_factor_zoh1(w, a1, a0, T):
+    """Exact ZOH-sampled FRF of ``s^2 / (s^2 + a1 s + a0)`` (unit gain) at ``z = exp(j w T)``.
+
+    Controllable realisation ``[[0, 1], [-a0, -a1]], [0, 1]^T, [-a0, -a1], 1``
+    discretised with the matrix exponential of the augmented matrix
+    (exact for a held input, also for repeated poles).
+    """
+    from scipy.linalg import expm
+
+    Ab = np.array([[0.0, 1.0, 0.0], [-a0, -a1, 1.0], [0.0, 0.0, 0.0]]) * T
+    E = expm(Ab)
+    (p, q), (r, t) = E[:2, :2]
+    bd = E[:2, 2]
+    z = np.exp(1j * w * T)
+    det = (z - p) * (z - t) - q * r
+    x1 = ((z - t) * bd[0] + q * bd[1]) / det
+    x2 = (r * bd[0] + (z - p) * bd[1]) / det
+    return 1.0 - a0 * x1 - a1 * x2
+
+
+def _act_factor_zoh(w, g, a1, a0, T):
+    """ZOH-sampled actuator factor ``g s^2/((s+p1)(s+p2))`` and its derivatives wrt g, a1, a0.
+
+    The derivatives wrt ``a1``, ``a0`` are central differences (relative
+    step 1e-6) of the closed-form 2-state discretisation; analytic ones would
+    need the derivative of a matrix exponential.
+    """
+    A1 = _act_factor_zoh1(w, a1, a0, T)
+    h1 = 1e-6 * max(abs(a1), 1e-6)
+    h0 = 1e-6 * max(abs(a0), 1e-6)
+    dA1 = g * (_act_factor_zoh1(w, a1 + h1, a0, T) - _act_factor_zoh1(w, a1 - h1, a0, T)) / (2 * h1)
+    dA0 = g * (_act_factor_zoh1(w, a1, a0 + h0, T) - _act_factor_zoh1(w, a1, a0 - h0, T)) / (2 * h0)
+    return g * A1, A1, dA1, dA0
+
+
+def _q_infinity(form):
+    """High-frequency limit of the modal fraction ``Q`` (1 for inertance, else 0)."""
+    return 1.0 if form == "inertance" else 0.0
+
+
+def sampled_frd(model, omega, hold_fs=None):
+    """FRF of a modal model as measured through a zero-order hold at ``hold_fs`` Hz.
+
+    An FFT-division experiment whose excitation passes a D/A converter that
+    holds each sample (3.4.4, :mod:`cfs_support.experiment`) measures the
+    FRF of the *sampled-data* system, not ``T(j w)`` of eq. 3.1.  Writing
+    each input column as ``T_j = S_j A_j`` (modal sum plus residual ``S_j``,
+    actuator factor ``A_j`` of eq. 5.2, ``A_j = 1`` without actuator) and
+    ``S_j^inf`` for its high-frequency limit, the measured FRF is modelled as
+
+    ``T_j^ZOH = Z S_j A_j + (A_j^ZOH - Z A_j) S_j^inf``
+
+    with ``Z`` = :func:`zoh_factor` and ``A_j^ZOH`` the exact ZOH
+    discretisation of the actuator factor (``A_j^ZOH = 1`` without
+    actuator).  It is exact for the feed-through and the actuator poles and
+    first order (the un-aliased term) for the decaying modal part, which is
+    accurate when the modes lie far below the Nyquist frequency (on the CFS
+    truth at 200 Hz: within 7e-5 of each channel's peak, against 28 %
+    without the hold model).
+
+    Parameters
+    ----------
+    model : ModalModel
+    omega : (nf,) array
+    hold_fs : float or None
+        Sampling rate of the hold in Hz; ``None`` returns ``model.frd(omega)``.
+
+    Returns
+    -------
+    (nf, ny, nu) complex array
+    """
+    if not isinstance(model, ModalModel):
+        raise TypeError("model must be a ModalModel")
+    w = as_frequency_grid(omega)
+    T = _check_hold_fs(hold_fs, w)
+    if T is None:
+        return model.frd(w)
+    Z = zoh_factor(w, hold_fs)
+    A = model.actuator_factors(w)
+    K = 1.0 - Z[:, None] * A
+    g, a1, a0 = _act_params(model)
+    for k, j in enumerate(model.actuator_inputs):
+        K[:, j] = _act_factor_zoh(w, g[k], a1[k], a0[k], T)[0] - Z * A[:, j]
+    Q = modal_factor(w, model.f, model.zeta, model.form)
+    S = np.einsum("km,im,mj->kij", Q, model.c, model.b, optimize=True) + model.residual[None]
+    Sinf = _q_infinity(model.form) * (model.c @ model.b) + model.residual
+    return Z[:, None, None] * S * A[:, None, :] + K[:, None, :] * Sinf[None]
+
+
 # ============================================================ parameter layout
 class _Layout:
     """Parameter vector of eq. 3.4 (plus actuator terms) and the model's derivatives.
@@ -263,7 +381,8 @@ class _Layout:
     actuator input its gain ``m_j``, ``a1 = p1+p2`` and ``a0 = p1 p2``.
     """
 
-    def __init__(self, M, ny, nu, form, residual, actuator_inputs):
+    def __init__(self, M, ny, nu, form, residual, actuator_inputs, hold_T=None):
+        self.hold_T = hold_T
         if residual not in ("rank1", "full", "none"):
             raise ValueError(f"residual must be 'rank1', 'full' or 'none', got {residual!r}")
         if form != "inertance" and residual != "none":
@@ -359,6 +478,10 @@ class _Layout:
             act_terms.append((j, A1, dA1, dA0))
         Tb = np.einsum("km,im,mj->kij", Q, c, b, optimize=True) + R[None]
         T = Tb * A[:, None, :]
+        if self.hold_T is not None:
+            Z, K, zoh_terms = self._hold_terms(x, w, A)
+            Sinf = _q_infinity(self.form) * (c @ b) + R
+            T = Z[:, None, None] * T + K[:, None, :] * Sinf[None]
         if not jac:
             return T, None
         d = np.zeros((nf, ny, nu, self.N), complex)
@@ -393,7 +516,53 @@ class _Layout:
             d[:, :, j, self.sl["gain"].start + k] = Tb[:, :, j] * A1[:, None]
             d[:, :, j, self.sl["a1"].start + k] = Tb[:, :, j] * dA1[:, None]
             d[:, :, j, self.sl["a0"].start + k] = Tb[:, :, j] * dA0[:, None]
+        if self.hold_T is not None:
+            d *= Z[:, None, None, None]
+            d += K[:, None, :, None] * self._sinf_jacobian(x)[None]
+            for k, (j, A1, dA1, dA0) in enumerate(act_terms):
+                Ad1, dAd1, dAd0 = zoh_terms[k]
+                for key, a_c, a_d in (("gain", A1, Ad1), ("a1", dA1, dAd1), ("a0", dA0, dAd0)):
+                    d[:, :, j, self.sl[key].start + k] += (a_d - Z * a_c)[:, None] * Sinf[None, :, j]
         return T, d
+
+    def _hold_terms(self, x, w, A):
+        """``Z``, ``K_j = A_j^ZOH - Z A_j`` and per actuator the ZOH factor's derivatives."""
+        T = self.hold_T
+        xw = w * T
+        Z = -np.expm1(-1j * xw) / (1j * xw)
+        K = 1.0 - Z[:, None] * A
+        terms = []
+        for k, j in enumerate(self.act):
+            Ad, Ad1, dAd1, dAd0 = _act_factor_zoh(w, x[self.sl["gain"]][k], x[self.sl["a1"]][k],
+                                                  x[self.sl["a0"]][k], T)
+            K[:, j] = Ad - Z * A[:, j]
+            terms.append((Ad1, dAd1, dAd0))
+        return Z, K, terms
+
+    def _sinf_jacobian(self, x):
+        """Derivatives ``(ny, nu, N)`` of the high-frequency limit ``S^inf = q_inf c b + R``."""
+        M, ny, nu = self.M, self.ny, self.nu
+        b, c, _, _, _ = self.parts(x)
+        qi = _q_infinity(self.form)
+        dS = np.zeros((ny, nu, self.N))
+        ob, oc = self.sl["b"].start, self.sl["c"].start
+        for m in range(M):
+            for j in range(nu):
+                dS[:, j, ob + m * nu + j] = qi * c[:, m]
+            for i in range(ny):
+                dS[i, :, oc + m * ny + i] = qi * b[m, :]
+        if self.residual == "rank1":
+            br, cr = x[self.sl["br"]], x[self.sl["cr"]]
+            for j in range(nu):
+                dS[:, j, self.sl["br"].start + j] = cr
+            for i in range(ny):
+                dS[i, :, self.sl["cr"].start + i] = br
+        elif self.residual == "full":
+            o = self.sl["R"].start
+            for i in range(ny):
+                for j in range(nu):
+                    dS[i, j, o + i * nu + j] = 1.0
+        return dS
 
 
 # ============================================================ result object
@@ -484,6 +653,7 @@ def fit_thesis(
     rcond=None,
     line_search_steps=30,
     damping_in_percent=True,
+    hold_fs=None,
     progress=True,
 ):
     """The thesis's MIMO curve-fit algorithm (3.2), as written.
@@ -551,6 +721,10 @@ def fit_thesis(
         Damping limits inside (0, 1).
     pattern : str
         Step sequence of ``'N'`` (Newton) and ``'S'`` (steepest descent).
+    hold_fs : float, optional
+        The data were measured through a zero-order hold at this sampling
+        rate (Hz): the model is compared as :func:`sampled_frd` (an
+        addition, not in the thesis).
     progress : bool
         Show a tqdm progress bar.
 
@@ -569,7 +743,8 @@ def fit_thesis(
         raise ValueError("fit_thesis supports residual='rank1' (eq. 3.1) or 'none'")
     if not pattern or set(pattern) - {"N", "S"}:
         raise ValueError(f"pattern must be a non-empty string of 'N' and 'S', got {pattern!r}")
-    lay = _Layout(initial.n_modes, initial.ny, initial.nu, initial.form, residual, initial.actuator_inputs)
+    lay = _Layout(initial.n_modes, initial.ny, initial.nu, initial.form, residual, initial.actuator_inputs,
+                  hold_T=_check_hold_fs(hold_fs, w))
     x0 = lay.pack(initial)
     if residual == "rank1" and not np.any(x0[lay.sl["br"]]) and not np.any(x0[lay.sl["cr"]]):
         # b^r = c^r = 0 is a saddle of the bilinear term (zero gradient for both); start from
@@ -750,14 +925,32 @@ def _free_mask(lay, free, default_fixed=()):
 
 
 # ====================================================== residue estimation
-def _basis(w, f, z, form, A_j, residual):
+def _basis(w, f, z, form, A_j, residual, zoh=None):
     Q = modal_factor(w, f, z, form)
     if residual:
         Q = np.hstack([Q, np.ones((w.size, 1))])
-    return Q * A_j[:, None]
+    if zoh is None:
+        return Q * A_j[:, None]
+    Z, K_j = zoh  # sampled_frd: Z S A + K S_inf
+    Qi = np.full(Q.shape[1], _q_infinity(form))
+    if residual:
+        Qi[-1] = 1.0
+    return Z[:, None] * Q * A_j[:, None] + K_j[:, None] * Qi[None, :]
 
 
-def fit_residues(omega, H, f, zeta, *, form="inertance", residual=True, actuator=None):
+def _zoh_columns(w, model, T):
+    """``Z`` and ``K`` (nf, nu) of :func:`sampled_frd` for the actuator factors of ``model``."""
+    Z = -np.expm1(-1j * w * T) / (1j * w * T)
+    A = np.ones((w.size, model.nu), complex) if model is None else model.actuator_factors(w)
+    K = 1.0 - Z[:, None] * A
+    if model is not None:
+        g, a1, a0 = _act_params(model)
+        for k, j in enumerate(model.actuator_inputs):
+            K[:, j] = _act_factor_zoh(w, g[k], a1[k], a0[k], T)[0] - Z * A[:, j]
+    return Z, K
+
+
+def fit_residues(omega, H, f, zeta, *, form="inertance", residual=True, actuator=None, hold_fs=None):
     """Linear least squares for the residue matrices at fixed poles.
 
     For fixed ``f`` and ``zeta`` eq. 3.1 is linear in the residues
@@ -773,6 +966,9 @@ def fit_residues(omega, H, f, zeta, *, form="inertance", residual=True, actuator
         Include a constant residual (inertance only).
     actuator : ModalModel, optional
         Model whose actuator factors (eq. 5.2) multiply the columns.
+    hold_fs : float, optional
+        Data measured through a zero-order hold at this rate (Hz):
+        the basis is that of :func:`sampled_frd`.
 
     Returns
     -------
@@ -787,11 +983,18 @@ def fit_residues(omega, H, f, zeta, *, form="inertance", residual=True, actuator
     ny, nu = A.shape[1:]
     res = residual and form == "inertance"
     Af = np.ones((w.size, nu), complex) if actuator is None else actuator.actuator_factors(w)
+    Th = _check_hold_fs(hold_fs, w)
+    if Th is not None:
+        if actuator is None:
+            Zh = -np.expm1(-1j * w * Th) / (1j * w * Th)
+            Kh = np.repeat((1.0 - Zh)[:, None], nu, axis=1)
+        else:
+            Zh, Kh = _zoh_columns(w, actuator, Th)
     M = f.size
     R = np.zeros((M, ny, nu))
     D = np.zeros((ny, nu))
     for j in range(nu):
-        Phi = _basis(w, f, z, form, Af[:, j], res)
+        Phi = _basis(w, f, z, form, Af[:, j], res, None if Th is None else (Zh, Kh[:, j]))
         Pr = np.vstack([Phi.real, Phi.imag])
         Y = np.vstack([A[:, :, j].real, A[:, :, j].imag])
         X = np.linalg.lstsq(Pr, Y, rcond=None)[0]
@@ -916,6 +1119,7 @@ def initial_estimates(
     min_stable=3,
     allow_unstable=False,
     return_info=False,
+    hold_fs=None,
 ):
     """Fully automatic initial estimates of a modal model (no hand tuning).
 
@@ -951,6 +1155,9 @@ def initial_estimates(
         thesis's first guess is used: above the band, ``(2, 4) * max(omega)``.
     return_info : bool
         Also return a dict with the stabilisation data.
+    hold_fs : float, optional
+        Data measured through a zero-order hold at this rate (Hz); the
+        residues are fitted with the basis of :func:`sampled_frd`.
 
     Returns
     -------
@@ -992,7 +1199,7 @@ def initial_estimates(
             f"more modes than the data can support: n_modes={M} but only {n_supported} stable poles / "
             f"resonance peaks were found (pass allow_unstable=True or an initial model to force {M})"
         )
-    Rc, _ = fit_residues(w, A, f_c, z_c, form=form, residual=residual, actuator=template)
+    Rc, _ = fit_residues(w, A, f_c, z_c, form=form, residual=residual, actuator=template, hold_fs=hold_fs)
     score = np.linalg.norm(Rc.reshape(f_c.size, -1), axis=1) / (2 * z_c)
     # stable LSCF poles first, then resonance peaks no stable pole explains, then the rest
     tier = np.where(stable, np.where(np.asarray(source) == "lscf", 0, 1), 2)
@@ -1003,7 +1210,7 @@ def initial_estimates(
         raise ValueError(
             f"more modes than the data can support: only {f0.size} distinct modes were found for n_modes={M}"
         )
-    R, D = fit_residues(w, A, f0, z0, form=form, residual=residual, actuator=template)
+    R, D = fit_residues(w, A, f0, z0, form=form, residual=residual, actuator=template, hold_fs=hold_fs)
     c, b = _rank1_split(R)
     model = ModalModel(f=f0, zeta=z0, c=c, b=b, residual=D if form == "inertance" else None, form=form,
                        actuator_inputs=template.actuator_inputs, actuator_gain=template.actuator_gain,
@@ -1016,7 +1223,7 @@ def initial_estimates(
 
 
 # ============================================================ best method
-def _varpro(w, A, Wc, f0, z0, form, residual, act_model, fit_act, zeta_bounds, max_nfev, bar, hist):
+def _varpro(w, A, Wc, f0, z0, form, residual, act_model, fit_act, zeta_bounds, max_nfev, bar, hist, hold_T=None):
     """Variable projection on (f, zeta[, actuator a1, a0]); residues by linear LS.
 
     Returns optimised ``f, zeta``, actuator coefficients and the least-squares result.
@@ -1030,6 +1237,8 @@ def _varpro(w, A, Wc, f0, z0, form, residual, act_model, fit_act, zeta_bounds, m
     theta0 = np.concatenate([f0, z0, a1_0 if na else [], a0_0 if na else []])
     Y = [np.vstack([A[:, :, j].real, A[:, :, j].imag]) for j in range(nu)]
     W = np.asarray(w)[:, None]
+    if hold_T is not None:
+        Zh = -np.expm1(-1j * w * hold_T) / (1j * w * hold_T)
     state = {}
 
     def compute(theta):
@@ -1046,14 +1255,23 @@ def _varpro(w, A, Wc, f0, z0, form, residual, act_model, fit_act, zeta_bounds, m
         for j in range(nu):
             if j in act:
                 k = act.index(j)
-                if na:
-                    Aj, _, dA1, dA0 = _act_factor(w, g[k], theta[2 * M + k], theta[2 * M + na + k])
-                else:
-                    Aj, _, dA1, dA0 = _act_factor(w, g[k], a1_0[k], a0_0[k])
+                a1k, a0k = (theta[2 * M + k], theta[2 * M + na + k]) if na else (a1_0[k], a0_0[k])
+                Aj, _, dA1, dA0 = _act_factor(w, g[k], a1k, a0k)
+                if hold_T is not None:
+                    Adj, _, dAd1, dAd0 = _act_factor_zoh(w, g[k], a1k, a0k, hold_T)
             else:
                 Aj, dA1, dA0 = np.ones(nf, complex), None, None
-            Phi = np.hstack([Q, np.ones((nf, 1))]) if res else Q
-            Phi = Phi * Aj[:, None]
+                Adj = np.ones(nf, complex)
+            base = np.hstack([Q, np.ones((nf, 1))]) if res else Q
+            if hold_T is None:
+                Phi = base * Aj[:, None]
+                Zm = np.ones(nf)
+            else:
+                Zm = Zh
+                Qi = np.full(base.shape[1], _q_infinity(form))
+                if res:
+                    Qi[-1] = 1.0
+                Phi = Zh[:, None] * base * Aj[:, None] + (Adj - Zh * Aj)[:, None] * Qi[None, :]
             Pr = np.vstack([Phi.real, Phi.imag])
             Qo, Ro = np.linalg.qr(Pr)
             try:
@@ -1070,14 +1288,16 @@ def _varpro(w, A, Wc, f0, z0, form, residual, act_model, fit_act, zeta_bounds, m
 
             for m in range(M):
                 for dQ, col in ((dQf, m), (dQz, M + m)):
-                    d = dQ[:, m] * Aj
+                    d = dQ[:, m] * Aj * Zm
                     dr = np.concatenate([d.real, d.imag])
                     Jj[:, :, col] = -perp(np.outer(dr, X[m])) * Wc[None, :, j]
             if na and j in act:
                 k = act.index(j)
-                base = Phi / Aj[:, None]
+                zoh_d = {} if hold_T is None else {2 * M + k: dAd1, 2 * M + na + k: dAd0}
                 for dA, col in ((dA1, 2 * M + k), (dA0, 2 * M + na + k)):
                     dP = base * dA[:, None]
+                    if hold_T is not None:
+                        dP = Zh[:, None] * dP + (zoh_d[col] - Zh * dA)[:, None] * Qi[None, :]
                     G = np.vstack([dP.real, dP.imag]) @ X
                     Jj[:, :, col] = -perp(G) * Wc[None, :, j]
             r_all.append(r.ravel())
@@ -1126,6 +1346,7 @@ def fit_modal(
     max_nfev=200,
     tol=1e-12,
     allow_unstable=False,
+    hold_fs=None,
     progress=True,
 ):
     """Best-practice modal fit: variable projection + Levenberg-Marquardt polish.
@@ -1181,6 +1402,14 @@ def fit_modal(
         Relative cost / step / gradient tolerance of the polish.
     allow_unstable : bool
         Passed to :func:`initial_estimates`.
+    hold_fs : float, optional
+        The data were measured through a zero-order hold (the D/A converter
+        of 3.4.4) at this sampling rate in Hz: the model is fitted as
+        :func:`sampled_frd` sees it, so the returned ``model`` describes the
+        continuous-time structure.  Without it the half-sample delay of the
+        hold biases the frequencies and dampings of an FFT-division
+        experiment (on the CFS data: dampings of the 14 rad/s pair by
+        25-45 %).
     progress : bool
         tqdm progress bar.
 
@@ -1197,13 +1426,15 @@ def fit_modal(
             raise ValueError("give n_modes or an initial ModalModel")
         initial = initial_estimates(w, A, n_modes, form=form, residual=residual != "none",
                                     actuator_inputs=actuator_inputs, actuator_poles=actuator_poles,
-                                    actuator_gain=actuator_gain, allow_unstable=allow_unstable)
+                                    actuator_gain=actuator_gain, allow_unstable=allow_unstable,
+                                    hold_fs=hold_fs)
     elif not isinstance(initial, ModalModel):
         raise TypeError("initial must be a ModalModel")
     if (initial.ny, initial.nu) != (ny, nu):
         raise ValueError(f"H has {ny} outputs x {nu} inputs but the initial model has {initial.ny} x {initial.nu}")
     M = initial.n_modes
-    lay = _Layout(M, ny, nu, initial.form, residual, initial.actuator_inputs)
+    hold_T = _check_hold_fs(hold_fs, w)
+    lay = _Layout(M, ny, nu, initial.form, residual, initial.actuator_inputs, hold_T=hold_T)
     n_unknowns = M * (ny + nu + 1) + (ny * nu if lay.residual == "full" else 0)
     _check_n_modes(M, nf, ny * nu, n_unknowns=n_unknowns)
     t0 = time.perf_counter()
@@ -1215,10 +1446,11 @@ def fit_modal(
     interrupted = False
     message = ""
     try:
-        hist.append(_weighted_cost(initial, w, A, Wc))
+        hist.append(_weighted_cost(initial, w, A, Wc, hold_fs))
         if varpro and free is None:
             sol = _varpro(w, A, Wc, initial.f.copy(), np.clip(initial.zeta, zlo, zhi), initial.form,
-                          lay.residual != "none", initial, fit_actuator_poles, (zlo, zhi), max_nfev, bar, hist)
+                          lay.residual != "none", initial, fit_actuator_poles, (zlo, zhi), max_nfev, bar, hist,
+                          hold_T=hold_T)
             th = sol.x
             na = len(initial.actuator_inputs) if fit_actuator_poles else 0
             g, a1, a0 = _act_params(initial)
@@ -1230,7 +1462,8 @@ def fit_modal(
                           actuator_poles=np.array([_poles_from_coeffs(u, v) for u, v in zip(a1, a0)]))
             tmp = ModalModel(f=th[:M], zeta=th[M:2 * M], c=np.zeros((ny, M)), b=np.zeros((M, nu)),
                              form=initial.form, **kw)
-            R, D = fit_residues(w, A, tmp.f, tmp.zeta, form=initial.form, residual=lay.residual != "none", actuator=tmp)
+            R, D = fit_residues(w, A, tmp.f, tmp.zeta, form=initial.form, residual=lay.residual != "none",
+                                actuator=tmp, hold_fs=hold_fs)
             c, b = _rank1_split(R)
             if lay.residual == "rank1":
                 U, s, Vt = np.linalg.svd(D)
@@ -1254,7 +1487,7 @@ def fit_modal(
             model = best
     finally:
         bar.close()
-    final = _weighted_cost(model, w, A, Wc)
+    final = _weighted_cost(model, w, A, Wc, hold_fs)
     return IdentificationResult(
         model=model.sorted() if not interrupted else model,
         history=np.asarray(hist),
@@ -1270,8 +1503,8 @@ def fit_modal(
 _INTERRUPT_BEST = {}
 
 
-def _weighted_cost(model, w, A, Wc):
-    E = (model.frd(w) - A) * Wc[None]
+def _weighted_cost(model, w, A, Wc, hold_fs=None):
+    E = (sampled_frd(model, w, hold_fs) - A) * Wc[None]
     return float(np.sum(E.real**2 + E.imag**2))
 
 

@@ -453,3 +453,80 @@ def test_modal_weight_of_unloaded_mode_is_flagged():
     assert res.converged
     assert list(res.identifiable) == [True, False, True]
     assert np.allclose(res.alpha[[0, 2]], alpha[[0, 2]], rtol=1e-8)
+
+
+# ------------------------------------------- sampled-data (ZOH) measurement
+def _zoh_model():
+    rng = np.random.default_rng(7)
+    return ModalModel(f=[5.0, 5.2, 14.0, 24.0], zeta=[0.012, 0.011, 0.019, 0.013], c=rng.normal(size=(3, 4)),
+                      b=rng.normal(size=(4, 3)), residual=0.05 * rng.normal(size=(3, 3)), actuator_inputs=(2,),
+                      actuator_gain=[0.15 * 31 * 160], actuator_poles=[[31.0, 160.0]])
+
+
+def test_sampled_frd_matches_exact_zoh_discretisation():
+    """sampled_frd vs the exact ZOH sampled-data FRF of the model's state space (independent:
+    scipy cont2discrete via experiment.exact_frf): measured 2e-5 of each channel's peak; the
+    continuous FRF is off by ~25 %."""
+    from cfs_support.experiment import exact_frf
+
+    m = _zoh_model()
+    w = np.linspace(3, 45, 400)
+    Hd = exact_frf(m.to_statespace(), w, fs=200.0)
+    scale = np.max(np.abs(Hd), axis=0)
+    err_hold = np.max(np.abs(ident.sampled_frd(m, w, 200.0) - Hd) / scale)
+    err_cont = np.max(np.abs(m.frd(w) - Hd) / scale)
+    assert err_hold < 2e-4 < 0.05 < err_cont
+    assert np.allclose(ident.sampled_frd(m, w, None), m.frd(w))
+    # as T -> 0 the hold disappears
+    assert np.max(np.abs(ident.sampled_frd(m, w, 1e6) - m.frd(w)) / scale) < 1e-3
+
+
+def test_hold_model_jacobian_matches_finite_differences():
+    m = _zoh_model()
+    w = np.geomspace(2, 40, 40)
+    for residual in ("full", "rank1"):
+        lay = ident._Layout(4, 3, 3, "inertance", residual, (2,), hold_T=1 / 200.0)
+        x = lay.pack(m)
+        T, d = lay.evaluate(x, w, jac=True)
+        assert np.allclose(T, ident.sampled_frd(lay.model(x), w, 200.0), atol=1e-12)
+        for n in range(lay.N):
+            h = 1e-6 * max(1.0, abs(x[n]))
+            xp, xm = x.copy(), x.copy()
+            xp[n] += h
+            xm[n] -= h
+            fd = (lay.evaluate(xp, w)[0] - lay.evaluate(xm, w)[0]) / (2 * h)
+            assert np.max(np.abs(fd - d[..., n])) <= 1e-5 * max(np.max(np.abs(fd)), 1e-9), lay.names()[n]
+
+
+def test_fit_with_hold_recovers_continuous_model_from_zoh_data():
+    """Exact ZOH data: with hold_fs the fit recovers f within 1e-4 and zeta within 1e-3 (measured
+    ~1e-6 / ~1e-4); without it the dampings are biased (measured > 1 %)."""
+    from cfs_support.experiment import exact_frf
+
+    m = _zoh_model()
+    w = np.linspace(3, 45, 300)
+    Hd = exact_frf(m.to_statespace(), w, fs=200.0)
+    kw = dict(actuator_inputs=(2,), actuator_poles=[[25.0, 120.0]], actuator_gain=m.actuator_gain,
+              fit_actuator_poles=True, progress=False)
+    fit = fit_modal(w, Hd, 4, hold_fs=200.0, **kw).model
+    assert _relerr(fit.f, m.f) < 1e-4 and _relerr(fit.zeta, m.zeta) < 1e-3
+    assert np.allclose(np.sort(fit.actuator_poles.real.ravel()), [31.0, 160.0], rtol=1e-2)
+    plain = fit_modal(w, Hd, 4, **kw).model
+    assert _relerr(plain.zeta, m.zeta) > 1e-2
+    # the thesis engine accepts the hold model too and lowers the sampled-data error
+    r = fit_thesis(w, Hd, fit, residual="none", max_iter=3, hold_fs=200.0, progress=False)
+    start = ModalModel(f=fit.f, zeta=fit.zeta, c=fit.c, b=fit.b, actuator_inputs=(2,),
+                       actuator_gain=fit.actuator_gain, actuator_poles=fit.actuator_poles)
+    assert abs(r.initial_error - total_error(start, w, Hd, hold_fs=200.0)) <= 1e-9 * r.initial_error
+    assert r.final_error <= r.initial_error
+
+
+def test_bad_input_hold_fs():
+    m = _zoh_model()
+    w = np.linspace(3, 45, 50)
+    with pytest.raises(ValueError, match="hold_fs must be a positive sampling rate"):
+        ident.sampled_frd(m, w, -200.0)
+    with pytest.raises(ValueError, match="reach the Nyquist frequency"):
+        ident.sampled_frd(m, w, 10.0)
+    with pytest.raises(ValueError, match="hold_fs must be a positive sampling rate"):
+        fit_modal(w, m.frd(w), 4, hold_fs=float("nan"), progress=False)
