@@ -1,0 +1,328 @@
+"""Tests of the Str2 truth simulator and its fixtures (thesis 5.5-5.7)."""
+import copy
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+from cfs_support import str2, truth
+
+TOTAL_MASS_5_5_1 = 1.48        # kg
+LENGTH_5_5_1 = 0.38            # m
+CFS_MASS_5_5_1 = 7.78          # kg
+BAND_FLEX = (10.0, 13.0)       # documented band for "about 12" / "about 11" rad/s
+EXCITER_BASE_BAND = (25.0, 31.0)   # 5.6.2: "a mode at 28 rad/sec" in direction 2
+
+
+@pytest.fixture(scope="module")
+def params():
+    return str2.load_parameters()
+
+
+@pytest.fixture(scope="module")
+def bolted(params):
+    return str2.str2_bolted_to_cfs(params)
+
+
+@pytest.fixture(scope="module")
+def hinged(params):
+    return str2.str2_bolted_to_cfs(params, attachment="hinge")
+
+
+def _peak(sys, out, inp, band, n=400, ratio_to=None):
+    w = np.linspace(band[0], band[1], n)
+    H = str2.frequency_response(sys, w)
+    h = H[:, out, inp] if ratio_to is None else H[:, out, inp] / H[:, ratio_to, inp]
+    return np.max(np.abs(h))
+
+
+# --- Str2 itself -------------------------------------------------------------
+def test_mass_budget_and_geometry(params):
+    mb = str2.mass_budget(params)
+    assert mb["total"] == pytest.approx(TOTAL_MASS_5_5_1, abs=1e-12)
+    assert mb["fasteners"] > 0
+    assert mb["total"] / CFS_MASS_5_5_1 == pytest.approx(0.19, abs=0.005)   # "about 19%"
+    L = params["strips"]["free_length"] + sum(b["height"] for b in params["blocks"])
+    assert L == pytest.approx(LENGTH_5_5_1, abs=1e-9)
+    # the mass matrix carries the whole budget in each translation direction
+    d = str2.str2_mdk(params)
+    for idx in ([0, 4], [2, 6]):
+        rigid = np.zeros(9)
+        rigid[idx] = 1.0
+        # rigid translation: the strip (beam) shape functions interpolate it exactly
+        assert rigid @ d["M"] @ rigid == pytest.approx(TOTAL_MASS_5_5_1, rel=1e-12)
+        assert np.allclose(d["K_elastic"] @ rigid, 0.0, atol=1e-9)
+
+
+def test_clamped_and_bolted_flexible_mode(params):
+    wc = str2.clamped_modes(params)
+    w_clamped = wc["dir1"][0]
+    w_bolted, z_bolted = str2.bolted_flexible_mode(params)
+    print(f"clamped {w_clamped:.4f} rad/s, bolted {w_bolted:.4f} rad/s (zeta {z_bolted:.4f})")
+    assert BAND_FLEX[0] <= w_clamped <= BAND_FLEX[1]
+    assert BAND_FLEX[0] <= w_bolted <= BAND_FLEX[1]
+    # the tuning rule of tune_parameters: equal log misses of 12 (clamped) and 11 (bolted)
+    w_bolted_undamped = str2.bolted_flexible_mode(params, damped=False)
+    assert math.log(w_clamped / 12.0) + math.log(w_bolted_undamped / 11.0) == \
+        pytest.approx(0.0, abs=1e-8)
+    assert w_bolted == pytest.approx(w_bolted_undamped, rel=1e-3)
+    # exactly one direction-1 mode with mass #1 clamped in 5-40 rad/s, none in direction 2
+    assert np.sum((wc["dir1"] > 5) & (wc["dir1"] < 40)) == 1
+    assert np.all(wc["dir2"] > 40)
+    assert wc["zeta_dir1"][0] == pytest.approx(0.01, rel=1e-6)
+
+
+def test_direction2_only_rigid_body_motion(params):
+    """Direction 2 (5.5.1): no elastic mode in 5-40 rad/s, free or clamped."""
+    d = str2.str2_mdk(params, gravity=False)
+    idx = [2, 3, 6, 7]
+    w2 = sla.eigh(d["K_elastic"][np.ix_(idx, idx)], d["M"][np.ix_(idx, idx)], eigvals_only=True)
+    w = np.sqrt(np.abs(w2))
+    assert np.sum(w < 1e-3) == 2              # translation and rocking: rigid-body modes
+    assert np.all(w[w > 1e-3] > 40.0)
+    # with mass #1 clamped as well
+    assert str2.clamped_modes(params)["dir2"][0] > 40.0
+
+
+def test_gravity_terms_give_the_compound_pendulum(params):
+    """Direction 2 is nearly rigid: pinned at the top face of mass #1 the hanging
+    Str2 rocks at sqrt(m g d / I_pivot) (independent rigid-body formula)."""
+    d = str2.str2_mdk(params)
+    idx = [2, 3, 6, 7]
+    M = d["M"][np.ix_(idx, idx)]
+    K = d["K"][np.ix_(idx, idx)].copy()
+    c1 = d["c1"]
+    t = np.array([1.0, c1, 0.0, 0.0])                       # top-face translation
+    K += 1e9 * np.outer(t, t)                               # pin
+    w = np.sqrt(sla.eigh(K, M, eigvals_only=True)[0])
+    # rigid rotation about the top face of mass #1: v(z) = -(z_top - z) * angle
+    blk = params["blocks"]
+    L = params["strips"]["free_length"]
+    z2 = c1 + (blk[0]["height"] / 2 + L + blk[1]["height"] / 2)  # depth of mass #2 c.g.
+    r = np.array([-c1, 1.0, -z2, 1.0])                      # rigid rocking shape (per rad)
+    I_pivot = r @ M @ r
+    m = d["weight"] / params["gravity"]
+    # first moment of mass below the pivot (M-weighted rigid translation vs rocking)
+    tr = np.array([1.0, 0.0, 1.0, 0.0])
+    md = -(tr @ M @ r)
+    w_formula = math.sqrt(m * params["gravity"] * (md / m) / I_pivot)
+    assert w == pytest.approx(w_formula, rel=2e-3)
+
+
+# --- bolted to the CFS (5.5.4-5.6) -------------------------------------------
+def test_bolted_combined_modes(bolted, params):
+    w, z = str2.damped_modes(bolted, band=(0.5, 45.0))
+    print("bolted modes", np.round(w, 3))
+    # first bending pair moves from 5.56/5.60 down towards "about 4.7" (5.6)
+    assert 4.4 < w[0] < w[1] < 5.0
+    # Str2's flexible mode appears between the CFS torsion (10.26) and 2nd bending pair (14)
+    wf, _ = str2.bolted_flexible_mode(params)
+    assert np.min(np.abs(w - wf)) < 1e-6
+    assert 10.5 < wf < 13.0
+    # the Case-2 exciter-base mode is not structural: nothing at 25-31 rad/s in the joined system
+    assert not np.any((w > EXCITER_BASE_BAND[0]) & (w < EXCITER_BASE_BAND[1]))
+    assert bolted.ninputs == 6 and bolted.noutputs == 10
+    assert list(bolted.output_labels[6:]) == ["str2_acc1_d1", "str2_acc2_d1",
+                                              "str2_acc1_d2", "str2_acc2_d2"]
+
+
+def test_bolt_versus_hinge(bolted, hinged):
+    """A hinge (rotations free) hangs Str2 as a pendulum under the plate: two
+    extra low modes, the first pair lower, and no Str2 flexible mode near 11-12."""
+    wb, _ = str2.damped_modes(bolted, band=(0.5, 45.0))
+    wh, _ = str2.damped_modes(hinged, band=(0.5, 45.0))
+    assert len(wh) == len(wb) + 1      # +2 pendulum modes, -1 flexible mode
+    assert np.sum((wh > 5.0) & (wh < 8.0)) == 2
+    assert np.sum((wb > 5.0) & (wb < 8.0)) == 0
+    assert wh[0] < wb[0] - 0.2
+    assert not np.any((wh > 10.5) & (wh < 13.5))
+
+
+def test_bolted_equals_direct_dof_substitution(params):
+    """Independent assembly: substitute u1, v1, theta = CFS bottom centre and
+    phi1 = psi1 = 0 directly into the DOF vector (no null space) and compare
+    eigenvalues and FRFs with the constrained route of truth.bolted_assembly."""
+    cfs = truth.build_mdk()
+    d = str2.str2_mdk(params)
+    Tbc = truth.bottom_centre_map()
+    free = [4, 5, 6, 7]                               # u2, phi2, v2, psi2
+    # full DOFs [q_cfs (9), q_str2 (9)] = T [q_cfs, q_free]
+    T = np.zeros((18, 13))
+    T[:9, :9] = np.eye(9)
+    T[9 + 0, :9] = Tbc[0]                               # u1 (top face = c.g. when phi1 = 0)
+    T[9 + 2, :9] = Tbc[1]                               # v1
+    T[9 + 8, :9] = Tbc[2]                               # theta
+    for j, k in enumerate(free):
+        T[9 + k, 9 + j] = 1.0
+    Ms, Ds, Ks = (T.T @ sla.block_diag(cfs[X], d[X]) @ T for X in ("M", "D", "K"))
+    a = str2.str2_bolted_mdk(params)
+    w_direct = np.sort(np.sqrt(sla.eigh(Ks, Ms, eigvals_only=True)))
+    w_null = np.sort(np.sqrt(sla.eigh(a["K"], a["M"], eigvals_only=True)))
+    assert np.allclose(w_direct, w_null, rtol=1e-9)
+    # FRF voice coil 1 -> Str2 accelerometer 2 (direction 1 and 2), force inputs
+    sys = str2.str2_bolted_to_cfs(params, proof_mass_input="force")
+    w = np.array([3.0, 4.6, 8.0, 11.0, 11.8, 20.0])
+    H = str2.frequency_response(sys, w)
+    C2 = np.vstack([str2._sensor_rows(params, 1), str2._sensor_rows(params, 2)])
+    Cs = np.hstack([np.zeros((4, 9)), C2]) @ T
+    Bs = T.T @ np.vstack([cfs["B_vc"], np.zeros((9, 3))])
+    for i, wi in enumerate(w):
+        X = np.linalg.solve(-wi ** 2 * Ms + 1j * wi * Ds + Ks, Bs)
+        Hd = -wi ** 2 * (Cs @ X)
+        assert np.allclose(H[i, 6:, :3], Hd, rtol=1e-7, atol=1e-12)
+
+
+def test_cross_axis_shows_direction1_mode_in_direction2(params):
+    """5.6.2: the 11 rad/s bending peak in direction-2 data is cross-axis pickup."""
+    wf, _ = str2.bolted_flexible_mode(params)
+    band = (wf - 0.3, wf + 0.3)
+    with_ca = str2.str2_bolted_to_cfs(params, direction=2)
+    without = str2.str2_bolted_to_cfs(params, direction=2, cross_axis=False)
+    # vc1 -> accelerometer 2 sensing direction 2
+    assert _peak(with_ca, 7, 0, band) > 2.0 * _peak(without, 7, 0, band)
+    rows = str2._sensor_rows(params, 1)
+    assert rows[1, 6] == pytest.approx(params["accelerometers"][1]["cross_axis"])
+    assert rows[1, 4] == pytest.approx(1.0)
+
+
+# --- fixtures (5.5.2-5.5.3) --------------------------------------------------
+@pytest.mark.parametrize("case,direction", [(1, 1), (1, 2), (2, 1), (2, 2), (3, 1), (3, 2)])
+def test_fixtures_stable_with_and_without_mass(params, case, direction):
+    for dm in (0.0, params["modification_mass"]):
+        sys = str2.str2_case_truth(case, dm, direction=direction, params=params)
+        assert np.max(np.linalg.eigvals(sys.A).real) < 0
+
+
+def test_case2_exciter_base_mode_direction2(params):
+    w2, _ = str2.damped_modes(str2.str2_case_truth(2, direction=2, params=params))
+    in_band = (w2 > EXCITER_BASE_BAND[0]) & (w2 < EXCITER_BASE_BAND[1])
+    assert np.sum(in_band) == 1
+    print("case 2 direction-2 fixture mode", w2[in_band])
+    modes = str2.case_modes(2, direction=2, params=params, band=EXCITER_BASE_BAND)
+    assert modes[0]["energy"]["body"] > 0.3          # the exciter body moves: a fixture mode
+    # it dominates the measured direction-2 response (acc2 / LVDT, 5.5.2)
+    sys = str2.str2_case_truth(2, direction=2, params=params)
+    assert _peak(sys, 1, 0, (26, 30), ratio_to=2) > 10 * _peak(sys, 1, 0, (5, 20), ratio_to=2)
+    # Case 1 and the ideal Case 3 have nothing there in direction 2
+    for case in (1, 3):
+        w, _ = str2.damped_modes(str2.str2_case_truth(case, direction=2, params=params))
+        assert not np.any((w > EXCITER_BASE_BAND[0]) & (w < EXCITER_BASE_BAND[1])), case
+    # direction 1 of Case 2: the clamps at ~100 rad/s (Fig. 5.7), flexible mode present
+    m1 = str2.case_modes(2, direction=1, params=params, band=(5, 150))
+    body = max(m1, key=lambda m: m["energy"]["body"])
+    assert body["omega"] == pytest.approx(100.0, rel=1e-3)
+    flex = [m for m in m1 if m["direction"] == 1 and m["energy"]["u2"] > 0.9]
+    assert len(flex) == 1 and 10.0 < flex[0]["omega"] < 12.0
+
+
+def test_case1_pendulum_modes_dominate(params):
+    """5.6.1: in Case 1 pendulum modes dominate and the flexible mode is not seen."""
+    sys = str2.str2_case_truth(1, direction=1, params=params)
+    modes = [m for m in str2.case_modes(1, direction=1, params=params, band=(0.5, 60))
+             if m["direction"] == 1]
+    wf, _ = str2.bolted_flexible_mode(params)
+    assert len(modes) == 2 and all(m["omega"] < wf - 2.0 for m in modes)
+    # acc2 / LVDT (the thesis's actuator-displacement-to-acceleration FRF)
+    pend = _peak(sys, 1, 0, (2.0, 9.5), ratio_to=2)
+    flex = _peak(sys, 1, 0, (10.0, 13.5), ratio_to=2)
+    assert pend > 10.0 * flex
+    # Case 2 (rod, rotation restrained) does show the flexible mode as a resonance
+    sys2 = str2.str2_case_truth(2, direction=1, params=params)
+    assert _peak(sys2, 1, 0, (10.0, 12.0), ratio_to=2) > 5.0 * _peak(sys2, 1, 0, (7.0, 9.0), ratio_to=2)
+    # and direction 2 of Case 1 has the same two pendulum modes (Table 5.5: 8.347 in both)
+    m2 = [m["omega"] for m in str2.case_modes(1, direction=2, params=params, band=(0.5, 60))
+          if m["direction"] == 2]
+    assert np.allclose(sorted(m2), sorted(m["omega"] for m in modes), rtol=0.01)
+
+
+def test_displacement_tracking_hides_colocated_mass(params):
+    """5.5.3: a mass colocated with the displacement-tracking exciter is invisible."""
+    w = np.linspace(3.0, 40.0, 60)
+
+    def t_acc2(dm, at):
+        H = str2.frequency_response(str2.str2_case_truth(2, dm, 1, params, modification_at=at), w)
+        return H[:, 1, 0] / H[:, 2, 0]
+    base = t_acc2(0.0, None)
+    colocated = t_acc2(0.614, 1)
+    remote = t_acc2(0.614, 2)
+    err_c = np.max(np.abs(colocated / base - 1))
+    err_r = np.max(np.abs(remote / base - 1))
+    assert err_c < 0.05 and err_r > 1.0
+    # the loop tracks: LVDT / command ~ 1 in the band
+    H = str2.frequency_response(str2.str2_case_truth(2, 0.0, 1, params), np.array([1.0, 5.0]))
+    assert np.allclose(np.abs(H[:, 2, 0]), 1.0, atol=0.01)
+
+
+def test_case3_ports_reciprocal_and_colocated(params):
+    sys = str2.str2_case_truth(3, direction="both", params=params)
+    assert list(sys.input_labels) == ["force_d1_m1", "torque_r2_m1", "force_d2_m1", "torque_r1_m1"]
+    assert list(sys.output_labels)[2:4] == ["acc_d1_m1", "rotacc_r2_m1"]
+    w = np.array([2.0, 7.0, 11.0, 30.0])
+    H = str2.frequency_response(sys, w)
+    # Maxwell reciprocity (symmetric M, D, K): force -> rotation = torque -> translation
+    assert np.allclose(H[:, 3, 0], H[:, 2, 1], rtol=1e-9)
+    assert np.allclose(H[:, 7, 2], H[:, 6, 3], rtol=1e-9)
+    # colocated driving point at high frequency: accelerance -> positive real (mass line)
+    Hh = str2.frequency_response(sys, np.array([2000.0]))
+    assert Hh[0, 2, 0].real > 0 and abs(Hh[0, 2, 0].imag) < 0.2 * Hh[0, 2, 0].real
+
+
+def test_measure_frf_sees_the_fixture_mode(params):
+    """A fast simulated chirp experiment (measure_frf) on Case 2 direction 2."""
+    from cfs_support import experiment
+    sys = str2.str2_case_truth(2, direction=2, params=params)
+    w, H = experiment.measure_frf(sys, rng=3, noise=0.01, n_avg=1, record=40.96)
+    T = H[:, 1, 0] / H[:, 2, 0]
+    sel = (w > 10) & (w < 60)
+    w_peak = w[sel][np.argmax(np.abs(T[sel]))]
+    assert abs(w_peak - 28.0) < 1.0
+
+
+def test_regeneration_reproduces_committed_file(params):
+    p = str2.tune_parameters()
+    assert p["strips"]["thickness"] == pytest.approx(params["strips"]["thickness"], rel=1e-9)
+    for dd in ("1", "2"):
+        assert p["cases"]["2"]["base"]["stiffness"][dd] == pytest.approx(
+            params["cases"]["2"]["base"]["stiffness"][dd], rel=1e-6)
+    assert p["strips"]["beta_dir1"] == pytest.approx(params["strips"]["beta_dir1"], rel=1e-6)
+
+
+# --- bad input ---------------------------------------------------------------
+def test_bad_inputs(params):
+    with pytest.raises(ValueError, match="unknown case 4"):
+        str2.str2_case_truth(4)
+    with pytest.raises(ValueError, match="unknown case"):
+        str2.case_description("Case 1")
+    with pytest.raises(ValueError, match="modification_mass must be >= 0"):
+        str2.str2_case_truth(1, -0.614)
+    with pytest.raises(ValueError, match="modification_mass must be >= 0"):
+        str2.str2_mdk(params, modification_mass=-1.0)
+    with pytest.raises(ValueError, match="modification_mass must be finite"):
+        str2.str2_case_truth(2, float("nan"))
+    with pytest.raises(ValueError, match="modification_mass must be a number"):
+        str2.str2_case_truth(2, "heavy")
+    with pytest.raises(ValueError, match="direction must be 1 or 2 for case 1"):
+        str2.str2_case_truth(1, direction="both")
+    with pytest.raises(ValueError, match="direction must be 1, 2 or 'both'"):
+        str2.str2_bolted_to_cfs(params, direction=3)
+    with pytest.raises(ValueError, match="attachment must be 'bolt' or 'hinge'"):
+        str2.str2_bolted_to_cfs(params, attachment="weld")
+    with pytest.raises(ValueError, match="modification_at must be mass 1 or 2"):
+        str2.str2_case_truth(2, 0.614, modification_at=3)
+    bad = copy.deepcopy(params)
+    bad["blocks"][1]["mass"] = 0.0
+    with pytest.raises(ValueError, match="block 'mass2': mass must be a positive number"):
+        str2.str2_case_truth(1, params=bad)
+    bad = copy.deepcopy(params)
+    bad["blocks"][0]["mass"] = -0.7
+    with pytest.raises(ValueError, match="block 'mass1': mass must be a positive number"):
+        str2.str2_bolted_to_cfs(bad)
+    bad = copy.deepcopy(params)
+    bad["exciter"]["moving_mass"] = 0.0
+    with pytest.raises(ValueError, match="exciter moving_mass must be a positive mass"):
+        str2.str2_case_truth(2, params=bad)
+    with pytest.raises(TypeError, match="params must be a Str2 parameter dict"):
+        str2.str2_mdk([1, 2])
+    with pytest.raises(ValueError, match="must be strictly increasing"):
+        str2.frequency_response(str2.str2_case_truth(3), [2.0, 1.0])
