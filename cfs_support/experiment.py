@@ -57,6 +57,7 @@ __all__ = [
     "record_length_bias",
     "phase_roughness",
     "excitation_comparison",
+    "sinusoidal_steady_state",
 ]
 
 
@@ -556,3 +557,46 @@ def excitation_comparison(sys, inputs=None, rng=None, noise=0.01, n_avg=3, fs=20
                      "rms_phase_error_deg": float(np.degrees(np.sqrt(np.mean(dphi ** 2)))),
                      "rms_error": float(np.sqrt(np.mean((np.abs(H - Hx) / scale[None]) ** 2)))}
     return out
+
+
+def sinusoidal_steady_state(sys, omega, u, inputs=None):
+    """Steady-state response to a multi-point sinusoidal excitation (3.5.4).
+
+    All selected inputs are driven at the same frequency ``omega`` with the
+    (real or complex) amplitudes ``u``: ``u_j(t) = Re(u_j exp(j omega t))``.
+    After the transients have decayed (the system is stable) the state and
+    output are ``Re(x exp(j omega t))``, ``Re(y exp(j omega t))`` with the
+    phasors ``x = (j omega I - A)^-1 B u`` and ``y = C x + D u`` (solved
+    directly, the exact limit of a long time-domain run).
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        Continuous-time, stable system.
+    omega : float
+        Excitation frequency, rad/s (positive).
+    u : (n_inputs,) array_like
+        Amplitude of each selected input (e.g. modal-excitation ratios from
+        identified input weights).
+    inputs : sequence of str or int, optional
+        The driven inputs (default: all).
+
+    Returns
+    -------
+    x : (nstates,) complex array
+        State phasor.
+    y : (ny,) complex array
+        Output phasor.
+    """
+    _check_sys(sys)
+    if not np.isscalar(omega) or not np.isfinite(omega) or omega <= 0:
+        raise ValueError(f"omega must be a positive frequency in rad/s, got {omega!r}")
+    idx = _input_indices(sys, inputs)
+    u = np.atleast_1d(np.asarray(u))
+    if u.shape != (len(idx),):
+        raise ValueError(f"u must hold one amplitude per driven input ({len(idx)}), got shape {u.shape}")
+    if not np.all(np.isfinite(u)):
+        raise ValueError("u contains NaN or inf")
+    B, D = sys.B[:, idx], sys.D[:, idx]
+    x = np.linalg.solve(1j * omega * np.eye(sys.nstates) - sys.A, B @ u)
+    return x, sys.C @ x + D @ u

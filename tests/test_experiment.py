@@ -230,3 +230,27 @@ def test_hard_wall_experiment_does_not_import_truth():
     src = inspect.getsource(ex)
     for bad in ("from .truth", "from . import truth", "cfs_support.truth", "import truth"):
         assert bad not in src
+
+
+def test_sinusoidal_steady_state_matches_frf_and_time_simulation():
+    """Phasor = FRF @ u (exact) and = the end of a long time-domain run (150 s at 1 kHz)."""
+    sys = modal_system()
+    w0 = 5.58
+    u = np.array([0.7, -0.3])
+    x, y = ex.sinusoidal_steady_state(sys, w0, u)
+    H = ex.exact_frf(sys, np.array([w0]))[0]
+    assert np.allclose(y, H @ u, rtol=1e-12, atol=1e-12)
+    fs = 1000.0
+    t = np.arange(int(150 * fs)) / fs
+    resp = control.forced_response(sys, T=t, U=np.outer(u, np.cos(w0 * t)))
+    y_end = resp.outputs[:, -1000:]
+    y_ss = np.real(y[:, None] * np.exp(1j * w0 * t[-1000:])[None, :])
+    assert np.max(np.abs(y_end - y_ss)) < 1e-2 * np.max(np.abs(y_ss))
+    x2, _ = ex.sinusoidal_steady_state(sys, w0, [1.0], inputs=[1])
+    assert np.allclose(x2, np.linalg.solve(1j * w0 * np.eye(sys.nstates) - sys.A, sys.B[:, 1]))
+    with pytest.raises(ValueError, match="one amplitude per driven input"):
+        ex.sinusoidal_steady_state(sys, w0, [1.0, 2.0, 3.0])
+    with pytest.raises(ValueError, match="positive frequency"):
+        ex.sinusoidal_steady_state(sys, -1.0, u)
+    with pytest.raises(ValueError, match="NaN"):
+        ex.sinusoidal_steady_state(sys, w0, [np.nan, 1.0])
