@@ -58,6 +58,7 @@ __all__ = [
     "rms_response",
     "assemble_simo",
     "peak_pick",
+    "refine_resonance_grid",
     "lscf_poles",
     "initial_estimates",
     "fit_residues",
@@ -230,6 +231,149 @@ def peak_pick(omega, H, n_peaks, zeta_max=0.2, prominence=0.35):
         z.append(float(np.clip(zeta, 1e-4, zeta_max)))
     o = np.argsort(f)
     return np.asarray(f)[o], np.asarray(z)[o]
+
+
+def _half_power_band(w, r, k):
+    """Indices ``lo < k < hi`` of the first samples at or below half power around peak ``k``."""
+    half = r[k] / np.sqrt(2)
+    lo = k
+    while lo > 0 and r[lo] > half:
+        lo -= 1
+    hi = k
+    while hi < w.size - 1 and r[hi] > half:
+        hi += 1
+    return lo, hi
+
+
+def refine_resonance_grid(measure, omega, n_peaks, *, points_per_bandwidth=8, bandwidths=4.0,
+                          max_rounds=8, prominence=0.35, progress=False):
+    """Stepped-sine zoom measurement: refine the grid around resonances until they are resolved.
+
+    For lightly damped modes (``zeta ~ 1e-4``, Table 5.1) the half-power
+    bandwidth ``2 zeta f`` is far below any affordable uniform spacing, yet
+    the damping is only determined by data inside it.  An experimenter
+    measuring frequency by frequency (stepped sine) therefore *zooms*: a
+    survey on ``omega`` locates the peaks of the RMS sum over channels
+    (:func:`peak_pick`), then frequencies are added around each peak,
+    uniformly over ``bandwidths`` times the current half-power bandwidth
+    estimate with ``points_per_bandwidth`` points per bandwidth, and measured;
+    this repeats until every peak has at least ``points_per_bandwidth``
+    samples strictly inside its half-power band.  The bandwidth estimate
+    (distance between the first samples at or below half power) is an upper
+    bound on a coarse grid, so each round shrinks it by about
+    ``points_per_bandwidth / 2`` until it is resolved.  Only ``measure`` is
+    called: no knowledge of the structure is used.  Written here because
+    scipy/python-control have no adaptive frequency-response sampler.
+
+    Parameters
+    ----------
+    measure : callable
+        ``measure(w) -> H`` with ``w`` a strictly increasing array of new
+        frequencies (rad/s) and ``H`` of shape ``(w.size, ny, nu)``: the
+        experiment (e.g. an exact FRF with measurement noise).
+    omega : (nf,) array
+        Survey grid, strictly increasing, rad/s.
+    n_peaks : int
+        Number of resonances to resolve (the strongest peaks).
+    points_per_bandwidth : int
+        Required samples inside each half-power band (>= 2).
+    bandwidths : float
+        Width of each added band in units of the current bandwidth
+        estimate (>= 1).
+    max_rounds : int
+        Refinement rounds at most; a ``RuntimeWarning`` says if some peak
+        is still unresolved after them.
+    prominence : float
+        Peak prominence in natural-log amplitude (:func:`peak_pick`).
+    progress : bool
+        tqdm progress bar over the rounds.
+
+    Returns
+    -------
+    omega : (nf2,) array
+        The refined grid (survey plus zoom frequencies), strictly increasing.
+    H : (nf2, ny, nu) complex array
+        Measurements on it (each frequency measured once).
+    info : dict
+        ``rounds`` (number of refinement rounds), ``peaks`` (peak
+        frequencies on the final grid), ``samples_in_band`` (per peak) and
+        ``resolved`` (bool).
+
+    Raises
+    ------
+    ValueError
+        Bad parameters, ``measure`` returning the wrong shape, or no
+        resonance peak in the survey.
+    """
+    from scipy.signal import find_peaks
+
+    if not callable(measure):
+        raise TypeError("measure must be a callable measure(w) -> H of shape (w.size, ny, nu)")
+    w = as_frequency_grid(omega)
+    if isinstance(n_peaks, bool) or not isinstance(n_peaks, (int, np.integer)) or n_peaks < 1:
+        raise ValueError(f"n_peaks must be a positive integer, got {n_peaks!r}")
+    if not points_per_bandwidth >= 2:
+        raise ValueError(f"points_per_bandwidth must be >= 2, got {points_per_bandwidth!r}")
+    if not bandwidths >= 1:
+        raise ValueError(f"bandwidths must be >= 1, got {bandwidths!r}")
+    ppb = int(points_per_bandwidth)
+
+    def take(wn):
+        Hn = np.asarray(measure(wn))
+        if Hn.ndim != 3 or Hn.shape[0] != wn.size:
+            raise ValueError(f"measure(w) must return shape ({wn.size}, ny, nu), got {Hn.shape}")
+        return as_frd_array(Hn, nf=wn.size, name="measure(w)")
+
+    H = take(w)
+    rounds, resolved, peaks, counts = 0, False, np.zeros(0), []
+    density = 2.0  # added points per band: bandwidths * density * points_per_bandwidth
+    bar = tqdm(total=int(max_rounds), desc="zoom rounds", disable=not progress, leave=False)
+    try:
+        while True:
+            r = rms_response(H)
+            lr = np.log(np.maximum(r, np.max(r) * 1e-300))
+            idx, _ = find_peaks(lr, prominence=prominence)
+            if idx.size == 0:
+                raise ValueError("no resonance peak found in the survey measurement")
+            idx = sorted(idx, key=lambda k: -r[k])[: int(n_peaks)]
+            new, counts, peaks = [], [], []
+            for k in idx:
+                lo, hi = _half_power_band(w, r, k)
+                peaks.append(w[k])
+                counts.append(hi - lo - 1)
+                if hi - lo - 1 < ppb:
+                    bw = w[hi] - w[lo]
+                    n = int(np.ceil(bandwidths * density * ppb))
+                    new.append(w[k] + bw * bandwidths / 2 * np.linspace(-1, 1, n + 1))
+            resolved = not new
+            if resolved or rounds >= max_rounds:
+                break
+            cand = np.unique(np.concatenate(new))
+            cand = cand[(cand > 0)]
+            # keep only frequencies not already measured (relative separation 1e-12)
+            pos = np.searchsorted(w, cand)
+            near = np.zeros(cand.size, bool)
+            for off in (-1, 0):
+                j = np.clip(pos + off, 0, w.size - 1)
+                near |= np.abs(w[j] - cand) <= 1e-12 * cand
+            cand = cand[~near]
+            rounds += 1
+            bar.update(1)
+            if cand.size == 0:  # the band estimate did not shrink: sample it more densely
+                density *= 2.0
+                continue
+            Hc = take(cand)
+            wall = np.concatenate([w, cand])
+            o = np.argsort(wall, kind="stable")
+            w, H = wall[o], np.concatenate([H, Hc])[o]
+    finally:
+        bar.close()
+    if not resolved:
+        warnings.warn(f"refine_resonance_grid: some peaks are not resolved after {rounds} rounds "
+                      f"(samples inside the half-power bands: {counts})", RuntimeWarning, stacklevel=2)
+    o = np.argsort(peaks)
+    return w, H, {"rounds": rounds, "peaks": np.asarray(peaks)[o],
+                  "samples_in_band": np.asarray(counts)[o], "resolved": bool(resolved)}
 
 
 # =========================================================== actuator terms

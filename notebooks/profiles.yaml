@@ -4,5 +4,5 @@
   quick: {n_freq: 300}
   full: {n_freq: 2000}
 05a_sdm_coupling:
-  quick: {n_freq: 600}
-  full: {n_freq: 4000}
+  quick: {n_freq: 600, n_survey: 400, points_per_bandwidth: 8}
+  full: {n_freq: 4000, n_survey: 800, points_per_bandwidth: 12}

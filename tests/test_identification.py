@@ -530,3 +530,64 @@ def test_bad_input_hold_fs():
         ident.sampled_frd(m, w, 10.0)
     with pytest.raises(ValueError, match="hold_fs must be a positive sampling rate"):
         fit_modal(w, m.frd(w), 4, hold_fs=float("nan"), progress=False)
+
+
+# ------------------------------------------- stepped-sine zoom grid (5.4)
+def _light_model():
+    """Two modes with zeta = 1e-4 / 3e-4 (Table 5.1-like light damping), 2 x 2."""
+    return ModalModel(f=[0.53, 1.8], zeta=[1e-4, 3e-4], c=[[1.0, 0.5], [0.7, -1.2]], b=[[1.0, 0.4], [1.0, -0.8]])
+
+
+def test_refine_resonance_grid_resolves_half_power_bands():
+    """Survey of 300 log points (spacing 1e-2 relative, 100x the bandwidth): after zooming every
+    TRUE half-power band [f(1 - zeta), f(1 + zeta)] holds >= points_per_bandwidth samples, each
+    frequency is measured once, and a noise-free fit on the refined grid recovers zeta to 1e-6
+    (measured: 4 rounds, 684 frequencies)."""
+    from cfs_support.identification import refine_resonance_grid
+
+    true = _light_model()
+    calls = []
+
+    def measure(w):
+        calls.append(np.array(w))
+        return true.frd(w)
+
+    w0 = np.geomspace(0.2, 4.0, 300)
+    w, H, info = refine_resonance_grid(measure, w0, 2, points_per_bandwidth=8)
+    assert info["resolved"] and info["rounds"] >= 2
+    assert np.all(np.diff(w) > 0) and np.all(np.isin(w0, w))
+    allw = np.concatenate(calls)
+    assert allw.size == w.size and np.unique(allw).size == w.size  # each frequency measured once
+    assert np.allclose(H, true.frd(w), rtol=0, atol=1e-12 * np.abs(H).max())
+    for f, z in zip(true.f, true.zeta):
+        assert np.sum(np.abs(w / f - 1) < z) >= 8
+    assert np.allclose(info["peaks"], true.f, rtol=2 * true.zeta.max())
+    fit = fit_modal(w, H, 2, progress=False).model
+    assert np.allclose(fit.zeta, true.zeta, rtol=1e-6)
+    assert np.allclose(fit.f, true.f, rtol=1e-9)
+
+
+def test_refine_resonance_grid_warns_when_unresolved_and_rejects_bad_input():
+    from cfs_support.identification import refine_resonance_grid
+
+    true = _light_model()
+    w0 = np.geomspace(0.2, 4.0, 100)
+    with pytest.warns(RuntimeWarning, match="not resolved after 0 rounds"):
+        w, H, info = refine_resonance_grid(true.frd, w0, 2, max_rounds=0)
+    assert not info["resolved"] and w.size == w0.size
+    with pytest.raises(TypeError, match="callable"):
+        refine_resonance_grid(np.zeros(3), w0, 2)
+    with pytest.raises(ValueError, match="n_peaks"):
+        refine_resonance_grid(true.frd, w0, 0)
+    with pytest.raises(ValueError, match="points_per_bandwidth"):
+        refine_resonance_grid(true.frd, w0, 2, points_per_bandwidth=1)
+    with pytest.raises(ValueError, match="bandwidths"):
+        refine_resonance_grid(true.frd, w0, 2, bandwidths=0.5)
+    with pytest.raises(ValueError, match="must return shape"):
+        refine_resonance_grid(lambda w: np.ones((w.size, 2)), w0, 2)
+    with pytest.raises(ValueError, match="no resonance peak"):
+        refine_resonance_grid(lambda w: np.ones((w.size, 1, 1), complex), w0, 1)
+    with pytest.raises(ValueError, match="NaN|finite"):
+        refine_resonance_grid(lambda w: np.full((w.size, 1, 1), np.nan), w0, 1)
+    with pytest.raises(ValueError):
+        refine_resonance_grid(true.frd, w0[::-1], 2)

@@ -4,11 +4,12 @@
 # Section 5.4 of the thesis tries the whole procedure on a numerical example:
 # two two-mass spring–damper–mass (SDM) chains (Table 5.1), each modified by a
 # mass of 0.3 at its mass 2 (Table 5.2), and the two joined at their mass 2
-# (Table 5.4).  This page is the **exact half** of that example: the LFT
-# operations applied to the exact models, compared with the equations of
-# motion.  The **identified half** (Figs. 5.2–5.3, Table 5.3 and the "from
-# combined systems" column of Table 5.4) fits models to the structures' FRFs
-# first; it is marked below and belongs to the identification work.
+# (Table 5.4).  The first part of this page is the **exact half** of that
+# example: the LFT operations applied to the exact models, compared with the
+# equations of motion.  The **identified half** (Sections 5.2–5.3 and 5.7 of
+# the thesis; Figs. 5.2–5.3, Table 5.3 and the "from combined systems" column
+# of Table 5.4) follows it: models are fitted to simulated FRF measurements of
+# the structures, and only those models are used for the prediction.
 #
 # Each structure is a grounded chain: spring $k_1$ and damper $d_1$ from
 # ground to $m_1$, and $k_2$, $d_2$ between $m_1$ and $m_2$ (eq. 4.2).
@@ -22,6 +23,12 @@ added_mass = 0.3       # Table 5.2's modification, at mass 2
 seed = 0               # for the random similarity transform
 machine_tol = 1e-9
 print_tol = 6e-4       # the thesis prints 4 significant digits
+# identified half: the simulated stepped-sine experiment
+n_survey = 400         # log-spaced survey frequencies over [w_min, w_max]
+points_per_bandwidth = 8   # samples required inside each half-power band
+zoom_bandwidths = 4.0  # width of each zoom band, in half-power bandwidths
+noise = 1e-3           # measurement noise: relative complex Gaussian, std per FRF value
+noise_seed = 1         # seed of the measurement noise
 
 # %%
 import numpy as np
@@ -193,16 +200,419 @@ res.claim("fig_5_4.exact.frf_max_rel_err", max(e1, e2), tol=machine_tol,
           note="LFT connection of exact models vs direct assembly, f1 to x1'' of both structures")
 
 # %% [markdown]
-# ## The identified half (placeholder)
+# ## The identified half: what must be identified (5.2–5.3)
 #
-# ```{note}
-# **Not yet computed here.**  Fig. 5.2 (full identification of both structures
-# from their FRFs), Fig. 5.3 and Table 5.3 (the modal weights $\alpha$ from the
-# mass-modification test, at mass 1 and at mass 2) and the "from combined
-# systems" column of Table 5.4 / the identified curves of Fig. 5.4 use the
-# modal identification engine of Chapter 3.  They are added to this notebook by
-# the identification work; until then this page carries no number for them.
-# ```
+# Section 5.2 of the thesis lists what the connection needs besides an
+# input/output model: the transfer functions *at the attachment points*,
+# normalised consistently on both structures.  If the same calibrated sensors
+# and actuators sit at the attachment points this is immediate; otherwise
+# (5.3) two experiments per structure provide it.  The **full
+# identification** fits the force-to-acceleration modal model (eq. 5.1)
+#
+# $$T_{ij}(\omega_k) = \sum_{m=1}^{M} \frac{c_i^{(m)} b_j^{(m)} (-\omega_k^2)}
+#   {(f_m^2 - \omega_k^2) + 2\sqrt{-1}\, f_m \zeta_m \omega_k} + b_j^{(r)} c_i^{(r)},$$
+#
+# which is unique only up to one factor per mode (5.3.1):
+# $[\alpha^{(m)} c_i^{(m)}][b_j^{(m)}/\alpha^{(m)}] = \hat c_i^{(m)} \hat b_j^{(m)}$.
+# The **partial identification** removes this freedom: a known mass
+# $\hat m$ is attached at the connection point, and, with the modal
+# assumption of 5.3.3 (input and output shapes are the same,
+# $b^{(m)}_{\rm attach} = \alpha^{(m)} c^{(m)}_{\rm attach}$), the *modal
+# weights* $\alpha^{(m)}$ are fitted so that the mass-modified LFT of
+# Fig. 5.1 reproduces the measured response of the modified structure,
+#
+# $$T^{\rm (mod)}_{ij} = T_{ij} + T_{ix}(-\hat m)\,\bigl(1 - T_{xx}(-\hat m)\bigr)^{-1} T_{xj},\qquad
+#   T_{ix} = \sum_m c_i^{(m)} c_x^{(m)} \alpha^{(m)} Q(m,k),\quad
+#   T_{xx} = \sum_m c_x^{(m)} c_x^{(m)} \alpha^{(m)} Q(m,k).$$
+#
+# ### The simulated experiment
+#
+# The "experiment" gives frequency-response data only: force inputs at $m_1$
+# and $m_2$, acceleration outputs at $m_1$ and $m_2$, each value multiplied by
+# $1 + \varepsilon$ with complex Gaussian $\varepsilon$ of standard deviation
+# `noise` (seeded).  With $\zeta \approx 10^{-4}$ the half-power bandwidths
+# $2\zeta f$ are about $10^{-4}$ rad/s, far below any affordable uniform
+# spacing over 0.2–4 rad/s, and the damping is determined only by data
+# inside them.  So the experiment is run like a stepped-sine test: a
+# log-spaced survey, then zoom bands around every resonance peak of the
+# survey, refined until each half-power band holds at least
+# `points_per_bandwidth` samples
+# (`cfs_support.identification.refine_resonance_grid`; it only calls the
+# measurement).  Every experiment (original, and mass at $m_2$ or $m_1$)
+# zooms on its own peaks.  The structures are simulated here (the chain
+# models of the exact half, through `cfs_support.experiment.exact_frf`); the
+# identification below never sees them.
+
+# %%
+import time
+from cfs_support.experiment import exact_frf
+from cfs_support.identification import (attach_mass_frd, fit_modal, identify_modal_weights,
+                                        refine_resonance_grid)
+from cfs_support.modal import ModalModel
+
+rng = np.random.default_rng(noise_seed)
+w_survey = np.geomspace(w_min, w_max, n_survey)
+
+
+def stepped_sine(sys):
+    """The experiment on `sys`: exact FRF at the requested frequencies with relative noise."""
+    def measure(wk):
+        H = exact_frf(sys, wk)
+        eps = (rng.standard_normal(H.shape) + 1j * rng.standard_normal(H.shape)) / np.sqrt(2)
+        return H * (1 + noise * eps)
+    return measure
+
+
+def run_experiment(m, d, k):
+    sys = asm.sdm_chain(m, d, k, outputs=("acceleration",))
+    return refine_resonance_grid(stepped_sine(sys), w_survey, 2, points_per_bandwidth=points_per_bandwidth,
+                                 bandwidths=zoom_bandwidths)
+
+
+t_start = time.perf_counter()
+data = {name: run_experiment(m, d, k) for name, (m, d, k) in structures.items()}
+show_table([[name, wk.size, info["rounds"], *info["samples_in_band"]] for name, (wk, H, info) in data.items()],
+           ["structure", "frequencies measured", "zoom rounds", "samples in band, mode 1", "samples in band, mode 2"],
+           caption="The stepped-sine experiments of the unmodified structures")
+
+# %% [markdown]
+# ## Fig. 5.2 — full identification of both structures
+#
+# Each structure's 2×2 FRF is fitted with the recommended engine of
+# Chapter 3 (`fit_modal`: automatic LSCF initial estimates, variable
+# projection on the poles, Levenberg–Marquardt polish of all parameters, with
+# a full quasi-static residual), two modes each.
+
+# %%
+fits = {name: fit_modal(wk, H, 2, progress=False) for name, (wk, H, info) in data.items()}
+rows = []
+for name, r in fits.items():
+    om, ze = asm.modal_properties(models[name])
+    for i in range(2):
+        e_om, e_ze = abs(r.model.f[i] / om[i] - 1), abs(r.model.zeta[i] / ze[i] - 1)
+        res.claim(f"fig_5_2.{name}.omega_{i + 1}_err", e_om, tol=1e-5,
+                  note="identified natural frequency vs the exact eigenvalue (relative)")
+        res.claim(f"fig_5_2.{name}.zeta_{i + 1}_err", e_ze, tol=5e-3,
+                  note="identified damping ratio vs the exact eigenvalue (relative)")
+        rows.append([name, i + 1, r.model.f[i], om[i], e_om, r.model.zeta[i], ze[i], e_ze])
+    res.claim(f"fig_5_2.{name}.converged", bool(r.converged), note=r.message)
+show_table(rows, ["structure", "mode", "ω identified", "ω exact", "rel. err", "ζ identified", "ζ exact", "rel. err"],
+           caption="Full identification: identified modal frequencies and dampings vs exact")
+
+# %%
+fig, axes = plt.subplots(2, 2, figsize=(11, 7))
+for col, name in enumerate(structures):
+    wk, H, info = data[name]
+    model = fits[name].model
+    curves = {"data": H[:, 0, 0], "identified model": model.frd(wk)[:, 0, 0]}
+    sty = {"data": {"ls": "none", "marker": ".", "ms": 3, "color": "0.5"}}
+    plot_frf_magnitude(axes[0, col], wk, curves, styles=sty, title=f"Structure {name}: $f_1 \\to \\ddot x_1$")
+    f1 = model.f[0]
+    sel = np.abs(wk / f1 - 1) < 15 * model.zeta[0]
+    plot_frf_magnitude(axes[1, col], wk[sel], {kk: v[sel] for kk, v in curves.items()}, styles=sty,
+                       title=f"Structure {name}: zoom on mode 1 (±15 ζ₁ f₁)")
+plt.tight_layout(); plt.show()
+
+# %% [markdown]
+# *Fig. 5.2 analogue.* Data (dots, on the measured stepped-sine grid) and the
+# identified models, $f_1 \to \ddot x_1$; the lower row zooms on the first
+# resonance, where the damping is decided.  (The thesis left a visible error
+# at the zero of Structure II "to check robustness"; here the fit is
+# converged.)
+#
+# ### Which normalisation the identified weights carry
+#
+# For a structure with mass matrix $M$ and (lightly, classically damped)
+# mass-normalised mode shapes $\phi^{(m)}$ ($\phi^{(m)T} M \phi^{(m)} = 1$),
+# the force-to-acceleration FRF is
+# $T_{ij} = \sum_m \phi_i^{(m)} \phi_j^{(m)} Q(m,k)$, so any fit has
+# $c_i^{(m)} b_j^{(m)} = \phi_i^{(m)} \phi_j^{(m)}$, i.e.
+# $c^{(m)} = s_m \phi^{(m)}$, $b^{(m)} = \phi^{(m)}/s_m$ with an unknown
+# $s_m$.  The physical input weight at the attachment point $x$ is
+# $b_x^{(m)} = \phi_x^{(m)}/s_m = \alpha^{(m)} c_x^{(m)}$, hence
+#
+# $$\alpha^{(m)} = \frac{1}{s_m^2} = \frac{1}{c^{(m)T} M\, c^{(m)}},$$
+#
+# the inverse of the modal mass of the mode shape carried by the output
+# weights $c^{(m)}$ (the "inverses of the modal masses" of 5.7), and the
+# same for every attachment point $x$ (the invariance of Table 5.3).
+# **We fix the gauge** as in Table 3.2: the identified models are
+# normalised to $b_1^{(m)} = 1$ (unit input weight of the force at $m_1$,
+# `ModalModel.normalized(input=0)`).  Then $s_m = \phi_1^{(m)}$ and
+#
+# $$\alpha^{(m)} = 1 / \bigl(\phi_1^{(m)}\bigr)^2 ,$$
+#
+# equivalently the modal mass of the shape scaled to 1 at $m_1$.  This is
+# the exact reference used below (from the true $M$, $K$: a truth value for
+# comparison only).  The thesis's Table 5.3 values lie within its
+# identification errors of $1/(\phi_1^{(m)})^2$, so the thesis evidently
+# used the same normalisation.
+
+# %%
+bases = {name: r.model.normalized(input=0)[0] for name, r in fits.items()}
+alpha_exact = {}
+for name, (m, d, k) in structures.items():
+    M_, _, K_ = asm.chain_mdk(m, d, k)
+    phi = eigh(K_, M_)[1]                      # mass-normalised, columns by frequency
+    alpha_exact[name] = 1 / phi[0] ** 2       # truth reference for the b_1 = 1 gauge
+
+# %% [markdown]
+# ## Table 5.3 and Fig. 5.3 — partial identification of the modal weights
+#
+# The modification test: 0.3 is added at $m_2$ (the connection point) and,
+# as the thesis's check, separately at $m_1$; each modified structure is
+# measured by the same stepped-sine experiment.  `identify_modal_weights`
+# fits $\alpha^{(1)}, \alpha^{(2)}$ with the identified base model held,
+# $c_{\rm attach}$ = the identified output weights at the mass carrying the
+# modification.
+
+# %%
+t53 = thesis_values("table_5_3")
+mod_data, alphas, rows = {}, {}, []
+for name, (m, d, k) in structures.items():
+    for at in (1, 0):                          # mass 2 (the connection point), then mass 1
+        loc = f"mass{at + 1}"
+        m_mod = list(m)
+        m_mod[at] += added_mass
+        mod_data[name, loc] = wk, Hm, _ = run_experiment(m_mod, d, k)
+        r = identify_modal_weights(bases[name], wk, Hm, bases[name].c[[at]], added_mass, progress=False)
+        alphas[name, loc] = r.alpha
+        res.claim(f"table_5_3.{name}.{loc}.converged", bool(r.converged), note=r.message)
+        for i in range(2):
+            a, ax_, th = r.alpha[i], alpha_exact[name][i], t53[name][f"alpha_{i + 1}"][loc]
+            res.claim(f"table_5_3.{name}.alpha_{i + 1}.{loc}", a, thesis=th, tol=2.5e-2, reference=ax_,
+                      note="normalisation b_1 = 1 (force at m1), as the thesis's values imply; the thesis's "
+                           "values carry its identification errors (up to 2.1 % from the exact 1/phi_1^2, "
+                           "Structure II mode 2), hence the 2.5 % tolerance against them")
+            res.claim(f"table_5_3.{name}.alpha_{i + 1}.{loc}_err", abs(a / ax_ - 1), tol=2e-3,
+                      note="identified alpha vs the exact 1/phi_1^2 of the true mass-normalised shapes (relative)")
+            rows.append([name, i + 1, at + 1, a, ax_, abs(a / ax_ - 1), th])
+for name in structures:
+    for i in range(2):
+        a2, a1 = alphas[name, "mass2"][i], alphas[name, "mass1"][i]
+        res.claim(f"table_5_3.{name}.alpha_{i + 1}.location_diff", abs(a1 - a2) / abs(a2), tol=2e-3,
+                  note="invariance of alpha to the modification location: |alpha(mass1) - alpha(mass2)| / alpha(mass2)")
+show_table(rows, ["structure", "mode", "attachment mass #", "α identified", "α exact 1/φ₁²", "rel. err",
+                  "α thesis"], caption="Table 5.3: identified modal weights (thesis values are targets; "
+                                       "normalisation b₁ = 1)")
+
+# %% [markdown]
+# Our experiment also has a calibrated force input at $m_2$, which the
+# thesis's procedure does not need: it gives an independent check,
+# $\alpha^{(m)} = b_2^{(m)} / c_2^{(m)}$ from the full identification.
+
+# %%
+show_table([[name, i + 1, bases[name].b[i, 1] / bases[name].c[1, i], alphas[name, "mass2"][i], alpha_exact[name][i]]
+            for name in structures for i in range(2)],
+           ["structure", "mode", "b₂/c₂ (calibrated force at m₂)", "α from the mass test at m₂", "α exact"],
+           caption="Modal weights: mass test vs calibrated actuator")
+
+# %%
+fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+for col, name in enumerate(structures):
+    wk, Hm, _ = mod_data[name, "mass2"]
+    lft_id = attach_mass_frd(bases[name], wk, bases[name].c[[1]], alphas[name, "mass2"], added_mass)
+    plot_frf_magnitude(axes[col], wk, {"modified, data": Hm[:, 0, 0], "modified, LFT of identified model": lft_id[:, 0, 0],
+                                       "original (identified)": bases[name].frd(wk)[:, 0, 0]},
+                       styles={"modified, data": {"ls": "none", "marker": ".", "ms": 3, "color": "0.5"},
+                               "original (identified)": {"ls": "--"}},
+                       title=f"Structure {name} + 0.3 at $m_2$: $f_1 \\to \\ddot x_1$")
+    res.claim(f"fig_5_3.{name}.frf_rel_err", float(np.linalg.norm(lft_id - Hm) / np.linalg.norm(Hm)), tol=1e-2,
+              note="identified base + identified alpha through the Fig. 5.1 LFT vs the modified-structure data "
+                   "(relative 2-norm over all channels and frequencies; the data carry the measurement noise)")
+plt.tight_layout(); plt.show()
+
+# %% [markdown]
+# *Fig. 5.3 analogue.* The mass-modified structures (0.3 at $m_2$): data
+# (dots), the Fig. 5.1 LFT of the identified base model with the identified
+# $\alpha$, and the original response (dashed).  One number per mode
+# explains the shift of the resonances by many half-power bandwidths.
+#
+# ## Table 5.4 and Fig. 5.4 — the joined system predicted from identified models
+#
+# The attachment model of each structure is built from its identified
+# `ModalModel` alone: the outputs $c$ (accelerations at $m_1$, $m_2$), the
+# input weights of the force at $m_1$ as identified, and, for the force at
+# the connection point $m_2$, the *synthesised* input weights
+# $b_{\rm attach} = \alpha\, c_{\rm attach}$ from the mass test (the
+# calibrated actuator at $m_2$ is not used).  The fitted quasi-static
+# residuals are at the noise level (table below: the two modes of a
+# two-mass chain are a complete model), and the synthesised column cannot
+# have one (no residual modal weight $\alpha^{(r)}$ is identified, 5.7), so
+# the attachment models carry no residual; Section 5.7 below shows what a
+# residual in the connection does.  The two state-space models
+# (`ModalModel.to_statespace`) are connected at $m_2$ by the Fig. 4.13
+# constraint (`assembly.connect`), and the pair that drops out of the
+# constraint is removed.
+
+# %%
+def attachment_model(base, alpha, keep_residual=False):
+    """Force at m1 (identified) and at the attachment m2 (b = alpha c) to both accelerations."""
+    b = np.column_stack([base.b[:, 0], alpha * base.c[1]])
+    R = np.column_stack([base.residual[:, 0] if keep_residual else np.zeros(base.ny), np.zeros(base.ny)])
+    return ModalModel(f=base.f, zeta=base.zeta, c=base.c, b=b, residual=R)
+
+
+show_table([[name, *bases[name].residual.ravel(), np.max(np.abs(data[name][1][-1]))] for name in structures],
+           ["structure", "R₁₁", "R₁₂", "R₂₁", "R₂₂", "max |T| at w_max"],
+           caption="Identified quasi-static residuals (noise level)")
+
+
+att = {name: attachment_model(bases[name], alphas[name, "mass2"]) for name in structures}
+full_pred = asm.connect(att["I"].to_statespace(), att["II"].to_statespace(), port, port)
+joined_pred = asm.remove_dropped_modes(full_pred, n_dof=1)
+om_p, ze_p = asm.modal_properties(joined_pred)
+
+# %% [markdown]
+# **Why the dampings cannot be exact.**  The two structures of Table 5.1 are
+# not proportionally damped ($d_1/k_1 \neq d_2/k_2$): in each structure's
+# modal coordinates the damping matrix $\Phi^T D \Phi$ has off-diagonal
+# terms, which the real-mode model of eq. 5.1 (one $\zeta_m$ per mode)
+# cannot carry; in the joined modes, which mix the modes of both structures,
+# they contribute to the damping at first order.  To separate this
+# *model-form* error from the identification error, the same connection is
+# made from the **exact real-mode models** ($c = \Phi$, $b = \Phi^T$,
+# $2\zeta_m f_m = (\Phi^T D \Phi)_{mm}$, from the true $M, D, K$: a truth
+# reference).
+
+# %%
+real_mode = {}
+for name, (m, d, k) in structures.items():
+    M_, D_, K_ = asm.chain_mdk(m, d, k)
+    lam, phi = eigh(K_, M_)
+    real_mode[name] = ModalModel(f=np.sqrt(lam), zeta=np.diag(phi.T @ D_ @ phi) / (2 * np.sqrt(lam)),
+                                 c=phi, b=phi.T).to_statespace()
+om_r, ze_r = asm.modal_properties(asm.remove_dropped_modes(asm.connect(real_mode["I"], real_mode["II"], port, port), 1))
+
+t54p = t54["predicted"]
+rows = []
+for i in range(3):
+    e_om, e_ze = abs(om_p[i] / om_x[i] - 1), abs(ze_p[i] / ze_x[i] - 1)
+    res.claim(f"table_5_4.predicted.omega_{i + 1}", om_p[i], thesis=t54p["omega"][i], tol=1e-3,
+              reference=om_x[i], note="thesis's 'from combined systems' (itself up to 0.09 % from exact)")
+    res.claim(f"table_5_4.predicted.zeta_{i + 1}", ze_p[i], thesis=t54p["zeta"][i], tol=2.5e-2,
+              reference=ze_x[i], note="thesis's 'from combined systems' (itself up to 2.2 % from exact)")
+    res.claim(f"table_5_4.predicted.omega_{i + 1}_err", e_om, tol=1e-4,
+              note="prediction from identified models vs the exact joined system (relative)")
+    res.claim(f"table_5_4.predicted.zeta_{i + 1}_err", e_ze, tol=1e-2,
+              note="prediction from identified models vs the exact joined system (relative); modes 2-3 miss "
+                   "the 1 % target by the real-mode model-form error (see predicted_vs_real_mode)")
+    res.claim(f"table_5_4.predicted_vs_real_mode.zeta_{i + 1}_err", abs(ze_p[i] / ze_r[i] - 1), tol=2e-3,
+              note="prediction from identified models vs the connection of the EXACT real-mode (classically "
+                   "damped) models: the identification error, with the model-form error of eq. 5.1 removed")
+    rows.append([i + 1, om_x[i], om_p[i], e_om, t54p["omega"][i], ze_x[i], ze_p[i], e_ze, ze_r[i], t54p["zeta"][i]])
+show_table(rows, ["mode", "ω exact", "ω predicted", "rel. err", "ω thesis (pred.)", "ζ exact", "ζ predicted",
+                  "rel. err", "ζ exact real-mode models", "ζ thesis (pred.)"],
+           caption="Table 5.4: joined system from identified models vs exact (thesis values are targets)", digits=6)
+
+# %% [markdown]
+# The predicted frequencies agree with the exact joined system to about
+# $10^{-6}$.  The dampings of modes 2 and 3 are about 2–3 % low — and so are
+# those of the connection of the *exact* real-mode models: the prediction
+# from the identified models agrees with that reference to the
+# identification accuracy.  The thesis's own prediction shows the same
+# pattern (its $\zeta_3$ is 2.2 % low); the thesis attributes the
+# differences to identification errors that "can be removed through further
+# iterations", but for the damping they are mostly this model-form error,
+# which no iteration of a real-mode fit removes (it needs complex modes, or
+# physically proportional damping).
+
+# %%
+H_pred = frd(full_pred, w)
+fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+plot_frf_magnitude(axes[0], w, {"Structure I alone": frd(models["I"], w)[:, 0, 0], "joined, exact": H_exact[:, 0, 0],
+                                "joined, predicted from identified": H_pred[:, 0, 0]},
+                   styles={"joined, predicted from identified": {"ls": "--"}}, title="Structure I: $f_1 \\to \\ddot x_1$")
+plot_frf_magnitude(axes[1], w, {"Structure II alone": frd(models["II"], w)[:, 0, 0], "joined, exact": H_exact[:, 2, 2],
+                                "joined, predicted from identified": H_pred[:, -1, -1]},
+                   styles={"joined, predicted from identified": {"ls": "--"}}, title="Structure II: $f_1 \\to \\ddot x_1$")
+plt.tight_layout(); plt.show()
+e_low = max(abs(H_pred[0, 0, 0] / H_exact[0, 0, 0] - 1), abs(H_pred[0, -1, -1] / H_exact[0, 2, 2] - 1))
+res.claim("fig_5_4.predicted.low_freq_rel_err", e_low, tol=1e-3,
+          note="predicted vs exact joined f1 to x1'' of both structures at w_min (relative)")
+
+# %% [markdown]
+# *Fig. 5.4 with the prediction.* The joined system predicted from the
+# identified models (dashed) on the exact joined responses.  At the peaks the
+# prediction differs only through the 2–3 % damping error of modes 2 and 3.
+#
+# ## Section 5.7 — residuals, $\alpha^{(r)}$ and unstable predictions
+#
+# The thesis observed that the quasi-static residual matters, and that a
+# *negative* residual modal weight $\alpha^{(r)}$ made the method predict
+# unstable poles of a passive system.  The connection shows why.  With a
+# constant residual $r_x$ in the attachment channels, $P_{22}(s) + K_{11}(s)
+# \approx r + s^2 G$ near $s = 0$, with $r$ the sum of both structures'
+# attachment residuals and $G = \sum \alpha^{(m)} (c_x^{(m)})^2 / f_m^2$ the
+# summed static compliances at the joint.  The pair that drops out of the
+# constraint (a double pole at $s = 0$ without residual) moves to the zeros
+# $s^2 = -r/G$: a spurious undamped mode $s = \pm j\sqrt{r/G}$ for $r > 0$,
+# and a **real unstable pole** $s = +\sqrt{|r|/G}$ for $r < 0$.  Below, a
+# residual of $\pm$`r_demo` (small against the high-frequency
+# driving-point inertance $1/m_2 = 0.5$ of Structure I) is put into
+# Structure I's attachment channel.
+
+# %%
+r_demo = 1e-3
+G = sum(np.sum(a.b[:, 1] * a.c[1] / a.f**2) for a in att.values())
+rows = []
+for sign, label in ((1, "positive"), (-1, "negative")):
+    a_r = att["I"].copy()
+    a_r.residual[1, 1] = sign * r_demo
+    sysr = asm.connect(a_r.to_statespace(), att["II"].to_statespace(), port, port)
+    lam = np.linalg.eigvals(sysr.A)
+    low = lam[np.argsort(np.abs(lam))[:2]]
+    s_formula = np.sqrt(complex(-sign * r_demo / G))
+    res.claim(f"sec_5_7.{label}_residual.spurious_pole_err", abs(np.max(np.abs(low)) / abs(s_formula) - 1), tol=1e-2,
+              note="|spurious pole| vs the small-s formula sqrt(|r|/G)")
+    res.claim(f"sec_5_7.{label}_residual.unstable", bool(np.max(low.real) > 0), expected=(sign < 0),
+              note="a negative residual makes the predicted passive system unstable (5.7)")
+    j_nz = asm.remove_dropped_modes(sysr, n_dof=1, method="nearest_zero")
+    om_nz, ze_nz = asm.modal_properties(j_nz)
+    rows.append([label, *[f"{z.real:.4g} {z.imag:+.4g}j" for z in np.sort_complex(low)], np.max(np.abs(om_nz / om_p - 1)), np.max(np.abs(ze_nz / ze_p - 1))])
+show_table(rows, ["attachment residual", "spurious pole a", "spurious pole b",
+                  "max rel. Δω after nearest-zero removal", "max rel. Δζ after nearest-zero removal"],
+           caption="Sec. 5.7: a residual in the attachment channel turns the dropped pair into a spurious mode")
+print(f"identified half: {time.perf_counter() - t_start:.1f} s wall time")
+
+# %% [markdown]
+# `assembly.remove_dropped_modes(..., method="nearest_zero")` truncates the
+# spurious pair (a model reduction, not an exact removal); the three
+# physical modes barely move.  A residual elsewhere matters too: keeping the
+# (noise-level) fitted residual of the *measured* column (force at $m_1$)
+# while the synthesised attachment column has none makes the attachment
+# models inconsistent at $s \to 0$; the constraint then turns the residual
+# into a constant error of the joined responses, large where the
+# accelerations are small (low frequency):
+
+# %%
+att_r = {name: attachment_model(bases[name], alphas[name, "mass2"], keep_residual=True) for name in structures}
+H_r = frd(asm.connect(att_r["I"].to_statespace(), att_r["II"].to_statespace(), port, port), w)
+show_table([[lab, abs(Hx[0, 0, 0] / H_exact[0, 0, 0] - 1), abs(Hx[0, -1, -1] / H_exact[0, 2, 2] - 1)]
+            for lab, Hx in (("no residuals (used above)", H_pred), ("measured-column residual kept", H_r))],
+           ["attachment models", "rel. err I: f₁→ẍ₁ at w_min", "rel. err II: f₁→ẍ₁ at w_min"],
+           caption="Sec. 5.7: quasi-static residuals in the connection")
+
+# %% [markdown]
+# This is the thesis's lesson of 5.7: "it was very important to properly
+# identify the quasi-static components".
+#
+# The other observation of 5.7, that the $\alpha^{(m)}$ "are really like
+# inverses of the modal masses", is the relation derived above,
+# $\alpha^{(m)} = 1/(c^{(m)T} M c^{(m)})$, checked here with the true mass
+# matrix (truth reference) against the identified output weights:
+
+# %%
+rows = []
+for name, (m, d, k) in structures.items():
+    M_ = asm.chain_mdk(m, d, k)[0]
+    inv_mm = 1 / np.einsum("im,ij,jm->m", bases[name].c, M_, bases[name].c)
+    e = np.max(np.abs(alphas[name, "mass2"] / inv_mm - 1))
+    res.claim(f"sec_5_7.{name}.alpha_inverse_modal_mass_err", e, tol=2e-3,
+              note="identified alpha vs 1/(c^T M c) of the identified output weights (true M)")
+    rows.append([name, *alphas[name, "mass2"], *inv_mm, e])
+show_table(rows, ["structure", "α₁", "α₂", "1/(c⁽¹⁾ᵀMc⁽¹⁾)", "1/(c⁽²⁾ᵀMc⁽²⁾)", "max rel. diff"],
+           caption="Modal weights as inverse modal masses of the identified output weights")
 
 # %% [markdown]
 # ## Claims of this page
