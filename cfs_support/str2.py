@@ -54,10 +54,21 @@ Physical model of Str2 (5.5.1)
   stiffer in direction 2 (no flexible mode in 5-40 rad/s, 5.5.1).
 * The strips are Euler-Bernoulli beam elements (consistent mass) between
   the bottom face of mass #1 and the top face of mass #2, in both
-  directions.  The strip thickness is *tuned* (:func:`tune_parameters`) so
-  that the direction-1 flexible mode with mass #1 clamped is 12.0 rad/s
-  ("about 12 rad/sec when the structure hangs with the upper mass
-  clamped"); it comes out about 0.84 mm.
+  directions.  Note the topology: with mass #1 free to rotate, mass #2's
+  lateral motion is a rigid rotation of the whole Str2 (no strip strain),
+  so the "flexible mode" exists only while the rotation of mass #1 is
+  restrained (clamp, bolt, stiff rod).  Hanging freely it becomes a
+  pendulum mode - which is the thesis's own explanation of Case 1 (5.6.1:
+  "the pendulum modes were constrained by the connection bolt ... The
+  primary motion of Str2 then became flexible modes, which had not been
+  detected").
+* Strip thickness, tuned (:func:`tune_parameters`): 5.5.1's "about 12
+  rad/sec when the structure hangs with the upper mass clamped" and 5.6's
+  11.0 rad/s in the combined experiment cannot both hold for a structure on
+  this CFS truth: bolting it on raises the mode by ~6 % (its coupling with
+  the CFS first bending pair, which it pushes down to ~4.6 rad/s).  The
+  thickness (1.51 mm) is set so that both are missed by the same ratio:
+  clamped 11.15 rad/s, bolted 11.84 rad/s.
 * The two accelerometers (10 g each, 5.5.2) and the strip-clamp screws are
   lumped into the blocks; the screws close the mass budget to the thesis's
   1.48 kg (5.5.1).
@@ -99,6 +110,23 @@ The 5.6.1 text says Case 1 was excited "at mass #1"; 5.5.2 says Case 1 used
 ("the actuator and the attachment locations were different").  We follow
 5.5.2-5.5.3: Case 1 is excited at mass #2.
 
+What the simulation gives (default parameters; Table 5.5/5.6 in brackets)
+-------------------------------------------------------------------------
+* Bolted to the CFS: first bending pair 4.58, 4.68 rad/s ("about 4.7",
+  5.6); Str2 flexible mode 11.84 rad/s (11.0); nothing at 25-31 rad/s.
+  Hinged instead: pair at 4.15, 4.16, two pendulum modes of Str2 under the
+  plate at 6.52, 6.55, no flexible mode.
+* Case 1 (both directions alike): pendulum modes 3.65 and 8.83 rad/s
+  [8.347, 8.347]; with 0.614 kg at mass #1: 3.36, 7.98 [6.600, 6.935]; no
+  mode near 11-12 rad/s (the flexible mode needs the rotation restraint).
+* Case 2, direction 1: flexible mode 11.08 rad/s [10.637], exciter clamps
+  100 rad/s [105.0]; with 0.614 kg at mass #2: 9.08 [8.969].  Direction 2:
+  exciter/structure assembly 28.0 rad/s [29.71], Str2 rocking on the rod's
+  bending stiffness 90.5 rad/s [110.9]; modified: 24.9 [22.17].
+* Case 3: pendulum-free except Str2's own gravity rocking (7.95 rad/s,
+  the hanging rigid body's rotation; the bolt clamps it), suspension modes
+  at 0.18-0.4 rad/s, below the chirp band.
+
 Every number lives in :func:`default_parameters` / ``data/str2_truth.json``
 with a note.  SI units, frequencies in rad/s.
 """
@@ -134,6 +162,8 @@ __all__ = [
     "case_description",
     "case_modes",
     "bolted_flexible_mode",
+    "measure_case_frf",
+    "measure_bolted_frf",
     "damped_modes",
     "frequency_response",
 ]
@@ -232,6 +262,15 @@ def default_parameters():
                     "friction, lead around a 300 rad/s crossover for a ~1 kg load (tracking over the "
                     "0.1-15 Hz chirp band)",
         },
+        "daq": {
+            "antialias_order": 4, "antialias_cutoff_hz": 100.0,
+            "command_filter_order": 4, "command_filter_cutoff_hz": 20.0,
+            "note": "5.5.1: every sensor signal (both accelerometers and, assumed, the LVDT) goes "
+                    "through a 4-pole 100 Hz Butterworth before the A/D; the exciter command "
+                    "passes a 4-pole 20 Hz Butterworth (D/A smoothing / reference prefilter of "
+                    "the local loop, assumed).  Without them the 200 Hz zero-order hold drives "
+                    "the stiff displacement loop with a staircase whose images alias back into "
+                    "the accelerations.  Both cancel in acc/LVDT (same filter on all channels)"},
         "connectors": {
             "o_ring_flexure": {
                 "axial_stiffness": 10.0, "axial_damping": 0.12,
@@ -977,6 +1016,40 @@ def _fixture_plant(p, case, dd, dm, modification_gravity, cross_axis, base_stiff
             "C_acc": C_acc, "rod": ir, "body": ib, "n": n}
 
 
+def _butterworth(order, cutoff_hz, n_channels=1):
+    """Block-diagonal bank of analog Butterworth low-passes (unit DC gain).
+
+    Written here (rather than reusing the CFS module's private helper) for
+    the fixture's command and DAQ filters; the companion form is balanced
+    with :func:`scipy.linalg.matrix_balance` (coefficients up to wc^4).
+    """
+    from scipy.signal import butter, zpk2ss
+    a, b, c, d = zpk2ss(*butter(int(order), 2 * np.pi * float(cutoff_hz), analog=True,
+                                output="zpk"))
+    _, (sc, _) = sla.matrix_balance(a, permute=False, separate=True)
+    a = a * (1.0 / sc)[:, None] * sc[None, :]
+    b = b / sc[:, None]
+    c = c * sc[None, :]
+    A = sla.block_diag(*([a] * n_channels))
+    B = sla.block_diag(*([b] * n_channels))
+    C = sla.block_diag(*([c] * n_channels))
+    D = np.eye(n_channels) * float(d[0, 0])
+    return control.ss(A, B, C, D)
+
+
+def _with_daq(p, plant, command_filter, antialias):
+    """Cascade the command filter (input) and the DAQ anti-alias bank (outputs)."""
+    q = p["daq"]
+    sys = plant
+    if command_filter:
+        cf = _butterworth(q["command_filter_order"], q["command_filter_cutoff_hz"], plant.ninputs)
+        sys = control.series(cf, sys)
+    if antialias:
+        aa = _butterworth(q["antialias_order"], q["antialias_cutoff_hz"], plant.noutputs)
+        sys = control.series(sys, aa)
+    return sys
+
+
 def _closed_loop(p, f):
     """Close the displacement-tracking loop ``F = C(s) (cmd - lvdt)``.
 
@@ -1085,7 +1158,8 @@ def _case3_mdk(p, dm, modification_at=None, modification_gravity=True):
 
 
 def str2_case_truth(case, modification_mass=0.0, direction=1, params=None, lvdt_output=True,
-                    modification_gravity=True, cross_axis=True, modification_at=None):
+                    modification_gravity=True, cross_axis=True, modification_at=None,
+                    antialias=None, command_filter=True):
     """StateSpace of Str2 mounted in the test fixture of a case (5.5.2-5.5.3, 5.7).
 
     Parameters
@@ -1111,6 +1185,16 @@ def str2_case_truth(case, modification_mass=0.0, direction=1, params=None, lvdt_
         Override the case's modification location (e.g. to show that a mass
         colocated with Case 2's displacement-tracking exciter is invisible,
         5.5.3).
+    antialias : bool, optional
+        Put the DAQ's 4-pole 100 Hz Butterworth (5.5.1) on every output.
+        Default: True for Cases 1-2 (it cancels in ``acc / lvdt``), False
+        for the ideal Case 3 (like the CFS truth's default, so that the two
+        models can be joined without a filter phase).
+    command_filter : bool
+        Cases 1-2: put the 4-pole 20 Hz command smoothing filter before the
+        local loop (default True).  Both filters cancel in ``acc / lvdt``;
+        without them the zero-order hold of a sampled experiment aliases
+        badly into the accelerations of the displacement-driven structure.
 
     Returns
     -------
@@ -1161,6 +1245,8 @@ def str2_case_truth(case, modification_mass=0.0, direction=1, params=None, lvdt_
                                         modification_at not in (1, 2)):
         raise ValueError(f"modification_at must be mass 1 or 2, got {modification_at!r}")
     dirs = _directions(direction)
+    if antialias is None:
+        antialias = case in (1, 2)
     if case == 3:
         M, D, K = _case3_mdk(p, dm, modification_at, modification_gravity)
         Ttop = _top_face_map(str2_mdk(p)["c1"])
@@ -1176,7 +1262,8 @@ def str2_case_truth(case, modification_mass=0.0, direction=1, params=None, lvdt_
                           f"rotacc_r{other}_m1"]
         A, Bs, Cs, Ds = _second_order_ss(M, D, K, np.array(B).T, np.array(Cacc),
                                          np.zeros((0, _N)))
-        return control.ss(A, Bs, Cs, Ds, inputs=in_names, outputs=out_names,
+        sys = _with_daq(p, control.ss(A, Bs, Cs, Ds), False, antialias)
+        return control.ss(sys.A, sys.B, sys.C, sys.D, inputs=in_names, outputs=out_names,
                           name=f"str2_case3_d{direction}")
     dd = dirs[0]
     f = _fixture_plant(p, case, dd, dm, modification_gravity, cross_axis,
@@ -1185,5 +1272,69 @@ def str2_case_truth(case, modification_mass=0.0, direction=1, params=None, lvdt_
     out_names = [f"str2_acc1_d{dd}", f"str2_acc2_d{dd}", "lvdt"]
     if not lvdt_output:
         C, Dm, out_names = C[:2], Dm[:2], out_names[:2]
-    return control.ss(A, B, C, Dm, inputs=["cmd"], outputs=out_names,
+    sys = _with_daq(p, control.ss(A, B, C, Dm), command_filter, antialias)
+    return control.ss(sys.A, sys.B, sys.C, sys.D, inputs=["cmd"], outputs=out_names,
                       name=f"str2_case{case}_d{dd}")
+
+
+# ----------------------------------------------------------------------------
+# simulated experiments (convenience for the notebooks)
+# ----------------------------------------------------------------------------
+def measure_case_frf(case, direction=1, modification_mass=0.0, rng=None, noise=0.01, n_avg=3,
+                     record=40.96, band=(0.1, 15.0), divide_lvdt=True, params=None, **kwargs):
+    """Simulated Str2 identification experiment of 5.5.2 on a fixture case.
+
+    Runs :func:`cfs_support.experiment.measure_frf` (time-domain chirp at
+    200 Hz, sensor noise, FFT division, ``n_avg`` averages) on
+    :func:`str2_case_truth` and, for Cases 1-2, divides the LVDT response
+    out of the accelerometer FRFs frequency by frequency, as the thesis did
+    ("the response of the LVDT on the actuator was also divided out"), which
+    gives actuator-displacement-to-acceleration FRFs.
+
+    Parameters
+    ----------
+    case, direction, modification_mass
+        See :func:`str2_case_truth`.
+    rng, noise, n_avg, record, band, **kwargs
+        Passed to :func:`cfs_support.experiment.measure_frf`; ``band``
+        defaults to 5.5.2's 0.1-15 Hz chirp.
+    divide_lvdt : bool
+        Cases 1-2: return ``acc / lvdt`` (default) or the raw
+        ``[acc1, acc2, lvdt] / cmd``.
+
+    Returns
+    -------
+    omega : ndarray (nf,)
+    H : ndarray
+        Cases 1-2: ``(nf, 2, 1)`` (``divide_lvdt``) or ``(nf, 3, 1)``;
+        Case 3: ``(nf, 4 n_dir, 2 n_dir)`` for all force/torque inputs.
+    labels : dict
+        ``inputs`` and ``outputs`` names of the returned channels.
+    """
+    from .experiment import measure_frf
+    sys = str2_case_truth(case, modification_mass, direction, params)
+    omega, H = measure_frf(sys, rng=rng, noise=noise, n_avg=n_avg, record=record, band=band,
+                           **kwargs)
+    inputs, outputs = list(sys.input_labels), list(sys.output_labels)
+    if case in (1, 2) and divide_lvdt:
+        H = H[:, :2, :] / H[:, 2:3, :]
+        inputs, outputs = ["lvdt"], outputs[:2]
+    return omega, H, {"inputs": inputs, "outputs": outputs}
+
+
+def measure_bolted_frf(rng=None, noise=0.01, n_avg=3, params=None, cfs_params=None,
+                       attachment="bolt", direction="both", inputs=None, **kwargs):
+    """Simulated "experimental" FRFs of the joined CFS + Str2 (5.5.4).
+
+    :func:`cfs_support.experiment.measure_frf` on :func:`str2_bolted_to_cfs`
+    (default: all six CFS inputs; outputs the six CFS and the Str2
+    accelerometers).  Returns ``(omega, H, labels)`` as
+    :func:`measure_case_frf`.
+    """
+    from .experiment import measure_frf
+    sys = str2_bolted_to_cfs(params, cfs_params, attachment=attachment, direction=direction)
+    omega, H = measure_frf(sys, inputs=inputs, rng=rng, noise=noise, n_avg=n_avg, **kwargs)
+    ins = list(sys.input_labels) if inputs is None else \
+        [sys.input_labels[i] if isinstance(i, (int, np.integer)) else i for i in
+         ([inputs] if isinstance(inputs, (str, int)) else inputs)]
+    return omega, H, {"inputs": ins, "outputs": list(sys.output_labels)}

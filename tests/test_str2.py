@@ -326,3 +326,53 @@ def test_bad_inputs(params):
         str2.str2_mdk([1, 2])
     with pytest.raises(ValueError, match="must be strictly increasing"):
         str2.frequency_response(str2.str2_case_truth(3), [2.0, 1.0])
+
+
+def test_measure_case_frf_divides_out_the_lvdt(params):
+    """Noise-free simulated experiment: acc / LVDT equals the exact ratio of the
+    ZOH-sampled system (the DAQ filters cancel), and the filters keep the
+    sampled ratio close to the continuous one (no staircase aliasing)."""
+    from cfs_support import experiment
+    w, H, lab = str2.measure_case_frf(2, direction=1, rng=0, noise=0.0, n_avg=1,
+                                      record=4 * 40.96, grid="excitation", params=params)
+    assert H.shape == (w.size, 2, 1) and lab["inputs"] == ["lvdt"]
+    sys = str2.str2_case_truth(2, direction=1, params=params)
+    sel = (w > 3.0) & (w < 60.0)
+    Hz = experiment.exact_frf(sys, w[sel], fs=200.0)
+    assert np.allclose(H[sel], Hz[:, :2, :] / Hz[:, 2:3, :], rtol=1e-4)
+    Hc = str2.frequency_response(sys, w[sel])
+    assert np.max(np.abs(H[sel] / (Hc[:, :2, :] / Hc[:, 2:3, :]) - 1)) < 0.01
+    # the filters are really in the model and really cancel in the ratio
+    raw = str2.str2_case_truth(2, direction=1, params=params, antialias=False,
+                               command_filter=False)
+    assert raw.nstates == sys.nstates - 4 - 3 * 4      # command filter, 3 DAQ channels
+    Hr = str2.frequency_response(raw, w[sel])
+    assert np.allclose(Hr[:, :2, :] / Hr[:, 2:3, :], Hc[:, :2, :] / Hc[:, 2:3, :], rtol=1e-8)
+
+
+def test_bolted_options(params):
+    sys = str2.str2_bolted_to_cfs(params, str2_inputs=True, direction=1)
+    assert list(sys.input_labels[6:]) == ["F1_m1", "F2_m1", "F1_m2", "F2_m2"]
+    assert list(sys.output_labels[6:]) == ["str2_acc1_d1", "str2_acc2_d1"]
+    # Maxwell reciprocity through the joint (force inputs, accelerations):
+    # proof-mass force j -> Str2 accelerometer ~ Str2 force -> CFS accelerometer is not
+    # colocated, so check the Str2 driving point instead: F1_m2 -> mass-2 acceleration
+    # has the mass line 1/m2 above the flexible mode (no cross-axis, no twist from F1)
+    sysn = str2.str2_bolted_to_cfs(params, str2_inputs=True, direction=1, cross_axis=False,
+                                   proof_mass_input="force")
+    H = str2.frequency_response(sysn, np.array([60.0]))
+    m2 = str2.mass_budget(params)["mass2"]
+    assert H[0, 7, 8].real == pytest.approx(1.0 / m2, rel=0.1)
+    # gravity stiffening of the CFS bays by Str2's weight raises the first pair
+    g = str2.str2_bolted_to_cfs(params, gravity_stiffening=True)
+    w0, _ = str2.damped_modes(sys, band=(1, 6))
+    w1, _ = str2.damped_modes(g, band=(1, 6))
+    assert np.all(w1 > w0)
+
+
+def test_case_description(params):
+    c1, c2, c3 = (str2.case_description(c, params) for c in (1, 2, 3))
+    assert (c1["exciter_at"], c1["modification_at"], c1["connector"]) == (2, 1, "o_ring_flexure")
+    assert (c2["exciter_at"], c2["modification_at"], c2["connector"]) == (1, 2, "threaded_rod")
+    assert c1["base"] is None and c2["base"]["mass"] > 0
+    assert c3["wire_length"] is None
