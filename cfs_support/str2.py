@@ -14,8 +14,9 @@ The errors that the thesis diagnoses (5.6-5.7) are *not* written into any
 result: they come out of simulating these fixtures --
 
 * Case 1: the soft o-ring flexure and the suspension wire leave pendulum
-  modes that dominate the response, and the flexible mode is excited only
-  weakly (5.6.1);
+  modes that dominate the response, and the flexible mode is not seen
+  (with nothing restraining the rotation of mass #1 it is a pendulum mode
+  itself, 5.6.1);
 * Case 2: the exciter is not rigidly grounded; the whole exciter/structure
   assembly has a mode near 28 rad/s in direction 2 (5.6.2), and the clamps
   give modes near 100 rad/s in direction 1 (Fig. 5.7);
@@ -88,8 +89,9 @@ Physical model of Str2 (5.5.1)
 * Damping: stiffness-proportional damping of each strip element (a property
   of the strips, kept in every configuration), with the coefficient set so
   the clamped flexible mode of each direction has 1.0 % of critical damping
-  (the thesis gives no Str2 damping values).  Rigid-body motion is not
-  damped by the structure.
+  (the thesis gives no Str2 damping values).  Rigid-body motion is damped
+  only by light air drag on the blocks (``air_damping``, ~0.2 % on the
+  pendulum modes).
 
 Fixtures (5.5.2-5.5.3, 5.7)
 ---------------------------
@@ -103,7 +105,9 @@ modification mass at mass #2.  Case 3 (ideal, after 5.7): exciter rigidly
 grounded with a load cell, i.e. a measured force (and torque) input at the
 top face of mass #1 where the bolt will be, translation *and rotation*
 sensed there, no wire: a soft suspension (rate ``suspension_rate``) carries
-the weight without pendulum stiffness of its own.
+the weight without pendulum stiffness of its own.  Data acquisition (5.5.1):
+4-pole 100 Hz Butterworth on the sensor channels and a 4-pole 20 Hz
+smoothing filter on the exciter command (both cancel in ``acc / lvdt``).
 
 The 5.6.1 text says Case 1 was excited "at mass #1"; 5.5.2 says Case 1 used
 "excitations at mass #2" and 5.5.3 puts Case 1's modification mass at mass #1
@@ -178,7 +182,6 @@ _TH = 8
 CASES = (1, 2, 3)
 
 _DATA_FILE = Path(__file__).resolve().parents[1] / "data" / "str2_truth.json"
-_TARGET_CLAMPED = 12.0      # rad/s, 5.5.1
 _TARGET_ZETA = 0.010        # assumption (no Str2 damping in the thesis)
 
 
@@ -217,7 +220,7 @@ def default_parameters():
             "zeta_clamped_dir1": _TARGET_ZETA, "zeta_clamped_dir2": _TARGET_ZETA,
             "beta_dir1": None, "beta_dir2": None,
             "note": "two thin Al strips side by side in direction 2; thickness along direction 1 "
-                    "tuned so the clamped direction-1 mode is 12.0 rad/s (5.5.1); "
+                    "tuned by the rule under 'tuning'; "
                     "stiffness-proportional damping beta*K_strip per direction, beta set for "
                     "1 % damping of the clamped mode (assumption)",
         },
@@ -240,7 +243,7 @@ def default_parameters():
                    "note": "strip thickness: log(w_clamped/12) + log(w_bolted/11) = 0 - the "
                            "clamped (5.5.1, 'about 12') and the bolted-to-CFS (5.6, 11.0) "
                            "figures cannot both hold: bolting onto the CFS pushes the mode up "
-                           "by ~4 % (coupling with the CFS first bending pair), so both are "
+                           "by ~6 % (coupling with the CFS first bending pair), so both are "
                            "missed by the same ratio (~6 %)"},
         "fasteners": {"mass": None,
                       "note": "strip clamp plates and screws, half on each block; closes the "
@@ -349,7 +352,8 @@ def _close_budget(p, check=True):
         sum(a["mass"] for a in p["accelerometers"])
     fm = p["total_mass_target"] - m
     if check and fm < 0:
-        raise ValueError(f"Str2 components weigh {m:.4f} kg, more than the {p['total_mass_target']} kg target")
+        raise ValueError(f"Str2 components weigh {m:.4f} kg, more than the "
+                         f"{p['total_mass_target']} kg target")
     p["fasteners"]["mass"] = fm
 
 
@@ -360,7 +364,7 @@ def tune_parameters(params=None, cfs_params=None):
        flexible mode with mass #1 clamped (``w_c``) and bolted to the CFS
        (``w_b``) satisfy ``log(w_c / 12) + log(w_b / 11) = 0`` (5.5.1's
        "about 12 rad/sec" clamped, 5.6's 11.0 rad/s in the combined
-       experiment; the bolt on the CFS raises the mode by ~4 %, so the two
+       experiment; the bolt on the CFS raises the mode by ~6 %, so the two
        figures are missed by the same ratio).  The fastener mass then closes
        the budget to 1.48 kg.
     2. Stiffness-proportional strip damping: 1 % on the clamped modes.
@@ -416,8 +420,8 @@ def bolted_flexible_mode(params=None, cfs_params=None, damped=True):
 
     The mode below 60 rad/s of the bolted assembly (:func:`str2_bolted_mdk`)
     with the largest fraction of its kinetic energy in mass #2's direction-1
-    translation.  Returns its undamped
-    frequency, or ``(omega, zeta)`` from the damped eigenvalues.
+    translation.  Returns its undamped frequency (``damped=False``), or
+    ``(omega, zeta)`` from the damped eigenvalues.
     """
     p = _resolve(params)
     a = str2_bolted_mdk(p, cfs_params)
@@ -846,7 +850,7 @@ def str2_bolted_mdk(params=None, cfs_params=None, attachment="bolt", gravity_sti
 
 def str2_bolted_to_cfs(params=None, cfs_params=None, attachment="bolt", direction="both",
                        str2_inputs=False, proof_mass_input="displacement",
-                       gravity_stiffening=False, cross_axis=True):
+                       gravity_stiffening=False, cross_axis=True, antialias=False):
     """StateSpace of the CFS truth with Str2 bolted on (the 5.5.4 experiment).
 
     Built with :func:`cfs_support.truth.cfs_truth_with_structure` (exact
@@ -866,6 +870,10 @@ def str2_bolted_to_cfs(params=None, cfs_params=None, attachment="bolt", directio
         See :func:`cfs_support.truth.cfs_truth`.
     cross_axis : bool
         Include the accelerometers' cross-axis sensitivity (default True).
+    antialias : bool
+        Put the 4-pole 100 Hz Butterworth (3.4.3, 5.5.1) on *every* output,
+        CFS and Str2 accelerometers alike (default False, as
+        :func:`cfs_support.truth.cfs_truth`).
 
     Returns
     -------
@@ -890,6 +898,10 @@ def str2_bolted_to_cfs(params=None, cfs_params=None, attachment="bolt", directio
         M2, D2, K2, T, B2=B2, C2=C2, params=cfs_params, constrain=("x", "y", "theta"),
         proof_mass_input=proof_mass_input, gravity_stiffening=gravity_stiffening,
         input_names2=in_names, output_names2=out_names)
+    if antialias:
+        aa = _with_daq(p, sys, False, True)
+        sys = control.ss(aa.A, aa.B, aa.C, aa.D, inputs=list(sys.input_labels),
+                         outputs=list(sys.output_labels))
     sys.name = f"cfs_with_str2_{attachment}"
     return sys
 

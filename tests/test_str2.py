@@ -376,3 +376,13 @@ def test_case_description(params):
     assert (c2["exciter_at"], c2["modification_at"], c2["connector"]) == (1, 2, "threaded_rod")
     assert c1["base"] is None and c2["base"]["mass"] > 0
     assert c3["wire_length"] is None
+
+
+def test_bolted_antialias_is_the_butterworth_on_every_output(params, bolted):
+    from scipy.signal import butter, freqs
+    sys = str2.str2_bolted_to_cfs(params, antialias=True)
+    w = np.array([5.0, 11.8, 60.0, 300.0])
+    b, a = butter(4, 2 * np.pi * 100.0, analog=True)
+    _, h = freqs(b, a, worN=w)
+    assert np.allclose(str2.frequency_response(sys, w),
+                       h[:, None, None] * str2.frequency_response(bolted, w), rtol=1e-8)
