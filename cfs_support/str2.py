@@ -129,7 +129,9 @@ What the simulation gives (default parameters; Table 5.5/5.6 in brackets)
   bending stiffness 90.5 rad/s [110.9]; modified: 24.9 [22.17].
 * Case 3: pendulum-free except Str2's own gravity rocking (7.95 rad/s,
   the hanging rigid body's rotation; the bolt clamps it), suspension modes
-  at 0.18-0.4 rad/s, below the chirp band.
+  near 0.1 rad/s, below the chirp band.  Joining the exact Case-3 model to
+  the CFS ports by the bolt's five constraints reproduces the bolted truth
+  (tested to ~1e-3), and by the translations and twist only, the hinged one.
 
 Every number lives in :func:`default_parameters` / ``data/str2_truth.json``
 with a note.  SI units, frequencies in rad/s.
@@ -316,14 +318,14 @@ def default_parameters():
                           "clamps', Fig. 5.7); clamp damping 3 %"},
             "3": {"wire_length": None, "exciter_at": 1, "connector": "load_cell",
                   "modification_at": 2, "base": None,
-                  "suspension_rate": 0.05, "suspension_damping": 0.02,
-                  "suspension_torsion_rate": 1.0e-4, "suspension_torsion_damping": 1.0e-5,
+                  "suspension_rate": 0.01, "suspension_damping": 0.002,
+                  "suspension_torsion_rate": 2.0e-5, "suspension_torsion_damping": 2.0e-6,
                   "note": "ideal fixture after 5.7: rigidly grounded exciter through a load "
                           "cell (measured force input) and a torque port at the top face of "
                           "mass #1 (the bolt location); translation and rotation sensed there; "
                           "the weight is carried by an ideal soft suspension at the same point "
-                          "(horizontal rate 0.05 N/m, no pendulum length), so only Str2's own "
-                          "gravity terms remain"},
+                          "(horizontal rate 0.01 N/m, no pendulum length; modes near 0.1 rad/s, "
+                          "far below the band), so only Str2's own gravity terms remain"},
         },
         "modification_mass": 0.614,
         "modification_mass_note": "5.5.3: 0.614 kg (1.35 lb) attached at mass #1 (Case 1) or "
@@ -1171,7 +1173,7 @@ def _case3_mdk(p, dm, modification_at=None, modification_gravity=True):
 
 def str2_case_truth(case, modification_mass=0.0, direction=1, params=None, lvdt_output=True,
                     modification_gravity=True, cross_axis=True, modification_at=None,
-                    antialias=None, command_filter=True):
+                    antialias=None, command_filter=True, twist_port=False):
     """StateSpace of Str2 mounted in the test fixture of a case (5.5.2-5.5.3, 5.7).
 
     Parameters
@@ -1207,6 +1209,10 @@ def str2_case_truth(case, modification_mass=0.0, direction=1, params=None, lvdt_
         local loop (default True).  Both filters cancel in ``acc / lvdt``;
         without them the zero-order hold of a sampled experiment aliases
         badly into the accelerations of the displacement-driven structure.
+    twist_port : bool
+        Case 3 only: also a torque about the vertical at the port
+        (``torque_z_m1``) and the twist acceleration (``rotacc_z_m1``), the
+        last of the bolt's constrained motions.
 
     Returns
     -------
@@ -1251,6 +1257,8 @@ def str2_case_truth(case, modification_mass=0.0, direction=1, params=None, lvdt_
     dm = _check_mass(modification_mass, "modification_mass")
     if dm < 0:
         raise ValueError(f"modification_mass must be >= 0 kg (0 = unmodified), got {dm}")
+    if twist_port and case != 3:
+        raise ValueError("twist_port is only available on the ideal fixture (case 3)")
     if case in (1, 2) and direction not in (1, 2):
         raise ValueError(f"direction must be 1 or 2 for case {case} (one exciter), got {direction!r}")
     if modification_at is not None and (isinstance(modification_at, bool) or
@@ -1272,6 +1280,11 @@ def str2_case_truth(case, modification_mass=0.0, direction=1, params=None, lvdt_
             Cacc += list(_sensor_rows(p, dd, cross_axis)) + [Ttop[dd - 1], rot]
             out_names += [f"str2_acc1_d{dd}", f"str2_acc2_d{dd}", f"acc_d{dd}_m1",
                           f"rotacc_r{other}_m1"]
+        if twist_port:
+            B.append(Ttop[2])
+            Cacc.append(Ttop[2])
+            in_names.append("torque_z_m1")
+            out_names.append("rotacc_z_m1")
         A, Bs, Cs, Ds = _second_order_ss(M, D, K, np.array(B).T, np.array(Cacc),
                                          np.zeros((0, _N)))
         sys = _with_daq(p, control.ss(A, Bs, Cs, Ds), False, antialias)

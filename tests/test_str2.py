@@ -308,6 +308,8 @@ def test_bad_inputs(params):
         str2.str2_bolted_to_cfs(params, direction=3)
     with pytest.raises(ValueError, match="attachment must be 'bolt' or 'hinge'"):
         str2.str2_bolted_to_cfs(params, attachment="weld")
+    with pytest.raises(ValueError, match="twist_port is only available on the ideal fixture"):
+        str2.str2_case_truth(2, twist_port=True)
     with pytest.raises(ValueError, match="modification_at must be mass 1 or 2"):
         str2.str2_case_truth(2, 0.614, modification_at=3)
     bad = copy.deepcopy(params)
@@ -386,3 +388,47 @@ def test_bolted_antialias_is_the_butterworth_on_every_output(params, bolted):
     _, h = freqs(b, a, worN=w)
     assert np.allclose(str2.frequency_response(sys, w),
                        h[:, None, None] * str2.frequency_response(bolted, w), rtol=1e-8)
+
+
+def _fbs_join(Hc, Hs, B, sens):
+    """Frequency-based substructuring (Lagrange multipliers, exact constraints):
+    CFS (vc/pm inputs, ports) + Str2 Case-3 ports -> Str2 sensors and CFS sensors."""
+    si, so = [0, 1, 2, 3, 4], [2, 3, 6, 7, 8]
+    out = []
+    for k in range(Hc.shape[0]):
+        Ygg = np.zeros((8, 8), complex)
+        Ygg[:3, :3] = Hc[k][6:9, 6:9]
+        Ygg[3:, 3:] = Hs[k][np.ix_(so, si)]
+        Ygi = np.zeros((8, 6), complex)
+        Ygi[:3] = Hc[k][6:9, :6]
+        Yog = np.zeros((10, 8), complex)
+        Yog[:6, :3] = Hc[k][:6, 6:9]
+        Yog[6:, 3:] = Hs[k][np.ix_(sens, si)]
+        Yoi = np.zeros((10, 6), complex)
+        Yoi[:6] = Hc[k][:6, :6]
+        out.append(Yoi - Yog @ B.T @ np.linalg.solve(B @ Ygg @ B.T, B @ Ygi))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("attachment", ["bolt", "hinge"])
+def test_ideal_case3_joined_to_cfs_ports_reproduces_the_truth(params, attachment):
+    """Case 3 exposes every motion the bolt constrains (translations, both
+    rotations, twist) at the bolt point: joining its exact model to the CFS
+    bottom-centre ports (independent frequency-based substructuring) gives the
+    bolted truth; dropping the two rotation constraints gives the hinged one."""
+    cfs = truth.cfs_truth(extra_ports=True, proof_mass_input="force")
+    s3 = str2.str2_case_truth(3, direction="both", twist_port=True, params=params)
+    joined = str2.str2_bolted_to_cfs(params, attachment=attachment, proof_mass_input="force")
+    w = np.array([2.0, 8.0, 10.2, 11.8, 20.0, 35.0])
+    # interface motions [x_c, y_c, th_c, x_s, r2_s, y_s, r1_s, th_s]
+    rows = [(0, 3), (1, 5), (2, 7)] + ([(4,), (6,)] if attachment == "bolt" else [])
+    B = np.zeros((len(rows), 8))
+    for i, r in enumerate(rows):
+        B[i, r[0]] = 1.0
+        if len(r) == 2:
+            B[i, r[1]] = -1.0
+    H = _fbs_join(str2.frequency_response(cfs, w), str2.frequency_response(s3, w), B,
+                  sens=[0, 1, 4, 5])
+    Ht = str2.frequency_response(joined, w)
+    for k in range(len(w)):
+        assert np.max(np.abs(H[k] - Ht[k])) < 2e-3 * np.max(np.abs(Ht[k])), w[k]
