@@ -30,8 +30,8 @@ Contents
   five modes", Figs. 7.1-7.3), :func:`nearest_axis_poles` ("closed-loop
   poles nearest the imaginary axis"), :func:`docking_simulation` (200 Hz
   closed loop while the secondary structure docks) with the state-map
-  helpers :func:`lft_docking_pair`, :func:`mdk_switch_map` and
-  :func:`assemble_state_map`.
+  helpers :func:`lft_docking_pair`, :func:`append_secondary`,
+  :func:`mdk_switch_map` and :func:`assemble_state_map`.
 
 Which ``delta`` is which (the thesis text is inconsistent)
 ----------------------------------------------------------
@@ -59,7 +59,10 @@ inversion): ``u2 = S^-1 (w - P21 f1 / 2)``, hence::
     P_hat = [[P11 - P12 S^-1 P21/2,   +P12 S^-1      ],
              [K S^-1 P21/2,           P22 S^-1 / 2   ]]
 
-(using ``I - (P22/2) S^-1 = K S^-1``).  Printed Fig. 7.8 has ``-P12 S^-1``
+(using ``I - (P22/2) S^-1 = K S^-1``).  The nominal plant ``P_hat11``
+(``delta = 0``, ``delta_hat = 1/2``) is ``F_l(P, -(2K)^-1)``: ``P`` docked
+with "1/2 the attached plant" (7.3.1) -- for M, D, K structures, structure
+II with halved mass, damping and stiffness.  Printed Fig. 7.8 has ``-P12 S^-1``
 in the (1,2) block; with that sign ``F_l(P_hat, delta) = 2 P_hat11 -
 (the family)``, which is not the docking family (``2 P_hat11 - P11`` at
 ``delta = +1``); its other three blocks agree with the above.
@@ -100,6 +103,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import NamedTuple
 
+import warnings
+
 import numpy as np
 import scipy.linalg as sla
 import control
@@ -132,6 +137,7 @@ __all__ = [
     "AxisPoles",
     "nearest_axis_poles",
     "lft_docking_pair",
+    "append_secondary",
     "mdk_switch_map",
     "assemble_state_map",
     "DockingSimulation",
@@ -786,6 +792,37 @@ def lft_docking_pair(P, K, p_port=None, k_port=None, cond_limit=DEFAULT_COND_LIM
     return free, docked, np.eye(nP + nK)
 
 
+def append_secondary(plant, secondary):
+    """Free plant for :func:`docking_simulation`: ``plant`` and an undriven ``secondary``.
+
+    States ``(x_plant, x_secondary)``; inputs: ``plant``'s; outputs:
+    ``plant``'s then ``secondary``'s (e.g. Str2's accelerometers, zero while
+    it rests before the docking).  ``secondary``'s inputs are dropped (it
+    is not driven before docking); the result has the same channels as a
+    docked truth model whose extra outputs are the secondary's sensors.
+
+    Parameters
+    ----------
+    plant, secondary : control.StateSpace
+        Continuous-time systems.
+
+    Returns
+    -------
+    control.StateSpace
+    """
+    G = _cont_plant(plant, "plant")
+    S = _cont_plant(secondary, "secondary")
+    A, B, C, D = _ss_mats(G)
+    As, _, Cs, _ = _ss_mats(S)
+    n, ns = A.shape[0], As.shape[0]
+    Af = sla.block_diag(A, As).reshape(n + ns, n + ns)
+    Bf = np.vstack([B, np.zeros((ns, B.shape[1]))])
+    Cf = sla.block_diag(C, Cs).reshape(C.shape[0] + Cs.shape[0], n + ns)
+    Df = np.vstack([D, np.zeros((Cs.shape[0], D.shape[1]))])
+    return _make_ss(Af, Bf, Cf, Df, 0, inputs=list(G.input_labels),
+                    outputs=list(G.output_labels) + [f"sec_{s}" for s in S.output_labels])
+
+
 def mdk_switch_map(L, M=None):
     """State map at a docking of M, D, K structures (state ``(q, q')`` both sides).
 
@@ -999,7 +1036,8 @@ def _signal(sig, t, ncols, name):
 def docking_simulation(plant_free, plant_docked, Kd, fs=200.0, *, t0, t_end,
                        disturbance=None, disturbance_inputs=None, control_inputs=None,
                        measured_outputs=None, switch_map=None, x0=None,
-                       measurement_noise=None, computation_delay=True, sign=1):
+                       measurement_noise=None, computation_delay=True, sign=1,
+                       alias_check="error"):
     """200 Hz closed-loop simulation while the secondary structure docks (7.3).
 
     The controller runs throughout; the plant is ``plant_free`` up to the
@@ -1054,6 +1092,13 @@ def docking_simulation(plant_free, plant_docked, Kd, fs=200.0, *, t0, t_end,
         One-sample delay on the controller output (default True).
     sign : {1, -1}
         ``u = sign * Kd y``.
+    alias_check : {"error", "warn", "off"}
+        What to do if ``fs`` is below twice the highest modelled mode of a
+        plant.  The exact ZOH discretisation stays exact at the samples, but
+        the sampled loop cannot tell such a mode from an aliased one.
+        Truth models with very stiff modes far above the band (e.g. the CFS
+        with Str2 bolted on has a ~390 Hz Str2 mode) need ``"warn"`` or
+        ``"off"``, a conscious choice.
 
     Returns
     -------
@@ -1086,13 +1131,16 @@ def docking_simulation(plant_free, plant_docked, Kd, fs=200.0, *, t0, t_end,
                          f"(1/fs = {dt!r} s)")
     if sign not in (1, -1):
         raise ValueError(f"sign must be +1 or -1, got {sign!r}")
+    if alias_check not in ("error", "warn", "off"):
+        raise ValueError(f"alias_check must be 'error', 'warn' or 'off', got {alias_check!r}")
     for G, nm in ((Gf, "plant_free"), (Gk, "plant_docked")):
         fmax = highest_mode_hz(G)
-        if fs < 2.0 * fmax:
-            raise ValueError(
-                f"sampling rate {fs:.4g} Hz is below twice the highest modelled mode of {nm} "
-                f"({fmax:.4g} Hz): the discrete loop would alias it"
-            )
+        if alias_check != "off" and fs < 2.0 * fmax:
+            msg = (f"sampling rate {fs:.4g} Hz is below twice the highest modelled mode of {nm} "
+                   f"({fmax:.4g} Hz): the discrete loop would alias it")
+            if alias_check == "error":
+                raise ValueError(msg + " (alias_check='warn' or 'off' to simulate anyway)")
+            warnings.warn(msg, RuntimeWarning, stacklevel=2)
     if (Gf.ninputs, Gf.noutputs) != (Gk.ninputs, Gk.noutputs):
         raise ValueError(
             f"plant_free has {Gf.ninputs} inputs / {Gf.noutputs} outputs but plant_docked has "

@@ -72,6 +72,16 @@ def test_intermediate_delta_equals_independent_lft(delta):
     assert _rel(got, ref) < 1e-10
 
 
+def test_nominal_plant_is_half_secondary_structure():
+    """P_hat11 (delta = 0) = P docked with structure II of half M, D, K (7.3.1)."""
+    P, K, _, rest = _plants()
+    Ph = dk.docking_uncertainty(P, K)
+    Mj, Dj, Kj, _ = join_mdk(M1, D1, K1, M2 / 2, D2 / 2, K2 / 2, [2], [0])
+    S = np.eye(4)[:, rest]
+    ref = mdk_statespace(Mj, Dj, Kj, force_map=S, sensor_map=S.T, outputs=ACC)
+    assert _rel(frd(Ph, W)[:, :2, :2], frd(ref, W)) < 1e-10
+
+
 def test_family_passes_through_added_mass_plants():
     """Rigid secondary mass m: F_l(P_hat, delta) = P with mass delta_hat*m added."""
     m = 0.953
@@ -348,6 +358,10 @@ def test_docking_simulation_bad_input():
     slow = discretize(control.ss(control.tf([-2.0], [1.0, 0.3])), 0.5)
     with pytest.raises(ValueError, match="below twice the highest modelled mode"):
         dk.docking_simulation(free, docked, slow, 0.5, **{**kw, "t_end": 10.0})
+    with pytest.warns(RuntimeWarning, match="below twice the highest modelled mode"):
+        dk.docking_simulation(free, docked, slow, 0.5, alias_check="warn", **{**kw, "t_end": 10.0})
+    with pytest.raises(ValueError, match="alias_check"):
+        dk.docking_simulation(free, docked, Kd, FS, alias_check="no", **kw)
     with pytest.raises(ValueError, match="does not match fs"):
         dk.docking_simulation(free, docked, Kd, 100.0, **kw)
     with pytest.raises(ValueError, match="switch_map has"):
@@ -368,6 +382,18 @@ def test_docking_simulation_bad_input():
         dk.mdk_switch_map(L, -Mf)
     with pytest.raises(ValueError, match="full column rank"):
         dk.mdk_switch_map(np.ones((5, 2)))
+
+
+def test_append_secondary_matches_mdk_free_plant():
+    """append_secondary(P, II) has the transfer functions of the side-by-side M, D, K model."""
+    free, _, _, _, _ = _mdk_pair()
+    P = mdk_statespace(M1, D1, K1, force_map=np.eye(3)[:, [0, 1]], outputs=ACC)
+    S = mdk_statespace(M2, D2, K2, force_map=np.eye(2)[:, [0]], sensor_map=np.eye(2)[[1]],
+                       outputs=ACC)
+    G = dk.append_secondary(P, S)
+    assert (G.ninputs, G.noutputs, G.nstates) == (2, 4, 10)
+    assert _rel(frd(G, W), frd(free, W)) < 1e-12
+    assert np.count_nonzero(frd(G, W)[:, 3]) == 0                  # II undriven
 
 
 def test_assemble_state_map():
