@@ -555,6 +555,12 @@ class PeakReduction:
         ``open_peak / closed_peak`` (10 means "10:1").
     ratio_db : ndarray
         ``20 log10(ratio)``.
+    max_amplification : float
+        Largest ``closed/open`` magnitude ratio over the whole grid ("energy
+        removed from these peaks is shifted to the regions between the open
+        loop modes", 7.2); > 1 means the controller amplifies somewhere.
+    max_amplification_freq : float
+        Where it occurs [rad/s].
     """
 
     mode_freqs: np.ndarray
@@ -564,6 +570,8 @@ class PeakReduction:
     closed_peak_freq: np.ndarray
     ratio: np.ndarray
     ratio_db: np.ndarray
+    max_amplification: float = np.nan
+    max_amplification_freq: float = np.nan
 
     def meets(self, target=10.0):
         """True if every mode is reduced by at least ``target`` (e.g. 10:1)."""
@@ -652,9 +660,16 @@ def peak_reduction(omega, H_open, H_closed, mode_freqs, halfwidth=0.1, *, output
     if np.any(res["cp"] <= 0):
         raise ValueError("closed-loop peak magnitude is zero in a window: ratio undefined")
     ratio = res["op"] / res["cp"]
+    amp, amp_w = np.nan, np.nan
+    ok = mo > 0
+    if np.any(ok):
+        a = np.where(ok, mc / np.where(ok, mo, 1.0), -np.inf)
+        j = int(np.argmax(a))
+        amp, amp_w = float(a[j]), float(w[j])
     return PeakReduction(mode_freqs=mf, open_peak=res["op"], closed_peak=res["cp"],
                          open_peak_freq=res["of"], closed_peak_freq=res["cf"], ratio=ratio,
-                         ratio_db=20 * np.log10(ratio))
+                         ratio_db=20 * np.log10(ratio), max_amplification=amp,
+                         max_amplification_freq=amp_w)
 
 
 # ---------------------------------------------------------------------------
@@ -954,6 +969,20 @@ class DockingSimulation:
     closed_loop_docked: control.StateSpace
     stable_free: bool
     stable_docked: bool
+
+    def rms(self, t_start=None, t_stop=None, channels=None):
+        """RMS of the recorded outputs over ``t_start <= t <= t_stop`` (per channel).
+
+        E.g. ``sim.rms(None, sim.t_switch)`` against ``sim.rms(sim.t_switch)``
+        for the response before and after the docking.
+        """
+        a = -np.inf if t_start is None else float(t_start)
+        b = np.inf if t_stop is None else float(t_stop)
+        sel = (self.t >= a - 1e-12) & (self.t <= b + 1e-12)
+        if not np.any(sel):
+            raise ValueError(f"no sample in [{t_start}, {t_stop}] (t = {self.t[0]}..{self.t[-1]} s)")
+        Y = self.y[sel] if channels is None else self.y[sel][:, _idx_list(channels, self.y.shape[1], "channels")]
+        return np.sqrt(np.mean(Y ** 2, axis=0))
 
 
 def _idx_list(idx, n, what, default_all=True):

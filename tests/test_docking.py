@@ -208,6 +208,11 @@ def test_peak_reduction_known_ratio():
     assert r.ratio[1] == pytest.approx(1.0, rel=2e-2)
     assert r.open_peak_freq[0] == pytest.approx(5.0 * np.sqrt(1 - 2 * 0.01 ** 2), abs=1e-3)
     assert not r.meets(10.0) and r.meets(0.9)
+    # energy moved off the peak: closed/open > 1 away from resonance (at the
+    # antiresonance of the sum of the two modes the open loop is small)
+    ratio_grid = np.abs(cl[:, 0, 0]) / np.abs(op[:, 0, 0])
+    assert r.max_amplification == pytest.approx(ratio_grid.max(), rel=1e-12)
+    assert r.max_amplification > 1
     # isolated mode: exact to grid resolution
     w1 = np.linspace(4.0, 6.0, 20001)
     r1 = dk.peak_reduction(w1, frd(_second_order(5, 0.01), w1), frd(_second_order(5, 0.1), w1), [5])
@@ -325,6 +330,12 @@ def test_docking_simulation_equals_reference_and_maps_state():
     # the controls are the delayed controller outputs; states of the controller recorded
     assert sim.u.shape == (N + 1, 1) and sim.x_controller.shape == (N + 1, Kd.nstates)
     assert sim.u[0, 0] == 0.0
+    before, after = sim.rms(None, sim.t_switch), sim.rms(sim.t_switch)
+    assert np.allclose(before, np.sqrt(np.mean(sim.y[:k0 + 1] ** 2, axis=0)))
+    assert np.allclose(after, np.sqrt(np.mean(sim.y[k0:] ** 2, axis=0)))
+    assert sim.rms(channels=[3]).shape == (1,)
+    with pytest.raises(ValueError, match="no sample"):
+        sim.rms(100.0, 101.0)
     # no switch at all (t0 = t_end) equals the free closed loop throughout
     sim0 = dk.docking_simulation(free, docked, Kd, FS, t0=N / FS, t_end=N / FS, disturbance=d,
                                  disturbance_inputs=[1], control_inputs=[0],
