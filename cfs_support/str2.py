@@ -801,6 +801,14 @@ def _str2_reduced(p, attachment, modification_mass=0.0, modification_at=1):
     return d["M"][ix], d["D"][ix], d["K"][ix], T, keep, d
 
 
+def _check_no_gravity_stiffening(flag):
+    if flag:
+        raise ValueError(
+            "gravity_stiffening=True is not supported: truth.bolted_assembly would take only "
+            "mass #1's share of Str2's weight (the mass moving with a unit interface "
+            "translation), not the 1.48 kg that hangs from the plate")
+
+
 def str2_bolted_mdk(params=None, cfs_params=None, attachment="bolt", gravity_stiffening=False):
     """Reduced M, D, K of the CFS with Str2 attached at the bottom-plate centre.
 
@@ -818,9 +826,14 @@ def str2_bolted_mdk(params=None, cfs_params=None, attachment="bolt", gravity_sti
         rotation sensing implies (5.6.1); gravity makes the hinged Str2 a
         pendulum under the plate.
     gravity_stiffening : bool
-        Passed to :func:`cfs_support.truth.bolted_assembly`: add Str2's
-        weight to the CFS bays' tension (default False, the CFS module's
-        convention).  Str2's own gravity terms are always included.
+        Must be False (the CFS module's default convention: the CFS bays'
+        tension is not raised by Str2's weight).  Str2's own gravity terms
+        are always included.  True raises ValueError:
+        :func:`cfs_support.truth.bolted_assembly` estimates the hanging mass
+        as the mass that moves with a unit interface translation, which for
+        Str2 is only mass #1's share (~0.73 of 1.48 kg), so the stiffening
+        would be silently wrong; it needs an explicit hanging-mass argument
+        in :mod:`cfs_support.truth`.
 
     Returns
     -------
@@ -832,6 +845,7 @@ def str2_bolted_mdk(params=None, cfs_params=None, attachment="bolt", gravity_sti
         of mass #1 and #2, columns ``F1_m1, F2_m1, F1_m2, F2_m2``).
     """
     p = _resolve(params)
+    _check_no_gravity_stiffening(gravity_stiffening)
     M2, D2, K2, T, keep, d = _str2_reduced(p, attachment)
     a = truth.bolted_assembly(M2, D2, K2, T, cfs_params, constrain=("x", "y", "theta"),
                               gravity_stiffening=gravity_stiffening)
@@ -885,6 +899,7 @@ def str2_bolted_to_cfs(params=None, cfs_params=None, attachment="bolt", directio
         ``str2_acc1_d2, str2_acc2_d2`` (m/s^2).
     """
     p = _resolve(params)
+    _check_no_gravity_stiffening(gravity_stiffening)
     dirs = _directions(direction)
     M2, D2, K2, T, keep, _ = _str2_reduced(p, attachment)
     C2 = np.vstack([_sensor_rows(p, dd, cross_axis)[:, keep] for dd in dirs])

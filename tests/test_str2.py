@@ -365,11 +365,14 @@ def test_bolted_options(params):
     H = str2.frequency_response(sysn, np.array([60.0]))
     m2 = str2.mass_budget(params)["mass2"]
     assert H[0, 7, 8].real == pytest.approx(1.0 / m2, rel=0.1)
-    # gravity stiffening of the CFS bays by Str2's weight raises the first pair
-    g = str2.str2_bolted_to_cfs(params, gravity_stiffening=True)
-    w0, _ = str2.damped_modes(sys, band=(1, 6))
-    w1, _ = str2.damped_modes(g, band=(1, 6))
-    assert np.all(w1 > w0)
+    # truth.bolted_assembly's hanging-mass estimate would take only mass #1's share
+    a = str2.str2_bolted_mdk(params)
+    T2 = str2._top_face_map(a["str2"]["c1"])[:, a["keep"]]
+    t = np.linalg.lstsq(T2, np.array([1.0, 0.0, 0.0]), rcond=None)[0]
+    M2 = a["str2"]["M"][np.ix_(a["keep"], a["keep"])]
+    assert t @ M2 @ t < 0.6 * str2.mass_budget(params)["total"]
+    with pytest.raises(ValueError, match="gravity_stiffening=True is not supported"):
+        str2.str2_bolted_to_cfs(params, gravity_stiffening=True)
 
 
 def test_case_description(params):
