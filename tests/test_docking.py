@@ -10,6 +10,7 @@ time-domain docking.
 """
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 import control
 
 from cfs_support import docking as dk
@@ -423,3 +424,25 @@ def test_assemble_state_map():
         dk.assemble_state_map(2, 2, [([5], [0], [[1.0]])])
     with pytest.raises(ValueError, match="has 1 columns, expected 2"):
         dk.assemble_state_map(2, 2, [([0], [0, 1], [[1.0]])])
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.lists(st.floats(0.3, 3.0), min_size=6, max_size=6), st.integers(0, 2),
+       st.integers(0, 1), st.floats(-1.0, 1.0))
+def test_random_chains_family_vs_direct_join(vals, j1, j2, delta):
+    """Random chains and ports: delta=-1 is the direct join, any delta the LFT in delta_hat."""
+    m1, k1 = vals[:3], vals[3:]
+    Ma, Da, Ka = chain_mdk(m1, [0.02 * k for k in k1], k1)
+    P = mdk_statespace(Ma, Da, Ka, outputs=ACC)
+    E2 = np.eye(2)[:, [j2]]
+    K = mdk_statespace(M2, D2, K2, force_map=E2, sensor_map=E2.T, outputs=ACC)
+    Ph = dk.docking_uncertainty(P, K, p_port=Port((j1,), (j1,)))
+    rest = [i for i in range(3) if i != j1]
+    Mj, Dj, Kj, _ = join_mdk(Ma, Da, Ka, M2, D2, K2, [j1], [j2])
+    S = np.eye(4)[:, rest]
+    ref = frd(mdk_statespace(Mj, Dj, Kj, force_map=S, sensor_map=S.T, outputs=ACC), W)
+    assert _rel(frd(dk.docking_extremes(Ph).docked, W), ref) < 1e-9
+    dh = float(dk.delta_hat_from_delta(delta))
+    Hp = frd(P, W)
+    Hd = lft_lower(Hp[:, rest + [j1]][:, :, rest + [j1]], -dh * np.linalg.inv(frd(K, W)))
+    assert _rel(dk.docked_family(Ph, [delta], omega=W)[0], Hd) < 1e-9
