@@ -1321,7 +1321,8 @@ def str2_case_truth(case, modification_mass=0.0, direction=1, params=None, lvdt_
 # simulated experiments (convenience for the notebooks)
 # ----------------------------------------------------------------------------
 def measure_case_frf(case, direction=1, modification_mass=0.0, rng=None, noise=0.01, n_avg=3,
-                     record=40.96, band=(0.1, 15.0), divide_lvdt=True, params=None, **kwargs):
+                     record=40.96, band=(0.1, 15.0), divide_lvdt=True, params=None,
+                     twist_port=False, **kwargs):
     """Simulated Str2 identification experiment of 5.5.2 on a fixture case.
 
     Runs :func:`cfs_support.experiment.measure_frf` (time-domain chirp at
@@ -1333,7 +1334,7 @@ def measure_case_frf(case, direction=1, modification_mass=0.0, rng=None, noise=0
 
     Parameters
     ----------
-    case, direction, modification_mass
+    case, direction, modification_mass, twist_port
         See :func:`str2_case_truth`.
     rng, noise, n_avg, record, band, **kwargs
         Passed to :func:`cfs_support.experiment.measure_frf`; ``band``
@@ -1347,12 +1348,13 @@ def measure_case_frf(case, direction=1, modification_mass=0.0, rng=None, noise=0
     omega : ndarray (nf,)
     H : ndarray
         Cases 1-2: ``(nf, 2, 1)`` (``divide_lvdt``) or ``(nf, 3, 1)``;
-        Case 3: ``(nf, 4 n_dir, 2 n_dir)`` for all force/torque inputs.
+        Case 3: ``(nf, 4 n_dir [+1], 2 n_dir [+1])`` for all force/torque
+        inputs (``+1``: the twist port).
     labels : dict
         ``inputs`` and ``outputs`` names of the returned channels.
     """
     from .experiment import measure_frf
-    sys = str2_case_truth(case, modification_mass, direction, params)
+    sys = str2_case_truth(case, modification_mass, direction, params, twist_port=twist_port)
     omega, H = measure_frf(sys, rng=rng, noise=noise, n_avg=n_avg, record=record, band=band,
                            **kwargs)
     inputs, outputs = list(sys.input_labels), list(sys.output_labels)
