@@ -68,8 +68,8 @@ Physical model of Str2 (5.5.1)
   11.0 rad/s in the combined experiment cannot both hold for a structure on
   this CFS truth: bolting it on raises the mode by ~6 % (its coupling with
   the CFS first bending pair, which it pushes down to ~4.6 rad/s).  The
-  thickness (1.51 mm) is set so that both are missed by the same ratio:
-  clamped 11.15 rad/s, bolted 11.84 rad/s.
+  thickness (1.51 mm) is set so that both are missed by the same ratio
+  (7.4 %): clamped 11.15 rad/s, bolted 11.84 rad/s.
 * The two accelerometers (10 g each, 5.5.2) and the strip-clamp screws are
   lumped into the blocks; the screws close the mass budget to the thesis's
   1.48 kg (5.5.1).
@@ -246,7 +246,7 @@ def default_parameters():
                            "clamped (5.5.1, 'about 12') and the bolted-to-CFS (5.6, 11.0) "
                            "figures cannot both hold: bolting onto the CFS pushes the mode up "
                            "by ~6 % (coupling with the CFS first bending pair), so both are "
-                           "missed by the same ratio (~6 %)"},
+                           "missed by the same ratio (7.4 %: clamped 11.15, bolted 11.84 rad/s)"},
         "fasteners": {"mass": None,
                       "note": "strip clamp plates and screws, half on each block; closes the "
                               "budget to 1.48 kg (5.5.1)"},
