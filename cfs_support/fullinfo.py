@@ -65,6 +65,7 @@ import control
 from ._checks import as_finite_matrix
 from .assembly import sdm_chain
 from .lft import lft_lower
+from tqdm import tqdm
 
 __all__ = [
     "AppendixPlant",
@@ -88,6 +89,8 @@ __all__ = [
     "appendix_compensator",
     "central_controller",
     "closed_loop_norm",
+    "CompensatorSweep",
+    "compensator_sweep",
 ]
 
 
@@ -811,3 +814,96 @@ def closed_loop_norm(P, K):
     if a >= 0:
         return np.inf, a
     return float(control.system_norm(CL, p="inf", print_warning=False)), a
+
+
+@dataclass
+class CompensatorSweep:
+    """Closed-loop H-infinity norms of three compensators over gamma (:func:`compensator_sweep`).
+
+    Attributes
+    ----------
+    gamma : ndarray
+    rho : ndarray
+        ``rho(X_inf Y_inf)/gamma^2`` (NaN where ``X_inf`` or ``Y_inf`` does
+        not exist).
+    riccati_ok : ndarray of bool
+        ``X_inf`` and ``Y_inf`` exist and are positive semidefinite.
+    central, separated, variational : ndarray
+        ``||F_l(P, K)||_inf`` (``inf``: unstable closed loop, NaN: the
+        compensator could not be formed) for [DGK]'s central controller
+        (with ``Z_inf``), the same without ``Z_inf`` (``Z = I``), and the
+        compensator of eqs. i.13/i.18 with ``W`` from eq. (i.21) as derived
+        (:func:`i21_variational_solution`).
+    """
+
+    gamma: np.ndarray
+    rho: np.ndarray
+    riccati_ok: np.ndarray
+    central: np.ndarray
+    separated: np.ndarray
+    variational: np.ndarray
+
+
+def compensator_sweep(P, nmeas, ncon, gammas, progress=True, psd_tol=1e-8):
+    """Compare the complete and the incomplete compensators over a set of gammas.
+
+    At each gamma: ``X_inf``, ``Y_inf`` by :func:`cfs_support.synthesis.hinf_riccati`,
+    then the three compensators of :class:`CompensatorSweep` and their
+    closed-loop norms (:func:`closed_loop_norm`).  Interrupting (Ctrl-C)
+    returns the gammas done so far.
+
+    Parameters
+    ----------
+    P : control.StateSpace
+        Plant meeting :func:`appendix_partition`.
+    nmeas, ncon : int
+    gammas : array_like of float
+        Positive values.
+    progress : bool
+        Show a tqdm progress bar.
+
+    Returns
+    -------
+    CompensatorSweep
+    """
+    from .synthesis import hinf_riccati
+
+    A, B1, B2, C1, C2, D12, D21 = appendix_partition(P, nmeas, ncon)
+    g = np.atleast_1d(np.asarray(gammas, float))
+    if g.ndim != 1 or g.size == 0 or not np.all(np.isfinite(g)) or np.any(g <= 0):
+        raise ValueError("gammas must be a non-empty 1-D array of positive finite values")
+    out = {k: [] for k in ("gamma", "rho", "riccati_ok", "central", "separated", "variational")}
+
+    def norm_of(make):
+        try:
+            return closed_loop_norm(P, make())[0]
+        except ValueError:
+            return np.nan
+
+    try:
+        for gi in tqdm(g, disable=not progress, desc="compensators"):
+            ric = hinf_riccati(P, nmeas, ncon, gi, psd_tol=psd_tol)
+            X, Y = ric.X, ric.Y
+            ok = X is not None and Y is not None and not ric.reason.startswith(("X_inf is not", "Y_inf is not"))
+            row = dict(gamma=gi, rho=ric.rho if X is not None and Y is not None else np.nan,
+                       riccati_ok=bool(ok), central=np.nan, separated=np.nan, variational=np.nan)
+            if X is not None and Y is not None:
+                row["central"] = norm_of(lambda: central_controller(A, B1, B2, C1, C2, D12, D21, X, Y, gi))
+                row["separated"] = norm_of(lambda: central_controller(A, B1, B2, C1, C2, D12, D21, X, Y, gi,
+                                                                      coupling=False))
+
+                def variational():
+                    Wv = i21_variational_solution(X, A, B1, C1, C2, D21, gi)
+                    H = observer_gain_i18(Wv, X, B1, C2, D21, gi)
+                    return appendix_compensator(A, B1, B2, C1, C2, D12, D21, X, H, gi)
+
+                row["variational"] = norm_of(variational)
+            for k, v in row.items():
+                out[k].append(v)
+    except KeyboardInterrupt:
+        pass
+    return CompensatorSweep(gamma=np.array(out["gamma"], float), rho=np.array(out["rho"], float),
+                            riccati_ok=np.array(out["riccati_ok"], bool),
+                            central=np.array(out["central"], float),
+                            separated=np.array(out["separated"], float),
+                            variational=np.array(out["variational"], float))

@@ -282,3 +282,18 @@ def test_controller_bad_input(plant):
         fi.appendix_compensator(A, B1, B2, C1, C2, D12, D21, np.eye(n), np.ones((n, 2)), g)
     with pytest.raises(TypeError, match="control.StateSpace"):
         fi.closed_loop_norm(ap.P, np.eye(1))
+
+
+def test_compensator_sweep(plant):
+    ap, g_opt = plant
+    gs = [0.99 * g_opt, 1.5 * g_opt]
+    sw = fi.compensator_sweep(ap.P, 1, 1, gs, progress=False)
+    assert sw.riccati_ok.tolist() == [True, True]
+    assert sw.rho[0] >= 1 > sw.rho[1]
+    # above gamma_opt the central controller achieves gamma, and matches SLICOT's norm
+    hs = syn.hinfsyn_checked(ap.P, 1, 1, gamma=gs[1])
+    assert abs(sw.central[1] - hs.clnorm) < 1e-6 * hs.clnorm and sw.central[1] < gs[1]
+    assert sw.central[0] > gs[0]
+    assert np.all(sw.variational > np.array(gs))
+    with pytest.raises(ValueError, match="gammas must be"):
+        fi.compensator_sweep(ap.P, 1, 1, [np.nan], progress=False)
