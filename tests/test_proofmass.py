@@ -1,0 +1,295 @@
+"""Tests for cfs_support.proofmass (nonlinear proof-mass actuators, thesis 3.4.2, 7.2.4, Figs. 7.5-7.6)."""
+import numpy as np
+import pytest
+import control
+
+from cfs_support import proofmass as pm
+from cfs_support import truth
+from cfs_support.implementation import closed_loop_discrete, discretize
+
+FS = 200.0
+
+
+@pytest.fixture(scope="module")
+def model_truth():
+    """Friction-free part with the truth's approximation (no platform feedback)."""
+    return pm.proof_mass_model(platform_feedback=False)
+
+
+@pytest.fixture(scope="module")
+def model():
+    """The physical coupled model (default)."""
+    return pm.proof_mass_model()
+
+
+def _frd(sys, w):
+    return np.moveaxis(np.asarray(sys(1j * w)).reshape(sys.noutputs, sys.ninputs, -1), -1, 0)
+
+
+def _controller():
+    """A small, stabilising colocated low-pass feedback (3x3, discrete at 200 Hz)."""
+    K = control.append(*[control.ss(control.tf([-2e-3 * 10.0], [1.0, 10.0]))] * 3)
+    return discretize(K, FS)
+
+
+# ----------------------------------------------------------------------------
+# linear limit = the truth
+# ----------------------------------------------------------------------------
+def test_frictionless_model_is_the_truth(model_truth):
+    w = np.logspace(-1, 2.7, 400)
+    H = _frd(model_truth.linear_system(), w)
+    Ht = _frd(truth.cfs_truth(), w)
+    assert np.max(np.abs(H - Ht)) <= 1e-9 * np.max(np.abs(Ht))
+    # with the 3.4.3 anti-alias filter too
+    Ha = _frd(pm.proof_mass_model(platform_feedback=False, antialias=True).linear_system(), w)
+    Hta = _frd(truth.cfs_truth(antialias=True), w)
+    # (the 100 Hz filter's wc^4 ~ 1e11 costs digits in the frequency evaluation)
+    assert np.max(np.abs(Ha - Hta)) <= 1e-5 * np.max(np.abs(Hta))
+
+
+def test_local_loop_gains_reproduce_G(model):
+    p = truth.load_parameters()["proof_mass_loop"]
+    assert model.m_p == p["moving_mass"]
+    assert model.k_p == pytest.approx(p["moving_mass"] * p["p1"] * p["p2"])
+    assert model.k_d == pytest.approx(p["moving_mass"] * (p["p1"] + p["p2"]))
+
+
+def test_frictionless_time_response_matches_truth(model_truth):
+    """Voice-coil-1 chirp plus a small sine on proof mass 2, compared with the ZOH truth."""
+    n = 1200
+    t = np.arange(n) / FS
+    w = np.sin(2 * np.pi * 0.05 * t * t)                     # slow sweep on vc1
+    cmd = np.zeros((n, 3))
+    cmd[:, 1] = 1e-4 * np.sin(7.0 * t)
+    sim = pm.simulate_proof_mass_loop(None, n / FS, w, 0.5, command=cmd, friction=None,
+                                      bearing_noise=0.0, force_limit=None, model=model_truth)
+    Gd = control.sample_system(truth.cfs_truth(), 1 / FS, method="zoh")
+    u = np.zeros((6, n))
+    u[0] = 0.5 * w
+    u[4] = cmd[:, 1]
+    y = control.forced_response(Gd, T=t, U=u).outputs.T
+    assert np.max(np.abs(sim.acc - y)) <= 1e-9 * np.max(np.abs(y))
+    # the local loop: s = G d exactly (ZOH), reaction = m_p s''
+    assert sim.slow_periods == 0 and not sim.stuck.any()
+
+
+def test_closed_loop_matches_implementation_closed_loop_discrete(model_truth):
+    Kd = _controller()
+    G = truth.cfs_truth()
+    cl = closed_loop_discrete(G, Kd, control_inputs=[3, 4, 5], measured_outputs=[3, 4, 5],
+                              disturbance_inputs=[0])
+    assert cl.stable
+    n = 1000
+    t = np.arange(n) / FS
+    w = np.where(t < 1.0, np.sin(2 * np.pi * 3 * t), 0.0)
+    sim = pm.simulate_proof_mass_loop(Kd, n / FS, w, 2.0, friction=None, bearing_noise=0.0,
+                                      force_limit=None, model=model_truth)
+    y = control.forced_response(cl.sys, T=t, U=2.0 * w[None, :]).outputs.T
+    assert np.max(np.abs(sim.acc - y)) <= 1e-8 * np.max(np.abs(y))
+    assert np.max(np.abs(sim.controller_output)) > 0
+
+
+def test_platform_feedback_is_a_small_physical_correction(model, model_truth):
+    """The coupled model's modes stay within 0.5 % of the truth's; M is SPD."""
+    lam = np.linalg.eigvals(model.A)
+    lam_t = np.linalg.eigvals(model_truth.A)
+    osc = np.sort(np.abs(lam[lam.imag > 1e-6]))[:9]
+    osc_t = np.sort(np.abs(lam_t[lam_t.imag > 1e-6]))[:9]
+    assert np.allclose(osc, truth.TABLE_3_3_FREQUENCIES, rtol=5e-3)
+    assert np.allclose(osc_t, truth.TABLE_3_3_FREQUENCIES, rtol=1e-9)
+    assert np.max(np.abs(osc / osc_t - 1)) > 1e-5           # it is a real correction
+    assert np.allclose(model.M, model.M.T)
+    assert np.min(np.linalg.eigvalsh(model.M)) > 0
+    with pytest.raises(ValueError, match="platform_feedback=True"):
+        model_truth.energy(np.zeros(model_truth.nstates))
+
+
+# ----------------------------------------------------------------------------
+# stiction
+# ----------------------------------------------------------------------------
+def test_small_command_sticks_large_command_tracks(model):
+    fr = pm.BearingFriction()
+    dead = fr.static / model.k_p                            # 0.27 mm
+    df = pm.sine_describing_function([0.5 * dead, 2.0 * dead, 5 * dead, 40.0 * dead], 20.0,
+                                     n_periods=12, model=model)
+    N = np.abs(df["N"])
+    assert N[0] < 1e-12 and df["stuck_fraction"][0] == 1.0  # stuck: no motion (to rounding)
+    assert np.all(np.diff(N) > 0)                           # gain rises with amplitude
+    assert N[-1] > 0.95 and abs(np.angle(df["N"][-1], deg=True)) < 10
+    # and the stuck case by direct simulation: zero relative motion, zero force
+    n = 800
+    t = np.arange(n) / FS
+    cmd = 0.9 * dead * np.sin(20 * t)
+    sim = pm.simulate_proof_mass_loop(None, n / FS, command=cmd, bearing_noise=0.0, model=model)
+    assert np.max(np.abs(sim.s_fine)) < 1e-12 * dead
+    assert sim.stuck_fine.all()
+    assert np.max(np.abs(sim.friction_fine[:, 0])) <= fr.static + 1e-12
+    # without friction the same command moves the mass as G predicts
+    sim0 = pm.simulate_proof_mass_loop(None, n / FS, command=cmd, friction=None,
+                                       bearing_noise=0.0, model=model)
+    assert np.max(np.abs(sim0.s_fine[:, 0])) > 0.5 * dead
+
+
+def test_chirp_effective_gain_rises_with_amplitude(model):
+    r = pm.effective_gain_vs_amplitude([1e-4, 1e-3, 1e-2], duration=10.24,
+                                       bearing_noise=0.0, model=model, progress=False)
+    g = r["magnitude"]
+    assert g[0] < 0.02 and g[-1] > 0.9 and np.all(np.diff(g) > 0)
+    assert np.all(np.diff(r["stuck_fraction"][:, 0]) < 0)
+    assert np.all(np.abs(r["accelerometer_gain"]) <= 1.1)
+    # the frictionless experiment is its own reference
+    lin = pm.measure_proof_mass_frf(1e-3, duration=10.24, friction=None, bearing_noise=0.0,
+                                    model=model)
+    assert abs(lin.effective_gain - 1) < 1e-10
+    assert np.allclose(lin.H, lin.H_ref)
+
+
+def test_released_mass_stops_inside_the_stiction_deadband(model):
+    fr = pm.BearingFriction()
+    sim = pm.simulate_proof_mass_loop(None, 2.0, None, initial_offset=[5e-3, 0, 0],
+                                      bearing_noise=0.0, force_limit=None, model=model)
+    assert sim.stuck_fine[-1].all()
+    assert abs(sim.s_fine[-1, 0]) <= fr.static / model.k_p * (1 + 1e-9)
+    assert abs(sim.s_fine[-1, 0]) > 0                        # a residual offset remains
+
+
+def test_energy_balance_and_friction_dissipates(model):
+    """E(0) - E(T) = viscous + dry dissipation; dry friction never does positive work."""
+    sim = pm.simulate_proof_mass_loop(None, 3.0, None, initial_offset=[6e-3, -4e-3, 2e-3],
+                                      bearing_noise=0.0, force_limit=None, model=model,
+                                      return_states=True)
+    X = sim.x_fine
+    E = model.energy(X)
+    h = 1.0 / sim.fs_internal
+    zd = X[:, 12:24]
+    p_visc = np.einsum("ki,ij,kj->k", zd, model.D, zd)
+    phi = sim.friction_fine - sim.friction.viscous * sim.v_fine     # dry part
+    vm = 0.5 * (sim.v_fine[:-1] + sim.v_fine[1:])
+    p_dry = np.sum(phi[:-1] * vm, axis=1)
+    assert np.min(p_dry) >= -1e-9 * np.max(np.abs(p_dry))
+    w_dry = np.sum(p_dry) * h
+    w_visc = np.sum(0.5 * (p_visc[:-1] + p_visc[1:])) * h
+    assert w_dry > 0.03 * (E[0] - E[-1])                      # friction takes a real share
+    assert (E[0] - E[-1]) == pytest.approx(w_visc + w_dry, rel=0.02)
+    assert np.all(np.diff(E) <= 1e-9 * E[0])                  # never gains energy
+    assert np.all(sim.friction_work() >= 0)
+
+
+def test_block_update_equals_step_by_step(model):
+    Kd = _controller()
+    n = 600
+    kw = dict(disturbance="chirp", amplitude=3.0, command=np.c_[2e-3 * np.sin(9 * np.arange(n) / FS)],
+              bearing_noise=0.05, sensor_noise=1e-4, rng=5, model=model)
+    a = pm.simulate_proof_mass_loop(Kd, n / FS, **kw)
+    b = pm.simulate_proof_mass_loop(Kd, n / FS, integrator="step", **kw)
+    assert a.fast_periods > 0 and a.slow_periods > 0 and b.fast_periods == 0
+    assert np.array_equal(a.stuck_fine, b.stuck_fine)
+    assert np.max(np.abs(a.acc - b.acc)) <= 1e-6 * np.max(np.abs(b.acc))
+    assert np.max(np.abs(a.s_fine - b.s_fine)) <= 1e-6 * np.max(np.abs(b.s_fine))
+
+
+# ----------------------------------------------------------------------------
+# bearing noise (Fig. 7.6)
+# ----------------------------------------------------------------------------
+def test_bearing_noise_raises_colocated_floor(model):
+    """Noise in bearing 1 (mass rolling) shows on accelerometer 4 far above platform 2's."""
+    n = 4096
+    t = np.arange(n) / FS
+    cmd = np.c_[5e-3 * np.sin(2 * np.pi * 1.0 * t)]
+    kw = dict(command=cmd, sensor_noise=1e-4, rng=3, model=model)
+    noisy = pm.simulate_proof_mass_loop(None, n / FS, bearing_noise=[0.05, 0, 0], **kw)
+    clean = pm.simulate_proof_mass_loop(None, n / FS, bearing_noise=0.0, **kw)
+    w, P = pm.noise_floor(noisy, start=2.0)
+    _, P0 = pm.noise_floor(clean, start=2.0)
+    band = (w > 40) & (w < 120)                   # above the 1 Hz drive and its harmonics' bulk
+    rise = np.median(P[band], axis=0) / np.median(P0[band], axis=0)
+    added = np.median(P[band] - P0[band], axis=0)         # noise-induced PSD
+    print("floor rise", rise, "added PSD", added)
+    assert rise[3] > 100 * rise[0]               # colocated acc4 vs distant acc1
+    assert added[3] > 1e3 * np.max(added[:3])    # platform 2 barely sees it
+    assert added[3] > 10 * max(added[4], added[5])  # nor do the other bottom-bay sensors
+    assert rise[3] > 1000
+    assert noisy.stuck_fraction[0] < 0.5 and noisy.stuck_fraction[1] == 1.0
+
+
+def test_stuck_mass_absorbs_bearing_noise(model):
+    sim = pm.simulate_proof_mass_loop(None, 2.0, None, bearing_noise=0.05, rng=1,
+                                      sensor_noise=0.0, model=model)
+    assert sim.stuck_fine.all()
+    assert np.max(np.abs(sim.acc)) < 1e-12
+
+
+def test_determinism_with_seed(model):
+    kw = dict(disturbance="pseudo_random", amplitude=2.0, bearing_noise=0.05, sensor_noise=1e-3,
+              model=model)
+    a = pm.simulate_proof_mass_loop(None, 2.0, rng=11, **kw)
+    b = pm.simulate_proof_mass_loop(None, 2.0, rng=np.random.default_rng(11), **kw)
+    c = pm.simulate_proof_mass_loop(None, 2.0, rng=12, **kw)
+    assert np.array_equal(a.acc, b.acc) and np.array_equal(a.s_fine, b.s_fine)
+    assert not np.array_equal(a.acc, c.acc)
+
+
+def test_large_gain_loop_diverges_cleanly(model):
+    """An unstable closed loop is flagged (NaN tail), not an overflow."""
+    K = discretize(control.append(*[control.ss(control.tf([5.0], [1.0]))] * 3), FS)
+    sim = pm.simulate_proof_mass_loop(K, 10.0, "chirp", 1.0, bearing_noise=0.0, force_limit=None,
+                                      friction=None, model=model)
+    assert sim.diverged
+    assert np.isnan(sim.acc[-1]).all()
+
+
+# ----------------------------------------------------------------------------
+# bad input
+# ----------------------------------------------------------------------------
+def test_bad_inputs(model):
+    with pytest.raises(ValueError, match="non-negative"):
+        pm.BearingFriction(static=-0.1)
+    with pytest.raises(ValueError, match="must not exceed the static"):
+        pm.BearingFriction(static=0.1, coulomb=0.2)
+    with pytest.raises(ValueError, match="unknown friction parameter"):
+        pm.simulate_proof_mass_loop(None, 1.0, friction={"stiction": 1.0}, model=model)
+    with pytest.raises(ValueError, match="non-negative"):
+        pm.simulate_proof_mass_loop(None, 1.0, friction={"coulomb": -1.0}, model=model)
+    with pytest.raises(ValueError, match="loop damping"):
+        pm.simulate_proof_mass_loop(None, 1.0, friction={"viscous": 100.0}, model=model)
+    K2 = discretize(control.append(*[control.ss(control.tf([1.0], [1.0, 1.0]))] * 2), FS)
+    with pytest.raises(ValueError, match=r"3x3 \(3 proof-mass commands"):
+        pm.simulate_proof_mass_loop(K2, 1.0, model=model)
+    with pytest.raises(ValueError, match="dt="):
+        pm.simulate_proof_mass_loop(discretize(control.append(*[control.ss(control.tf([1.0], [1.0, 1.0]))] * 3), 100.0),
+                                    1.0, model=model)
+    with pytest.raises(ValueError, match="discrete-time"):
+        pm.simulate_proof_mass_loop(control.append(*[control.ss(control.tf([1.0], [1.0, 1.0]))] * 3),
+                                    1.0, model=model)
+    with pytest.raises(TypeError, match="controller_d"):
+        pm.simulate_proof_mass_loop(np.eye(3), 1.0, model=model)
+    with pytest.raises(ValueError, match="whole number"):
+        pm.simulate_proof_mass_loop(None, 1.0025, model=model)
+    with pytest.raises(ValueError, match="bearing_noise"):
+        pm.simulate_proof_mass_loop(None, 1.0, bearing_noise=-0.1, model=model)
+    with pytest.raises(ValueError, match="bearing_noise"):
+        pm.simulate_proof_mass_loop(None, 1.0, bearing_noise=[0.1, 0.1], model=model)
+    with pytest.raises(ValueError, match="measured_outputs"):
+        pm.simulate_proof_mass_loop(None, 1.0, measured_outputs=[3, 6], model=model)
+    with pytest.raises(ValueError, match="disturbance must be 1-D or have 3 columns"):
+        pm.simulate_proof_mass_loop(None, 1.0, np.zeros((200, 2)), model=model)
+    with pytest.raises(ValueError, match="NaN"):
+        pm.simulate_proof_mass_loop(None, 1.0, np.full(200, np.nan), model=model)
+    with pytest.raises(ValueError, match="initial_offset"):
+        pm.simulate_proof_mass_loop(None, 1.0, initial_offset=[1.0, 2.0], model=model)
+    with pytest.raises(ValueError, match="integrator"):
+        pm.simulate_proof_mass_loop(None, 1.0, integrator="rk4", model=model)
+    with pytest.raises(ValueError, match="substeps"):
+        pm.simulate_proof_mass_loop(None, 1.0, substeps=0, model=model)
+    with pytest.raises(ValueError, match="amplitude must be a positive"):
+        pm.measure_proof_mass_frf(0.0, model=model)
+    with pytest.raises(ValueError, match="actuator"):
+        pm.measure_proof_mass_frf(1e-3, actuator=3, model=model)
+    with pytest.raises(ValueError, match="amplitudes"):
+        pm.effective_gain_vs_amplitude([1e-3, -1e-3], model=model, progress=False)
+    with pytest.raises(ValueError, match="omega"):
+        pm.sine_describing_function([1e-3], 1000.0, model=model)
+    with pytest.raises(TypeError, match="ProofMassSimulation"):
+        pm.noise_floor(np.zeros((10, 6)))
+    with pytest.raises(TypeError, match="rng"):
+        pm.simulate_proof_mass_loop(None, 1.0, rng="seed", model=model)
