@@ -72,6 +72,7 @@ __all__ = [
     "appendix_plant",
     "appendix_partition",
     "invariant_subspace",
+    "hamiltonian_riccati",
     "fi_riccati_scipy",
     "fi_riccati_residual",
     "FIScan",
@@ -274,7 +275,7 @@ def invariant_subspace(H, part="stable"):
     scale = max(1.0, float(np.abs(ev).max()))
     if np.min(np.abs(ev.real)) <= 1e-9 * scale:
         raise ValueError("Hamiltonian has eigenvalues on the imaginary axis: no stable/anti-stable "
-                         "subspace of dimension n (gamma too small)")
+                         "subspace of dimension n")
     _, Z, sdim = sla.schur(H, output="real", sort="lhp" if part == "stable" else "rhp")
     if sdim != n:
         raise ValueError(f"Hamiltonian has {sdim} {part} eigenvalues, expected {n}")
@@ -286,6 +287,29 @@ def _graph(U_top, U_bot, what):
         raise ValueError(f"{what}: the invariant subspace is not a graph (singular basis block)")
     X = np.linalg.solve(U_top.T, U_bot.T).T
     return 0.5 * (X + X.T)
+
+
+def hamiltonian_riccati(H, part="stable"):
+    """Riccati solution ``X = U2 U1^-1`` from the stable or the anti-stable subspace of ``H``.
+
+    ``part="stable"`` gives the stabilising solution (the ``X_inf`` the
+    appendix uses "for stability", as
+    :func:`cfs_support.synthesis.riccati_from_hamiltonian`);
+    ``part="antistable"`` the anti-stabilising one -- the appendix's "other"
+    solution (after eq. i.11).
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+        Symmetrised solution.
+
+    Raises
+    ------
+    ValueError
+        See :func:`invariant_subspace`, or the subspace is not a graph.
+    """
+    U1, U2, _ = invariant_subspace(H, part)
+    return _graph(U1, U2, f"Riccati solution ({part} subspace)")
 
 
 # ---------------------------------------------------------------------------

@@ -297,3 +297,27 @@ def test_compensator_sweep(plant):
     assert np.all(sw.variational > np.array(gs))
     with pytest.raises(ValueError, match="gammas must be"):
         fi.compensator_sweep(ap.P, 1, 1, [np.nan], progress=False)
+
+
+@pytest.mark.parametrize("a", [-1.0, 0.5])
+def test_hamiltonian_riccati_scalar_closed_form(a):
+    """x' = a x + w + u, z = (x, u): 0 = 2 a X + 1 + (g^-2 - 1) X^2, roots by the quadratic formula."""
+    g = 1.5
+    A, B1, B2 = np.array([[a]]), np.array([[1.0]]), np.array([[1.0]])
+    C1, D12 = np.array([[1.0], [0.0]]), np.array([[0.0], [1.0]])
+    q = g ** -2 - 1.0
+    roots = np.roots([q, 2 * a, 1.0]).real
+    stable = [r for r in roots if a + q * r < 0]
+    anti = [r for r in roots if a + q * r > 0]
+    H = syn.fi_hamiltonian(A, B1, B2, C1, D12, g)
+    assert fi.hamiltonian_riccati(H)[0, 0] == pytest.approx(stable[0], rel=1e-12)
+    assert fi.hamiltonian_riccati(H, "antistable")[0, 0] == pytest.approx(anti[0], rel=1e-12)
+    assert fi.fi_riccati_scipy(A, B1, B2, C1, D12, g)[0, 0] == pytest.approx(stable[0], rel=1e-12)
+
+
+def test_antistabilising_solution_negative_definite(plant):
+    ap, g_opt = plant
+    H = syn.fi_hamiltonian(ap.A, ap.B1, ap.B2, ap.C1, ap.D12, 1.2 * g_opt)
+    Xa = fi.hamiltonian_riccati(H, "antistable")
+    assert fi.fi_riccati_residual(Xa, ap.A, ap.B1, ap.B2, ap.C1, ap.D12, 1.2 * g_opt) < 1e-12
+    assert np.linalg.eigvalsh(Xa).max() < 0

@@ -11,7 +11,11 @@
 # for the generalized plant
 #
 # $$
-# \dot x = Ax + B_1 w + B_2 u,\qquad z = C_1 x + D_{12} u,\qquad y = C_2 x + D_{21} w
+# \begin{aligned}
+# \dot x &= Ax + B_1 w + B_2 u\\
+# z &= C_1 x + D_{12} u\\
+# y &= C_2 x + D_{21} w
+# \end{aligned}
 # \qquad (6.1,\ \text{i.1})
 # $$
 #
@@ -112,17 +116,22 @@ print(f"{n} states; gamma_opt = {gamma_opt:.6f}; design gamma = {gamma:.6f}")
 # general level $\gamma$ the disturbance term carries $\gamma^{-2}$:
 #
 # $$
-# H_X = \begin{bmatrix} A - B_2 D_{12}^T C_1 & \gamma^{-2} B_1 B_1^T - B_2 B_2^T \\
-# -C_1^T (I - D_{12} D_{12}^T)^T (I - D_{12} D_{12}^T) C_1 & -(A - B_2 D_{12}^T C_1)^T
-# \end{bmatrix},\qquad
-# H_X \begin{pmatrix} I \\ X_\infty \end{pmatrix} = \begin{pmatrix} I \\ X_\infty \end{pmatrix} (A + \dots)
+# H_X = \begin{bmatrix} \tilde A & \gamma^{-2} B_1 B_1^T - B_2 B_2^T \\
+# -C_1^T (I - D_{12} D_{12}^T)^T (I - D_{12} D_{12}^T) C_1 & -\tilde A^T
+# \end{bmatrix},\qquad \tilde A = A - B_2 D_{12}^T C_1,
 # $$
+#
+# and $\begin{pmatrix} I \\ X_\infty \end{pmatrix}\dot x = H_X \begin{pmatrix} I \\ X_\infty \end{pmatrix} x$
+# (Fig. i.1): the columns of $[I;\,X_\infty]$ span an invariant subspace of
+# $H_X$, the stable one if the closed loop is to be stable.
 #
 # Premultiplying by $[X_\infty\ \ -I]$ gives the Riccati equation (i.11),
 #
 # $$
-# 0 = X_\infty \tilde A + \tilde A^T X_\infty + C_1^T (I - D_{12}D_{12}^T)^T(I - D_{12}D_{12}^T) C_1
-#   + X_\infty(\gamma^{-2} B_1 B_1^T - B_2 B_2^T) X_\infty,\qquad \tilde A = A - B_2 D_{12}^T C_1 .
+# \begin{aligned}
+# 0 = {} & X_\infty \tilde A + \tilde A^T X_\infty + C_1^T (I - D_{12}D_{12}^T)^T(I - D_{12}D_{12}^T) C_1 \\
+#   & + X_\infty(\gamma^{-2} B_1 B_1^T - B_2 B_2^T) X_\infty .
+# \end{aligned}
 # $$
 #
 # $X_\infty$ is computed three ways:
@@ -137,6 +146,11 @@ print(f"{n} states; gamma_opt = {gamma_opt:.6f}; design gamma = {gamma:.6f}")
 #    "LQ" problem of the stacked input $[w; u]$ with the *indefinite* weight
 #    $R = \mathrm{diag}(-\gamma^2 I, I)$ (extended-pencil QZ, a different
 #    algorithm).
+#
+# For this normalised plant the general formula of (2) reduces to Fig. i.1
+# term by term, so (1) and (2) decompose the same matrix and agree
+# bitwise; the independent checks are (3) and, in i.4 below, the
+# controller SLICOT computes from its own Riccati solutions.
 
 # %%
 H_X = syn.fi_hamiltonian(A, B1, B2, C1, D12, gamma)
@@ -160,6 +174,27 @@ show_table([["Fig. i.1 Schur vs hinfsyn_checked", e_hinfsyn],
             ["smallest eigenvalue of X_inf", lam_X.min()]],
            ["comparison", "relative difference / value"],
            caption=f"X_inf at gamma = {gamma:.4f} (= {gamma_factor} gamma_opt)")
+
+# %% [markdown]
+# "There are two optimal solutions for $X_\infty$: one of which is positive
+# definite and the other which is negative definite.  For stability, the
+# positive definite solution is used" (after eq. i.11).  The two are the
+# graphs of the stable and of the anti-stable invariant subspace of the
+# Hamiltonian; both solve (i.11):
+
+# %%
+X_anti = fi.hamiltonian_riccati(H_X, "antistable")
+lam_anti = np.linalg.eigvalsh(X_anti)
+resid_anti = fi.fi_riccati_residual(X_anti, A, B1, B2, C1, D12, gamma)
+cl_re = {k: np.linalg.eigvals(H_X[:n, :n] + H_X[:n, n:] @ Xk).real for k, Xk in (("stable", X_fig),
+                                                                                   ("anti", X_anti))}
+res.claim("fig_i_1.antistabilising_solution.negative_definite", bool(lam_anti.max() < 0 and resid_anti < 1e-12),
+          note="the anti-stable subspace of Fig. i.1 gives the negative definite solution of (i.11)")
+show_table([["stable subspace (X_inf)", lam_X.min(), lam_X.max(), resid, cl_re["stable"].min(), cl_re["stable"].max()],
+            ["anti-stable subspace", lam_anti.min(), lam_anti.max(), resid_anti, cl_re["anti"].min(),
+             cl_re["anti"].max()]],
+           ["solution of (i.11)", "λ_min(X)", "λ_max(X)", "residual", "min Re λ(Ã + R X)", "max Re λ(Ã + R X)"],
+           caption="The two extreme solutions of (i.11); R = B1 B1'/γ² - B2 B2'")
 
 # %% [markdown]
 # The FI feedback and the worst-case disturbance follow from $X_\infty$
@@ -188,7 +223,8 @@ sf_norm = fi.fi_state_feedback_norm(A, B1, B2, C1, D12, fi.fi_riccati_scipy(A, B
 bracketed = bool(gamma_fi * (1 - 1e-6) <= sf_norm <= g_test)
 res.claim("fig_i_1.gamma_fi.state_feedback_brackets", bracketed,
           note="||T_zw|| of u = K_FI x at gamma_FI(1+1e-3) lies in [gamma_FI, gamma]: the bound is tight")
-print(f"gamma_FI = {gamma_fi:.6f}; state feedback computed at {g_test:.6f} achieves ||T_zw|| = {sf_norm:.6f}")
+print(f"gamma_FI = {gamma_fi:.6f}")
+print(f"state feedback K_FI computed at gamma = {g_test:.6f} achieves ||T_zw|| = {sf_norm:.6f}")
 
 # %% [markdown]
 # How the FI problem fails at $\gamma_{FI}$ depends on the structure.  Beside
@@ -216,6 +252,12 @@ for name, args in fi_cases.items():
 res.claim("fig_i_1.free.x_inf_blows_up",
           bool(scans["free-floating chain"][2].x_norm[0] > 1e3 * scans["free-floating chain"][2].x_norm[-1]),
           note="free-floating chain: ||X_inf|| grows by > 1e3 between 3 gamma_FI and gamma_FI(1+1e-6)")
+free_below = scans["free-floating chain"][1]
+sel = ratio < 0.999
+res.claim("fig_i_1.free.axis_condition_not_sufficient",
+          bool(np.all(free_below.axis_distance[sel] > 1e-6) and not np.any(free_below.admissible[sel])),
+          note="free-floating chain below gamma_FI: no imaginary-axis eigenvalues, yet no X_inf >= 0 "
+               "(the appendix's stated condition alone does not suffice)")
 res.claim("fig_i_1.grounded.eigenvalues_reach_axis",
           bool(scans["grounded chain"][2].axis_distance[0] < 1e-2 * scans["grounded chain"][2].axis_distance[-1]),
           note="grounded chain: min|Re lambda(H_X)| drops by > 100x at gamma_FI while X_inf stays bounded")
@@ -276,8 +318,10 @@ plt.tight_layout(); plt.show()
 # $\hat A = A - B_1 D_{21}^T C_2$, $R = B_1 (I - D_{21}^T D_{21})^2 B_1^T$,
 #
 # $$
-# 0 = \gamma^{-2}C_1^T C_1 - C_2^T C_2 + Y^{(i)}_\infty \hat A + \hat A^T Y^{(i)}_\infty
-#     + Y^{(i)}_\infty R\, \gamma^{-2} X_\infty . \qquad (\text{i.21})
+# \begin{aligned}
+# 0 = {} & \gamma^{-2}C_1^T C_1 - C_2^T C_2 + Y^{(i)}_\infty \hat A + \hat A^T Y^{(i)}_\infty \\
+#     & + Y^{(i)}_\infty R\, \gamma^{-2} X_\infty . \qquad (\text{i.21})
+# \end{aligned}
 # $$
 #
 # Replacing the last $\gamma^{-2}X_\infty$ by $Y^{(i)}_\infty$ turns it into a
@@ -332,7 +376,7 @@ show_table([["Y_inf (Fig. i.3, anti-stable subspace) vs hinf_riccati", e_Y],
             ["H_i.3 vs -Pi J_Y Pi", e_sim],
             ["Y_inf^(i) Y_inf - I", e_W]],
            ["comparison", "relative difference"], caption=f"Output estimation at gamma = {gamma:.4f}")
-print("Fig. i.3 as printed:", printed_msg)
+print("Fig. i.3 as printed at the design gamma:\n ", printed_msg.replace(": ", ":\n  ", 1))
 print(f"output-estimation bound gamma_OE = {gamma_oe:.6f}")
 
 # %% [markdown]
@@ -367,10 +411,10 @@ n_var, a_var = fi.closed_loop_norm(P, K_var)
 res.claim("sec_i_3.variational_compensator.fails", bool(not n_var < gamma),
           note="compensator (i.13) with H from (i.18) and Y from (i.21) without the missing term "
                "does not achieve gamma")
-print(f"||missing term|| = {np.linalg.norm(missing):.4g}; "
-      f"relative difference of the (i.21) solution from inv(Y_inf): {rel(W_var, oe.W):.3g}")
-print(f"compensator from (i.21) as derived: closed-loop max Re(pole) = {a_var:.4g}, "
-      f"||T_zw|| = {n_var} (gamma = {gamma:.4f})")
+print(f"||missing term|| = {np.linalg.norm(missing):.4g}")
+print(f"(i.21) as derived: its solution differs from inv(Y_inf) by {rel(W_var, oe.W):.3g} (relative)")
+print(f"its compensator: closed-loop max Re(pole) = {a_var:.4g}, ||T_zw|| = {n_var}")
+print(f"(design gamma = {gamma:.4f})")
 
 # %% [markdown]
 # ## i.4 The complete solution: the observer gain and the coupling condition
@@ -472,7 +516,7 @@ show_table([["gamma_FI (Fig. i.1)", gamma_fi], ["gamma_OE (Fig. i.3)", gamma_oe]
             ["central formula: ||T_zw|| / gamma", n_w / gamma_w],
             ["Z = I (separation): ||T_zw|| / gamma", n_sep / gamma_w]],
            ["quantity", "value"], caption="Inside the coupling window")
-print("hinfsyn_checked at the window gamma:", refusal)
+print("hinfsyn_checked at the window gamma:\n ", refusal.replace(": ", ":\n  ", 1))
 
 # %% [markdown]
 # The same comparison over a range of $\gamma$: the closed-loop norm of the
