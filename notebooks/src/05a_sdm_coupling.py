@@ -29,6 +29,7 @@ points_per_bandwidth = 8   # samples required inside each half-power band
 zoom_bandwidths = 4.0  # width of each zoom band, in half-power bandwidths
 noise = 1e-3           # measurement noise: relative complex Gaussian, std per FRF value
 noise_seed = 1         # seed of the measurement noise
+fit_residual = "none"  # quasi-static residual of the full identification ('none', 'full', 'rank1')
 
 # %%
 import numpy as np
@@ -280,11 +281,27 @@ show_table([[name, wk.size, info["rounds"], *info["samples_in_band"]] for name, 
 #
 # Each structure's 2×2 FRF is fitted with the recommended engine of
 # Chapter 3 (`fit_modal`: automatic LSCF initial estimates, variable
-# projection on the poles, Levenberg–Marquardt polish of all parameters, with
-# a full quasi-static residual), two modes each.
+# projection on the poles, Levenberg–Marquardt polish of all parameters),
+# two modes each.  Chapter 3 also fits a quasi-static residual (eq. 5.1's
+# $b^{(r)} c^{(r)}$, for the modes above the band).  Here the data say it is
+# not wanted: each structure shows as many modes as it has masses, and its
+# accelerations vanish like $\omega^2$ at low frequency.  A fitted residual
+# then only trades against the modal weights (the fit's cost is dominated by
+# the large values near the peaks) and distorts the small values at the
+# anti-resonance — the thesis's "only error visible is in structure II at
+# the zero between modes".  The table compares the two fits with the data;
+# the fits used below have `fit_residual` = "none".
 
 # %%
-fits = {name: fit_modal(wk, H, 2, progress=False) for name, (wk, H, info) in data.items()}
+fits = {name: fit_modal(wk, H, 2, residual=fit_residual, progress=False) for name, (wk, H, info) in data.items()}
+fits_res = {name: fit_modal(wk, H, 2, residual="full", progress=False) for name, (wk, H, info) in data.items()}
+rows = []
+for name, (wk, H, info) in data.items():
+    for lab, r in (("full residual", fits_res[name]), (f"residual: {fit_residual}", fits[name])):
+        mis = np.abs(r.model.frd(wk) - H) / np.abs(H)
+        rows.append([name, lab, np.median(mis), np.max(mis), np.max(np.abs(r.model.residual))])
+show_table(rows, ["structure", "fit", "median rel. misfit to data", "max rel. misfit to data", "largest |residual|"],
+           caption=f"Full identification with and without a quasi-static residual (data noise {noise:g})")
 rows = []
 for name, r in fits.items():
     om, ze = asm.modal_properties(models[name])
@@ -317,8 +334,8 @@ plt.tight_layout(); plt.show()
 # *Fig. 5.2 analogue.* Data (dots, on the measured stepped-sine grid) and the
 # identified models, $f_1 \to \ddot x_1$; the lower row zooms on the first
 # resonance, where the damping is decided.  (The thesis left a visible error
-# at the zero of Structure II "to check robustness"; here the fit is
-# converged.)
+# at the zero of Structure II "to check robustness"; without the residual
+# none is visible here.)
 #
 # ### Which normalisation the identified weights carry
 #
@@ -435,27 +452,21 @@ plt.tight_layout(); plt.show()
 # input weights of the force at $m_1$ as identified, and, for the force at
 # the connection point $m_2$, the *synthesised* input weights
 # $b_{\rm attach} = \alpha\, c_{\rm attach}$ from the mass test (the
-# calibrated actuator at $m_2$ is not used).  The fitted quasi-static
-# residuals are at the noise level (table below: the two modes of a
-# two-mass chain are a complete model), and the synthesised column cannot
-# have one (no residual modal weight $\alpha^{(r)}$ is identified, 5.7), so
-# the attachment models carry no residual; Section 5.7 below shows what a
-# residual in the connection does.  The two state-space models
+# calibrated actuator at $m_2$ is not used).  The models have no
+# quasi-static residual (and the synthesised column could not have one: no
+# residual modal weight $\alpha^{(r)}$ is identified, 5.7); Section 5.7
+# below shows what a residual in the connection does.  The two state-space
+# models
 # (`ModalModel.to_statespace`) are connected at $m_2$ by the Fig. 4.13
 # constraint (`assembly.connect`), and the pair that drops out of the
 # constraint is removed.
 
 # %%
-def attachment_model(base, alpha, keep_residual=False):
+def attachment_model(base, alpha, residual_m1=None):
     """Force at m1 (identified) and at the attachment m2 (b = alpha c) to both accelerations."""
     b = np.column_stack([base.b[:, 0], alpha * base.c[1]])
-    R = np.column_stack([base.residual[:, 0] if keep_residual else np.zeros(base.ny), np.zeros(base.ny)])
-    return ModalModel(f=base.f, zeta=base.zeta, c=base.c, b=b, residual=R)
-
-
-show_table([[name, *bases[name].residual.ravel(), np.max(np.abs(data[name][1][-1]))] for name in structures],
-           ["structure", "R₁₁", "R₁₂", "R₂₁", "R₂₂", "max |T| at w_max"],
-           caption="Identified quasi-static residuals (noise level)")
+    r1 = base.residual[:, 0] if residual_m1 is None else residual_m1
+    return ModalModel(f=base.f, zeta=base.zeta, c=base.c, b=b, residual=np.column_stack([r1, np.zeros(base.ny)]))
 
 
 att = {name: attachment_model(bases[name], alphas[name, "mass2"]) for name in structures}
@@ -473,16 +484,36 @@ om_p, ze_p = asm.modal_properties(joined_pred)
 # *model-form* error from the identification error, the same connection is
 # made from the **exact real-mode models** ($c = \Phi$, $b = \Phi^T$,
 # $2\zeta_m f_m = (\Phi^T D \Phi)_{mm}$, from the true $M, D, K$: a truth
-# reference).
+# reference; checked against a direct assembly of the chains with their
+# damping matrices replaced by $M\Phi\,{\rm diag}(\Phi^T D \Phi)\,\Phi^T M$).
+# The off-diagonal terms make each structure's true mode shapes complex,
+# but only by parts of order $10^{-5}$: far below the measurement noise, so
+# no FRF fit of a single structure can see them.
 
 # %%
-real_mode = {}
+real_mode, mdk_classical = {}, []
 for name, (m, d, k) in structures.items():
     M_, D_, K_ = asm.chain_mdk(m, d, k)
     lam, phi = eigh(K_, M_)
-    real_mode[name] = ModalModel(f=np.sqrt(lam), zeta=np.diag(phi.T @ D_ @ phi) / (2 * np.sqrt(lam)),
-                                 c=phi, b=phi.T).to_statespace()
+    Dmm = np.diag(phi.T @ D_ @ phi)           # diagonal of the modal damping matrix
+    real_mode[name] = ModalModel(f=np.sqrt(lam), zeta=Dmm / (2 * np.sqrt(lam)), c=phi, b=phi.T).to_statespace()
+    mdk_classical += [M_, M_ @ phi @ np.diag(Dmm) @ phi.T @ M_, K_]   # D with the off-diagonal terms dropped
 om_r, ze_r = asm.modal_properties(asm.remove_dropped_modes(asm.connect(real_mode["I"], real_mode["II"], port, port), 1))
+# independent check of this reference: direct M, D, K assembly with the classical damping matrices
+Mc, Dc, Kc, _ = asm.join_mdk(*mdk_classical, dofs1=[1], dofs2=[1])
+om_rd, ze_rd = asm.modal_properties(asm.mdk_statespace(Mc, Dc, Kc, outputs=("acceleration",)))
+# how complex are the true mode shapes? (first-order form of M q'' + D q' + K q = 0, shapes scaled to max 1)
+rows = []
+for name, (m, d, k) in structures.items():
+    M_, D_, K_ = asm.chain_mdk(m, d, k)
+    lam, V = np.linalg.eig(np.block([[np.zeros((2, 2)), np.eye(2)], [-np.linalg.solve(M_, K_), -np.linalg.solve(M_, D_)]]))
+    V = V[:2, lam.imag > 0]
+    V = V / V[np.argmax(np.abs(V), axis=0), np.arange(V.shape[1])]
+    rows.append([name, np.max(np.abs(V.imag)), noise])
+show_table(rows, ["structure", "largest imaginary part of the true mode shapes (max 1)", "measurement noise"],
+           caption="Non-proportional damping is invisible in the FRFs of each structure")
+res.claim("table_5_4.real_mode.lft_vs_direct", max(np.max(np.abs(ze_r / ze_rd - 1)), np.max(np.abs(om_r / om_rd - 1))),
+          tol=1e-7, note="real-mode reference: LFT connection vs direct assembly with M Phi diag(Phi^T D Phi) Phi^T M")
 
 t54p = t54["predicted"]
 rows = []
@@ -578,18 +609,19 @@ print(f"identified half: {time.perf_counter() - t_start:.1f} s wall time")
 # %% [markdown]
 # `assembly.remove_dropped_modes(..., method="nearest_zero")` truncates the
 # spurious pair (a model reduction, not an exact removal); the three
-# physical modes barely move.  A residual elsewhere matters too: keeping the
-# (noise-level) fitted residual of the *measured* column (force at $m_1$)
-# while the synthesised attachment column has none makes the attachment
-# models inconsistent at $s \to 0$; the constraint then turns the residual
-# into a constant error of the joined responses, large where the
+# physical modes barely move.  A residual elsewhere matters too: giving the
+# *measured* column (force at $m_1$) the small residual of the full-residual
+# fits above, while the synthesised attachment column has none, makes the
+# attachment models inconsistent at $s \to 0$; the constraint then turns the
+# residual into a constant error of the joined responses, large where the
 # accelerations are small (low frequency):
 
 # %%
-att_r = {name: attachment_model(bases[name], alphas[name, "mass2"], keep_residual=True) for name in structures}
+att_r = {name: attachment_model(bases[name], alphas[name, "mass2"], residual_m1=fits_res[name].model.residual[:, 0])
+         for name in structures}
 H_r = frd(asm.connect(att_r["I"].to_statespace(), att_r["II"].to_statespace(), port, port), w)
 show_table([[lab, abs(Hx[0, 0, 0] / H_exact[0, 0, 0] - 1), abs(Hx[0, -1, -1] / H_exact[0, 2, 2] - 1)]
-            for lab, Hx in (("no residuals (used above)", H_pred), ("measured-column residual kept", H_r))],
+            for lab, Hx in (("no residuals (used above)", H_pred), ("residual of the full-residual fit at f₁", H_r))],
            ["attachment models", "rel. err I: f₁→ẍ₁ at w_min", "rel. err II: f₁→ẍ₁ at w_min"],
            caption="Sec. 5.7: quasi-static residuals in the connection")
 
