@@ -1367,7 +1367,8 @@ def initial_estimates(
 
 
 # ============================================================ best method
-def _varpro(w, A, Wc, f0, z0, form, residual, act_model, fit_act, zeta_bounds, max_nfev, bar, hist, hold_T=None):
+def _varpro(w, A, Wc, f0, z0, form, residual, act_model, fit_act, zeta_bounds, max_nfev, bar, hist, hold_T=None,
+            f_bounds=None):
     """Variable projection on (f, zeta[, actuator a1, a0]); residues by linear LS.
 
     Returns optimised ``f, zeta``, actuator coefficients and the least-squares result.
@@ -1463,8 +1464,9 @@ def _varpro(w, A, Wc, f0, z0, form, residual, act_model, fit_act, zeta_bounds, m
         return J
 
     zlo, zhi = zeta_bounds
-    lb = np.concatenate([np.full(M, 1e-12), np.full(M, zlo), np.full(2 * na, 1e-12)])
-    ub = np.concatenate([np.full(M, np.inf), np.full(M, zhi), np.full(2 * na, np.inf)])
+    flo, fhi = (np.full(M, 1e-12), np.full(M, np.inf)) if f_bounds is None else f_bounds
+    lb = np.concatenate([np.maximum(flo, 1e-12), np.full(M, zlo), np.full(2 * na, 1e-12)])
+    ub = np.concatenate([fhi, np.full(M, zhi), np.full(2 * na, np.inf)])
     theta0 = np.clip(theta0, lb, ub)
     sol = least_squares(fun, theta0, jac=jac, bounds=(lb, ub), method="trf", x_scale="jac",
                         ftol=1e-12, xtol=1e-12, gtol=1e-12, max_nfev=max_nfev)
@@ -1485,6 +1487,7 @@ def fit_modal(
     actuator_gain=None,
     fit_actuator_poles=False,
     zeta_bounds=(1e-6, 0.5),
+    freq_bounds=None,
     free=None,
     varpro=True,
     max_nfev=200,
@@ -1535,6 +1538,12 @@ def fit_modal(
         residual absorb).
     zeta_bounds : (float, float)
         Damping bounds inside (0, 1).
+    freq_bounds : float or (M, 2) array, optional
+        Limits on the frequencies (3.2.4): a relative tolerance around the
+        initial frequencies (e.g. 0.2) or explicit ``(low, high)`` per mode.
+        Default ``None``: only ``f > 0``.  Bounds keep the pole search from
+        trading a mode for the quasi-static residual (a frequency running to
+        0 or far above the band) when two modes start nearly coincident.
     free : dict or bool array, optional
         Restrict the free parameters (as in :func:`fit_thesis`); disables
         stage 1.
@@ -1578,6 +1587,7 @@ def fit_modal(
         raise ValueError(f"H has {ny} outputs x {nu} inputs but the initial model has {initial.ny} x {initial.nu}")
     M = initial.n_modes
     hold_T = _check_hold_fs(hold_fs, w)
+    f_bounds = None if freq_bounds is None else _resolve_freq_bounds(freq_bounds, initial.f)
     lay = _Layout(M, ny, nu, initial.form, residual, initial.actuator_inputs, hold_T=hold_T)
     n_unknowns = M * (ny + nu + 1) + (ny * nu if lay.residual == "full" else 0)
     _check_n_modes(M, nf, ny * nu, n_unknowns=n_unknowns)
@@ -1594,7 +1604,7 @@ def fit_modal(
         if varpro and free is None:
             sol = _varpro(w, A, Wc, initial.f.copy(), np.clip(initial.zeta, zlo, zhi), initial.form,
                           lay.residual != "none", initial, fit_actuator_poles, (zlo, zhi), max_nfev, bar, hist,
-                          hold_T=hold_T)
+                          hold_T=hold_T, f_bounds=f_bounds)
             th = sol.x
             na = len(initial.actuator_inputs) if fit_actuator_poles else 0
             g, a1, a0 = _act_params(initial)
@@ -1616,7 +1626,8 @@ def fit_modal(
                                form=initial.form, **kw)
             stages.append({"stage": "variable projection (poles)", "nfev": sol.nfev, "status": sol.status,
                            "message": sol.message, "cost": float(2 * sol.cost)})
-        sol2, x_best = _lm_polish(lay, model, w, A, Wc, free, (zlo, zhi), fit_actuator_poles, max_nfev, tol, bar, hist)
+        sol2, x_best = _lm_polish(lay, model, w, A, Wc, free, (zlo, zhi), fit_actuator_poles, max_nfev, tol, bar, hist,
+                                  f_bounds=f_bounds)
         stages.append({"stage": "Levenberg-Marquardt (all parameters)", "nfev": sol2.nfev, "status": sol2.status,
                        "message": sol2.message, "cost": float(sol2.cost)})
         model = lay.model(x_best, info={"method": "fit_modal"})
@@ -1716,7 +1727,7 @@ def _levenberg_marquardt(fun, fun_jac, x0, lb, ub, max_nfev, tol, on_iter):
     return _LMResult(x, cost, nfev, njev, status, message)
 
 
-def _lm_polish(lay, model, w, A, Wc, free, zeta_bounds, fit_act, max_nfev, tol, bar, hist):
+def _lm_polish(lay, model, w, A, Wc, free, zeta_bounds, fit_act, max_nfev, tol, bar, hist, f_bounds=None):
     x0 = lay.pack(model)
     fixed = () if fit_act else ("a1", "a0")
     mask = _free_mask(lay, free, default_fixed=("gain",) + fixed)
@@ -1731,6 +1742,9 @@ def _lm_polish(lay, model, w, A, Wc, free, zeta_bounds, fit_act, max_nfev, tol, 
     ub = np.full(lay.N, np.inf)
     lb[zs], ub[zs] = zeta_bounds
     lb[fs] = 1e-12
+    if f_bounds is not None:
+        lb[fs] = np.maximum(f_bounds[0], 1e-12)
+        ub[fs] = f_bounds[1]
     for key in ("a1", "a0"):
         lb[lay.sl[key]] = 1e-12
     x0 = np.clip(x0, lb, ub)

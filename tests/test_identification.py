@@ -591,3 +591,23 @@ def test_refine_resonance_grid_warns_when_unresolved_and_rejects_bad_input():
         refine_resonance_grid(lambda w: np.full((w.size, 1, 1), np.nan), w0, 1)
     with pytest.raises(ValueError):
         refine_resonance_grid(true.frd, w0[::-1], 2)
+
+
+def test_fit_modal_frequency_bounds():
+    """freq_bounds (3.2.4) hold every frequency inside its interval; relative or explicit."""
+    true = _zoh_model()
+    w = np.linspace(3, 45, 200)
+    H = true.frd(w)
+    start = ModalModel(f=[5.05, 5.3, 14.5, 23.0], zeta=[0.02] * 4, c=np.ones((3, 4)), b=np.ones((4, 3)),
+                       actuator_inputs=(2,), actuator_gain=true.actuator_gain, actuator_poles=true.actuator_poles)
+    r = fit_modal(w, H, initial=start, freq_bounds=0.2, progress=False)
+    assert _relerr(np.sort(r.model.f), true.f) < 1e-6
+    box = np.array([[4.0, 5.1], [5.1, 6.0], [13.0, 15.0], [22.0, 26.0]])
+    r = fit_modal(w, H, initial=start, freq_bounds=box, progress=False)
+    f = np.sort(r.model.f)
+    assert np.all((f >= box[:, 0]) & (f <= box[:, 1]))
+    tight = np.array([[5.06, 5.1], [5.1, 6.0], [13.0, 15.0], [22.0, 26.0]])  # excludes mode 1 at 5.0
+    f = np.sort(fit_modal(w, H, initial=start, freq_bounds=tight, progress=False).model.f)
+    assert f[0] >= 5.06 - 1e-12
+    with pytest.raises(ValueError, match="freq_bounds must be a relative tolerance"):
+        fit_modal(w, H, initial=start, freq_bounds=np.ones((2, 2)), progress=False)
