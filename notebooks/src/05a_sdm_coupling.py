@@ -537,7 +537,7 @@ show_table(rows, ["mode", "ω exact", "ω predicted", "rel. err", "ω thesis (pr
            caption="Table 5.4: joined system from identified models vs exact (thesis values are targets)", digits=6)
 
 # %% [markdown]
-# The predicted frequencies agree with the exact joined system to about
+# The predicted frequencies agree with the exact joined system to better than
 # $10^{-6}$.  The dampings of modes 2 and 3 are about 2–3 % low — and so are
 # those of the connection of the *exact* real-mode models: the prediction
 # from the identified models agrees with that reference to the
