@@ -74,6 +74,7 @@ __all__ = [
     "invariant_subspace",
     "hamiltonian_riccati",
     "fi_riccati_scipy",
+    "fi_riccati_slicot",
     "fi_riccati_residual",
     "FIScan",
     "fi_gamma_scan",
@@ -366,6 +367,53 @@ def fi_riccati_scipy(A, B1, B2, C1, D12, gamma=1.0):
     except (np.linalg.LinAlgError, ValueError) as exc:
         raise ValueError(f"scipy solve_continuous_are found no stabilising X_inf at "
                          f"gamma={gamma:.6g}: {exc}") from exc
+    return 0.5 * (X + X.T)
+
+
+def fi_riccati_slicot(A, B1, B2, C1, D12, gamma=1.0):
+    """``X_inf`` of eq. (i.11) from SLICOT's Riccati solver SB02MD (via slycot).
+
+    SB02MD solves ``Q + At^T X + X At - X G X = 0`` by the Schur vectors of
+    its Hamiltonian (with SLICOT's scaling), here with the blocks of
+    Fig. i.1: ``At = A - B2 D12^T C1``, ``G = B2 B2^T - B1 B1^T/gamma^2``
+    (indefinite) and ``Q = C1^T P^T P C1``, ``P = I - D12 D12^T``.  It is the
+    Fortran implementation of the same method as
+    :func:`cfs_support.synthesis.riccati_from_hamiltonian`, and of the
+    Riccati step SLICOT's H-infinity routines use.
+
+    Returns
+    -------
+    X : ndarray, shape (n, n)
+
+    Raises
+    ------
+    ValueError
+        Bad shapes, ``D12^T D12 != I``, or SB02MD fails or selects
+        imaginary-axis eigenvalues (no stabilising solution).  ``X`` is not
+        tested for ``X >= 0``: below the bound a stabilising but indefinite
+        solution may be returned (see :func:`fi_gamma_scan`).
+    """
+    from slycot import sb02md
+    from slycot.exceptions import SlycotError
+
+    A, B1, B2, C1, D12 = _fi_mats(A, B1, B2, C1, D12)
+    gamma = _check_gamma(gamma)
+    n = A.shape[0]
+    At = A - B2 @ D12.T @ C1
+    Pp = np.eye(D12.shape[0]) - D12 @ D12.T
+    G = B2 @ B2.T - B1 @ B1.T / gamma ** 2
+    Q = C1.T @ Pp.T @ Pp @ C1
+    try:
+        X, rcond, w = sb02md(n, At.copy(), 0.5 * (G + G.T), 0.5 * (Q + Q.T), "C", hinv="D", uplo="U",
+                             scal="G", sort="S")[:3]
+    except (SlycotError, ArithmeticError, ValueError) as exc:
+        raise ValueError(f"SLICOT SB02MD found no stabilising X_inf at gamma={gamma:.6g}: {exc}") from exc
+    w = np.asarray(w)[:n]  # the n eigenvalues SB02MD selected as stable (it returns all 2n)
+    if np.max(w.real) >= -1e-9 * max(1.0, float(np.abs(w).max())):
+        raise ValueError(f"SLICOT SB02MD found no stabilising X_inf at gamma={gamma:.6g}: the "
+                         f"Hamiltonian has eigenvalues on the imaginary axis")
+    if not np.all(np.isfinite(X)):
+        raise ValueError(f"SLICOT SB02MD returned a non-finite X_inf at gamma={gamma:.6g}")
     return 0.5 * (X + X.T)
 
 

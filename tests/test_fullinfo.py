@@ -94,7 +94,8 @@ def test_fi_riccati_scipy_with_cross_term(cross, gfac):
     X2 = syn.riccati_from_hamiltonian(syn.fi_hamiltonian(A, B1, B2, C1, D12, g))
     H_X, _ = syn.hinf_hamiltonians(P, 1, 1, g)
     X3 = syn.riccati_from_hamiltonian(H_X)
-    assert rel(X1, X2) < 1e-8 and rel(X2, X3) < 1e-8
+    X4 = fi.fi_riccati_slicot(A, B1, B2, C1, D12, g)
+    assert rel(X1, X2) < 1e-8 and rel(X2, X3) < 1e-8 and rel(X4, X1) < 1e-8
     assert fi.fi_riccati_residual(X1, A, B1, B2, C1, D12, g) < 1e-10
 
 
@@ -112,6 +113,11 @@ def test_fi_gamma_bound_bracketed_by_state_feedback(plant):
     assert np.isnan(scan.x_norm[0]) and scan.x_min_eig[2] > 0
     with pytest.raises(ValueError, match="no stabilising X_inf"):
         fi.fi_riccati_scipy(*args, 0.5 * g_fi)
+    with pytest.raises(ValueError, match="SB02MD.*no stabilising X_inf"):
+        fi.fi_riccati_slicot(*args, 0.5 * g_fi)
+    with pytest.raises(ValueError, match="SB02MD.*eigenvalues on the imaginary axis"):
+        fi.fi_riccati_slicot(*args, 0.99 * g_fi)
+    assert rel(fi.fi_riccati_slicot(*args, g), X) < 1e-9
 
 
 def test_fi_gamma_scan_large_gamma_is_lq(plant):

@@ -134,7 +134,7 @@ print(f"{n} states; gamma_opt = {gamma_opt:.6f}; design gamma = {gamma:.6f}")
 # \end{aligned}
 # $$
 #
-# $X_\infty$ is computed three ways:
+# $X_\infty$ is computed four ways:
 #
 # 1. from the stable invariant subspace of Fig. i.1's Hamiltonian, by the
 #    ordered real Schur form (`fi_hamiltonian`, `riccati_from_hamiltonian`);
@@ -145,11 +145,14 @@ print(f"{n} states; gamma_opt = {gamma_opt:.6f}; design gamma = {gamma:.6f}")
 # 3. independently, `scipy.linalg.solve_continuous_are` on the equivalent
 #    "LQ" problem of the stacked input $[w; u]$ with the *indefinite* weight
 #    $R = \mathrm{diag}(-\gamma^2 I, I)$ (extended-pencil QZ, a different
-#    algorithm).
+#    algorithm);
+# 4. SLICOT's own Riccati solver SB02MD (via slycot) on the blocks of
+#    Fig. i.1: the Fortran Schur method of the SLICOT library whose H∞
+#    routines SB10AD relies on.
 #
 # For this normalised plant the general formula of (2) reduces to Fig. i.1
 # term by term, so (1) and (2) decompose the same matrix and agree
-# bitwise; the independent checks are (3) and, in i.4 below, the
+# bitwise; the independent checks are (3), (4) and, in i.4 below, the
 # controller SLICOT computes from its own Riccati solutions.
 
 # %%
@@ -157,19 +160,23 @@ H_X = syn.fi_hamiltonian(A, B1, B2, C1, D12, gamma)
 X_fig = syn.riccati_from_hamiltonian(H_X)
 hs = syn.hinfsyn_checked(P, 1, 1, gamma=gamma)
 X_scipy = fi.fi_riccati_scipy(A, B1, B2, C1, D12, gamma)
-e_hinfsyn, e_scipy = rel(X_fig, hs.X), rel(X_fig, X_scipy)
+X_slicot = fi.fi_riccati_slicot(A, B1, B2, C1, D12, gamma)
+e_hinfsyn, e_scipy, e_slicot = rel(X_fig, hs.X), rel(X_fig, X_scipy), rel(X_fig, X_slicot)
 resid = fi.fi_riccati_residual(X_fig, A, B1, B2, C1, D12, gamma)
 lam_X = np.linalg.eigvalsh(X_fig)
 res.claim("fig_i_1.X_inf.rel_err_vs_hinfsyn", e_hinfsyn, tol=machine_tol,
           note="X_inf from the Fig. i.1 Hamiltonian (Schur) vs the X_inf of hinfsyn_checked (general H_X)")
 res.claim("fig_i_1.X_inf.rel_err_vs_scipy", e_scipy, tol=machine_tol,
           note="vs scipy.linalg.solve_continuous_are with R = diag(-gamma^2 I, I) (independent)")
+res.claim("fig_i_1.X_inf.rel_err_vs_slicot_sb02md", e_slicot, tol=machine_tol,
+          note="vs SLICOT SB02MD (slycot) on the Fig. i.1 blocks")
 res.claim("fig_i_1.X_inf.riccati_residual", resid, tol=1e-12,
           note="relative residual of eq. (i.11)")
 res.claim("fig_i_1.X_inf.positive_definite", bool(lam_X.min() > 0),
           note="the stabilising solution is the positive definite one (after eq. i.11)")
 show_table([["Fig. i.1 Schur vs hinfsyn_checked", e_hinfsyn],
             ["Fig. i.1 Schur vs scipy solve_continuous_are", e_scipy],
+            ["Fig. i.1 Schur vs SLICOT SB02MD", e_slicot],
             ["residual of (i.11)", resid],
             ["smallest eigenvalue of X_inf", lam_X.min()]],
            ["comparison", "relative difference / value"],
