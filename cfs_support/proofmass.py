@@ -131,6 +131,7 @@ __all__ = [
     "FORCE_RANGE",
     "DEFAULT_BEARING_NOISE",
     "BearingFriction",
+    "StictionCompensation",
     "ProofMassModel",
     "proof_mass_model",
     "ProofMassSimulation",
@@ -214,6 +215,60 @@ class BearingFriction:
 
 
 FRICTIONLESS = BearingFriction(static=0.0, coulomb=0.0, stribeck_velocity=1.0, viscous=0.0)
+
+
+@dataclass(frozen=True)
+class StictionCompensation:
+    """Low-velocity gain boost of the local loop (3.4.2's nonlinear local controller).
+
+    "At low amplitudes of motion, stiction overwhelms the inductive force
+    trying to move the mass.  Here, a large gain is necessary ... a nonlinear
+    controller which gives a large gain at low velocities and a small gain
+    for large velocities is necessary" (3.4.2).  Modelled as a boost of the
+    position gain, ``k_p (1 + gain * max(0, 1 - |s'|/velocity)**2) (d - s)``:
+    ``1 + gain`` times the stiffness at rest (breakaway for
+    ``|d - s| > F_s / (k_p (1 + gain))``), exactly the linear loop ``G`` once
+    ``|s'| >= velocity``.  Off by default (the truth's loop is the linear
+    one); the thesis gives no numbers, so ``gain`` and ``velocity`` are free.
+
+    Attributes
+    ----------
+    gain : float
+        Extra relative stiffness at zero velocity (>= 0), default 5.
+    velocity : float
+        Velocity above which the boost vanishes, m/s (> 0), default 5 mm/s.
+    """
+
+    gain: float = 5.0
+    velocity: float = 5e-3
+
+    def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if not np.isscalar(v) or not np.isfinite(v) or v < 0:
+                raise ValueError(f"stiction compensation {f.name} must be a finite non-negative "
+                                 f"number, got {v!r}")
+        if self.velocity <= 0:
+            raise ValueError(f"stiction compensation velocity must be positive, got {self.velocity!r}")
+
+
+def _as_compensation(comp):
+    if comp is None or comp is False:
+        return None
+    if comp is True or comp == "default":
+        return StictionCompensation()
+    if isinstance(comp, StictionCompensation):
+        return comp if comp.gain > 0 else None
+    if isinstance(comp, dict):
+        names = {f.name for f in fields(StictionCompensation)}
+        bad = set(comp) - names
+        if bad:
+            raise ValueError(f"unknown stiction_compensation parameter(s) {sorted(bad)}; "
+                             f"allowed: {sorted(names)}")
+        c = StictionCompensation(**comp)
+        return c if c.gain > 0 else None
+    raise TypeError(f"stiction_compensation must be None, True, a dict or a StictionCompensation, "
+                    f"got {type(comp).__name__}")
 
 
 def _as_friction(friction):
@@ -525,7 +580,7 @@ class _Integrator:
     by ``slow_period``.  Both give the same result to rounding (tested).
     """
 
-    def __init__(self, model, h, substeps, fr, force_limit):
+    def __init__(self, model, h, substeps, fr, force_limit, comp=None):
         Phi, Gam = model.discretized(h)
         self.Phi, self.Gam = Phi, Gam
         self.nx = model.nstates
@@ -539,6 +594,10 @@ class _Integrator:
         self.k_m = model.k_d - fr.viscous
         self.limit = force_limit
         self.ss = substeps
+        self.comp = comp
+        self.vthr = 4.0 * fr.stribeck_velocity
+        if comp is not None:
+            self.vthr = max(self.vthr, comp.velocity)
         self._C_acc, self._D_acc = model.C_acc, model.D_acc
         self.modes = {}
         self.n_fast = 0
@@ -578,6 +637,12 @@ class _Integrator:
         As = Phi - Gg @ P
         Bc = np.hstack([Gam[:, 0:6], np.zeros((nx, 3))]) - Gg @ Qc
         Bn = Gg @ (np.eye(3) - Qn)
+        for j in S:                     # stuck: s held, s' = 0 (the projection of slow_period)
+            js, jv = self.i_s.start + j, self.iv.start + j
+            for M_ in (As, Bc, Bn):
+                M_[js] = 0.0
+                M_[jv] = 0.0
+            As[js, js] = 1.0
         nz = nx + 9 + 3 * ss
         Xz = np.zeros((ss + 1, nx, nz))           # state at internal step i as a map of z
         Xz[0, :, :nx] = np.eye(nx)
@@ -610,7 +675,7 @@ class _Integrator:
         for j in R:
             V_ = Xz[1:, self.iv][:, j, :]
             rows += [-key[j] * V_]
-            bnd += [np.full(ss, -4.0 * fr.stribeck_velocity)]
+            bnd += [np.full(ss, -self.vthr)]
         Cz = np.vstack(rows) if rows else np.zeros((0, nz))
         step = np.vstack([Xz[ss], yz, Cz])
         check_b = np.concatenate(bnd) if bnd else np.zeros(0)
@@ -620,32 +685,53 @@ class _Integrator:
         return mode
 
     def fast_period(self, x0, d, w, nb, stuck):
-        """Try the block update; return ``(x_end, y0, key, z)`` or None."""
-        fr, nx = self.fr, self.nx
+        """Try the block update; return ``(x_end, y0, key, z, extra)`` or None.
+
+        With stiction compensation, a stuck mass (``s' = 0``, so the boost is
+        exactly ``gain``) gets the constant extra motor force
+        ``k_p gain (d - s)`` over the period, added to the internal-force
+        input; sliding masses must stay above the boost velocity.
+        """
+        fr, nx, comp = self.fr, self.nx, self.comp
         fsl = [0.0, 0.0, 0.0]
+        extra = None
         if fr.active:
             key = [0, 0, 0]
-            vs4 = 4.0 * fr.stribeck_velocity
             for j in range(3):
                 if not stuck[j]:
                     vj = x0[self.iv.start + j]
-                    if abs(vj) < vs4:
+                    if abs(vj) < self.vthr:
                         return None
                     key[j] = 1 if vj > 0 else -1
                     fsl[j] = key[j] * fr.coulomb
             key = tuple(key)
+            if comp is not None:
+                extra = np.array([self.k_p * comp.gain * (d[j] - x0[self.i_s.start + j])
+                                  if key[j] == 0 else 0.0 for j in range(3)])
+                nb = nb + extra
         else:
+            if comp is not None:
+                return None
             key = None
         step, check_b, _ = self._mode(key)
         z = np.concatenate([x0, d, w, fsl, nb.ravel()])
         res = step @ z
-        if check_b.size and not np.all(res[nx + 6:] <= check_b):
-            return None
+        if check_b.size:
+            if extra is not None and self.limit is not None:
+                e_rep = np.tile(extra, self.ss)
+                check_b = check_b.copy()
+                check_b[:e_rep.size] -= e_rep
+                check_b[e_rep.size:2 * e_rep.size] += e_rep
+            if not np.all(res[nx + 6:] <= check_b):
+                return None
         self.n_fast += 1
-        return res[:nx], res[nx:nx + 6], key, z
+        return res[:nx], res[nx:nx + 6], key, z, extra
 
-    def reconstruct(self, key, Z, R0, out):
-        """Fill the internal-rate records of the fast periods ``Z`` (rows) starting at rows ``R0``."""
+    def reconstruct(self, key, Z, R0, out, E=None):
+        """Fill the internal-rate records of the fast periods ``Z`` (rows) starting at rows ``R0``.
+
+        ``E`` (n_periods, 3): extra (compensation) motor forces of the periods.
+        """
         if not len(Z):
             return
         nx, ss = self.nx, self.ss
@@ -658,6 +744,8 @@ class _Integrator:
         mo = res[:, ss * nx + 3 * ss:].reshape(npd, ss, 3)
         if key is None:
             ph = np.zeros_like(ph)
+        if E is not None:
+            mo = mo + np.asarray(E)[:, None, :]
         rows = (np.asarray(R0)[:, None] + np.arange(ss)[None, :]).ravel()
         out.X[rows] = Xs.reshape(-1, nx)
         out.phi[rows] = ph.reshape(-1, 3)
@@ -679,15 +767,28 @@ class _Integrator:
         for i in range(self.ss):
             r = r0 + i
             v = x[iv]
-            f_lin = self.k_p * (d - x[i_s]) - self.k_m * v
-            f_sat = f_lin if self.limit is None else np.clip(f_lin, -self.limit, self.limit)
-            g = nb[i] - (f_lin - f_sat)
+            err = d - x[i_s]
+            f_lin = self.k_p * err - self.k_m * v
+            f_tot = f_lin
+            if self.comp is not None:
+                boost = np.maximum(0.0, 1.0 - np.abs(v) / self.comp.velocity) ** 2
+                f_tot = f_lin + self.k_p * self.comp.gain * boost * err
+            f_sat = f_tot if self.limit is None else np.clip(f_tot, -self.limit, self.limit)
+            g = nb[i] + (f_sat - f_lin)
             xu[:nx] = x
             xu[nx + 6:] = g
             xf = PG @ xu
             if fr.active:
+                was = list(stuck)
                 phi = _friction_step(v.tolist(), xf[iv].tolist(), stuck, fr, self.solver)
                 xf -= Gg @ phi
+                for j in range(3):
+                    if was[j] and stuck[j]:
+                        # stuck through the whole step: hold s exactly (the held
+                        # stick force only zeroes s' at the step's end, leaving an
+                        # O(h^2) creep per step otherwise)
+                        xf[i_s.start + j] = x[i_s.start + j]
+                        xf[iv.start + j] = 0.0
                 out.phi[r] = phi
                 out.stuck[r] = stuck
                 g = g - phi
@@ -701,10 +802,10 @@ class _Integrator:
         return x, self._C_acc @ out.X[r0] + self._D_acc @ out.U[r0]
 
 
-def _integrator(model, h, substeps, fr, force_limit):
-    key = ("integrator", float(h), int(substeps), fr, force_limit)
+def _integrator(model, h, substeps, fr, force_limit, comp=None):
+    key = ("integrator", float(h), int(substeps), fr, force_limit, comp)
     if key not in model._disc:
-        model._disc[key] = _Integrator(model, h, substeps, fr, force_limit)
+        model._disc[key] = _Integrator(model, h, substeps, fr, force_limit, comp)
     integ = model._disc[key]
     integ.n_fast = integ.n_slow = 0
     return integ
@@ -871,7 +972,7 @@ def simulate_proof_mass_loop(controller_d=None, t_end=40.96, disturbance=None, a
                              disturbance_input=0, band=(0.2, 20.0), computation_delay=True,
                              platform_feedback=True, antialias=False, params=None,
                              initial_offset=None, return_states=False, model=None,
-                             integrator="auto"):
+                             integrator="auto", stiction_compensation=None):
     """Time-domain CFS truth with three nonlinear proof-mass actuators and a 200 Hz controller.
 
     Thesis 7.2.2/7.2.4: the proof masses (local displacement loops, stiction,
@@ -932,6 +1033,9 @@ def simulate_proof_mass_loop(controller_d=None, t_end=40.96, disturbance=None, a
         Keep the full internal state history in ``x_fine``.
     model : ProofMassModel, optional
         Pre-built model (saves the ~10 ms build and the discretisation).
+    stiction_compensation : None, True, dict or StictionCompensation
+        The thesis's low-velocity high-gain local loop (3.4.2,
+        :class:`StictionCompensation`); default None (linear local loop).
     integrator : {"auto", "step"}
         ``"auto"``: block updates between stick/slip transitions, step-by-step
         around them (fast); ``"step"``: step-by-step everywhere (reference;
@@ -1003,7 +1107,8 @@ def simulate_proof_mass_loop(controller_d=None, t_end=40.96, disturbance=None, a
     if integrator not in ("auto", "step"):
         raise ValueError(f"integrator must be 'auto' or 'step', got {integrator!r}")
     use_fast = integrator == "auto"
-    integ = _integrator(model, h, substeps, fr, force_limit)
+    comp = _as_compensation(stiction_compensation)
+    integ = _integrator(model, h, substeps, fr, force_limit, comp)
     nx = model.nstates
     i_s, iv = model.i_s, model.i_v
     x = np.zeros(nx)
@@ -1037,10 +1142,11 @@ def simulate_proof_mass_loop(controller_d=None, t_end=40.96, disturbance=None, a
         if fast is None:
             x, y0 = integ.slow_period(x, dk, w[k], nbk, stuck, out, r0)
         else:
-            x, y0, key, z = fast
-            lst = pending.setdefault(key, ([], []))
+            x, y0, key, z, extra = fast
+            lst = pending.setdefault(key, ([], [], []))
             lst[0].append(z)
             lst[1].append(r0)
+            lst[2].append(np.zeros(3) if extra is None else extra)
         yk = y0 + sn[k]
         y_s[k] = yk
         if Kmat is not None:
@@ -1051,8 +1157,8 @@ def simulate_proof_mass_loop(controller_d=None, t_end=40.96, disturbance=None, a
         if not (x @ x < 1e6):
             diverged = True
             break
-    for key, (Z, R0) in pending.items():
-        integ.reconstruct(key, Z, R0, out)
+    for key, (Z, R0, E) in pending.items():
+        integ.reconstruct(key, Z, R0, out, E)
     X, U, phi_f, stuck_f, motor_f = out.X, out.U, out.phi, out.stuck, out.motor
     integ_stats = (integ.n_fast, integ.n_slow)
     # --- post-processing (vectorised) ---------------------------------------
@@ -1152,7 +1258,7 @@ def measure_proof_mass_frf(amplitude, actuator=0, *, excitation="chirp", duratio
                            bearing_noise=DEFAULT_BEARING_NOISE,
                            sensor_noise=0.0, force_limit=FORCE_RANGE, rng=None, fs=200.0,
                            substeps=10, platform_feedback=True, params=None, model=None,
-                           reference=None, keep_simulation=False):
+                           stiction_compensation=None, reference=None, keep_simulation=False):
     """FRF from one proof-mass command to the accelerometers at a given amplitude.
 
     The proof-mass-excited experiments of 3.5.1 (eq. 3.13 chirp on one
@@ -1175,7 +1281,7 @@ def measure_proof_mass_frf(amplitude, actuator=0, *, excitation="chirp", duratio
         ``duration``.
     band : (float, float)
         Excitation band, Hz.
-    friction, bearing_noise, sensor_noise, force_limit, rng, fs, substeps, platform_feedback, params, model
+    friction, bearing_noise, sensor_noise, force_limit, rng, fs, substeps, platform_feedback, params, model, stiction_compensation
         See :func:`simulate_proof_mass_loop`.
     reference : ProofMassFRF, optional
         A previous result of the same experiment whose friction-free
@@ -1210,7 +1316,7 @@ def measure_proof_mass_frf(amplitude, actuator=0, *, excitation="chirp", duratio
     sim = simulate_proof_mass_loop(None, record, command=cmd, friction=friction,
                                    bearing_noise=bearing_noise, sensor_noise=sensor_noise,
                                    force_limit=force_limit, rng=rng, fs=fs, substeps=substeps,
-                                   model=model)
+                                   model=model, stiction_compensation=stiction_compensation)
     H, S, F, Dd = _frf_records(sim, actuator, sel, substeps)
     if reference is not None:
         if not isinstance(reference, ProofMassFRF) or reference.H_ref.shape != H.shape \
@@ -1274,8 +1380,9 @@ def effective_gain_vs_amplitude(amplitudes, actuator=0, progress=True, **kwargs)
 
 
 def sine_describing_function(amplitudes, omega, actuator=0, *, n_periods=20, friction="default",
-                             bearing_noise=0.0, rng=None, force_limit=FORCE_RANGE, fs=200.0, substeps=10, model=None,
-                             params=None, platform_feedback=True, progress=False):
+                             bearing_noise=0.0, rng=None, force_limit=FORCE_RANGE, fs=200.0,
+                             substeps=10, model=None, params=None, platform_feedback=True,
+                             stiction_compensation=None, progress=False):
     """Sinusoidal-input describing function of a proof-mass local loop on the CFS.
 
     Commands ``d_j = A sin(omega t)`` (open loop), and over the second half
@@ -1291,7 +1398,7 @@ def sine_describing_function(amplitudes, omega, actuator=0, *, n_periods=20, fri
         Frequency, rad/s (below the Nyquist frequency ``pi fs``).
     n_periods : int
         Periods simulated (>= 4).
-    friction, bearing_noise, rng, force_limit, fs, substeps, model, params, platform_feedback
+    friction, bearing_noise, rng, force_limit, fs, substeps, model, params, platform_feedback, stiction_compensation
         See :func:`simulate_proof_mass_loop` (bearing noise off by default).
     progress : bool
         tqdm progress bar over the amplitudes.
@@ -1325,7 +1432,7 @@ def sine_describing_function(amplitudes, omega, actuator=0, *, n_periods=20, fri
         sim = simulate_proof_mass_loop(None, n / fs, command=cmd, friction=friction,
                                        bearing_noise=bearing_noise, rng=rng,
                                        force_limit=force_limit, fs=fs, substeps=substeps,
-                                       model=model)
+                                       model=model, stiction_compensation=stiction_compensation)
         tf = sim.t_fine
         # the command is held over each sample: compare with the held sine
         dfine = np.repeat(cmd[:, actuator], substeps)
