@@ -492,7 +492,11 @@ show_table([["gain (i.18) vs Z_inf L_inf", e_H],
 # and yet no controller achieves $\gamma$.  Inside the window the central
 # controller formula can still be evaluated ($Z_\infty$ exists but is
 # indefinite) and gives a closed loop that fails; `hinfsyn_checked` refuses
-# the value.
+# the value.  These are the three failure modes that Section 6.5.3 of the
+# thesis lists for the $\gamma$ search: the FI Riccati equation, the OE
+# Riccati equation, and "the combination of the FI and the OE results",
+# with $\rho(X_\infty Y_\infty)$ "just slightly smaller than 1.0" (for a problem
+# scaled to $\gamma \approx 1$) at the optimum.
 
 # %%
 gamma_lo = max(gamma_fi, gamma_oe)
@@ -524,6 +528,13 @@ show_table([["gamma_FI (Fig. i.1)", gamma_fi], ["gamma_OE (Fig. i.3)", gamma_oe]
             ["Z = I (separation): ||T_zw|| / gamma", n_sep / gamma_w]],
            ["quantity", "value"], caption="Inside the coupling window")
 print("hinfsyn_checked at the window gamma:\n ", refusal.replace(": ", ":\n  ", 1))
+ric_opt = syn.hinf_riccati(P, 1, 1, gamma_opt * (1 + 1e-6))
+res.claim("sec_6_5_3.rho_just_below_one_at_optimum", bool(ric_opt.feasible and 0.99 < ric_opt.rho < 1.0),
+          note="Section 6.5.3: at the optimum rho(X_inf Y_inf)/gamma^2 is just below 1")
+hs45 = syn.hinfsyn_checked(P, 1, 1, rho_max=0.45, check=False)
+print(f"rho(X_inf Y_inf)/gamma^2 at gamma_opt(1+1e-6): {ric_opt.rho:.6f}")
+print(f"the thesis's rule of thumb rho <= 0.45 (6.5.3) is met from gamma = {hs45.gamma / gamma_opt:.4f} gamma_opt "
+      f"(closed-loop norm {hs45.clnorm:.4f})")
 
 # %% [markdown]
 # The same comparison over a range of $\gamma$: the closed-loop norm of the
