@@ -35,6 +35,7 @@ frf_file = "../data/cfs_frf_full.uff"    # measured UFF-58 FRF set (a user's own
 sample_rate_hz = 200.0                  # D/A and A/D rate of the experiment (3.5.1): zero-order hold
 proof_mass_inputs = (3, 4, 5)           # inputs with proof-mass actuator dynamics (3.4.2), 0-based
 n_modes = 9
+freq_bounds = 0.2                       # relative limits on the frequencies during the fits (3.2.4)
 fit_band = (3.0, 45.0)                  # rad/s, the band of the nine modes
 freq_stride = 1                         # use every n-th frequency of the file in the 36-channel fits
 thesis_iter_benchmark = 150             # Tables 3.1 / 3.2: 150 iterations, as in the thesis
@@ -66,6 +67,15 @@ from cfs_support import truth   # ONLY for simulating measurements and labelled 
 
 res = Results("03_identification", profile)
 t31, t32, t33 = thesis_values("table_3_1"), thesis_values("table_3_2"), thesis_values("table_3_3")
+
+
+def overlay(axes, w_data, data, w_fine, models, title):
+    """Data as plusses on its grid, models as lines on a fine grid (magnitude over phase)."""
+    plot_frf_magnitude(axes[0], w_data, {"data": data}, styles={"data": {"ls": "none", "marker": "+"}}, title=title)
+    plot_frf_phase(axes[1], w_data, {"data": data}, styles={"data": {"ls": "none", "marker": "+"}})
+    styles = {"initial": {"ls": ":"}, "best method": {"ls": "--"}}
+    plot_frf_magnitude(axes[0], w_fine, models, styles=styles, title=title)
+    plot_frf_phase(axes[1], w_fine, models, styles=styles)
 
 # %% [markdown]
 # ## 3.3 Benchmark tests of the algorithm
@@ -158,13 +168,11 @@ res.claim("table_3_1.uncorrupted.best_max_rel_err", err_best31, tol=1e-6,
 fig, axes = plt.subplots(2, 2, figsize=(11, 6), sharex=True)
 for col, case in enumerate(("uncorrupted", "corrupted")):
     P = P31[case]
-    w = P["omega"]
-    curves = {"data": P["H"][:, 0, 0], "initial": P["initial"].frd(w)[:, 0, 0],
-              "thesis algorithm": runs31[case, "thesis"]["model"].frd(w)[:, 0, 0],
-              "best method": runs31[case, "best"]["model"].frd(w)[:, 0, 0]}
-    st = {"data": {"ls": "none", "marker": "+"}, "initial": {"ls": ":"}, "best method": {"ls": "--"}}
-    plot_frf_magnitude(axes[0, col], w, curves, styles=st, title=f"Fig. 3.{col + 1} analogue: {case}")
-    plot_frf_phase(axes[1, col], w, curves, styles=st)
+    wf = np.linspace(P["omega"][0], P["omega"][-1], 1500)
+    models = {"initial": P["initial"].frd(wf)[:, 0, 0],
+              "thesis algorithm": runs31[case, "thesis"]["model"].frd(wf)[:, 0, 0],
+              "best method": runs31[case, "best"]["model"].frd(wf)[:, 0, 0]}
+    overlay(axes[:, col], P["omega"], P["H"][:, 0, 0], wf, models, f"Fig. 3.{col + 1} analogue: {case}")
 plt.tight_layout()
 plt.show()
 
@@ -211,6 +219,17 @@ show_table([[m, runs32[m]["initial_error"], runs32[m]["final_error"], runs32[m][
            ["method", "initial error", "final error", "iterations", "wall time (s, not a claim)"],
            caption="Table 3.2 runs (thesis: 150 iterations, about 150 s on a SPARCstation 1)")
 
+# %% [markdown]
+# The best method recovers every parameter of Table 3.2 to rounding error from
+# the thesis's start; the wrong signs and tiny weights do not matter, because
+# variable projection eliminates the weights and iterates on the poles only.
+# The faithful algorithm, after the thesis's 150 iterations, has both
+# frequencies and mode 2's weights, but mode 1's weights and damping are still
+# far from the thesis's final column (claim `table_3_2.final.sensor1_mode1`
+# does not pass); in the longer run of the full profile they approach it.  The
+# thesis does not state its frequency grid or the details of its line search,
+# which set how fast this algorithm moves.
+
 # %%
 ex_model = P32["exact"]
 best32 = runs32["best"]["model"]
@@ -241,13 +260,12 @@ res.claim("table_3_2.final.sensor2_sign_corrected", bool(th32.c[1, 0] < 0 and th
 
 # %%
 w = P32["omega"]
+wf = np.linspace(w[0], w[-1], 1500)
 fig, axes = plt.subplots(2, 4, figsize=(15, 6), sharex=True)
-st = {"exact": {"ls": "none", "marker": "+"}, "initial": {"ls": ":"}, "best method": {"ls": "--"}}
 for k, (i, j) in enumerate(((0, 0), (1, 0), (0, 1), (1, 1))):
-    curves = {"exact": P32["H"][:, i, j], "initial": P32["initial"].frd(w)[:, i, j],
-              "thesis algorithm": th32.frd(w)[:, i, j], "best method": best32.frd(w)[:, i, j]}
-    plot_frf_magnitude(axes[0, k], w, curves, styles=st, title=f"Fig. 3.{k + 3} analogue: channel {k + 1}")
-    plot_frf_phase(axes[1, k], w, curves, styles=st)
+    models = {"initial": P32["initial"].frd(wf)[:, i, j], "thesis algorithm": th32.frd(wf)[:, i, j],
+              "best method": best32.frd(wf)[:, i, j]}
+    overlay(axes[:, k], w, P32["H"][:, i, j], wf, models, f"Fig. 3.{k + 3} analogue: channel {k + 1}")
 plt.tight_layout()
 plt.show()
 
@@ -315,10 +333,12 @@ show_table([[k, bias[k]["record"], bias[k]["max_rel_error_window"], bias[k]["pea
            ["experiment", "record (s)", "max error near modes 1-2 / channel peak", "peak magnitude error",
             "max error over the band"],
            caption="FRF bias of the plain record vs the chirp followed by silence (noise-free, truth)")
-res.claim("fig_3_8.record_length.standard_bias", bias["standard"]["max_rel_error_window"], tol=1.0,
-          note="40.96 s record: max |H_est - H_exact| / channel peak near modes 1-2 (reported; large)")
 res.claim("fig_3_8.record_length.remedy_bias", bias["remedy"]["max_rel_error_window"], tol=1e-3,
-          note=f"chirp + silence to {long_record} s: the same error measure")
+          note=f"chirp + silence to {long_record} s: max |H_est - H_exact| / channel peak near modes 1-2 "
+               f"(the plain 40.96 s record: {bias['standard']['max_rel_error_window']:.3g})")
+res.claim("fig_3_8.record_length.bias_reduction",
+          bias["remedy"]["max_rel_error_window"] / bias["standard"]["max_rel_error_window"], tol=0.01,
+          note="bias near modes 1-2 of the chirp + silence relative to that of the plain 40.96 s record")
 
 # %% [markdown]
 # ## 3.5.2 Curve fit of the 36-channel data
@@ -329,11 +349,13 @@ res.claim("fig_3_8.record_length.remedy_bias", bias["remedy"]["max_rel_error_win
 
 # %%
 omega_all, H_all, input_names, output_names = read_frf_uff(frf_file)
-band_sel = np.flatnonzero((omega_all >= fit_band[0]) & (omega_all <= fit_band[1]))[::freq_stride]
-w36, H36 = omega_all[band_sel], H_all[band_sel]
+band_sel = np.flatnonzero((omega_all >= fit_band[0]) & (omega_all <= fit_band[1]))
+w_band, H_band = omega_all[band_sel], H_all[band_sel]          # for the automatic estimates
+w36, H36 = w_band[::freq_stride], H_band[::freq_stride]          # for the fits
 print(f"{frf_file}: {H_all.shape[0]} frequencies {omega_all[0]:.3f}-{omega_all[-1]:.2f} rad/s, "
       f"inputs {input_names}, outputs {output_names}")
-print(f"fit on {w36.size} frequencies in {fit_band} rad/s (every {freq_stride}. point)")
+print(f"initial estimates from all {w_band.size} frequencies in {fit_band} rad/s; "
+      f"fits on {w36.size} of them (every {freq_stride}. point)")
 
 # %% [markdown]
 # **The measurement model.**  The excitation passes a D/A converter that holds
@@ -349,14 +371,16 @@ print(f"fit on {w36.size} frequencies in {fit_band} rad/s (every {freq_stride}. 
 # $m_j(-\omega^2)/((\sqrt{-1}\omega+p_1)(\sqrt{-1}\omega+p_2))$; its poles start
 # "above the frequency range of interest" (the thesis's first guess) and are
 # fitted.  The initial estimates are **automatic** (LSCF stabilisation diagram,
-# linear least squares for the residues, rank-one split): no hand tuning.
+# linear least squares for the residues, rank-one split): no hand tuning.  As in
+# 3.2.4, the frequencies are limited to ±20 % of their estimates during the fit.
 
 # %%
-est, est_info = idf.initial_estimates(w36, H36, n_modes, actuator_inputs=proof_mass_inputs,
+est, est_info = idf.initial_estimates(w_band, H_band, n_modes, actuator_inputs=proof_mass_inputs,
                                       hold_fs=sample_rate_hz, allow_unstable=True, return_info=True)
-best = idf.fit_modal(w36, H36, initial=est, fit_actuator_poles=True, hold_fs=sample_rate_hz, progress=False)
+best = idf.fit_modal(w36, H36, initial=est, fit_actuator_poles=True, hold_fs=sample_rate_hz,
+                     freq_bounds=freq_bounds, progress=False)
 model = best.model
-print("automatic initial frequencies (rad/s):", np.round(est.f, 4))
+print("automatic initial frequencies (rad/s):", np.round(np.sort(est.f), 4))
 print(best.report())
 print("identified proof-mass actuator poles (rad/s):", np.round(np.sort(model.actuator_poles.real, axis=1), 2).tolist())
 
@@ -368,7 +392,8 @@ print("identified proof-mass actuator poles (rad/s):", np.round(np.sort(model.ac
 # (iterations per stage: the `thesis_iter_staged` parameter; fewer in the quick profile).
 
 # %%
-plain = idf.fit_modal(w36, H36, initial=est, fit_actuator_poles=True, progress=False) if compare_no_hold else None
+plain = (idf.fit_modal(w36, H36, initial=est, fit_actuator_poles=True, freq_bounds=freq_bounds, progress=False)
+         if compare_no_hold else None)
 staged = idf.fit_staged(w36, H36, est, method="thesis", max_iter=thesis_iter_staged, hold_fs=sample_rate_hz,
                         progress=False)
 if plain is not None:
@@ -430,6 +455,7 @@ res.claim("table_3_3.identified.pair_separated", separated,
 
 # %%
 T36 = idf.sampled_frd(model, w36, sample_rate_hz)
+wf = np.linspace(w36[0], w36[-1], 3000)
 fig, ax = plt.subplots(figsize=(9, 4))
 plot_rms_sums(ax, w36, {"data": H36, "model": T36, "error": H36 - T36},
               styles={"data": {"ls": "--"}, "error": {"ls": ":"}},
@@ -437,10 +463,8 @@ plot_rms_sums(ax, w36, {"data": H36, "model": T36, "error": H36 - T36},
 plt.show()
 fig, axes = plt.subplots(1, 2, figsize=(13, 4))
 i_acc, j_vc = 0, 0
-curves = {"data": H36[:, i_acc, j_vc], "model": T36[:, i_acc, j_vc]}
-plot_frf_magnitude(axes[0], w36, curves, styles={"model": {"ls": "--"}},
-                   title=f"Fig. 3.10 analogue: {input_names[j_vc]} to {output_names[i_acc]}")
-plot_frf_phase(axes[1], w36, curves, styles={"model": {"ls": "--"}}, title="phase")
+overlay(axes, w36, H36[:, i_acc, j_vc], wf, {"model": idf.sampled_frd(model, wf, sample_rate_hz)[:, i_acc, j_vc]},
+        f"Fig. 3.10 analogue: {input_names[j_vc]} to {output_names[i_acc]}")
 plt.tight_layout()
 plt.show()
 
@@ -480,8 +504,9 @@ show_table(rows, ["channel", f"rel. error, pair at {wrong_pair}", "rel. error, p
 fail = e_wrong > 0.1
 print(f"channels with > 10 % error with the pair at {wrong_pair}: {int(fail.sum())} of {fail.size}; "
       f"with the identified pair: {int((e_right > 0.1).sum())}")
-res.claim("fig_3_11.wrong_pair.failing_channels", float(fail.sum()), tol=36.0,
-          note="channels with > 10 % window error when the pair is held at 5.6 / 6.1 rad/s (reported)")
+res.claim("fig_3_11.wrong_pair.some_channels_fail", bool(0 < fail.sum() < fail.size),
+          note=f"with the pair held at 5.6 / 6.1 rad/s, {int(fail.sum())} of {fail.size} channels have > 10 % "
+               "window error and the others fit (thesis: some channels fit like Channel 3, others like Channel 2)")
 res.claim("fig_3_12.right_pair.max_window_error", float(e_right.max()), tol=0.1,
           note="largest per-channel window error (5-6.5 rad/s) of the identified model")
 
@@ -492,18 +517,15 @@ res.claim("fig_3_12.right_pair.max_window_error", float(e_right.max()), tol=0.1,
 # %%
 i2, j2 = np.unravel_index(np.argmax(e_wrong), e_wrong.shape)
 i3, j3 = np.unravel_index(np.argmin(e_wrong), e_wrong.shape)
-ww = w36[win]
+view = (w36 >= 4.5) & (w36 <= 7.0)
+wf = np.linspace(4.5, 7.0, 500)
 fig, axes = plt.subplots(2, 4, figsize=(15, 6), sharex=True)
 for col, (mdl, label) in enumerate(((wrong, "Fig. 3.11 analogue (pair 5.6/6.1)"),
                                     (model, "Fig. 3.12 analogue (identified pair)"))):
-    Tm = idf.sampled_frd(mdl, ww, sample_rate_hz)
+    Tm = idf.sampled_frd(mdl, wf, sample_rate_hz)
     for k, (i, j) in enumerate(((i2, j2), (i3, j3))):
-        ax = 2 * col + k
-        curves = {"data": H36[win][:, i, j], "model": Tm[:, i, j]}
-        st = {"data": {"ls": "none", "marker": "+"}}
-        plot_frf_magnitude(axes[0, ax], ww, curves, styles=st,
-                           title=f"{label}\n{output_names[i]}/{input_names[j]}")
-        plot_frf_phase(axes[1, ax], ww, curves, styles=st)
+        overlay(axes[:, 2 * col + k], w36[view], H36[view][:, i, j], wf, {"model": Tm[:, i, j]},
+                f"{label}\n{output_names[i]}/{input_names[j]}")
 plt.tight_layout()
 plt.show()
 
@@ -523,7 +545,7 @@ displaced = ModalModel(f=f_disp, zeta=displaced.zeta, c=displaced.c, b=displaced
 back_thesis = idf.fit_thesis(w36, H36, displaced, max_iter=thesis_iter_pair, hold_fs=sample_rate_hz,
                              progress=False)
 back_best = idf.fit_modal(w36, H36, initial=displaced, fit_actuator_poles=True, hold_fs=sample_rate_hz,
-                          progress=False)
+                          freq_bounds=freq_bounds, progress=False)
 rows = [[name, r.model.sorted().f[0], r.model.sorted().f[1], r.n_iter]
         for name, r in (("thesis algorithm", back_thesis), ("best method", back_best))]
 show_table(rows, ["method", "mode 1 (rad/s)", "mode 2 (rad/s)", "iterations"],
@@ -535,6 +557,13 @@ res.claim("fig_3_12.robustness.thesis_freq_2", back_thesis.model.sorted().f[1],
           thesis=t33["experimental"]["freq"][1], tol=0.02,
           note=f"faithful algorithm after {thesis_iter_pair} iterations from mode 2 at 6.1 rad/s "
                "(thesis: 'moved back to about 5.60 rad/s')")
+
+# %% [markdown]
+# Our method returns to the pair at once.  The faithful algorithm, in the
+# iterations given here, moves mode 2 only part of the way back (claim
+# `fig_3_12.robustness.thesis_freq_2` does not pass): with 36 channel errors and
+# about 140 parameters its minimum-norm Newton step spreads each correction over
+# all the weights, and the steepest-descent steps are short.
 
 # %% [markdown]
 # **Modal excitation.**  The identified input weights of the pair give
@@ -573,7 +602,7 @@ for m in range(2):
 show_table(rows, ["input weights from", "target", "drive freq (rad/s)", "vc1:vc2:vc3", "other / target modal amplitude (truth)"],
            caption="Modal excitation check on the truth (steady state)")
 for m in range(2):
-    res.claim(f"fig_3_12.modal_excitation.mode{m + 1}_purity", purity["identified pair", m], tol=0.05,
+    res.claim(f"fig_3_12.modal_excitation.mode{m + 1}_purity", purity["identified pair", m], tol=0.01,
               note="truth driven by pinv(identified voice-coil weights of modes 1-2) at the identified "
                    "frequency: other mode's / target mode's modal amplitude (truth modal coordinates)")
 
