@@ -58,7 +58,6 @@ machine_tol = 1e-9
 # %%
 import numpy as np
 import matplotlib.pyplot as plt
-import control
 
 from cfs_support import fullinfo as fi
 from cfs_support import synthesis as syn
