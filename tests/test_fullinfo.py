@@ -84,7 +84,7 @@ def test_fi_riccati_three_ways(plant):
     assert np.linalg.eigvalsh(X_scipy).min() > 0
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=15, deadline=None, derandomize=True)
 @given(cross=st.floats(-1.0, 1.0), gfac=st.floats(1.5, 4.0))
 def test_fi_riccati_scipy_with_cross_term(cross, gfac):
     """(i.11) with D12^T C1 != 0: scipy (QZ) vs the Schur form of Fig. i.1 and vs H_X."""
