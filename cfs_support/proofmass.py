@@ -141,6 +141,8 @@ __all__ = [
     "effective_gain_vs_amplitude",
     "sine_describing_function",
     "noise_floor",
+    "DisturbanceFRF",
+    "disturbance_frf",
 ]
 
 #: Rated proof-mass force, N (+-1.5 lb at +-5 V, 3.4.2).
@@ -828,7 +830,7 @@ class ProofMassSimulation:
         controller sees.
     command : ndarray (n, 3)
         Total proof-mass displacement commands ``d`` applied (controller +
-        open-loop command), m.
+        open-loop command, after the ``stroke`` limiter), m.
     controller_output : ndarray (n, 3)
         ``sign * K y`` applied at each sample (after the computation delay).
     disturbance : ndarray (n, 3)
@@ -972,7 +974,7 @@ def simulate_proof_mass_loop(controller_d=None, t_end=40.96, disturbance=None, a
                              disturbance_input=0, band=(0.2, 20.0), computation_delay=True,
                              platform_feedback=True, antialias=False, params=None,
                              initial_offset=None, return_states=False, model=None,
-                             integrator="auto", stiction_compensation=None):
+                             integrator="auto", stiction_compensation=None, stroke=None):
     """Time-domain CFS truth with three nonlinear proof-mass actuators and a 200 Hz controller.
 
     Thesis 7.2.2/7.2.4: the proof masses (local displacement loops, stiction,
@@ -1036,6 +1038,11 @@ def simulate_proof_mass_loop(controller_d=None, t_end=40.96, disturbance=None, a
     stiction_compensation : None, True, dict or StictionCompensation
         The thesis's low-velocity high-gain local loop (3.4.2,
         :class:`StictionCompensation`); default None (linear local loop).
+    stroke : float, optional
+        Command limiter of the local loops, m: the displacement command is
+        clipped to ``+-stroke`` before it reaches the loop (the proof masses
+        have a finite travel; the thesis gives no value - ``0.0127``, half an
+        inch, is plausible).  Default None (unlimited).
     integrator : {"auto", "step"}
         ``"auto"``: block updates between stick/slip transitions, step-by-step
         around them (fast); ``"step"``: step-by-step everywhere (reference;
@@ -1090,6 +1097,10 @@ def simulate_proof_mass_loop(controller_d=None, t_end=40.96, disturbance=None, a
     if fr.viscous >= model.k_d:
         raise ValueError(f"friction viscous={fr.viscous} N s/m must be below the loop damping "
                          f"m_p (p1+p2) = {model.k_d:.4g} N s/m")
+    if stroke is not None:
+        stroke = _nonneg(stroke, "stroke")
+        if stroke == 0:
+            raise ValueError("stroke must be positive (or None for unlimited travel)")
     Kmat = _controller(controller_d, fs, len(meas))
     if Kmat is not None and not computation_delay:
         raise ValueError("computation_delay=False is not supported with a controller: the "
@@ -1134,6 +1145,8 @@ def simulate_proof_mass_loop(controller_d=None, t_end=40.96, disturbance=None, a
     n_done = 0
     for k in range(n):
         dk = d_ol[k] + u_prev
+        if stroke is not None:
+            dk = np.clip(dk, -stroke, stroke)
         d_all[k] = dk
         ctrl[k] = u_prev
         r0 = k * substeps
@@ -1478,3 +1491,147 @@ def noise_floor(sim, nperseg=1024, start=0.0):
         raise ValueError(f"nperseg must be an integer in 8..{y.shape[0]}, got {nperseg!r}")
     f, P = welch(y, fs=sim.fs, nperseg=nperseg, axis=0)
     return 2 * np.pi * f[1:], P[1:]
+
+
+# ----------------------------------------------------------------------------
+# closed-loop disturbance response (Fig. 7.5)
+# ----------------------------------------------------------------------------
+@dataclass
+class DisturbanceFRF:
+    """Open- and closed-loop disturbance FRFs through the nonlinear proof masses.
+
+    Attributes
+    ----------
+    omega : ndarray (nf,)
+        DFT bins inside the band, rad/s.
+    H_closed : ndarray (nf, 6, 1)
+        Voice coil -> accelerometers with the controller on (N -> m/s^2).
+    H_open : ndarray (nf, 6, 1) or None
+        The same experiment without the controller (proof masses held by
+        their local loops at zero command).
+    rms_closed, rms_open : ndarray (nf,)
+        RMS sum over ``sensors`` at each frequency (7.2.1; Fig. 7.5 uses all
+        six accelerometers).
+    sensors : list of int
+    diverged : bool
+        The closed loop blew up (then ``H_closed`` is NaN).
+    stuck_fraction : ndarray (3,)
+        Closed-loop fraction of the time each proof mass was stuck.
+    saturation_fraction : ndarray (3,)
+        Closed-loop fraction of the time each motor was at its force limit.
+    peak_command : ndarray (3,)
+        Largest closed-loop displacement command, m.
+    amplitude : float
+        Peak disturbance force, N.
+    closed, open : ProofMassSimulation or None
+        The simulations (``keep_simulation=True``).
+    """
+
+    omega: np.ndarray
+    H_closed: np.ndarray
+    H_open: Optional[np.ndarray]
+    rms_closed: np.ndarray
+    rms_open: Optional[np.ndarray]
+    sensors: list
+    diverged: bool
+    stuck_fraction: np.ndarray
+    saturation_fraction: np.ndarray
+    peak_command: np.ndarray
+    amplitude: float
+    closed: Optional[ProofMassSimulation] = None
+    open: Optional[ProofMassSimulation] = None
+
+
+def disturbance_frf(controller_d, amplitude, *, disturbance_input=0, excitation="chirp",
+                    duration=40.96, record=None, band=(0.2, 20.0), sensors=(0, 1, 2, 3, 4, 5),
+                    open_loop=True, keep_simulation=False, rng=None, fs=200.0, model=None,
+                    params=None, platform_feedback=True, **kwargs):
+    """Disturbance-to-accelerometer FRFs with the proof-mass controller on and off (Fig. 7.5).
+
+    The 7.2.1 performance measure: a chirp (eq. 3.13) of peak ``amplitude``
+    at a voice coil (voice coil 1, 7.2.4), FFT of the accelerometers divided
+    by the FFT of the disturbance, the RMS sum over the sensors frequency by
+    frequency - here with the nonlinear actuators, so that it can be
+    repeated at small and large disturbance levels ("when large
+    disturbances are applied to the proof mass controller, it becomes
+    unstable at higher frequencies. For small motions, performance can
+    still be obtained", 7.2.4).
+
+    Parameters
+    ----------
+    controller_d : control.StateSpace
+        Discrete controller (see :func:`simulate_proof_mass_loop`).
+    amplitude : float
+        Peak disturbance force, N (> 0).
+    disturbance_input : {0, 1, 2}
+        Voice coil driven.
+    excitation, duration, record, band
+        As in :func:`measure_proof_mass_frf` (``record`` >= ``duration``
+        zero-pads the disturbance).
+    sensors : sequence of int
+        Accelerometers in the RMS sum (default all six, Fig. 7.5).
+    open_loop : bool
+        Also run the experiment without the controller.
+    keep_simulation : bool
+        Attach the simulations.
+    rng, fs, model, params, platform_feedback
+        See :func:`simulate_proof_mass_loop`; both runs use the same noise
+        seed.
+    **kwargs
+        Further :func:`simulate_proof_mass_loop` options (``friction``,
+        ``bearing_noise``, ``sensor_noise``, ``force_limit``,
+        ``measured_outputs``, ``sign``, ``stiction_compensation``, ...).
+
+    Returns
+    -------
+    DisturbanceFRF
+    """
+    from .experiment import excitation_signal
+    amplitude = float(amplitude)
+    if not np.isfinite(amplitude) or amplitude <= 0:
+        raise ValueError(f"amplitude must be a positive peak force in N, got {amplitude!r}")
+    sens = [int(i) for i in np.atleast_1d(sensors)]
+    if not sens or any(i < 0 or i > 5 for i in sens):
+        raise ValueError(f"sensors must be accelerometer indices in 0..5, got {sens}")
+    for k in ("command", "disturbance", "t_end"):
+        if k in kwargs:
+            raise ValueError(f"disturbance_frf sets {k!r} itself")
+    record = duration if record is None else record
+    if record < duration:
+        raise ValueError(f"record={record} s is shorter than the excitation duration {duration} s")
+    if model is None:
+        model = proof_mass_model(params, platform_feedback=platform_feedback)
+    seed = rng if isinstance(rng, (int, np.integer)) else None
+    if seed is None:
+        seed = int(_as_rng(rng).integers(2 ** 31))
+    _, u = excitation_signal(excitation, fs, duration, band, rng=np.random.default_rng(seed))
+    u = u / np.max(np.abs(u))
+    n = int(round(record * fs))
+    dist = np.zeros(n)
+    dist[:len(u)] = u
+    f = np.fft.rfftfreq(n, 1 / fs)
+    sel = (f >= float(band[0]) - 1e-12) & (f <= float(band[1]) + 1e-12)
+    W = np.fft.rfft(amplitude * dist)[sel]
+
+    def run(K):
+        sim = simulate_proof_mass_loop(K, n / fs, dist, amplitude, disturbance_input=disturbance_input,
+                                       rng=seed, fs=fs, model=model, **kwargs)
+        if sim.diverged:
+            H = np.full((int(sel.sum()), 6, 1), np.nan + 0j)
+        else:
+            H = (np.fft.rfft(sim.acc, axis=0)[sel] / W[:, None])[:, :, None]
+        return sim, H
+
+    simc, Hc = run(controller_d)
+    simo, Ho = run(None) if open_loop else (None, None)
+    rms = lambda H: np.sqrt(np.sum(np.abs(H[:, sens, 0]) ** 2, axis=1))
+    lim = kwargs.get("force_limit", FORCE_RANGE)
+    sat = np.zeros(3) if lim is None else \
+        np.nanmean(np.abs(simc.motor_fine) >= lim * (1 - 1e-12), axis=0)
+    return DisturbanceFRF(omega=2 * np.pi * f[sel], H_closed=Hc, H_open=Ho, rms_closed=rms(Hc),
+                          rms_open=None if Ho is None else rms(Ho), sensors=sens,
+                          diverged=simc.diverged, stuck_fraction=simc.stuck_fraction,
+                          saturation_fraction=sat,
+                          peak_command=np.nanmax(np.abs(simc.command), axis=0),
+                          amplitude=amplitude, closed=simc if keep_simulation else None,
+                          open=simo if keep_simulation else None)

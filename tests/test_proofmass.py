@@ -293,3 +293,102 @@ def test_bad_inputs(model):
         pm.noise_floor(np.zeros((10, 6)))
     with pytest.raises(TypeError, match="rng"):
         pm.simulate_proof_mass_loop(None, 1.0, rng="seed", model=model)
+
+
+# ----------------------------------------------------------------------------
+# stiction compensation, stroke, closed-loop disturbance FRF
+# ----------------------------------------------------------------------------
+def test_stiction_compensation_shrinks_the_deadband(model):
+    """3.4.2: a large gain at low velocity lets small commands break the mass free."""
+    fr = pm.BearingFriction()
+    comp = pm.StictionCompensation(gain=5.0, velocity=5e-3)
+    dead = fr.static / model.k_p
+    amps = [0.1 * dead, 0.5 * dead]                  # above dead/(1+gain) = 0.17 dead
+    plain = pm.sine_describing_function(amps, 20.0, n_periods=8, model=model)
+    boosted = pm.sine_describing_function(amps, 20.0, n_periods=8, model=model,
+                                          stiction_compensation=comp)
+    assert np.all(np.abs(plain["N"]) < 1e-12)
+    assert np.abs(boosted["N"][0]) < 1e-12           # still below dead/(1+gain)
+    assert np.abs(boosted["N"][1]) > 0.5
+    # above the boost velocity the loop is the linear one: identical large-amplitude result
+    big = 40 * dead
+    a = pm.sine_describing_function([big], 20.0, n_periods=8, model=model)
+    b = pm.sine_describing_function([big], 20.0, n_periods=8, model=model,
+                                    stiction_compensation=comp)
+    assert abs(a["N"][0] - b["N"][0]) < 0.02
+
+
+def test_compensated_block_update_equals_step_by_step(model):
+    n = 400
+    kw = dict(disturbance="chirp", amplitude=3.0,
+              command=np.c_[1e-3 * np.sin(9 * np.arange(n) / FS)], bearing_noise=0.05, rng=5,
+              model=model, stiction_compensation=True)
+    a = pm.simulate_proof_mass_loop(None, n / FS, **kw)
+    b = pm.simulate_proof_mass_loop(None, n / FS, integrator="step", **kw)
+    assert a.fast_periods > 0 and a.slow_periods > 0
+    assert np.array_equal(a.stuck_fine, b.stuck_fine)
+    assert np.max(np.abs(a.acc - b.acc)) <= 1e-6 * np.max(np.abs(b.acc))
+    assert np.max(np.abs(a.motor_fine - b.motor_fine)) <= 1e-6 * np.max(np.abs(b.motor_fine))
+
+
+def test_stroke_limits_the_command(model):
+    n = 400
+    cmd = np.c_[0.05 * np.sin(5 * np.arange(n) / FS)]
+    sim = pm.simulate_proof_mass_loop(None, n / FS, command=cmd, stroke=0.0127, bearing_noise=0.0,
+                                      model=model)
+    assert np.max(np.abs(sim.command[:, 0])) == pytest.approx(0.0127)
+    assert np.max(np.abs(sim.s_fine[:, 0])) < 0.0127 * 1.05
+
+
+def test_disturbance_frf_open_and_closed(model, model_truth):
+    """Linear limit: the FRFs are the discrete linear closed/open loops; nonlinear: damping survives."""
+    Kd = _controller()
+    w_lin = pm.disturbance_frf(Kd, 1.0, duration=10.24, friction=None, bearing_noise=0.0,
+                               force_limit=None, model=model_truth)
+    cl = closed_loop_discrete(truth.cfs_truth(), Kd, control_inputs=[3, 4, 5],
+                              measured_outputs=[3, 4, 5], disturbance_inputs=[0])
+    # same experiment through the exact discrete linear loop
+    n = int(10.24 * FS)
+    from cfs_support.experiment import chirp
+    _, u = chirp(FS, 10.24)
+    u = u / np.max(np.abs(u))
+    t = np.arange(n) / FS
+    y = control.forced_response(cl.sys, T=t, U=u[None, :]).outputs.T
+    sel = (np.fft.rfftfreq(n, 1 / FS) >= 0.2 - 1e-12) & (np.fft.rfftfreq(n, 1 / FS) <= 20 + 1e-12)
+    H = np.fft.rfft(y, axis=0)[sel] / np.fft.rfft(u)[sel][:, None]
+    assert np.max(np.abs(w_lin.H_closed[:, :, 0] - H)) <= 1e-8 * np.max(np.abs(H))
+    assert w_lin.H_open is not None and w_lin.rms_open.shape == w_lin.omega.shape
+    with pytest.raises(ValueError, match="positive peak force"):
+        pm.disturbance_frf(Kd, -1.0, model=model)
+    with pytest.raises(ValueError, match="sets 'command'"):
+        pm.disturbance_frf(Kd, 1.0, model=model, command=np.zeros(10))
+    with pytest.raises(ValueError, match="sensors"):
+        pm.disturbance_frf(Kd, 1.0, model=model, sensors=[7])
+
+
+def _skyhook(c=2.0, eps=2.0):
+    """Colocated 'skyhook' via the proof masses: d = -(c/m_p) a / (s + eps)^3 (force ~ -c v)."""
+    k = control.ss(control.tf([-c / 0.15], np.polymul([1, eps], np.polymul([1, eps], [1, eps]))))
+    return discretize(control.append(k, k, k), FS)
+
+
+def test_stiction_costs_performance_at_small_disturbance(model):
+    """7.2.4 / Fig. 7.5: the linear design damps the low modes; with stiction it does so only
+    when the motion is large enough to keep the proof masses sliding."""
+    Kd = _skyhook()
+    w_band = [(5, 6.5), (9.5, 11)]
+
+    def reduction(r):
+        w = r.omega
+        return np.array([np.max(r.rms_open[(w > a) & (w < b)]) / np.max(r.rms_closed[(w > a) & (w < b)])
+                         for a, b in w_band])
+
+    lin = reduction(pm.disturbance_frf(Kd, 1.0, duration=10.24, friction=None, bearing_noise=0.0,
+                                       model=model))
+    small = pm.disturbance_frf(Kd, 0.05, duration=10.24, model=model, rng=2)
+    large = pm.disturbance_frf(Kd, 2.0, duration=10.24, model=model, rng=2)
+    assert np.all(lin > 1.3)                                   # the linear loop damps modes 1-3
+    assert np.allclose(reduction(large), lin, rtol=0.1)        # large motion: near-linear
+    assert reduction(small)[1] < 0.85 * lin[1]                 # small motion: stiction costs damping
+    assert np.all(small.stuck_fraction > large.stuck_fraction)
+    assert not large.diverged and np.all(large.saturation_fraction == 0.0)
