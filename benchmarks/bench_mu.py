@@ -26,6 +26,14 @@ means our bound is tighter (both are valid upper bounds).
 """
 from __future__ import annotations
 
+import os
+
+# Batched small-matrix LAPACK gains nothing from BLAS threads, and on a busy
+# 2-core machine OpenBLAS threading can slow calls down by 10-50x; all methods
+# (ours, AB13MD, dkpy) run single-threaded for a fair comparison.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
 import argparse
 import json
 import time
@@ -90,12 +98,20 @@ def run_case(name, structure, nf, n_dkpy, seed):
     omega, M = cfs_like_frd(nf=nf, n=s.n_rows, seed=seed)
     row = {"case": name, "structure": [list(b) for b in s.blocks], "n": s.n_rows, "nf": nf}
 
-    t0 = time.perf_counter()
-    ours = mu_upper_bound(M, s, progress=False)
-    row["ours_upper_s"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    both = mu_bounds(M, s, progress=False)
-    row["ours_bounds_s"] = time.perf_counter() - t0
+    # ours: median of 3 runs (the machine is shared; AB13MD's long loop averages itself)
+    times = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        ours = mu_upper_bound(M, s, progress=False)
+        times.append(time.perf_counter() - t0)
+    row["ours_upper_s"] = float(np.median(times))
+    row["ours_upper_s_runs"] = times
+    times = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        both = mu_bounds(M, s, progress=False)
+        times.append(time.perf_counter() - t0)
+    row["ours_bounds_s"] = float(np.median(times))
     # D-scales really achieve the reported bound
     A = both.D_left @ M @ np.linalg.inv(both.D_right)
     row["dscale_check_max_rel"] = float(np.max(np.abs(
@@ -135,8 +151,8 @@ def main(argv=None):
     nf = 200 if args.quick else 1000
     # dkpy needs ~40-80 s per frequency on this machine: a few frequencies only
     cases = [
-        ("CFS-like 24x24: 6,6,3 + 9 perf", [6, 6, 3, 9], 2 if args.quick else 5),
-        ("28x28: 6,6,3,3 + 10 perf", [6, 6, 3, 3, 10], 0 if args.quick else 2),
+        ("CFS-like 24x24: 6,6,3 + 9 perf", [6, 6, 3, 9], 2 if args.quick else 3),
+        ("28x28: 6,6,3,3 + 10 perf", [6, 6, 3, 3, 10], 0 if args.quick else 1),
     ]
     rows = [run_case(name, st, nf, n_dkpy, seed=i) for i, (name, st, n_dkpy) in enumerate(cases)]
 

@@ -2,16 +2,27 @@
 
 API summary (for :mod:`cfs_support.dk` and the notebooks)
 ---------------------------------------------------------
->>> from cfs_support.mu import BlockStructure, mu_bounds
->>> structure = BlockStructure([(6, 6), (6, 6), (3, 3), (9, 9)])   # 4 full blocks
->>> res = mu_bounds(M_frd, structure, progress=False)   # M_frd: (nf, n, n) complex
->>> res.upper, res.lower          # (nf,) upper and lower bounds of eq. 6.5
->>> res.d_scales[k]               # block k: (nf,) positive scale for a full block,
-...                               # (nf, n, n) Hermitian PD matrix for scalar blocks;
-...                               # normalised so the LAST block's scale is 1
->>> res.D_left, res.D_right       # (nf, nz, nz), (nf, nw, nw) block-diagonal D's:
-...                               # upper = sigma_max(D_left @ M @ inv(D_right))
->>> res.delta                     # (nf, nw, nz) perturbation achieving the lower bound
+::
+
+    from cfs_support.mu import BlockStructure, mu_bounds
+    structure = BlockStructure([(6, 6), (6, 6), (3, 3), (9, 9)])  # 4 full blocks
+    res = mu_bounds(M_frd, structure, progress=False)  # M_frd: (nf, nz, nw) complex
+    res.upper, res.lower   # (nf,) upper and lower bounds of eq. 6.5
+    res.d_scales[k]        # block k: (nf,) positive scale d_k(w) for a full block,
+                           # (nf, n, n) Hermitian PD matrix for a scalar block;
+                           # normalised so that the LAST block's scale is 1
+    res.D_left, res.D_right  # (nf, nz, nz), (nf, nw, nw) block-diagonal D's:
+                             # upper == sigma_max(D_left @ M @ inv(D_right))
+    res.delta              # (nf, nw, nz) perturbation achieving the lower bound
+
+Performance note: everything is batched small-matrix LAPACK, which gains
+nothing from BLAS threads; on a busy machine ``OPENBLAS_NUM_THREADS=1`` (set
+before numpy is imported) avoids a large slowdown from OpenBLAS threading.
+
+The D-scaled closed loop is ``D_left M D_right^-1``: the outputs ``z_k`` of
+``M`` (inputs of ``Delta_k``) are multiplied by ``d_k`` and its inputs ``w_k``
+divided by ``d_k``.  ``mu_upper_bound`` alone is about twice as fast as
+``mu_bounds`` (no lower bound).
 
 * ``BlockStructure(blocks)``: ``blocks`` is a list of ``(p, q)`` (complex full
   block ``Delta_k`` of size ``p x q``), ``(n, n, "scalar")`` (complex repeated
@@ -49,20 +60,32 @@ Upper bound (right side of eq. 6.5).  The thesis (following the mu-Tools
    ``A = D_L M D_R^-1``, is minimised by a damped Newton method on the smooth
    log-sum-exp approximation ``g_tau = lambda_1 + log(sum_i exp(tau (lambda_i
    - lambda_1))) / tau`` (``lambda_max <= g_tau <= lambda_max + log(n)/tau``),
-   with continuation ``tau -> 10 tau`` up to a relative smoothing error of
-   about 1e-7.  The exact gradient and Hessian are formed from one Hermitian
-   eigendecomposition per iteration (Daleckii-Krein formula for the second
-   derivative of ``tr F(N)``), batched over all frequencies with numpy.
-   The variables are multiplicative updates ``D <- expm(E) D`` with ``E``
-   block-diagonal Hermitian in the structure (a real scalar per full block, a
-   Hermitian matrix per repeated-scalar block); in these coordinates the
-   full-block problem is convex (log of a diagonal scaling).
+   with per-frequency continuation ``tau = t / lambda_max``,
+   ``t = 30, 1e3, 3e4, 1e6, 3e7`` (a frequency moves on when its Newton
+   decrement is below 1 % of the smoothing error).  The exact gradient and
+   Hessian come from one decomposition per iteration (Daleckii-Krein formula
+   for the second derivative of ``tr F(N)``; for full blocks only, directly
+   in the singular-vector basis of ``A`` with block Gram matrices, O(n^2) per
+   pair of blocks), batched over the frequencies with numpy; a per-direction
+   trust region and ``|eigenvalue|`` of the Hessian keep the steps sane where
+   the problem is flat or only quasi-convex.  The variables are
+   multiplicative updates ``D <- expm(E) D`` with ``E`` block-diagonal
+   Hermitian in the structure (a real scalar per full block, a Hermitian
+   matrix per repeated-scalar block); in these coordinates the full-block
+   problem is convex (log of a diagonal scaling).
+3. Warm start across frequencies: every 4th frequency is solved first
+   (recursively), the others start from the interpolated log-D of their
+   neighbours at a sharper smoothing level (about half the work).
+
    This is written here (rather than calling SLICOT AB13MD per frequency)
-   because it is vectorised over the frequency grid, supports non-square full
-   blocks and repeated complex scalars, which AB13MD does not, and returns the
-   D-scales directly.  Any D gives a valid upper bound; the reported value is
-   ``sigma_max`` at the best D found, so accuracy affects tightness only.
-3. With real repeated-scalar blocks (the docking block of Section 7.3, which
+   because it is vectorised over the frequency grid (>10x faster than an
+   AB13MD loop on CFS-sized problems, see ``benchmarks/bench_mu.py``),
+   supports non-square full blocks and repeated complex scalars, which AB13MD
+   does not, and returns the D-scales directly.  Any D gives a valid upper
+   bound; the reported value is ``sigma_max`` at the best D found, so the
+   optimiser's accuracy affects tightness only (agreement with AB13MD is
+   ~1e-9 relative on the tests and the benchmark).
+4. With real repeated-scalar blocks (the docking block of Section 7.3, which
    the thesis replaced by a full complex block for lack of software) the
    bound is the D-G bound of Fan, Tits & Doyle (1991)::
 
@@ -79,8 +102,15 @@ scaled matrix of the upper bound plus seeded random restarts.  Every candidate
 ``Q`` is evaluated exactly (``rho(M Q)`` by an eigenvalue decomposition), so
 the reported lower bound is always valid.  With real blocks only real
 eigenvalues of ``M Delta`` count (``Delta / lambda`` must stay in the real
-structure); real parameters are then searched on a grid in ``[-1, 1]`` and the
-complex blocks are rotated by a common phase.
+structure).  The real parameters are then scanned (each real block alone and
+along the sign pattern of the power iteration, magnitudes on a grid relative
+to the complex-mu lower bound); for each value the real loop is closed and the
+complex blocks of the resulting LFT are handled by the power iteration, which
+gives an explicit destabilising ``Delta``.  Without complex blocks the
+vertices ``delta_i = +-1`` are tried (exact for a single real block:
+``mu = max |real eigenvalue|``).  This mixed lower bound is a heuristic: on
+random problems it is within 0-25 % of the upper bound, and it can be 0 for
+several purely real blocks facing a complex M.
 
 References
 ----------
@@ -384,6 +414,22 @@ class _Generators:
                     gens += [("G", k, B) for B in _herm_basis(s.p[k])]
         self.gens = gens
         self.n = len(gens)
+        # groups of generators per block with stacked basis matrices (for the
+        # vectorised Hessian): (block, generator indices, B_L stack, B_R stack)
+        self.dgroups, self.ggroups = [], []
+        for k in range(nb):
+            idx = np.array([j for j, g in enumerate(gens) if g[0] == "D" and g[1] == k], int)
+            if idx.size:
+                if s.kinds[k] == "full":
+                    BL = np.eye(s.q[k])[None].astype(complex)
+                    BR = np.eye(s.p[k])[None].astype(complex)
+                else:
+                    BL = BR = np.stack([gens[j][2] for j in idx])
+                self.dgroups.append((k, idx, BL, BR))
+            idx = np.array([j for j, g in enumerate(gens) if g[0] == "G" and g[1] == k], int)
+            if idx.size:
+                self.ggroups.append((k, idx, np.stack([gens[j][2] for j in idx])))
+        self.nd = sum(g[1].size for g in self.dgroups)
 
 
 class _State:
@@ -559,8 +605,9 @@ def _smooth_derivs(A, N, st, gens, tau, need_hess=True, pre=None):
     # divided differences of F' : tau (F_i - F_k)/(lam_i - lam_k)
     dl = lam[:, :, None] - lam[:, None, :]
     Fmax = np.maximum(F[:, :, None], F[:, None, :])
-    DD = tau[:, None, None] ** 2 * Fmax * exprel(-tau[:, None, None] * np.abs(dl))
-    H1 = np.einsum("fik,fjik,flik->fjl", DD, K, np.conj(K)).real
+    DD = tau[:, None, None] ** 2 * Fmax * _exprel(-tau[:, None, None] * np.abs(dl))
+    Ks = (K * np.sqrt(DD)[:, None]).reshape(nf, ng, -1)      # DD >= 0
+    H1 = np.real(Ks @ np.conj(np.swapaxes(Ks, 1, 2)))
     Psi = (W * Fp[:, None, :]) @ Wh                          # W F'(L) W^*
     H2 = np.zeros((nf, ng, ng))
     # C~ = Psi (A^* + j G^)  (nw x nz)
@@ -570,43 +617,38 @@ def _smooth_derivs(A, N, st, gens, tau, need_hess=True, pre=None):
     Ct = Psi @ (AH + 1j * Ghat)
     Y = A @ Ct            # (nz, nz): tr(C~ S_L A) = tr(Y S_L)
     Z = Ct @ A            # (nw, nw): tr(C~ A S_R) = tr(Z S_R)
-    aPsi = {j: a @ Psi for j, a in avec.items()}
-    PsiG = Psi @ Ghat if st.Gt else None
-    for j, (tj, kj, Bj) in enumerate(gens.gens):
-        for l in range(j, ng):
-            tl, kl, Bl = gens.gens[l]
-            val = np.zeros(nf)
-            if tj == "D" and tl == "D":
-                # 2 Re tr(Psi a_j^* a_l) = 2 Re sum(conj(a_j) * (a_l Psi))
-                val += 2 * np.real(np.einsum("fab,fab->f", np.conj(avec[j]), aPsi[l]))
-                # b_jl part: 2 Re tr(C~ b_jl)
-                t = np.zeros(nf, complex)
-                if kj == kl:
-                    r, c = s.rows[kj], s.cols[kj]
-                    SL = _sym_prod(Bj, Bl, s.q[kj])
-                    SR = _sym_prod(Bj, Bl, s.p[kj])
-                    t += np.einsum("fab,ba->f", Y[:, r, r], SL)
-                    t += np.einsum("fab,ba->f", Z[:, c, c], SR)
-                # - tr(C~ GL_j A GR_l) - tr(C~ GL_l A GR_j)
-                t -= _cross(Ct, A, s, kj, Bj, kl, Bl)
-                t -= _cross(Ct, A, s, kl, Bl, kj, Bj)
-                val += 2 * np.real(t)
-            elif tj == "D" and tl == "G":
-                # -2 Im tr(Psi HG_l a_j),  HG_l embedded (cols_l, rows_l)
-                r, c = s.rows[kl], s.cols[kl]
-                # tr(Psi[:, c] Bl a_j[r, :])
-                val += -2 * np.imag(np.einsum("fab,bc,fca->f", Psi[:, :, c], Bl, avec[j][:, r, :]))
-            elif tj == "G" and tl == "D":
-                r, c = s.rows[kj], s.cols[kj]
-                val += -2 * np.imag(np.einsum("fab,bc,fca->f", Psi[:, :, c], Bj, avec[l][:, r, :]))
-            H2[:, j, l] = val
-            H2[:, l, j] = val
+    nd = gens.nd
+    if nd:
+        a_all = np.stack([avec[j] for j in range(nd)], axis=1)          # (nf, nd, nz, nw)
+        aP = (a_all @ Psi[:, None]).reshape(nf, nd, -1)
+        # 2 Re tr(Psi a_j^* a_l)
+        DDp = 2 * np.real(np.conj(a_all.reshape(nf, nd, -1)) @ np.swapaxes(aP, 1, 2))
+        # b_jl part: 2 Re [delta_blocks (tr(Y S_L) + tr(Z S_R)) - cross(j,l) - cross(l,j)]
+        tb = np.zeros((nf, nd, nd), complex)
+        cross = np.zeros((nf, nd, nd), complex)
+        for kj, ij, BLj, BRj in gens.dgroups:
+            rj, cj = s.rows[kj], s.cols[kj]
+            E = np.einsum("fab,jbc,lca->fjl", Y[:, rj, rj], BLj, BLj)
+            E = E + np.einsum("fab,jbc,lca->fjl", Z[:, cj, cj], BRj, BRj)
+            tb[:, ij[:, None], ij[None, :]] += 0.5 * (E + np.swapaxes(E, 1, 2))
+            for kl, il, BLl, BRl in gens.dgroups:
+                cl = s.cols[kl]
+                # cross(j, l) = tr(B^R_l C~[c_l, r_j] B^L_j A[r_j, c_l])
+                X = np.einsum("lab,fbc,jcd,fda->fjl", BRl, Ct[:, cl, rj], BLj, A[:, rj, cl])
+                cross[:, ij[:, None], il[None, :]] = X
+        H2[:, :nd, :nd] = DDp + 2 * np.real(tb - cross - np.swapaxes(cross, 1, 2))
+        # D-G pairs: -2 Im tr(Psi HG_l a_j)
+        for kl, il, BG in gens.ggroups:
+            r, c = s.rows[kl], s.cols[kl]
+            V = -2 * np.imag(np.einsum("fab,lbc,fjca->fjl", Psi[:, :, c], BG, a_all[:, :, r, :]))
+            H2[:, :nd, il] = V
+            H2[:, il, :nd] = np.swapaxes(V, 1, 2)
     d2Phi = H1 + H2
     hess = (d2Phi / Phi[:, None, None] - dPhi[:, :, None] * dPhi[:, None, :] / Phi[:, None, None] ** 2) / tau[:, None, None]
     return g, grad, hess, l1, pre
 
 
-def exprel(x):
+def _exprel(x):
     """(exp(x) - 1) / x, elementwise (faster than scipy.special.exprel)."""
     small = np.abs(x) < 1e-6
     xs = np.where(small, 1.0, x)
@@ -670,7 +712,7 @@ def _smooth_derivs_full(A, st, gens, tau, need_hess=True, pre=None):
         return g, grad, None, l1, pre
     dl = lam[:, :, None] - lam[:, None, :]
     Fmax = np.maximum(F[:, :, None], F[:, None, :])
-    DD = tau[:, None, None] ** 2 * Fmax * exprel(-tau[:, None, None] * np.abs(dl))
+    DD = tau[:, None, None] ** 2 * Fmax * _exprel(-tau[:, None, None] * np.abs(dl))
     Ks = (K * np.sqrt(DD)[:, None]).reshape(nf, ng, -1)
     H1 = np.real(Ks @ np.conj(np.swapaxes(Ks, 1, 2)))
     # 2 Re sum_i F'_i sum_m conj(X_j[m,i]) X_l[m,i]
@@ -687,6 +729,73 @@ def _smooth_derivs_full(A, st, gens, tau, need_hess=True, pre=None):
     Tb = -2 * np.real(T + np.swapaxes(T, 1, 2))
     Tb += np.einsum("fjl,fj->fjl", np.broadcast_to(np.eye(ng), (nf, ng, ng)),
                     2 * np.einsum("fi,fji->fj", wgt * sv, diagPQ))
+    d2Phi = H1 + Ta + Tb
+    hess = (d2Phi / Phi[:, None, None]
+            - dPhi[:, :, None] * dPhi[:, None, :] / Phi[:, None, None] ** 2) / tau[:, None, None]
+    return g, grad, hess, l1, pre
+
+
+def _smooth_derivs_sq(A, st, gens, tau, need_hess=True, pre=None, cut=40.0):
+    """:func:`_smooth_derivs_full` for square A, restricted to the active spectrum.
+
+    Only the ``r`` largest singular values with ``tau (lambda_1 - lambda_i) <
+    cut`` carry weight (``exp(-40) ~ 4e-18``), so only rows ``i < r`` of the
+    block Gram matrices ``P_j = U_j^* U_j``, ``Q_j = V_j^* V_j`` are formed;
+    with ``K_j[i, k] = 2 s_i s_k P_j[i, k] - (s_i^2 + s_k^2) Q_j[i, k]`` the
+    Daleckii-Krein term counts the pairs (active, inactive) twice.  At the
+    sharp smoothing levels ``r`` is 1-3, which makes an iteration cost little
+    more than its SVD.  ``pre`` is valid for any larger ``tau`` (``r`` only
+    shrinks as ``tau`` grows).
+    """
+    s_ = st.s
+    nf, n, _ = A.shape
+    ng = gens.n
+    if pre is None:
+        U, sv, Vh = np.linalg.svd(A)
+        lam = sv ** 2
+        gapt = tau[:, None] * (lam[:, :1] - lam)
+        r = int(max(1, (gapt < cut).sum(axis=1).max()))
+        Ur = np.conj(np.swapaxes(U[:, :, :r], 1, 2))          # (nf, r, n) = U[:, :, :r]^*
+        Vr = Vh[:, :r, :]                                      # rows of V^* = conj(V[:, :r])^T
+        P = np.empty((nf, ng, r, n), complex)
+        Q = np.empty((nf, ng, r, n), complex)
+        for j, (_, kb, _) in enumerate(gens.gens):
+            rows, cols = s_.rows[kb], s_.cols[kb]
+            P[:, j] = Ur[:, :, rows] @ U[:, rows, :]
+            # Q_j = V_j^* V_j with V_j = V[cols, :]: rows i < r are Vh[i, cols] @ V[cols, :]
+            Q[:, j] = Vr[:, :, cols] @ np.conj(np.swapaxes(Vh[:, :, cols], 1, 2))
+        sr = sv[:, :r]
+        K = (2 * (sr[:, None, :, None] * sv[:, None, None, :]) * P
+             - (sr[:, None, :, None] ** 2 + sv[:, None, None, :] ** 2) * Q)
+        Kd = np.real(np.einsum("fjii->fji", K[:, :, :, :r]))
+        pre = dict(sv=sv, r=r, P=P, Q=Q, K=K, Kd=Kd, lam=lam)
+    sv, r, P, Q, K, Kd, lam = (pre[n_] for n_ in ("sv", "r", "P", "Q", "K", "Kd", "lam"))
+    l1 = lam[:, 0]
+    F = np.exp(tau[:, None] * (lam - l1[:, None]))
+    Phi = F.sum(axis=1)
+    g = l1 + np.log(Phi) / tau
+    Fp = tau[:, None] * F
+    dPhi = np.einsum("fi,fji->fj", Fp[:, :r], Kd)
+    grad = dPhi / (tau[:, None] * Phi[:, None])
+    if not need_hess:
+        return g, grad, None, l1, pre
+    dl = lam[:, :r, None] - lam[:, None, :]
+    Fmax = np.maximum(F[:, :r, None], F[:, None, :])
+    DD = tau[:, None, None] ** 2 * Fmax * _exprel(-tau[:, None, None] * np.abs(dl))
+    DD[:, :, r:] *= 2.0                       # (i active, k inactive) and its mirror
+    Ks = (K * np.sqrt(DD)[:, None]).reshape(nf, ng, -1)
+    H1 = np.real(Ks @ np.conj(np.swapaxes(Ks, 1, 2)))
+    # Ta = 2 Re sum_i F'_i sum_m conj(X_j[m,i]) X_l[m,i], X[m, i] = conj(P[i, m]) s_i - s_m conj(Q[i, m])
+    Xc = np.conj(P) * sv[:, None, :r, None] - sv[:, None, None, :] * np.conj(Q)   # (nf, ng, r, n)
+    Xw = (Xc * np.sqrt(Fp[:, :r])[:, None, :, None]).reshape(nf, ng, -1)
+    Ta = 2 * np.real(np.conj(Xw) @ np.swapaxes(Xw, 1, 2))
+    # Tb: 2 Re[delta_jl sum_i w_i s_i (P_j,ii + Q_j,ii) - sum_i w_i (P_j S Q_l + P_l S Q_j)_ii]
+    wgt = Fp[:, :r] * sv[:, :r]
+    Pt = P * (wgt[:, None, :, None] * sv[:, None, None, :])
+    T = np.einsum("fjim,flim->fjl", Pt, np.conj(Q))          # (P_j S Q_l)_ii, Q_l[m,i] = conj(Q_l[i,m])
+    diagPQ = np.real(np.einsum("fjii->fji", P[:, :, :, :r]) + np.einsum("fjii->fji", Q[:, :, :, :r]))
+    Tb = -2 * np.real(T + np.swapaxes(T, 1, 2))
+    Tb[:, np.arange(ng), np.arange(ng)] += 2 * np.einsum("fi,fji->fj", wgt * sv[:, :r], diagPQ)
     d2Phi = H1 + Ta + Tb
     hess = (d2Phi / Phi[:, None, None]
             - dPhi[:, :, None] * dPhi[:, None, :] / Phi[:, None, None] ** 2) / tau[:, None, None]
@@ -740,7 +849,7 @@ def _gen_scales(st, gens):
 
 def _take_pre(pre, idx):
     if isinstance(pre, dict):
-        return {k: (v if k == "k" else v[idx]) for k, v in pre.items()}
+        return {k: (v if k in ("k", "r") else v[idx]) for k, v in pre.items()}
     return tuple(v[idx] for v in pre)
 
 
@@ -766,9 +875,9 @@ def _newton(M, st, gens, t_levels, best, stats, max_iter=80, ctol=1e-2, max_per_
     lev_it = np.zeros(nf, int)        # Newton iterations at the current level
     # lambda_max can reach <= 0 with G-scales (mu = 0, e.g. a real block facing
     # a complex M); stop a frequency once lambda_max < floor
-    floor = 1e-14 * np.maximum(np.abs(best["l1"]), 1e-300)
+    floor = np.maximum(1e-14 * np.abs(best["l1"]), 1e-250)
     tau = levels[0] / np.maximum(best["l1"], floor)
-    active = np.arange(nf)
+    active = np.nonzero(best["l1"] > floor)[0]        # M = 0: nothing to do
     for _ in range(max_iter):
         if active.size == 0:
             break
@@ -787,7 +896,8 @@ def _newton(M, st, gens, t_levels, best, stats, max_iter=80, ctol=1e-2, max_per_
         while todo.size:
             pt = None if pre is None else _take_pre(pre, todo)
             if fast:
-                out = _smooth_derivs_full(A[todo], sub, gens, ta[todo], pre=pt)
+                fn = _smooth_derivs_sq if A.shape[1] == A.shape[2] else _smooth_derivs_full
+                out = fn(A[todo], sub, gens, ta[todo], pre=pt)
             else:
                 subt = sub if todo.size == active.size else sub.take(todo)
                 out = _smooth_derivs(A[todo], N[todo], subt, gens, ta[todo], pre=pt)
@@ -930,8 +1040,7 @@ def _export_scales(st, s):
             out.append(d[k] / c)
         else:
             out.append(d[k] / c[:, None, None])
-    # G = D^* G~ D for real blocks (invariant to the common scaling of D? no:
-    # G scales with c^2; we report it for the normalised D)
+    # G = D^* G~ D for real blocks, for the normalised D (G scales like D^2)
     g = []
     for k, kind in enumerate(s.kinds):
         if kind == "real" and k in st.Gt:
@@ -1011,35 +1120,51 @@ def _power_iteration(M, s, a, z, iters):
     return b, w
 
 
-def _lower(M, s, starts, iters, rng, n_random):
-    """Best valid lower bound over power-iteration runs from the given starts."""
+def _lower(M, s, starts, iters, rng, n_random, upper=None, gap=1e-6):
+    """Best valid lower bound over power-iteration runs.
+
+    The given ``starts`` are run at every frequency; the ``n_random`` seeded
+    random restarts (and, with real blocks, the real-parameter scan) only
+    where the lower bound is still below ``upper * (1 - gap)``.
+    """
     nf = M.shape[0]
     real = s.has_real
     best = np.zeros(nf)
     bestQ = np.zeros((nf, s.n_cols, s.n_rows), complex)
-    runs = list(starts)
-    for _ in range(n_random):
-        a = rng.standard_normal((nf, s.n_cols)) + 1j * rng.standard_normal((nf, s.n_cols))
-        z = rng.standard_normal((nf, s.n_rows)) + 1j * rng.standard_normal((nf, s.n_rows))
-        runs.append((a, z))
     cplx_best = np.zeros(nf)       # complex mu lower bound (real blocks as complex)
     signs = []
-    for a, z in runs:
-        b, w = _power_iteration(M, s, a, z, iters)
+
+    def run(idx, a, z):
+        Mi = M[idx]
+        b, w = _power_iteration(Mi, s, a, z, iters)
         Q = _q_from_vectors(b, w, s)
-        r = _rho(M, Q, real)
-        imp = r > best
-        best[imp] = r[imp]
-        bestQ[imp] = Q[imp]
+        r = _rho(Mi, Q, real)
+        imp = r > best[idx]
+        best[idx[imp]] = r[imp]
+        bestQ[idx[imp]] = Q[imp]
         if real:
-            cplx_best = np.maximum(cplx_best, _rho(M, _q_from_vectors(b, w, s, real_as_complex=True), False))
-            signs.append(np.stack([Q[:, s.cols[k], s.rows[k]][:, 0, 0].real
-                                   for k, kind in enumerate(s.kinds) if kind == "real"], axis=1))
+            cplx_best[idx] = np.maximum(
+                cplx_best[idx], _rho(Mi, _q_from_vectors(b, w, s, real_as_complex=True), False))
+            sg = np.ones((nf, sum(k == "real" for k in s.kinds)))
+            sg[idx] = np.stack([Q[:, s.cols[k], s.rows[k]][:, 0, 0].real
+                                for k, kind in enumerate(s.kinds) if kind == "real"], axis=1)
+            signs.append(sg)
+
+    allf = np.arange(nf)
+    for a, z in starts:
+        run(allf, a, z)
+    need = allf if upper is None else np.nonzero(best < upper * (1 - gap))[0]
+    if need.size == 0:
+        return best, bestQ
+    for _ in range(n_random):
+        a = rng.standard_normal((need.size, s.n_cols)) + 1j * rng.standard_normal((need.size, s.n_cols))
+        z = rng.standard_normal((need.size, s.n_rows)) + 1j * rng.standard_normal((need.size, s.n_rows))
+        run(need, a, z)
     if real:
-        lb, Q = _mixed_lower(M, s, cplx_best, signs, rng, iters)
-        imp = lb > best
-        best[imp] = lb[imp]
-        bestQ[imp] = Q[imp]
+        lb, Q = _mixed_lower(M[need], s, cplx_best[need], [sg[need] for sg in signs], rng, iters)
+        imp = lb > best[need]
+        best[need[imp]] = lb[imp]
+        bestQ[need[imp]] = Q[imp]
     return best, bestQ
 
 
@@ -1256,7 +1381,7 @@ def _upper_impl(M, s, progress, chunk, mixed):
 
 
 def mu_lower_bound(M, structure, *, progress=True, n_restarts=3, iters=30, seed=0, chunk=2000,
-                   _starts=None):
+                   _starts=None, _upper=None):
     """Lower bound ``max_Q rho(Q M)`` of eq. 6.5 by power iteration.
 
     Parameters
@@ -1288,7 +1413,8 @@ def mu_lower_bound(M, structure, *, progress=True, n_restarts=3, iters=30, seed=
             starts = []
             if _starts is not None:
                 starts = [(a[sl], z[sl]) for a, z in _starts]
-            lb, Q = _lower(M[sl], s, starts, iters, rng, n_restarts)
+            lb, Q = _lower(M[sl], s, starts, iters, rng, n_restarts,
+                           upper=None if _upper is None else _upper[sl])
             lower[sl] = lb
             delta[sl] = Q
             bar.update(sl.stop - sl.start)
@@ -1312,7 +1438,10 @@ def mu_bounds(M, structure, *, progress=True, n_restarts=3, iters=30, seed=0, ch
     progress : bool
         tqdm progress bars (upper, then lower bound).
     n_restarts, iters, seed : int
-        Lower-bound power iteration: random restarts, iterations, seed.
+        Lower-bound power iteration: random restarts, iterations, seed.  The
+        first run starts from the top singular vectors of ``D M D^-1``; the
+        seeded random restarts (and the real-parameter scan for real blocks)
+        are only spent where that run is more than 1e-6 below the upper bound.
     chunk : int
         Frequencies processed together.
     mixed : bool
@@ -1333,7 +1462,7 @@ def mu_bounds(M, structure, *, progress=True, n_restarts=3, iters=30, seed=0, ch
     a0 = np.linalg.solve(DR, v[:, :, None])[:, :, 0]
     z0 = np.einsum("fji,fj->fi", np.conj(DL), u)
     lo = mu_lower_bound(M, s, progress=progress, n_restarts=n_restarts, iters=iters, seed=seed,
-                        chunk=chunk, _starts=[(a0, z0)])
-    res.lower = np.minimum(lo.lower, res.upper)
+                        chunk=chunk, _starts=[(a0, z0)], _upper=res.upper)
+    res.lower = lo.lower          # not clipped: may exceed upper by rounding (~1e-14)
     res.delta = lo.delta
     return res

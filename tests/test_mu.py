@@ -2,6 +2,8 @@
 import numpy as np
 import pytest
 import slycot
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from cfs_support.mu import BlockStructure, mu_bounds, mu_lower_bound, mu_upper_bound, scaled_matrix
 
@@ -148,3 +150,148 @@ def test_bad_input():
         BlockStructure([])
     with pytest.raises(ValueError, match="FRD array"):
         mu_lower_bound(np.zeros((2, 2, 2, 2)), [2], progress=False)
+
+
+def _pad_to_square_blocks(M, structure):
+    """Embed non-square full blocks into square ones (zero rows / columns of M).
+
+    For Delta_k of size p x q padded to n = max(p, q), det(I - M_pad Delta_pad)
+    = det(I - M Delta_sub) with Delta_sub the leading p x q part, so mu (and
+    its D-scaled upper bound) is unchanged.
+    """
+    s = BlockStructure(structure)
+    sizes = [max(p, q) for p, q, _ in s.blocks]
+    off = np.concatenate([[0], np.cumsum(sizes)])
+    rows = np.concatenate([off[k] + np.arange(q) for k, (p, q, _) in enumerate(s.blocks)])
+    cols = np.concatenate([off[k] + np.arange(p) for k, (p, q, _) in enumerate(s.blocks)])
+    Mp = np.zeros((M.shape[0], off[-1], off[-1]), complex)
+    Mp[:, rows[:, None], cols[None, :]] = M
+    return Mp, sizes
+
+
+def test_non_square_blocks_agree_with_padded_ab13md():
+    rng = np.random.default_rng(10)
+    structure = [(2, 3), (3, 1), (2, 2)]
+    s = BlockStructure(structure)
+    Ms = _crandn(rng, 8, s.n_rows, s.n_cols)
+    res = mu_bounds(Ms, structure, progress=False)
+    Mp, sizes = _pad_to_square_blocks(Ms, structure)
+    ab = _ab13md(Mp, sizes)
+    np.testing.assert_allclose(res.upper, ab, rtol=1e-4)
+    assert np.all(res.lower <= res.upper * (1 + 1e-12))
+
+
+def test_lower_bound_perturbation_is_valid():
+    """delta is structured, ||delta|| <= 1 and rho(M delta) equals the lower bound."""
+    rng = np.random.default_rng(11)
+    s = BlockStructure([(2, 3), (2, 2, "scalar"), 2])
+    Ms = _crandn(rng, 6, s.n_rows, s.n_cols)
+    res = mu_bounds(Ms, s, progress=False)
+    d = res.delta
+    assert d.shape == (6, s.n_cols, s.n_rows)
+    assert np.all(np.linalg.svd(d, compute_uv=False)[:, 0] <= 1 + 1e-12)
+    # off-block-diagonal parts vanish; the scalar block is a multiple of I
+    mask = np.zeros((s.n_cols, s.n_rows), bool)
+    for k in range(len(s)):
+        mask[s.cols[k], s.rows[k]] = True
+    assert np.all(d[:, ~mask] == 0)
+    sb = d[:, s.cols[1], s.rows[1]]
+    np.testing.assert_allclose(sb, sb[:, :1, :1] * np.eye(2), atol=1e-14)
+    rho = np.abs(np.linalg.eigvals(Ms @ d)).max(axis=1)
+    np.testing.assert_allclose(rho, res.lower, rtol=1e-10)
+
+
+def test_homogeneity_and_scaling_invariance():
+    rng = np.random.default_rng(12)
+    s = BlockStructure([2, 3, 1])
+    M = _crandn(rng, 3, 6, 6)
+    r1 = mu_upper_bound(M, s, progress=False)
+    r2 = mu_upper_bound((2 - 1j) * M, s, progress=False)
+    np.testing.assert_allclose(r2.upper, abs(2 - 1j) * r1.upper, rtol=1e-7)
+    # structured D (commuting with Delta) leaves mu unchanged
+    dvec = np.repeat([10.0, 0.1, 3.0], [2, 3, 1])
+    r3 = mu_upper_bound(dvec[:, None] * M / dvec[None, :], s, progress=False)
+    np.testing.assert_allclose(r3.upper, r1.upper, rtol=1e-7)
+
+
+def test_real_repeated_scalar_with_real_matrix_is_largest_real_eigenvalue():
+    """For delta*I_n real and M real, mu = max |real eigenvalue of M| (det(I - delta M) = 0)."""
+    rng = np.random.default_rng(13)
+    Ms = rng.standard_normal((12, 4, 4)).astype(complex)
+    ev = np.linalg.eigvals(Ms)
+    exact = np.where(np.abs(ev.imag) < 1e-9, np.abs(ev.real), 0.0).max(axis=1)
+    keep = exact > 0
+    res = mu_bounds(Ms[keep], [(4, 4, "real")], progress=False)
+    np.testing.assert_allclose(res.lower, exact[keep], rtol=1e-10)
+    assert np.all(res.upper >= exact[keep] * (1 - 1e-9))
+    np.testing.assert_allclose(res.upper, exact[keep], rtol=1e-4)
+    # the complex-scalar bound is the spectral radius, larger
+    cplx = mu_upper_bound(Ms[keep], [(4, 4, "scalar")], progress=False)
+    np.testing.assert_allclose(cplx.upper, np.abs(ev[keep]).max(axis=1), rtol=1e-5)
+
+
+def test_mixed_dg_certificate():
+    """The returned D, G satisfy M^* X_L M + j(G M - M^* G) - upper^2 X_R <= 0 (X = D^* D)."""
+    rng = np.random.default_rng(14)
+    s = BlockStructure([(2, 2, "real"), 2, (1, 1, "real")])
+    Ms = _crandn(rng, 5, 5, 5)
+    res = mu_upper_bound(Ms, s, progress=False)
+    DL, DR, G = res.D_left, res.D_right, res.G
+    XL = np.conj(np.swapaxes(DL, 1, 2)) @ DL
+    XR = np.conj(np.swapaxes(DR, 1, 2)) @ DR
+    MH = np.conj(np.swapaxes(Ms, 1, 2))
+    L = MH @ XL @ Ms + 1j * (G @ Ms - MH @ np.conj(np.swapaxes(G, 1, 2))) \
+        - res.upper[:, None, None] ** 2 * XR
+    top = np.linalg.eigvalsh(L)[:, -1]
+    scale = np.linalg.eigvalsh(XR)[:, -1] * res.upper ** 2
+    assert np.all(top <= 1e-9 * scale)
+    for k in (0, 2):
+        g = res.g_scales[k]
+        np.testing.assert_allclose(g, np.conj(np.swapaxes(g, 1, 2)), atol=1e-12)
+
+
+def test_structure_conversions():
+    s = BlockStructure.from_ab13md([1, 2, 3], [1, 2, 2])
+    assert s.kinds == ["real", "full", "full"]
+    nb, it = s.to_ab13md()
+    assert list(nb) == [1, 2, 3] and list(it) == [1, 2, 2]
+    with pytest.raises(ValueError, match="AB13MD handles only"):
+        BlockStructure([(2, 2, "scalar")]).to_ab13md()
+    with pytest.raises(ValueError, match="itype entries must be 1"):
+        BlockStructure.from_ab13md([2], [3])
+    assert BlockStructure([3, (2, 1)]).n_rows == 4 and BlockStructure([3, (2, 1)]).n_cols == 5
+
+
+@settings(max_examples=15, deadline=None)
+@given(sizes=st.lists(st.integers(1, 3), min_size=2, max_size=4), seed=st.integers(0, 10_000))
+def test_random_structures_against_ab13md(sizes, seed):
+    rng = np.random.default_rng(seed)
+    n = sum(sizes)
+    Ms = _crandn(rng, 3, n, n) * np.exp(rng.standard_normal((3, n, 1)))
+    res = mu_bounds(Ms, sizes, progress=False, n_restarts=1)
+    ab = _ab13md(Ms, sizes)
+    assert np.all(res.upper <= ab * (1 + 1e-4))
+    np.testing.assert_allclose(res.upper, ab, rtol=1e-4)
+    assert np.all(res.lower <= res.upper * (1 + 1e-12))
+
+
+def test_progress_bar_runs(capsys):
+    rng = np.random.default_rng(15)
+    res = mu_bounds(_crandn(rng, 2, 3, 3), [1, 2], progress=True)
+    assert res.upper.shape == (2,)
+    assert "mu upper bound" in capsys.readouterr().err
+
+
+def test_block_triangular_is_max_of_diagonal_blocks():
+    """For block-triangular M, mu = max_k mu(M_kk) (the optimal D tends to 0 / infinity)."""
+    rng = np.random.default_rng(16)
+    M = _crandn(rng, 5, 5, 5)
+    M[:, 2:, :2] = 0.0
+    exact = np.maximum(np.linalg.svd(M[:, :2, :2], compute_uv=False)[:, 0],
+                       np.linalg.svd(M[:, 2:, 2:], compute_uv=False)[:, 0])
+    res = mu_bounds(M, [2, 3], progress=False)
+    np.testing.assert_allclose(res.upper, exact, rtol=1e-6)
+    np.testing.assert_allclose(res.lower, exact, rtol=1e-8)
+    zero = mu_bounds(np.zeros((2, 5, 5)), [2, 3], progress=False)
+    np.testing.assert_array_equal(zero.upper, 0.0)
+    np.testing.assert_array_equal(zero.lower, 0.0)
