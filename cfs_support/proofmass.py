@@ -532,8 +532,13 @@ def _friction_step(v0, vfree, stuck, fr, solver):
                     if not inS[l]:
                         r -= row[l] * phi[l]
                 rhs.append(r)
+            nS = len(S)
             for a, j in enumerate(S):
-                phi[j] = sum(Ainv[a][b] * rhs[b] for b in range(len(S)))
+                row = Ainv[a]
+                acc = 0.0
+                for b in range(nS):
+                    acc += row[b] * rhs[b]
+                phi[j] = acc
             for j in S:
                 if abs(phi[j]) > Fs:            # breakaway / reversal through v = 0
                     inS[j] = False
@@ -601,6 +606,8 @@ class _Integrator:
         if comp is not None:
             self.vthr = max(self.vthr, comp.velocity)
         self._C_acc, self._D_acc = model.C_acc, model.D_acc
+        self._sv_idx = np.r_[np.arange(self.i_s.start, self.i_s.stop),
+                             np.arange(self.iv.start, self.iv.stop)]
         self.modes = {}
         self.n_fast = 0
         self.n_slow = 0
@@ -759,47 +766,70 @@ class _Integrator:
         out.stuck[rows] = False if key is None else np.array([k == 0 for k in key])
 
     def slow_period(self, x0, d, w, nb, stuck, out, r0):
-        """Step-by-step friction law over one period; returns ``(x_end, y0)``."""
+        """Step-by-step friction law over one period; returns ``(x_end, y0)``.
+
+        The three-channel logic runs on Python floats (numpy's per-call
+        overhead dominates for 3-vectors); the state update is one matrix
+        product per step.
+        """
         fr, nx = self.fr, self.nx
         PG, Gg, iv, i_s = self.PG, self.Gg, self.iv, self.i_s
+        js0, jv0 = i_s.start, iv.start
+        sv_idx = self._sv_idx
+        kp, km, lim, comp = self.k_p, self.k_m, self.limit, self.comp
+        dl = [float(v) for v in d]
+        nbl = nb.tolist()
         xu = np.empty(nx + 9)
         xu[nx:nx + 3] = d
         xu[nx + 3:nx + 6] = w
         x = x0.copy()
+        rows = slice(r0, r0 + self.ss)
+        Xrec = out.X[rows]
+        Grec = out.U[rows, 6:9]
+        Prec = out.phi[rows]
+        Srec = out.stuck[rows]
+        Mrec = out.motor[rows]
         for i in range(self.ss):
-            r = r0 + i
-            v = x[iv]
-            err = d - x[i_s]
-            f_lin = self.k_p * err - self.k_m * v
-            f_tot = f_lin
-            if self.comp is not None:
-                boost = np.maximum(0.0, 1.0 - np.abs(v) / self.comp.velocity) ** 2
-                f_tot = f_lin + self.k_p * self.comp.gain * boost * err
-            f_sat = f_tot if self.limit is None else np.clip(f_tot, -self.limit, self.limit)
-            g = nb[i] + (f_sat - f_lin)
+            sv = x[sv_idx].tolist()
+            g = [0.0, 0.0, 0.0]
+            fs_ = [0.0, 0.0, 0.0]
+            for j in range(3):
+                err = dl[j] - sv[j]
+                v = sv[3 + j]
+                f_lin = kp * err - km * v
+                f_tot = f_lin
+                if comp is not None:
+                    b_ = 1.0 - abs(v) / comp.velocity
+                    if b_ > 0.0:
+                        f_tot += kp * comp.gain * b_ * b_ * err
+                if lim is not None:
+                    f_tot = lim if f_tot > lim else (-lim if f_tot < -lim else f_tot)
+                fs_[j] = f_tot
+                g[j] = nbl[i][j] + (f_tot - f_lin)
             xu[:nx] = x
             xu[nx + 6:] = g
             xf = PG @ xu
             if fr.active:
                 was = list(stuck)
-                phi = _friction_step(v.tolist(), xf[iv].tolist(), stuck, fr, self.solver)
+                phi = _friction_step(sv[3:], xf[iv].tolist(), stuck, fr, self.solver)
                 xf -= Gg @ phi
                 for j in range(3):
                     if was[j] and stuck[j]:
                         # stuck through the whole step: hold s exactly (the held
                         # stick force only zeroes s' at the step's end, leaving an
                         # O(h^2) creep per step otherwise)
-                        xf[i_s.start + j] = x[i_s.start + j]
-                        xf[iv.start + j] = 0.0
-                out.phi[r] = phi
-                out.stuck[r] = stuck
-                g = g - phi
-            out.X[r] = x
-            out.U[r, 0:3] = d
-            out.U[r, 3:6] = w
-            out.U[r, 6:9] = g
-            out.motor[r] = f_sat
+                        xf[js0 + j] = x[js0 + j]
+                        xf[jv0 + j] = 0.0
+                Prec[i] = phi
+                Srec[i] = stuck
+                g = [g[j] - phi[j] for j in range(3)]
+            Xrec[i] = x
+            Grec[i] = g
+            Mrec[i] = fs_
             x = xf
+        out.U[rows, 0:3] = d
+        out.U[rows, 3:6] = w
+        out.U[rows, 6:9] = Grec
         self.n_slow += 1
         return x, self._C_acc @ out.X[r0] + self._D_acc @ out.U[r0]
 
@@ -1271,7 +1301,8 @@ def measure_proof_mass_frf(amplitude, actuator=0, *, excitation="chirp", duratio
                            bearing_noise=DEFAULT_BEARING_NOISE,
                            sensor_noise=0.0, force_limit=FORCE_RANGE, rng=None, fs=200.0,
                            substeps=10, platform_feedback=True, params=None, model=None,
-                           stiction_compensation=None, reference=None, keep_simulation=False):
+                           stiction_compensation=None, n_avg=1, reference=None,
+                           keep_simulation=False):
     """FRF from one proof-mass command to the accelerometers at a given amplitude.
 
     The proof-mass-excited experiments of 3.5.1 (eq. 3.13 chirp on one
@@ -1296,11 +1327,14 @@ def measure_proof_mass_frf(amplitude, actuator=0, *, excitation="chirp", duratio
         Excitation band, Hz.
     friction, bearing_noise, sensor_noise, force_limit, rng, fs, substeps, platform_feedback, params, model, stiction_compensation
         See :func:`simulate_proof_mass_loop`.
+    n_avg : int
+        Repetitions (each from rest, new noise) averaged in the frequency
+        domain (3 in 3.5.1).
     reference : ProofMassFRF, optional
         A previous result of the same experiment whose friction-free
         reference is reused (saves one simulation).
     keep_simulation : bool
-        Attach the :class:`ProofMassSimulation`.
+        Attach the (last) :class:`ProofMassSimulation`.
 
     Returns
     -------
@@ -1312,6 +1346,8 @@ def measure_proof_mass_frf(amplitude, actuator=0, *, excitation="chirp", duratio
         raise ValueError(f"amplitude must be a positive peak displacement in m, got {amplitude!r}")
     if actuator not in (0, 1, 2):
         raise ValueError(f"actuator must be 0, 1 or 2, got {actuator!r}")
+    if not isinstance(n_avg, (int, np.integer)) or n_avg < 1:
+        raise ValueError(f"n_avg must be a positive integer, got {n_avg!r}")
     record = duration if record is None else record
     if record < duration:
         raise ValueError(f"record={record} s is shorter than the excitation duration {duration} s")
@@ -1326,11 +1362,16 @@ def measure_proof_mass_frf(amplitude, actuator=0, *, excitation="chirp", duratio
     f = np.fft.rfftfreq(n, 1 / fs)
     f0, f1 = float(band[0]), float(band[1])
     sel = (f >= f0 - 1e-12) & (f <= f1 + 1e-12)
-    sim = simulate_proof_mass_loop(None, record, command=cmd, friction=friction,
-                                   bearing_noise=bearing_noise, sensor_noise=sensor_noise,
-                                   force_limit=force_limit, rng=rng, fs=fs, substeps=substeps,
-                                   model=model, stiction_compensation=stiction_compensation)
-    H, S, F, Dd = _frf_records(sim, actuator, sel, substeps)
+    H = S = F = 0.0
+    stuck = np.zeros(3)
+    for _ in range(n_avg):
+        sim = simulate_proof_mass_loop(None, record, command=cmd, friction=friction,
+                                       bearing_noise=bearing_noise, sensor_noise=sensor_noise,
+                                       force_limit=force_limit, rng=rng, fs=fs, substeps=substeps,
+                                       model=model, stiction_compensation=stiction_compensation)
+        Hk, Sk, Fk, Dd = _frf_records(sim, actuator, sel, substeps)
+        H, S, F = H + Hk / n_avg, S + Sk / n_avg, F + Fk / n_avg
+        stuck = stuck + sim.stuck_fraction / n_avg
     if reference is not None:
         if not isinstance(reference, ProofMassFRF) or reference.H_ref.shape != H.shape \
                 or reference.actuator != actuator:
@@ -1348,7 +1389,7 @@ def measure_proof_mass_frf(amplitude, actuator=0, *, excitation="chirp", duratio
     return ProofMassFRF(omega=2 * np.pi * f[sel], H=H, H_loop=S, H_force=F, H_ref=Hr,
                         H_ref_loop=Sr, H_ref_force=Fr, effective_gain=g, accelerometer_gain=ga,
                         command_spectrum=Dd, loop_gain=S / Sr,
-                        stuck_fraction=sim.stuck_fraction, amplitude=amplitude, actuator=actuator,
+                        stuck_fraction=stuck, amplitude=amplitude, actuator=actuator,
                         simulation=sim if keep_simulation else None)
 
 

@@ -392,3 +392,19 @@ def test_stiction_costs_performance_at_small_disturbance(model):
     assert reduction(small)[1] < 0.85 * lin[1]                 # small motion: stiction costs damping
     assert np.all(small.stuck_fraction > large.stuck_fraction)
     assert not large.diverged and np.all(large.saturation_fraction == 0.0)
+
+
+def test_fig_7_6_colocated_frf_corrupted_by_bearing_noise(model):
+    """Fig. 7.6: the proof-mass-1 FRF is noisy at the colocated accelerometer 4, clean at 1-3."""
+    kw = dict(duration=10.24, rng=4, model=model)
+    clean = pm.measure_proof_mass_frf(5e-3, bearing_noise=0.0, **kw)
+    noisy = pm.measure_proof_mass_frf(5e-3, n_avg=2, reference=clean, **kw)
+    w = noisy.omega
+    band = (w > 1) & (w < 15)
+    err = np.median(np.abs(noisy.H[band, :, 0] - clean.H[band, :, 0]) / np.abs(clean.H[band, :, 0]),
+                    axis=0)
+    assert err[3] > 0.05
+    assert err[3] > 20 * np.max(err[:3])
+    assert np.allclose(noisy.H_ref, clean.H_ref)
+    with pytest.raises(ValueError, match="n_avg"):
+        pm.measure_proof_mass_frf(5e-3, n_avg=0, model=model)
