@@ -40,3 +40,25 @@ table_3_3:            # CFS modes: FEM estimates (quoted) and the identified "Ex
     freq:  [5.557, 5.602, 10.2577, 14.04, 14.50, 22.81, 24.75, 24.88, 39.99]
     zeta:  [0.0118, 0.0107, 0.0111, 0.0190, 0.0190, 0.0186, 0.0132, 0.0135, 0.0151]
     shape: [bending, bending, torsion, bending, bending, torsion, bending, bending, torsion]
+table_5_5:            # Original and mass-modified systems (0.953 kg on the LSS bottom-plate centre, 0.614 kg on Str2), rad/s
+  lss:
+    original: [5.558, 5.607, 10.267, 13.972, 14.488, 22.777, 24.766, 24.868, 39.878]
+    modified: [5.203, 5.278, 10.301, 14.023, 14.478, 22.965, 24.810, 24.875, 40.133]
+  case1:      # "*Not enough data at low frequencies to fully identify" on the two lowest modified values
+    original: [0.113, 0.085, 8.347, 8.347, 77.78, 87.78]
+    modified: [0.113, 0.085, 6.600, 6.935, 72.981, 85.791]
+  case2:      # printed order: direction 1 (10.637, 105.0), then direction 2 (29.71, 110.9)
+    original: [10.637, 105.0, 29.71, 110.9]
+    modified: [8.969, 94.745, 22.172, 110.9]
+table_5_6:            # Joined-system predicted modes, rad/s, with origin ("*" = removed by model reduction -> null)
+  case1:
+    original: [0.084, 0.113, 5.558, 5.607, 8.347, 8.347, 10.267, 13.972, 14.488, 22.777, 24.766, 24.868, 39.878, 77.78, 87.78]
+    combined: [null, null, 0.1134, 0.7913, 5.963, 6.056, 10.267, 14.008, 14.491, 22.776, 24.799, 24.878, 39.878, 65.287, 83.472]
+    origin:   [Second, Second, LSS, LSS, Second, Second, LSS, LSS, LSS, LSS, LSS, LSS, LSS, Second, Second]
+  case2:
+    original: [5.558, 5.607, 10.267, 10.637, 13.972, 14.488, 22.777, 24.766, 24.868, 29.710, 39.878, 105.0, 110.9]
+    combined: [4.970, 3.211, 10.267, 10.628, 14.103, 14.446, 22.777, 24.862, 24.900, 28.081, 39.878, 95.402, 110.91]
+    origin:   [LSS, LSS, LSS, Second, LSS, LSS, LSS, LSS, LSS, Second, LSS, Second, Second]
+  # 5.6 text: combined experiment's first bending pair "about 4.7", Str2 flexible mode in the combined data 11.0
+  experiment: {first_bending_pair: 4.7, str2_flexible_mode: 11.0}
+  improved_case2: {str2_mode1_from: 10.63, str2_mode1_to: 11.0}
