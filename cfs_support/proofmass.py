@@ -70,9 +70,13 @@ needed to keep it stuck is below the breakaway force ``F_s``.  Defaults:
 ``v_s = 2 mm/s``, ``b_v = 0.5 N s/m`` (of the loop's total 28.7 N s/m).  With
 a PD loop a stuck mass breaks away only if ``|k_p (d - s)| > F_s``: commands
 below ``F_s / k_p = 0.27 mm`` produce *no* force at all (3.4.2's "stiction
-overwhelms"; the thesis's local controller added a nonlinear high gain at low
-velocity for this, which is not modelled: the linear local loop is the
-truth's).  These numbers are engineering estimates, not thesis values.
+overwhelms the inductive force").  The thesis's cure, "a nonlinear
+controller which gives a large gain at low velocities", is available as
+:class:`StictionCompensation` (off by default: the truth's local loop is the
+linear one).  These numbers are engineering estimates, not thesis values.
+The motor saturates at the rated ``+-6.5 N`` (``force_limit``); an optional
+command limiter ``stroke`` models the finite travel (no default: the thesis
+gives none).
 
 Bearing noise: independent white Gaussian force of RMS ``bearing_noise``
 (N) per actuator, held over each internal step (bandwidth ``fs_internal/2``
@@ -97,8 +101,28 @@ structure, stick consistently); an actuator leaves ``S`` when that force
 exceeds ``F_s`` (breakaway, or a reversal through zero velocity) and enters
 ``S`` when its velocity would change sign within the step and the stick
 force is admissible.  Sliding actuators get the Stribeck force at the
-step's initial velocity.  Errors are first order in ``h`` at stick/slip
-transitions only.  About 1.5 s of CPU per 40 s record.
+step's initial velocity.  A mass that stays stuck through a step has its
+``s`` held exactly (otherwise the held stick force would let it creep by
+``O(h^2)`` per step).  Errors are first order in ``h`` at stick/slip
+transitions only.  Between transitions the stepping law is linear, and a
+whole 200 Hz period is done as one stacked matrix product per stick/slide
+pattern (``integrator="auto"``, identical to ``"step"`` to ~1e-9 relative,
+tested).  Cost on this machine: ~0.7 s per 40.96 s record when the masses
+stay in one regime, 2-4 s with frequent stick-slip.
+
+API
+---
+* :func:`proof_mass_model` -> :class:`ProofMassModel` (linear part,
+  :meth:`~ProofMassModel.linear_system`, :meth:`~ProofMassModel.energy`).
+* :func:`simulate_proof_mass_loop` -> :class:`ProofMassSimulation`: the
+  200 Hz closed (or open) loop in the time domain.
+* :func:`measure_proof_mass_frf` / :func:`effective_gain_vs_amplitude`:
+  chirp FRFs through the nonlinear actuator at a given amplitude and the
+  describing-function gain vs amplitude; :func:`sine_describing_function`:
+  the sinusoidal-input describing function of a local loop.
+* :func:`disturbance_frf` -> :class:`DisturbanceFRF`: Fig. 7.5's open- vs
+  closed-loop RMS disturbance response through the nonlinear actuators.
+* :func:`noise_floor`: Welch PSD of the sampled accelerometers (Fig. 7.6).
 
 Discrete controller
 -------------------
@@ -115,7 +139,7 @@ import it.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields
 from typing import Optional
 
 import numpy as np
@@ -124,7 +148,7 @@ import scipy.linalg as sla
 import control
 from tqdm import tqdm
 
-from ._checks import as_finite_matrix, as_frequency_grid
+from ._checks import as_finite_matrix
 from . import truth as _truth
 
 __all__ = [
