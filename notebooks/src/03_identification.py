@@ -226,9 +226,10 @@ show_table([[m, runs32[m]["initial_error"], runs32[m]["final_error"], runs32[m][
 # The faithful algorithm, after the thesis's 150 iterations, has both
 # frequencies and mode 2's weights, but mode 1's weights and damping are still
 # far from the thesis's final column (claim `table_3_2.final.sensor1_mode1`
-# does not pass); in the longer run of the full profile they approach it.  The
+# does not pass); the longer run of the full profile moves them closer.  The
 # thesis does not state its frequency grid or the details of its line search,
-# which set how fast this algorithm moves.
+# which set how fast this algorithm moves, so we cannot tell why the thesis got
+# there in 150 iterations.
 
 # %%
 ex_model = P32["exact"]
@@ -293,9 +294,12 @@ axes[0].set_ylabel("excitation")
 axes[0].set_title("eq. 3.13 chirp, 0.2–20 Hz, T = 40.96 s")
 plot_frf_magnitude(axes[1], w_c, {"|U|": U_c}, title="Fig. 3.8 analogue: Fourier transform of the chirp")
 axes[1].set_xscale("log")
-plot_frf_phase(axes[2], w_c, {"phase of U": U_c}, title="phase of the chirp's transform")
-axes[2].set_xlim(1, 130)
-axes[2].set_xscale("log")
+axes[2].plot(w_c, np.unwrap(np.angle(U_c)) / (2 * np.pi))
+axes[2].set_xlabel("frequency (rad/s)")
+axes[2].set_ylabel("unwrapped phase (cycles)")
+axes[2].set_title("phase of the chirp's transform: smooth")
+axes[2].set_xlim(0, 130)
+axes[2].grid(True, alpha=0.3)
 plt.tight_layout()
 plt.show()
 
@@ -402,6 +406,12 @@ print(staged.report())
 print("iterations per stage:", {k: r.n_iter for k, r in staged.info["stages"].items()})
 
 # %% [markdown]
+# Without the hold model the same method loses the pair and misplaces the
+# dampings (second table below): the half-sample delay of the hold rotates each
+# mode's residue, which real modal weights cannot represent.  The staged
+# thesis procedure, with the iterations affordable here, improves the error but
+# is still far from the best method's fit.
+#
 # ### Table 3.3 — identified and finite element frequencies and dampings
 #
 # The FEM columns are **quoted from the thesis**; "truth" is the simulator's
@@ -555,15 +565,17 @@ res.claim("fig_3_12.robustness.best_freq_2", back_best.model.sorted().f[1],
           note="best method started with mode 2 at 6.1 rad/s returns to the pair")
 res.claim("fig_3_12.robustness.thesis_freq_2", back_thesis.model.sorted().f[1],
           thesis=t33["experimental"]["freq"][1], tol=0.02,
-          note=f"faithful algorithm after {thesis_iter_pair} iterations from mode 2 at 6.1 rad/s "
-               "(thesis: 'moved back to about 5.60 rad/s')")
+          note=f"faithful algorithm after {thesis_iter_pair} iterations (every {freq_stride}. frequency) from "
+               "mode 2 at 6.1 rad/s (thesis: 'moved back to about 5.60 rad/s')")
 
 # %% [markdown]
-# Our method returns to the pair at once.  The faithful algorithm, in the
-# iterations given here, moves mode 2 only part of the way back (claim
-# `fig_3_12.robustness.thesis_freq_2` does not pass): with 36 channel errors and
-# about 140 parameters its minimum-norm Newton step spreads each correction over
-# all the weights, and the steepest-descent steps are short.
+# Our method returns to the pair.  The faithful algorithm needs many more
+# iterations: with 36 channel errors and about 140 parameters its minimum-norm
+# Newton step spreads each correction over all the weights, and the
+# steepest-descent steps are short.  In the full profile (60 iterations on all
+# frequencies) it also moves back to about 5.60 rad/s, as the thesis reports; in
+# the quick profile (5 iterations on every second frequency) it is still near
+# 6 rad/s and claim `fig_3_12.robustness.thesis_freq_2` does not pass.
 
 # %% [markdown]
 # **Modal excitation.**  The identified input weights of the pair give
