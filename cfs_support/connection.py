@@ -1,0 +1,832 @@
+"""Estimation-side structure connection from identified models (thesis 5.2-5.7).
+
+The procedure of 5.3 and 5.5, with only measured data and *known geometry*
+as inputs (this module never imports the truth simulators
+:mod:`cfs_support.truth` / :mod:`cfs_support.str2`):
+
+1. *full identification* of each substructure (done with
+   :func:`cfs_support.identification.fit_modal`, eq. 5.1 with the actuator
+   factor 5.2 where needed);
+2. *partial identification* of the modal weights ``alpha^(m)`` with a known
+   mass at a location that has a port (:func:`identify_attachment_weights`,
+   Fig. 5.1, 5.3.3), optionally with the residual modal weight
+   ``alpha^(res)`` of 5.7, and the mass-ratio normalisation of 5.3.3
+   (:func:`mass_ratio_normalisation`);
+3. the attachment model ``b_attach = alpha c_attach`` (:func:`attachment_model`)
+   and the LFT connection of Fig. 4.13 (:func:`predict_connection`, a
+   checked wrapper of :func:`cfs_support.assembly.connect`);
+4. assessment: the RMS log-magnitude error of predicted against
+   "experimental" combined FRFs (:func:`log_magnitude_rms_error`), mode
+   matching (:func:`match_modes`), the origin of each predicted mode from
+   the eigenvectors (:func:`mode_origins`, Table 5.6), and the a posteriori
+   improvement of 5.6.3 (:func:`a_posteriori_improvement`).
+
+Geometry (5.2: "the transfer functions to be constrained can be obtained
+from straightforward manipulation of the realizations using the known
+geometries of the sensors") enters through :func:`sensor_map_at_point`,
+which combines in-plane accelerometers on a rigid platform into artificial
+sensors at the attachment point.
+"""
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+import control
+from scipy.optimize import least_squares, linear_sum_assignment
+from tqdm import tqdm
+
+from . import assembly as asm
+from . import identification as idf
+from ._checks import as_finite_matrix, as_frd_array, as_frequency_grid
+from .modal import ModalModel, modal_factor
+
+__all__ = [
+    "sensor_map_at_point",
+    "AttachmentWeights",
+    "identify_attachment_weights",
+    "mass_ratio_normalisation",
+    "attachment_model",
+    "port_model",
+    "ConnectionPrediction",
+    "predict_connection",
+    "modal_state_weights",
+    "mode_origins",
+    "log_magnitude_rms_error",
+    "match_modes",
+    "ImprovementResult",
+    "a_posteriori_improvement",
+    "append_models",
+    "colocated_alpha",
+    "modified_frequency_start",
+]
+
+_DIRS = ("x", "y", "theta")
+
+
+# ----------------------------------------------------------------------------
+# geometry
+# ----------------------------------------------------------------------------
+def sensor_map_at_point(sensors, platform, point=(0.0, 0.0), directions=_DIRS):
+    """Artificial sensors at a point of a rigid in-plane platform (5.2, 5.3.3).
+
+    A uniaxial accelerometer at position ``r`` with unit axis ``d`` on a
+    rigid platform whose point ``p`` accelerates by ``(a_x, a_y)`` and whose
+    angular acceleration is ``theta''`` reads
+    ``d_x (a_x - theta'' (r_y - p_y)) + d_y (a_y + theta'' (r_x - p_x))``.
+    With at least three independent sensors on the platform the motion of
+    the point is the least-squares inverse of these rows (``numpy.linalg.pinv``).
+
+    Parameters
+    ----------
+    sensors : sequence of dict
+        Known sensor geometry, in output order: ``platform`` (int),
+        ``position`` (x, y) and ``direction`` (unit vector x, y).
+    platform : int
+        The rigid platform holding the attachment point.
+    point : (2,) array
+        Attachment point in the platform's coordinates (m).
+    directions : sequence of {"x", "y", "theta"}
+        Motions of the point to return (rows).
+
+    Returns
+    -------
+    (nd, ny) ndarray
+        ``S`` with ``S @ y`` = accelerations of the point; zero columns for
+        sensors on other platforms.
+    """
+    try:
+        sensors = list(sensors)
+    except TypeError:
+        raise TypeError("sensors must be a sequence of dicts with platform, position, direction") from None
+    if not sensors:
+        raise ValueError("sensors is empty: the known sensor geometry is needed")
+    directions = [directions] if isinstance(directions, str) else list(directions)
+    bad = [d for d in directions if d not in _DIRS]
+    if bad or not directions:
+        raise ValueError(f"directions must be taken from {_DIRS}, got {directions!r}")
+    p = np.asarray(point, float)
+    if p.shape != (2,) or not np.all(np.isfinite(p)):
+        raise ValueError(f"point must be a finite (x, y) pair, got {point!r}")
+    rows, cols = [], []
+    for i, s in enumerate(sensors):
+        try:
+            plat, r, d = s["platform"], np.asarray(s["position"], float), np.asarray(s["direction"], float)
+        except (KeyError, TypeError):
+            raise ValueError(f"sensor {i} needs 'platform', 'position' and 'direction'") from None
+        if r.shape != (2,) or d.shape != (2,) or not (np.all(np.isfinite(r)) and np.all(np.isfinite(d))):
+            raise ValueError(f"sensor {i}: position and direction must be finite (x, y) pairs")
+        if plat != platform:
+            continue
+        d = d / np.linalg.norm(d)
+        rr = r - p
+        rows.append([d[0], d[1], -d[0] * rr[1] + d[1] * rr[0]])
+        cols.append(i)
+    if len(rows) < 3:
+        raise ValueError(f"platform {platform} carries {len(rows)} sensors: at least three independent "
+                         "in-plane sensors are needed to resolve x, y and theta at the point")
+    G = np.array(rows)
+    if np.linalg.matrix_rank(G, tol=1e-9 * np.max(np.abs(G))) < 3:
+        raise ValueError(f"the sensors on platform {platform} are not independent (rank < 3): "
+                         "x, y and theta of the point cannot be resolved")
+    Gi = np.linalg.pinv(G)
+    S = np.zeros((len(directions), len(sensors)))
+    for k, dname in enumerate(directions):
+        S[k, cols] = Gi[_DIRS.index(dname)]
+    return S
+
+
+# ----------------------------------------------------------------------------
+# partial identification (5.3.3, 5.7)
+# ----------------------------------------------------------------------------
+@dataclass
+class AttachmentWeights:
+    """Modal weights of one structure from its mass-modification test (5.3.3).
+
+    Attributes
+    ----------
+    alpha : (M,) array
+        Modal weights (inverse modal masses in the units of ``mass_unit``).
+    alpha_res : float
+        Residual modal weight (5.7), 0 if not fitted.
+    converged : bool
+    message : str
+    location : str
+        Port name the mass was attached at.
+    mass : float
+        Attached mass in the units used for the fit.
+    mass_unit : float
+        Physical size (kg) of one unit of ``mass`` (see
+        :func:`mass_ratio_normalisation`).
+    identifiable : (M,) bool array
+    relative_error : float
+        Fit error / error of the unmodified base model.
+    warnings : list of str
+    """
+
+    alpha: np.ndarray
+    alpha_res: float
+    converged: bool
+    message: str
+    location: str
+    mass: float
+    mass_unit: float = 1.0
+    identifiable: np.ndarray = None
+    relative_error: float = np.nan
+    warnings: list = field(default_factory=list)
+
+
+def _check_mass(mass, name="mass"):
+    try:
+        m = float(mass)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be a number (kg), got {mass!r}") from None
+    if not np.isfinite(m) or m <= 0:
+        raise ValueError(f"{name} must be a positive finite mass, got {mass!r}: a zero or negative "
+                         "modification mass gives no information on the modal weights")
+    return m
+
+
+def _check_base(base):
+    if not isinstance(base, ModalModel):
+        raise TypeError(f"base must be a ModalModel, got {type(base).__name__}")
+    if base.form != "inertance":
+        raise ValueError("the mass attachment needs acceleration outputs (form='inertance'), "
+                         f"got form={base.form!r}")
+
+
+def _resid_attach(base, S):
+    """Residual output weights (c^r of sensors and of the attachment point) of a SIMO base."""
+    if base.nu != 1:
+        raise ValueError("a residual modal weight alpha_res needs a single-input base model "
+                         f"(rank-one residual b^r c^r with b^r = 1), got {base.nu} inputs")
+    r = base.residual[:, 0]
+    return r, S @ r
+
+
+def _hold_terms(base, w, hold_fs):
+    """``Z`` and ``A^ZOH - Z A`` per input of :func:`identification.sampled_frd`."""
+    T = idf._check_hold_fs(hold_fs, w)
+    Z = idf.zoh_factor(w, hold_fs)
+    A = base.actuator_factors(w)
+    K = 1.0 - Z[:, None] * A
+    g, a1, a0 = idf._act_params(base)
+    for k, j in enumerate(base.actuator_inputs):
+        K[:, j] = idf._act_factor_zoh(w, g[k], a1[k], a0[k], T)[0] - Z * A[:, j]
+    return Z, K
+
+
+def _static_limit(base, cx, alpha, m_hat, modal=True):
+    """High-frequency limit (no actuator factor) of the Fig. 5.1 LFT."""
+    Tinf = base.c @ base.b + base.residual
+    if not modal:
+        return Tinf
+    Tix = (base.c * alpha[None]) @ cx.T
+    Txx = (cx * alpha[None]) @ cx.T
+    Txj = cx @ base.b
+    K = -m_hat * np.eye(cx.shape[0])
+    return Tinf + Tix @ K @ np.linalg.solve(np.eye(cx.shape[0]) - Txx @ K, Txj)
+
+
+def _mod_frd_res(base, w, S, alpha, alpha_res, m_hat):
+    """Fig. 5.1 with the residual terms T_ix^r = a_r c_i^r c_x^r, T_xx^r = a_r c_x^r c_x^r."""
+    cx = S @ base.c
+    Q = modal_factor(w, base.f, base.zeta, base.form)
+    T = base.frd(w)
+    Af = base.actuator_factors(w)
+    r, rx = _resid_attach(base, S) if base.nu == 1 else (None, None)
+    Tix = np.einsum("km,im,xm->kix", Q, base.c * alpha[None], cx)
+    Txj = np.einsum("km,xm,mj->kxj", Q, cx, base.b) * Af[:, None, :]
+    Txx = np.einsum("km,xm,ym,m->kxy", Q, cx, cx, alpha)
+    if r is not None:
+        Tix = Tix + alpha_res * np.outer(r, rx)[None]
+        Txj = Txj + (rx[:, None] * np.ones((1, base.nu)))[None] * Af[:, None, :]
+        Txx = Txx + alpha_res * np.outer(rx, rx)[None]
+    K = -m_hat * np.eye(cx.shape[0])
+    Sm = np.eye(cx.shape[0])[None] - Txx @ K[None]
+    return T + Tix @ K[None] @ np.linalg.solve(Sm, Txj)
+
+
+def identify_attachment_weights(base, omega, H_modified, ports, location, mass, *, mass_unit=1.0,
+                                fit_residual=False, max_relative_error=0.1, hold_fs=None, hold_iterations=3,
+                                progress=False, **kwargs):
+    """Partial identification of ``alpha^(m)`` (and ``alpha^(res)``) at a port (5.3.3, 5.7).
+
+    Calls :func:`cfs_support.identification.identify_modal_weights` for the
+    modal weights with the base model held (``b_attach = alpha c_attach``,
+    ``c_attach = S base.c`` from the port's sensor map ``S``).  With
+    ``fit_residual`` the residual modal weight of 5.7 is then fitted together
+    with ``alpha`` (trust-region least squares, numerical Jacobian: one extra
+    parameter on a small problem), for a single-input base whose residual is
+    the rank-one ``c^r b^r`` with ``b^r = 1``: ``T_ix^r = alpha_res c_i^r
+    c_x^r``, ``T_xx^r = alpha_res (c_x^r)^2``.  A negative ``alpha_res`` is
+    non-physical (it predicts unstable poles of a passive system, 5.7):
+    a ``RuntimeWarning`` is issued and recorded.
+
+    Parameters
+    ----------
+    base : ModalModel
+        Identified model of the unmodified structure (inertance form).
+    omega, H_modified
+        Measured FRF of the structure with the mass attached.
+    ports : dict
+        Port name -> sensor map ``S`` (nd x ny) giving the accelerations of
+        the port from the model's outputs (a unit row for a sensor at the
+        port, :func:`sensor_map_at_point` for a rigid platform).
+    location : str
+        Port where the mass was attached (must be a key of ``ports``).
+    mass : float
+        Attached mass, > 0, in units of ``mass_unit`` kg.
+    mass_unit : float
+        Physical size (kg) of the mass unit (recorded for the normalisation).
+    fit_residual : bool
+        Also fit ``alpha_res`` (not with ``hold_fs``).
+    hold_fs : float, optional
+        The data are sampled-data FRFs through a zero-order hold at
+        ``hold_fs`` Hz (as the base fit with ``fit_modal(hold_fs=...)``).
+        The measurement model of
+        :func:`cfs_support.identification.sampled_frd`, ``T^ZOH = Z T + (A^ZOH
+        - Z A) T^inf``, is inverted for the data of the modified structure,
+        ``T = (H - (A^ZOH - Z A) T_mod^inf) / Z``, with the high-frequency
+        limit ``T_mod^inf`` of the mass-modified model at the current
+        ``alpha`` (a static LFT of the feed-throughs); this and the fit of
+        ``alpha`` alternate ``hold_iterations`` times.  (Without it the
+        half-sample delay of the hold, up to a quarter of a channel's peak
+        at 40 rad/s on the CFS, swamps the effect of the mass.)
+    max_relative_error : float
+        Convergence requires the fit error below this fraction of the
+        unmodified model's error.
+    **kwargs
+        Passed to ``identify_modal_weights`` (``shift_tol``, ``f_modified``, ...).
+
+    Returns
+    -------
+    AttachmentWeights
+    """
+    _check_base(base)
+    if not isinstance(ports, dict) or not ports:
+        raise TypeError("ports must be a non-empty dict: port name -> sensor map (nd x ny)")
+    if location not in ports:
+        raise ValueError(f"no port for modification location {location!r}: the model has ports "
+                         f"{sorted(ports)}; a mass there cannot be modelled")
+    m = _check_mass(mass)
+    mass_unit = _check_mass(mass_unit, "mass_unit")
+    S = as_finite_matrix(np.atleast_2d(ports[location]), name=f"ports[{location!r}]", shape=(None, base.ny))
+    w, Hm = idf._check_data(omega, H_modified, shape=(base.ny, base.nu), name="H_modified")
+    cx = S @ base.c
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        if hold_fs is None:
+            r = idf.identify_modal_weights(base, w, Hm, cx, m, max_relative_error=max_relative_error,
+                                           progress=progress, **kwargs)
+        else:
+            Z, Kh = _hold_terms(base, w, hold_fs)
+            a_prev, kw = None, dict(kwargs)
+            for _ in range(max(1, int(hold_iterations))):
+                Sinf = _static_limit(base, cx, np.ones(base.n_modes) if a_prev is None else a_prev, m,
+                                     modal=a_prev is not None)
+                Hc = (Hm - Kh[:, None, :] * Sinf[None]) / Z[:, None, None]
+                r = idf.identify_modal_weights(base, w, Hc, cx, m, max_relative_error=max_relative_error,
+                                               progress=progress, alpha0=a_prev, **kw)
+                a_prev = r.alpha
+                kw.pop("f_modified", None)
+    msgs = [str(c.message) for c in caught if "did NOT converge" not in str(c.message) or hold_fs is None]
+    if hold_fs is not None and not r.converged:
+        msgs.append(r.message)
+    alpha, alpha_res, converged, message = r.alpha, 0.0, r.converged, r.message
+    rel = r.relative_error
+    if fit_residual:
+        _resid_attach(base, S)
+        free = np.asarray(r.identifiable, bool)
+        err0 = float(np.sum(np.abs(base.frd(w) - Hm) ** 2))
+
+        def resid(x):
+            a = alpha.copy()
+            a[free] = x[:-1]
+            E = _mod_frd_res(base, w, S, a, x[-1], m) - Hm
+            return np.concatenate([E.real.ravel(), E.imag.ravel()])
+
+        x0 = np.concatenate([alpha[free], [0.0]])
+        try:
+            sol = least_squares(resid, x0, x_scale=np.concatenate([np.abs(alpha[free]) + 1e-12, [1.0]]),
+                                max_nfev=100 * x0.size)
+            x, ok, smsg = sol.x, sol.status > 0, sol.message
+        except KeyboardInterrupt:
+            x, ok, smsg = x0, False, "interrupted by user (KeyboardInterrupt)"
+        rr = resid(x)
+        alpha = alpha.copy()
+        alpha[free] = x[:-1]
+        alpha_res = float(x[-1])
+        rel = float(rr @ rr) / err0 if err0 > 0 else np.inf
+        converged = bool(ok and rel <= max_relative_error and np.all(np.isfinite(alpha)))
+        message = (f"alpha + alpha_res: {smsg}; relative error {rel:.4g}" +
+                   ("" if converged else " -- modal-weight fit did NOT converge"))
+    if not converged:
+        msgs.append(f"modal-weight fit at {location!r} did not converge: {message}")
+    if fit_residual and alpha_res < 0:
+        r_, rx_ = _resid_attach(base, S)
+        modal_part = float(np.max(np.abs((cx * alpha[None]) @ cx.T)))
+        if abs(alpha_res) * float(np.max(rx_ ** 2)) <= 1e-9 * max(modal_part, 1e-300):
+            msgs.append(f"alpha_res = {alpha_res:.3g} at {location!r} is negligible (its port term is below "
+                        "1e-9 of the modal part) and was set to 0")
+            alpha_res = 0.0
+    if alpha_res < 0:
+        txt = (f"negative residual modal weight alpha_res = {alpha_res:.4g} at {location!r}: non-physical "
+               "(5.7); the connection will predict unstable poles of a passive system")
+        warnings.warn(txt, RuntimeWarning, stacklevel=2)
+        msgs.append(txt)
+    if np.any(alpha <= 0):
+        txt = f"non-positive modal weights at {location!r} (modes {np.flatnonzero(alpha <= 0).tolist()})"
+        warnings.warn(txt, RuntimeWarning, stacklevel=2)
+        msgs.append(txt)
+    return AttachmentWeights(alpha=np.asarray(alpha, float), alpha_res=alpha_res, converged=bool(converged),
+                             message=message, location=location, mass=m, mass_unit=mass_unit,
+                             identifiable=np.asarray(r.identifiable), relative_error=float(rel),
+                             warnings=msgs)
+
+
+def mass_ratio_normalisation(weights, reference_mass_unit):
+    """Re-express modal weights in the mass unit of the other structure (5.3.3).
+
+    The thesis: "different masses may be used on the different systems, but
+    ... the relationships between the mass sizes must be known. The relation
+    is used for a normalization which involves multiplying all the modal
+    weight parameters on one structure by the ratio of the two masses used."
+    A fit with the test mass as the unit gives ``alpha' = alpha_phys
+    mass_unit``; in the unit ``reference_mass_unit`` the weights are
+    ``alpha' reference_mass_unit / mass_unit`` (the same for ``alpha_res``).
+
+    Returns
+    -------
+    AttachmentWeights
+        A copy with scaled ``alpha``, ``alpha_res`` and ``mass_unit`` /
+        ``mass`` re-expressed.
+    """
+    if not isinstance(weights, AttachmentWeights):
+        raise TypeError("weights must be an AttachmentWeights")
+    ref = _check_mass(reference_mass_unit, "reference_mass_unit")
+    ratio = ref / weights.mass_unit
+    return AttachmentWeights(alpha=weights.alpha * ratio, alpha_res=weights.alpha_res * ratio,
+                             converged=weights.converged, message=weights.message, location=weights.location,
+                             mass=weights.mass / ratio, mass_unit=ref, identifiable=weights.identifiable,
+                             relative_error=weights.relative_error, warnings=list(weights.warnings))
+
+
+# ----------------------------------------------------------------------------
+# attachment models and the connection (Fig. 4.13)
+# ----------------------------------------------------------------------------
+def attachment_model(base, weights, sensor_map, *, inputs=None, outputs=None, keep_residual=True,
+                     n_ground=0):
+    """State-space model of a structure with synthesised attachment forces (5.3.3).
+
+    Outputs: the selected measured outputs, then the port accelerations
+    ``c_attach = S c`` (one row per direction of ``sensor_map``); inputs:
+    the selected measured inputs, then the port forces with
+    ``b_attach = alpha c_attach`` (the modal assumption of 5.3.3: no
+    physical actuator at the port is needed).  The residual: the measured
+    channels keep theirs (``keep_residual``); the port rows get ``S R``, and
+    with ``weights.alpha_res`` (single-input base) the port columns get the
+    rank-one ``alpha_res c^r c_x^r`` terms of 5.7.
+
+    ``n_ground`` extra port channels with zero dynamics are appended: a
+    direction in which this structure is rigid and does not move (e.g. the
+    tilt of a platform that the model has no sensor for, assumed fixed);
+    connecting to them constrains the other structure's motion to zero.
+
+    Returns
+    -------
+    sys : control.StateSpace
+    port : assembly.Port
+        The port channels (attachment directions, then the ground channels).
+    """
+    _check_base(base)
+    if not isinstance(weights, AttachmentWeights):
+        raise TypeError("weights must be an AttachmentWeights (identify_attachment_weights)")
+    alpha = np.asarray(weights.alpha, float)
+    if alpha.shape != (base.n_modes,):
+        raise ValueError(f"weights hold {alpha.size} modal weights but the model has {base.n_modes} modes")
+    S = as_finite_matrix(np.atleast_2d(sensor_map), name="sensor_map", shape=(None, base.ny))
+    nd = S.shape[0]
+    ins = list(range(base.nu)) if inputs is None else [int(i) for i in inputs]
+    outs = list(range(base.ny)) if outputs is None else [int(i) for i in outputs]
+    if any(i < 0 or i >= base.nu for i in ins) or any(o < 0 or o >= base.ny for o in outs):
+        raise ValueError(f"inputs/outputs out of range for a {base.ny}x{base.nu} model")
+    cx = S @ base.c
+    c = np.vstack([base.c[outs], cx])
+    b = np.hstack([base.b[:, ins], alpha[:, None] * cx.T])
+    R = np.zeros((len(outs) + nd, len(ins) + nd))
+    if keep_residual:
+        R[:len(outs), :len(ins)] = base.residual[np.ix_(outs, ins)]
+        R[len(outs):, :len(ins)] = (S @ base.residual)[:, ins]
+    if weights.alpha_res != 0:
+        r, rx = _resid_attach(base, S)
+        R[:len(outs), len(ins):] = weights.alpha_res * np.outer(r[outs], rx)
+        R[len(outs):, len(ins):] = weights.alpha_res * np.outer(rx, rx)
+    act = [k for k, j in enumerate(base.actuator_inputs) if j in ins]
+    mm = ModalModel(f=base.f, zeta=base.zeta, c=c, b=b, residual=R, form="inertance",
+                    actuator_inputs=tuple(ins.index(base.actuator_inputs[k]) for k in act),
+                    actuator_gain=np.array([base.actuator_gain[k] for k in act]) if act else None,
+                    actuator_poles=np.array([base.actuator_poles[k] for k in act]) if act else None)
+    sys = mm.to_statespace()
+    p_in = list(range(len(ins), len(ins) + nd))
+    p_out = list(range(len(outs), len(outs) + nd))
+    if n_ground:
+        n_ground = int(n_ground)
+        A, B, C, D = sys.A, sys.B, sys.C, sys.D
+        B = np.hstack([B, np.zeros((A.shape[0], n_ground))])
+        C = np.vstack([C, np.zeros((n_ground, A.shape[0]))])
+        D = np.block([[D, np.zeros((D.shape[0], n_ground))], [np.zeros((n_ground, D.shape[1] + n_ground))]])
+        sys = control.ss(A, B, C, D)
+        p_in += list(range(len(ins) + nd, len(ins) + nd + n_ground))
+        p_out += list(range(len(outs) + nd, len(outs) + nd + n_ground))
+    return sys, asm.Port(inputs=tuple(p_in), outputs=tuple(p_out))
+
+
+def port_model(base, port_inputs, port_outputs):
+    """A structure whose port is measured directly (colocated calibrated
+    force and sensor, 5.2: "immediately compatible"): its state-space model
+    and the Port.  Validates that the port is square."""
+    _check_base(base)
+    pi, po = [int(i) for i in port_inputs], [int(o) for o in port_outputs]
+    if len(pi) != len(po) or not pi:
+        raise ValueError(f"port has {len(pi)} force inputs but {len(po)} sensors: each direction needs one "
+                         "of each")
+    return base.to_statespace(), asm.Port(inputs=tuple(pi), outputs=tuple(po))
+
+
+@dataclass
+class ConnectionPrediction:
+    """Outcome of :func:`predict_connection`.
+
+    Attributes
+    ----------
+    full : control.StateSpace
+        Fig. 4.13 realisation, states ``(x_P, x_K)``, channels in
+        ``channel_order="original"`` (all of P's, then all of K's).
+    joined : control.StateSpace
+        ``full`` with the dropped modes removed (``n_drop`` pairs).
+    n_states_P : int
+    unstable_poles : ndarray
+        Poles of ``full`` with positive real part (5.7: non-physical).
+    flagged : bool
+        True if an input weight fit did not converge (``allow_unconverged``)
+        or the prediction is unstable.
+    messages : list of str
+    """
+
+    full: control.StateSpace
+    joined: control.StateSpace
+    n_states_P: int
+    unstable_poles: np.ndarray
+    flagged: bool
+    messages: list
+
+
+def predict_connection(P, K, p_port, k_port, *, weights=(), n_drop=None, drop_method="nearest_zero",
+                       allow_unconverged=False, stability_tol=1e-8):
+    """LFT connection of two identified structures (Fig. 4.13), with checks.
+
+    Parameters
+    ----------
+    P, K : control.StateSpace
+        Attachment models (:func:`attachment_model`, :func:`port_model`).
+    p_port, k_port : assembly.Port
+        Ports of the same dimension, directions in corresponding order.
+    weights : sequence of AttachmentWeights
+        The partial identifications the models rest on; an unconverged one
+        raises ``ValueError`` (or flags the result with ``allow_unconverged``).
+    n_drop : int, optional
+        Pairs removed from the joined model
+        (:func:`cfs_support.assembly.remove_dropped_modes`); default: the
+        number of port directions.  0 keeps ``full``.
+    drop_method : str
+        ``"nearest_zero"`` (default; models with residuals) or ``"minreal"``.
+
+    Returns
+    -------
+    ConnectionPrediction
+    """
+    for nm, S in (("P", P), ("K", K)):
+        if not isinstance(S, control.StateSpace):
+            raise TypeError(f"{nm} must be a control.StateSpace, got {type(S).__name__}")
+    pp, kp = asm.Port(*p_port), asm.Port(*k_port)
+    if len(pp.inputs) != len(kp.inputs) or len(pp.outputs) != len(kp.outputs):
+        raise ValueError(f"attachment ports do not match: P's port has {len(pp.inputs)} directions, "
+                         f"K's port has {len(kp.inputs)}; the same motions must be constrained on both")
+    msgs, flagged = [], False
+    for wt in weights:
+        if not isinstance(wt, AttachmentWeights):
+            raise TypeError("weights must be AttachmentWeights")
+        if not wt.converged:
+            txt = f"the modal-weight fit at {wt.location!r} did not converge ({wt.message})"
+            if not allow_unconverged:
+                raise ValueError(txt + ": no prediction from unconverged modal weights "
+                                       "(allow_unconverged=True gives a flagged result)")
+            msgs.append(txt)
+            flagged = True
+        if wt.alpha_res < 0:
+            msgs.append(f"negative alpha_res at {wt.location!r} (5.7)")
+    full = asm.connect(P, K, pp, kp, channel_order="original")
+    lam = np.linalg.eigvals(full.A)
+    scale = max(1.0, float(np.max(np.abs(lam)))) if lam.size else 1.0
+    unstable = np.sort_complex(lam[lam.real > stability_tol * scale])
+    nd = len(pp.inputs) if n_drop is None else int(n_drop)
+    joined = asm.remove_dropped_modes(full, nd, method=drop_method) if nd > 0 else full
+    lam_j = np.linalg.eigvals(joined.A)
+    unstable_j = lam_j[lam_j.real > stability_tol * scale]
+    if unstable_j.size:
+        txt = (f"the predicted joined system has {unstable_j.size} unstable poles "
+               f"(max real part {np.max(unstable_j.real):.4g}): non-physical for passive structures (5.7)")
+        warnings.warn(txt, RuntimeWarning, stacklevel=2)
+        msgs.append(txt)
+        flagged = True
+    return ConnectionPrediction(full=full, joined=joined, n_states_P=P.nstates, unstable_poles=unstable,
+                                flagged=flagged, messages=msgs)
+
+
+# ----------------------------------------------------------------------------
+# assessment
+# ----------------------------------------------------------------------------
+def modal_state_weights(alpha, n_extra=0):
+    """Energy weights of the states of ``ModalModel.to_statespace`` (Table 5.6).
+
+    The states of mode ``m`` are ``(f_m q_m, q_m')``; with ``alpha`` the
+    inverse modal mass, the mode's energy is ``(f^2 q^2 + q'^2) / (2
+    alpha)``, so each state gets weight ``1/alpha_m``; ``n_extra``
+    actuator states get weight 0.
+    """
+    a = np.atleast_1d(np.asarray(alpha, float))
+    if a.ndim != 1 or not np.all(np.isfinite(a)) or np.any(a <= 0):
+        raise ValueError("alpha must be positive finite modal weights (energy weights 1/alpha)")
+    return np.concatenate([np.repeat(1.0 / a, 2), np.zeros(int(n_extra))])
+
+
+def mode_origins(sys, n_first, state_weights, band=None, labels=("LSS", "Second")):
+    """Which substructure each mode of a connected model comes from (Table 5.6).
+
+    For each complex eigenvector ``v`` of ``sys.A`` (states ``(x_P, x_K)``
+    of :func:`predict_connection`'s ``full``) the energy fraction in the
+    first structure is ``sum_{s < n_first} w_s |v_s|^2 / sum_s w_s |v_s|^2``.
+
+    Returns
+    -------
+    list of dict
+        ``omega``, ``zeta``, ``fraction_first`` and ``origin`` (label of
+        the larger share), sorted by frequency.
+    """
+    if not isinstance(sys, control.StateSpace):
+        raise TypeError("sys must be a control.StateSpace")
+    w = np.asarray(state_weights, float)
+    if w.shape != (sys.nstates,):
+        raise ValueError(f"state_weights must have {sys.nstates} entries (one per state), got {w.shape}")
+    lam, V = np.linalg.eig(sys.A)
+    out = []
+    for k in np.flatnonzero(lam.imag > 0):
+        om = abs(lam[k])
+        if band is not None and not (band[0] <= om <= band[1]):
+            continue
+        e = w * np.abs(V[:, k]) ** 2
+        tot = e.sum()
+        fr = float(e[:n_first].sum() / tot) if tot > 0 else np.nan
+        out.append({"omega": float(om), "zeta": float(-lam[k].real / om), "fraction_first": fr,
+                    "origin": labels[0] if fr >= 0.5 else labels[1]})
+    return sorted(out, key=lambda d: d["omega"])
+
+
+def log_magnitude_rms_error(omega, H_pred, H_exp, band=(3.0, 40.0)):
+    """RMS of ``log10|H_pred| - log10|H_exp|`` over all channels and the band.
+
+    The prediction-quality metric of this project's 5.6 analysis: one
+    number per prediction, in decades (0.1 = a typical 26 % magnitude
+    error).
+
+    Parameters
+    ----------
+    omega : (nf,) array
+    H_pred, H_exp : (nf, ny, nu) complex arrays
+    band : (lo, hi) rad/s
+
+    Returns
+    -------
+    float
+    """
+    w = as_frequency_grid(omega)
+    Hp = as_frd_array(H_pred, nf=w.size, name="H_pred")
+    He = as_frd_array(H_exp, nf=w.size, name="H_exp")
+    if Hp.shape != He.shape:
+        raise ValueError(f"H_pred has shape {Hp.shape} but H_exp has {He.shape}: the channels must match")
+    lo, hi = band
+    sel = (w >= lo) & (w <= hi)
+    if not np.any(sel):
+        raise ValueError(f"no frequency of omega ({w[0]:.3g}-{w[-1]:.3g} rad/s) in band {band}")
+    a, b = np.abs(Hp[sel]), np.abs(He[sel])
+    if np.any(a == 0) or np.any(b == 0):
+        raise ValueError("zero magnitude in H_pred or H_exp: the log-magnitude error is undefined")
+    d = np.log10(a) - np.log10(b)
+    return float(np.sqrt(np.mean(d ** 2)))
+
+
+def match_modes(predicted, reference):
+    """Pair predicted with reference frequencies (min total |log ratio|).
+
+    Returns
+    -------
+    pairs : list of (i_pred, i_ref)
+    rel_err : ndarray
+        ``f_pred / f_ref - 1`` per pair, in reference order.
+    """
+    p = np.atleast_1d(np.asarray(predicted, float))
+    r = np.atleast_1d(np.asarray(reference, float))
+    if p.size == 0 or r.size == 0 or np.any(p <= 0) or np.any(r <= 0):
+        raise ValueError("predicted and reference must be non-empty positive frequencies")
+    C = np.abs(np.log(p[:, None] / r[None, :]))
+    ip, ir = linear_sum_assignment(C)
+    o = np.argsort(ir)
+    pairs = [(int(ip[k]), int(ir[k])) for k in o]
+    return pairs, np.array([p[i] / r[j] - 1 for i, j in pairs])
+
+
+@dataclass
+class ImprovementResult:
+    """Outcome of :func:`a_posteriori_improvement`."""
+
+    x: np.ndarray
+    x0: np.ndarray
+    cost0: float
+    cost: float
+    success: bool
+    message: str
+    nfev: int
+
+
+def a_posteriori_improvement(predict, x0, omega, H_exp, *, bounds=(-np.inf, np.inf), band=(3.0, 40.0),
+                             max_nfev=60, progress=True):
+    """Adjust a few model parameters against the combined data (5.6.3).
+
+    Minimises the log-magnitude error of :func:`log_magnitude_rms_error`
+    (as a least-squares residual vector) over ``x`` with
+    :func:`scipy.optimize.least_squares` (numerical Jacobian).
+    Interruptible: a KeyboardInterrupt returns the best point so far.
+
+    Parameters
+    ----------
+    predict : callable
+        ``predict(x) -> (nf, ny, nu)`` predicted combined FRF on ``omega``.
+    x0 : (p,) array
+        Starting parameters (the identified model).
+    omega, H_exp
+        The "experimental" combined FRF.
+    bounds : pair
+        Passed to ``least_squares``.
+
+    Returns
+    -------
+    ImprovementResult
+    """
+    w = as_frequency_grid(omega)
+    He = as_frd_array(H_exp, nf=w.size, name="H_exp")
+    sel = (w >= band[0]) & (w <= band[1])
+    if not np.any(sel):
+        raise ValueError(f"no frequency in band {band}")
+    x0 = np.atleast_1d(np.asarray(x0, float))
+    if not np.all(np.isfinite(x0)):
+        raise ValueError("x0 must be finite")
+    le = np.log10(np.abs(He[sel]))
+    best = {"x": x0.copy(), "c": np.inf}
+    bar = tqdm(total=max_nfev, desc="a posteriori improvement", disable=not progress, leave=False)
+
+    def resid(x):
+        Hp = as_frd_array(predict(x), nf=w.size, name="predict(x)")
+        if Hp.shape != He.shape:
+            raise ValueError(f"predict(x) returned shape {Hp.shape}, the data have {He.shape}")
+        d = (np.log10(np.maximum(np.abs(Hp[sel]), 1e-300)) - le).ravel()
+        c = float(np.sqrt(np.mean(d ** 2)))
+        if c < best["c"]:
+            best.update(x=np.array(x, float), c=c)
+        bar.update(1)
+        return d / np.sqrt(d.size)
+
+    c0 = float(np.sqrt(np.sum(resid(x0) ** 2)))
+    try:
+        sol = least_squares(resid, x0, bounds=bounds, max_nfev=max_nfev, x_scale="jac")
+        ok, msg, nfev = bool(sol.status > 0), sol.message, int(sol.nfev)
+    except KeyboardInterrupt:
+        ok, msg, nfev = False, "interrupted by user (KeyboardInterrupt): best point so far", -1
+    finally:
+        bar.close()
+    return ImprovementResult(x=best["x"], x0=x0, cost0=c0, cost=best["c"], success=ok, message=msg, nfev=nfev)
+
+
+def append_models(models):
+    """Block-diagonal union of ``(sys, port)`` pairs (e.g. the two directions
+    of Str2, identified in separate experiments, 5.5.2).
+
+    Returns
+    -------
+    sys : control.StateSpace
+    port : assembly.Port
+        The ports concatenated (in the given order).
+    offsets : list of (state, input, output) offsets of each model
+    """
+    models = list(models)
+    if not models:
+        raise ValueError("models is empty")
+    ins, outs, offs = [], [], []
+    n = m = p = 0
+    for k, item in enumerate(models):
+        try:
+            sys, port = item
+        except (TypeError, ValueError):
+            raise TypeError(f"models[{k}] must be a (StateSpace, Port) pair") from None
+        if not isinstance(sys, control.StateSpace):
+            raise TypeError(f"models[{k}][0] must be a control.StateSpace")
+        port = asm.Port(*port)
+        offs.append((n, m, p))
+        ins += [m + int(i) for i in port.inputs]
+        outs += [p + int(o) for o in port.outputs]
+        n, m, p = n + sys.nstates, m + sys.ninputs, p + sys.noutputs
+    sys = models[0][0]
+    for s, _ in models[1:]:
+        sys = control.append(sys, s)
+    return sys, asm.Port(inputs=tuple(ins), outputs=tuple(outs)), offs
+
+
+def colocated_alpha(base, port_inputs, port_outputs):
+    """Modal weights of a model with a calibrated colocated port (5.2).
+
+    With ``c = s phi``, ``b = phi / s`` (mass-normalised ``phi``) the inverse
+    modal mass is ``alpha = 1/s^2 = b_j / c_i`` for a colocated pair
+    ``(j, i)``; per mode the pair with the largest ``|b_j c_i|`` is used.
+    """
+    _check_base(base)
+    pi, po = [int(i) for i in port_inputs], [int(o) for o in port_outputs]
+    if len(pi) != len(po) or not pi:
+        raise ValueError("port_inputs and port_outputs must be non-empty and of equal length")
+    prod = np.array([[base.b[m, j] * base.c[i, m] for j, i in zip(pi, po)] for m in range(base.n_modes)])
+    k = np.argmax(np.abs(prod), axis=1)
+    a = np.array([base.b[m, pi[k[m]]] / base.c[po[k[m]], m] for m in range(base.n_modes)])
+    return a
+
+
+def modified_frequency_start(f_base, f_estimates, max_shift=0.2):
+    """Starting natural frequencies of the mass-modified structure (5.3.3).
+
+    An attached mass only lowers natural frequencies; for each base mode
+    the nearest automatic estimate (e.g. LSCF,
+    :func:`cfs_support.identification.initial_estimates`) in
+    ``[f (1 - max_shift), 1.001 f]`` is taken, else the base frequency.  A
+    close pair that the estimates of the modified data do not resolve gets
+    the same start for both modes; the LFT fit separates them.
+    """
+    fb = np.atleast_1d(np.asarray(f_base, float))
+    fe = np.sort(np.atleast_1d(np.asarray(f_estimates, float)))
+    if fb.size == 0 or not np.all(np.isfinite(fb)) or np.any(fb <= 0):
+        raise ValueError("f_base must be positive finite frequencies")
+    if not 0 < max_shift < 1:
+        raise ValueError(f"max_shift must be in (0, 1), got {max_shift}")
+    out = []
+    for f in fb:
+        c = fe[(fe <= 1.001 * f) & (fe >= (1 - max_shift) * f)]
+        out.append(c[np.argmin(np.abs(c - f))] if c.size else f)
+    return np.array(out)

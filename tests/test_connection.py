@@ -1,0 +1,304 @@
+"""Tests of cfs_support.connection (thesis 5.3, 5.5-5.7) on fast synthetic structures.
+
+Primary structure P: a grounded two-mass chain; secondary S: a free two-mass
+structure attached at its mass 1 (like Str2 under the CFS).  Both have
+stiffness-proportional damping with the same coefficient, so the joined
+structure is classically damped and real-mode models (eq. 5.1) are exact.
+"""
+import warnings
+
+import numpy as np
+import pytest
+from scipy.linalg import eigh
+
+import control
+
+from cfs_support import assembly as asm
+from cfs_support import connection as cn
+from cfs_support.experiment import exact_frf
+from cfs_support.identification import sampled_frd
+from cfs_support.modal import ModalModel
+
+BETA = 0.01
+W = np.geomspace(0.2, 6.0, 500)
+MP, KP = np.diag([1.0, 2.0]), np.array([[4.0, -3.0], [-3.0, 3.0]])   # chain k = (1, 3)
+MS = np.diag([0.5, 0.3])
+KS = 2.0 * np.array([[1.0, -1.0], [-1.0, 1.0]])
+
+
+def modal_exact(M, K, gauge=None, beta=BETA, inputs=None):
+    """Exact real-mode inertance model (forces and accelerations at every DOF);
+    rigid modes go to the residual; an arbitrary gauge c = s phi, b = phi / s."""
+    lam, phi = eigh(K, M)
+    flex = lam > 1e-9 * lam.max()
+    R = phi[:, ~flex] @ phi[:, ~flex].T
+    f = np.sqrt(lam[flex])
+    s = np.ones(f.size) if gauge is None else np.asarray(gauge, float)
+    c, b = phi[:, flex] * s, (phi[:, flex] / s).T
+    inputs = list(range(M.shape[0])) if inputs is None else inputs
+    return ModalModel(f=f, zeta=beta * f / 2, c=c, b=b[:, inputs], residual=R[:, inputs])
+
+
+def mdk_sys(M, K, beta=BETA):
+    return asm.mdk_statespace(M, beta * K, K, outputs=("acceleration",))
+
+
+def with_mass(M, dof, m):
+    M = M.copy()
+    M[dof, dof] += m
+    return M
+
+
+def joined_truth():
+    Mj, Dj, Kj, _ = asm.join_mdk(MP, BETA * KP, KP, MS, BETA * KS, KS, dofs1=[1], dofs2=[0])
+    return exact_frf(asm.mdk_statespace(Mj, Dj, Kj, outputs=("acceleration",)), W)[:, :, :1]
+
+
+@pytest.fixture(scope="module")
+def primary():
+    """P's identified base (gauge unknown to the procedure) and its weights from a
+    0.5 mass at mass 2 (its own mass unit)."""
+    base = modal_exact(MP, KP, gauge=[1.7, 0.4], inputs=[0])
+    Hm = exact_frf(mdk_sys(with_mass(MP, 1, 0.5), KP), W)[:, :, :1]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        wt = cn.identify_attachment_weights(base, W, Hm, {"m2": np.array([[0.0, 1.0]])}, "m2", 1.0, mass_unit=0.5)
+    return base, wt
+
+
+def fixture_model(k_fixture, gauge, m_test=0.2):
+    """S identified in a fixture: a spring k_fixture from mass 2 to ground stays in the
+    'identified' structure (the fixture error of 5.6); weights from m_test at mass 2."""
+    Kf = KS.copy()
+    Kf[1, 1] += k_fixture
+    base = modal_exact(MS, Kf, gauge=gauge, inputs=[1])
+    Hm = exact_frf(mdk_sys(with_mass(MS, 1, m_test), Kf), W)[:, :, 1:2]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        wt = cn.identify_attachment_weights(base, W, Hm, {"m1": np.array([[1.0, 0.0]]), "m2": np.array([[0.0, 1.0]])},
+                                            "m2", 1.0, mass_unit=m_test)
+    return base, wt
+
+
+def predict(primary, S_sys, S_port, extra_weights=(), n_drop=None, unit=0.5):
+    """Connect P (weights in the mass unit `unit`) to S at P's mass 2."""
+    baseP, wP = primary
+    wP = cn.mass_ratio_normalisation(wP, unit)
+    P_sys, P_port = cn.attachment_model(baseP, wP, np.array([[0.0, 1.0]]))
+    pred = cn.predict_connection(P_sys, S_sys, P_port, S_port, weights=[wP, *extra_weights], n_drop=n_drop)
+    H = exact_frf(pred.joined, W, inputs=[0])
+    return pred, H[:, [0, 1, P_sys.noutputs + 1], :]
+
+
+def case_metric(primary, k_fixture, gauge):
+    base, wt = fixture_model(k_fixture, gauge)
+    wt = cn.mass_ratio_normalisation(wt, 0.5)
+    S_sys, S_port = cn.attachment_model(base, wt, np.array([[1.0, 0.0]]), inputs=[])
+    pred, H = predict(primary, S_sys, S_port, [wt])
+    return cn.log_magnitude_rms_error(W, H, joined_truth(), band=(0.2, 6.0)), base, wt
+
+
+# ---------------------------------------------------------------------------- partial identification
+def test_partial_identification_recovers_inverse_modal_masses(primary):
+    base, wt = primary
+    assert wt.converged
+    # alpha = 1/s^2 in kg^-1 for gauge s; in the mass unit 0.5 kg: alpha' = alpha * 0.5
+    assert np.allclose(wt.alpha, 0.5 / np.array([1.7, 0.4]) ** 2, rtol=1e-6)
+    kg = cn.mass_ratio_normalisation(wt, 1.0)
+    assert np.allclose(kg.alpha, 1 / np.array([1.7, 0.4]) ** 2, rtol=1e-6)
+    assert kg.mass == pytest.approx(0.5)
+
+
+def test_mass_ratio_normalisation_equals_a_fit_in_kg():
+    base = modal_exact(MP, KP, gauge=[0.3, 2.0], inputs=[0])
+    Hm = exact_frf(mdk_sys(with_mass(MP, 1, 0.5), KP), W)[:, :, :1]
+    ports = {"m2": np.array([[0.0, 1.0]])}
+    a_kg = cn.identify_attachment_weights(base, W, Hm, ports, "m2", 0.5).alpha
+    a_unit = cn.identify_attachment_weights(base, W, Hm, ports, "m2", 1.0, mass_unit=0.5)
+    assert np.allclose(cn.mass_ratio_normalisation(a_unit, 1.0).alpha, a_kg, rtol=1e-7)
+
+
+def test_sampled_data_partial_identification():
+    """hold_fs: data of the modified structure measured through a ZOH (exact
+    discretisation); the base is the continuous structure, as fit_modal(hold_fs=...)
+    gives.  The alpha match 1/s^2, and ignoring the hold biases them."""
+    fs = 4.0                                  # slow hold: a strong effect at 6 rad/s
+    base = modal_exact(MP, KP, gauge=[1.0, 1.0], inputs=[0])
+    H0 = exact_frf(mdk_sys(MP, KP), W, fs=fs)[:, :, :1]
+    assert np.max(np.abs(sampled_frd(base, W, fs) - H0)) < 0.02 * np.max(np.abs(H0))
+    Hm = exact_frf(mdk_sys(with_mass(MP, 1, 0.5), KP), W, fs=fs)[:, :, :1]
+    ports = {"m2": np.array([[0.0, 1.0]])}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = cn.identify_attachment_weights(base, W, Hm, ports, "m2", 0.5, hold_fs=fs)
+        r0 = cn.identify_attachment_weights(base, W, Hm, ports, "m2", 0.5)
+    e = np.max(np.abs(r.alpha - 1))
+    e0 = np.max(np.abs(r0.alpha - 1))
+    assert r.converged and e < 2e-2
+    assert e < 0.5 * e0
+
+
+def test_residual_modal_weight_recovered_for_a_free_structure():
+    """S free with a calibrated input at mass 2: the rigid mode is the residual; a mass at
+    mass 1 is explained by alpha and alpha_res = 1/s_r^2 (c^r = s_r phi0, b^r = 1)."""
+    base = modal_exact(MS, KS, gauge=[0.7], inputs=[1])
+    Hm = exact_frf(mdk_sys(with_mass(MS, 0, 0.2), KS), W)[:, :, 1:2]
+    ports = {"m1": np.array([[1.0, 0.0]])}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = cn.identify_attachment_weights(base, W, Hm, ports, "m1", 0.2, fit_residual=True)
+    assert r.converged
+    assert r.alpha_res == pytest.approx(0.8, rel=1e-4)    # 1/phi0[1]^2 = total mass (b^r = 1)
+    assert r.alpha[0] == pytest.approx(1 / 0.7 ** 2, rel=1e-4)
+
+
+# ---------------------------------------------------------------------------- connection and ordering
+def test_case3_exact_port_reproduces_the_joined_truth(primary):
+    S_sys, S_port = cn.port_model(modal_exact(MS, KS, gauge=[2.5]), [0], [0])
+    pred, H = predict(primary, S_sys, S_port, n_drop=0, unit=1.0)    # S's port is calibrated (kg)
+    Ht = joined_truth()
+    assert np.max(np.abs(H - Ht)) < 1e-6 * np.max(np.abs(Ht))
+    assert cn.log_magnitude_rms_error(W, H, Ht, band=(0.2, 6.0)) < 1e-6
+
+
+def test_metric_ordering_case1_case2_improved_case3(primary):
+    """The required ordering: fixture errors (Case 1: stiff fixture spring, Case 2:
+    a soft one) > a posteriori improved Case 2 > Case 3 (exact port)."""
+    e1, _, _ = case_metric(primary, 1.0, [0.8, 1.3])
+    e2, base2, wt2 = case_metric(primary, 0.1, [1.1, 0.6])
+    S3, p3 = cn.port_model(modal_exact(MS, KS), [0], [0])
+    _, H3 = predict(primary, S3, p3, n_drop=0, unit=1.0)
+    Ht = joined_truth()
+    e3 = cn.log_magnitude_rms_error(W, H3, Ht, band=(0.2, 6.0))
+
+    def predict_x(x):
+        b = base2.copy()
+        b.f = b.f * x[0]
+        S_sys, S_port = cn.attachment_model(b, wt2, np.array([[1.0, 0.0]]), inputs=[])
+        return predict(primary, S_sys, S_port, [wt2])[1]
+
+    imp = cn.a_posteriori_improvement(predict_x, [1.0], W, Ht, band=(0.2, 6.0), bounds=([0.5], [1.5]),
+                                      max_nfev=30, progress=False)
+    assert imp.cost0 == pytest.approx(e2, rel=1e-9)
+    e2i = imp.cost
+    assert e1 > e2 > e2i > e3
+    assert e3 < 1e-6
+
+
+def test_mode_origins_from_eigenvectors(primary):
+    """A very soft joint-like secondary: its flexible mode is 'Second', P's are 'LSS'."""
+    S_sys, S_port = cn.port_model(modal_exact(MS, KS), [0], [0])
+    baseP, wP = primary
+    P_sys, P_port = cn.attachment_model(baseP, wP, np.array([[0.0, 1.0]]))
+    pred = cn.predict_connection(P_sys, S_sys, P_port, S_port, n_drop=0)
+    wts = np.concatenate([cn.modal_state_weights(wP.alpha), cn.modal_state_weights([1.0])])
+    org = cn.mode_origins(pred.full, P_sys.nstates, wts)
+    assert len(org) == 3
+    assert all(0 <= o["fraction_first"] <= 1 for o in org)
+    om = asm.modal_properties(pred.full)[0]
+    assert np.allclose([o["omega"] for o in org], om, rtol=1e-9)
+    # the highest joined mode is dominated by S's flexible motion (3.3 rad/s alone)
+    assert org[-1]["origin"] == "Second" and org[0]["origin"] == "LSS"
+
+
+def test_negative_residual_weight_warns_and_predicts_unstable_poles(primary):
+    base = modal_exact(MS, KS, gauge=[0.7], inputs=[1])
+    wt = cn.AttachmentWeights(alpha=np.array([1 / 0.49]), alpha_res=-0.5, converged=True, message="",
+                              location="m1", mass=1.0)
+    S_sys, S_port = cn.attachment_model(base, wt, np.array([[1.0, 0.0]]), inputs=[])
+    baseP, wP = primary
+    P_sys, P_port = cn.attachment_model(baseP, wP, np.array([[0.0, 1.0]]))
+    with pytest.warns(RuntimeWarning, match="unstable poles"):
+        pred = cn.predict_connection(P_sys, S_sys, P_port, S_port, weights=[wt], n_drop=0)
+    assert pred.flagged and pred.unstable_poles.size > 0
+    wt.alpha_res = 0.5
+    S_sys, S_port = cn.attachment_model(base, wt, np.array([[1.0, 0.0]]), inputs=[])
+    pred = cn.predict_connection(P_sys, S_sys, P_port, S_port, weights=[wt], n_drop=0)
+    assert pred.unstable_poles.size == 0
+
+
+def test_ground_channels_constrain_motion_to_zero(primary):
+    """A ground port (n_ground) on P: connecting S's mass 1 to it clamps it; S then
+    has the grounded mode sqrt(ks / ms2)."""
+    baseP, wP = primary
+    P_sys, P_port = cn.attachment_model(baseP, wP, np.array([[0.0, 1.0]]), n_ground=1)
+    Pg = asm.Port(inputs=(P_port.inputs[1],), outputs=(P_port.outputs[1],))
+    S_sys, S_port = cn.port_model(modal_exact(MS, KS), [0], [0])
+    pred = cn.predict_connection(P_sys, S_sys, Pg, S_port, n_drop=0)
+    om = asm.modal_properties(pred.full)[0]
+    assert np.min(np.abs(om - np.sqrt(2.0 / 0.3))) < 1e-6
+
+
+# ---------------------------------------------------------------------------- helpers
+def test_sensor_map_recovers_rigid_platform_motion():
+    rng = np.random.default_rng(3)
+    sensors = []
+    for k in range(4):
+        ang = rng.uniform(0, 2 * np.pi)
+        sensors.append({"platform": 3, "position": rng.normal(size=2) * 0.2, "direction": [np.cos(ang), np.sin(ang)]})
+    sensors.insert(1, {"platform": 2, "position": [0.1, 0.0], "direction": [1.0, 0.0]})
+    p = np.array([0.03, -0.02])
+    ax, ay, th = 0.7, -1.1, 2.3
+    y = []
+    for s in sensors:
+        d = np.asarray(s["direction"]) / np.linalg.norm(s["direction"])
+        r = np.asarray(s["position"]) - p
+        y.append(d[0] * (ax - th * r[1]) + d[1] * (ay + th * r[0]) if s["platform"] == 3 else 99.0)
+    S = cn.sensor_map_at_point(sensors, 3, p)
+    assert np.allclose(S @ np.array(y), [ax, ay, th], atol=1e-12)
+    assert S[:, 1].tolist() == [0, 0, 0]
+
+
+def test_log_magnitude_metric_value():
+    H = np.ones((5, 2, 1), complex)
+    H2 = H.copy()
+    H2[:, 0] *= 10.0
+    w = np.linspace(1, 5, 5)
+    assert cn.log_magnitude_rms_error(w, H2, H, band=(0, 10)) == pytest.approx(np.sqrt(0.5))
+    assert cn.log_magnitude_rms_error(w, H2 * 1j, H2, band=(0, 10)) == pytest.approx(0.0)
+
+
+def test_match_modes_and_frequency_start():
+    pairs, err = cn.match_modes([10.5, 4.0, 20.0], [4.2, 10.0])
+    assert pairs == [(1, 0), (0, 1)]
+    assert np.allclose(err, [4.0 / 4.2 - 1, 0.05])
+    assert np.allclose(cn.modified_frequency_start([5.5, 5.6, 10.0, 40.0], [5.0, 9.99, 12.0]),
+                       [5.0, 5.0, 9.99, 40.0])
+
+
+# ---------------------------------------------------------------------------- bad input
+def test_bad_input_messages(primary):
+    baseP, wP = primary
+    P_sys, P_port = cn.attachment_model(baseP, wP, np.array([[0.0, 1.0]]))
+    S_sys, S_port = cn.port_model(modal_exact(MS, KS), [0, 1], [0, 1])
+    with pytest.raises(ValueError, match="attachment ports do not match"):
+        cn.predict_connection(P_sys, S_sys, P_port, S_port)
+    Hm = exact_frf(mdk_sys(with_mass(MP, 1, 0.5), KP), W)[:, :, :1]
+    ports = {"m2": np.array([[0.0, 1.0]])}
+    with pytest.raises(ValueError, match="no port for modification location 'm1'"):
+        cn.identify_attachment_weights(baseP, W, Hm, ports, "m1", 0.5)
+    for bad in (0.0, -0.3):
+        with pytest.raises(ValueError, match="positive finite mass"):
+            cn.identify_attachment_weights(baseP, W, Hm, ports, "m2", bad)
+    with pytest.raises(ValueError, match="positive finite mass"):
+        cn.mass_ratio_normalisation(wP, 0.0)
+    bad_w = cn.AttachmentWeights(alpha=wP.alpha, alpha_res=0.0, converged=False, message="stalled",
+                                 location="m2", mass=1.0)
+    S1, p1 = cn.port_model(modal_exact(MS, KS), [0], [0])
+    with pytest.raises(ValueError, match="did not converge"):
+        cn.predict_connection(P_sys, S1, P_port, p1, weights=[bad_w], n_drop=0)
+    pred = cn.predict_connection(P_sys, S1, P_port, p1, weights=[bad_w], n_drop=0, allow_unconverged=True)
+    assert pred.flagged and "did not converge" in pred.messages[0]
+    with pytest.raises(ValueError, match="modal weights but the model has"):
+        cn.attachment_model(baseP, cn.AttachmentWeights(np.ones(3), 0.0, True, "", "m2", 1.0), [[0.0, 1.0]])
+    with pytest.raises(ValueError, match="at least three independent"):
+        cn.sensor_map_at_point([{"platform": 1, "position": [0, 0], "direction": [1, 0]}], 1)
+    with pytest.raises(ValueError, match="channels must match"):
+        cn.log_magnitude_rms_error(W, np.ones((W.size, 2, 1)), np.ones((W.size, 3, 1)))
+    with pytest.raises(ValueError, match="no frequency"):
+        cn.log_magnitude_rms_error(W, np.ones((W.size, 2, 1)), np.ones((W.size, 2, 1)), band=(100, 200))
+    with pytest.raises(ValueError, match="single-input base"):
+        cn.attachment_model(modal_exact(MS, KS), cn.AttachmentWeights(np.ones(1), -1.0, True, "", "m1", 1.0),
+                            [[1.0, 0.0]])
+    with pytest.raises(TypeError, match="ModalModel"):
+        cn.identify_attachment_weights(P_sys, W, Hm, ports, "m2", 0.5)
