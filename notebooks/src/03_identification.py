@@ -349,7 +349,10 @@ res.claim("fig_3_8.record_length.bias_reduction",
 #
 # The measured set is read as an experimenter would, from a universal-file
 # (UFF-58) FRF file: three voice coils and three proof-mass actuators to six
-# accelerometers.  Set `frf_file` to use your own file.
+# accelerometers.  Set `frf_file` to use your own file (with `proof_mass_inputs`,
+# `n_modes`, `fit_band` and `sample_rate_hz` to match it); the comparisons with
+# the truth simulator further down (Table 3.3's truth column, the modal
+# excitation check) only make sense for the CFS data set.
 
 # %%
 omega_all, H_all, input_names, output_names = read_frf_uff(frf_file)
@@ -392,8 +395,9 @@ print("identified proof-mass actuator poles (rad/s):", np.round(np.sort(model.ac
 # For comparison, the same best method **without** the hold model, and the
 # thesis's **staged procedure** of 3.5.2 with the faithful algorithm: a SIMO fit
 # on voice coil 1, then the other inputs' weights alone (restricted MIMO), then all
-# parameters (full MIMO), started from the same automatic estimates
-# (iterations per stage: the `thesis_iter_staged` parameter; fewer in the quick profile).
+# parameters (full MIMO), started from the same automatic estimates (the thesis
+# started from hand-tuned ones and "helped the iteration"; iterations per stage:
+# the `thesis_iter_staged` parameter, fewer in the quick profile).
 
 # %%
 plain = (idf.fit_modal(w36, H36, initial=est, fit_actuator_poles=True, freq_bounds=freq_bounds, progress=False)
@@ -485,7 +489,9 @@ plt.show()
 # and a small one at 6.1).  Some channels then fit well, others do not
 # (Fig. 3.11); with two modes near 5.6 rad/s all channels fit (Fig. 3.12).  Here
 # the "wrong" model is the best method run with the first two frequencies **held**
-# at 5.6 and 6.1 rad/s (`wrong_pair`), everything else free; the right model is the fit above.
+# at 5.6 and 6.1 rad/s (`wrong_pair`), everything else free (left free, the
+# frequency returns to the pair, see the robustness check below); the right
+# model is the fit above, started automatically with two modes near 5.6 rad/s.
 # The table gives, per channel, the error in the 5–6.5 rad/s window relative to
 # the channel's data energy there.
 
