@@ -408,3 +408,22 @@ def test_fig_7_6_colocated_frf_corrupted_by_bearing_noise(model):
     assert np.allclose(noisy.H_ref, clean.H_ref)
     with pytest.raises(ValueError, match="n_avg"):
         pm.measure_proof_mass_frf(5e-3, n_avg=0, model=model)
+
+
+def test_large_disturbance_with_finite_stroke_loses_performance(model):
+    """7.2.4: 'When large disturbances are applied to the proof mass controller, it becomes
+    unstable at higher frequencies' - with a finite travel the linear design loses its
+    damping and adds high-frequency response (clipped commands)."""
+    Kd = _skyhook()
+
+    def summary(r):
+        w = r.omega
+        red = np.max(r.rms_open[(w > 9.5) & (w < 11)]) / np.max(r.rms_closed[(w > 9.5) & (w < 11)])
+        return red, np.median(r.rms_closed[w > 60] / r.rms_open[w > 60])
+
+    free_red, free_hi = summary(pm.disturbance_frf(Kd, 13.0, duration=10.24, model=model, rng=2))
+    r = pm.disturbance_frf(Kd, 13.0, duration=10.24, model=model, rng=2, stroke=0.0127)
+    lim_red, lim_hi = summary(r)
+    assert np.allclose(r.peak_command, 0.0127)
+    assert lim_red < 0.7 * free_red
+    assert lim_hi > 3 * free_hi
