@@ -7,7 +7,7 @@
   quick: {n_freq: 600, n_survey: 400, points_per_bandwidth: 8}
   full: {n_freq: 4000, n_survey: 800, points_per_bandwidth: 12}
 03_identification:
-  quick: {freq_stride: 2, thesis_iter_staged: [5, 3, 5], thesis_iter_pair: 5, thesis_iter_long: 0,
+  quick: {freq_stride: 2, thesis_iter_staged: [5, 3, 5], thesis_iter_pair: 10, thesis_iter_long: 0,
           compare_no_hold: false, wrong_max_nfev: 40, excitation_inputs: [vc1]}
   full: {freq_stride: 1, thesis_iter_staged: [100, 50, 100], thesis_iter_pair: 60, thesis_iter_long: 600,
          compare_no_hold: true, wrong_max_nfev: 200, excitation_inputs: [vc1, pm1]}

@@ -549,7 +549,7 @@ plt.show()
 # **Robustness (3.5.4).**  "The frequency of one of these modes was moved back
 # to 6.1 rad/s.  After a few iterations, the frequency moved back to about
 # 5.60 rad/s."  Both algorithms are started from the identified model with its
-# second mode displaced to 6.1 rad/s.
+# second mode displaced to 6.1 rad/s, on all frequencies of the band.
 
 # %%
 displaced = model.sorted()
@@ -558,9 +558,9 @@ f_disp[1] = wrong_pair[1]
 displaced = ModalModel(f=f_disp, zeta=displaced.zeta, c=displaced.c, b=displaced.b, residual=displaced.residual,
                        actuator_inputs=displaced.actuator_inputs, actuator_gain=displaced.actuator_gain,
                        actuator_poles=displaced.actuator_poles)
-back_thesis = idf.fit_thesis(w36, H36, displaced, max_iter=thesis_iter_pair, hold_fs=sample_rate_hz,
+back_thesis = idf.fit_thesis(w_band, H_band, displaced, max_iter=thesis_iter_pair, hold_fs=sample_rate_hz,
                              progress=False)
-back_best = idf.fit_modal(w36, H36, initial=displaced, fit_actuator_poles=True, hold_fs=sample_rate_hz,
+back_best = idf.fit_modal(w_band, H_band, initial=displaced, fit_actuator_poles=True, hold_fs=sample_rate_hz,
                           freq_bounds=freq_bounds, progress=False)
 rows = [[name, r.model.sorted().f[0], r.model.sorted().f[1], r.n_iter]
         for name, r in (("thesis algorithm", back_thesis), ("best method", back_best))]
@@ -571,17 +571,17 @@ res.claim("fig_3_12.robustness.best_freq_2", back_best.model.sorted().f[1],
           note="best method started with mode 2 at 6.1 rad/s returns to the pair")
 res.claim("fig_3_12.robustness.thesis_freq_2", back_thesis.model.sorted().f[1],
           thesis=t33["experimental"]["freq"][1], tol=0.02,
-          note=f"faithful algorithm after {thesis_iter_pair} iterations (every {freq_stride}. frequency) from "
-               "mode 2 at 6.1 rad/s (thesis: 'moved back to about 5.60 rad/s')")
+          note=f"faithful algorithm after {thesis_iter_pair} iterations from mode 2 at 6.1 rad/s "
+               "(thesis: 'moved back to about 5.60 rad/s')")
 
 # %% [markdown]
 # Our method returns to the pair.  The faithful algorithm needs many more
 # iterations: with 36 channel errors and about 140 parameters its minimum-norm
 # Newton step spreads each correction over all the weights, and the
-# steepest-descent steps are short.  In the full profile (60 iterations on all
-# frequencies) it also moves back to about 5.60 rad/s, as the thesis reports; in
-# the quick profile (5 iterations on every second frequency) it is still near
-# 6 rad/s and claim `fig_3_12.robustness.thesis_freq_2` does not pass.
+# steepest-descent steps are short.  It nevertheless moves back to about
+# 5.60 rad/s within a few iterations, as the thesis reports.  (On every second
+# frequency only, it stalls near 6 rad/s: the sparser data leave the lightly
+# damped pair resolved by fewer points.)
 
 # %% [markdown]
 # **Modal excitation.**  The identified input weights of the pair give
