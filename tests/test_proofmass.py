@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 import control
+from hypothesis import given, settings, strategies as st
 
 from cfs_support import proofmass as pm
 from cfs_support import truth
@@ -427,3 +428,18 @@ def test_large_disturbance_with_finite_stroke_loses_performance(model):
     assert np.allclose(r.peak_command, 0.0127)
     assert lim_red < 0.7 * free_red
     assert lim_hi > 3 * free_hi
+
+
+@settings(max_examples=8, deadline=None)
+@given(static=st.floats(0.05, 1.0), ratio=st.floats(0.3, 1.0), vs=st.floats(5e-4, 1e-2),
+       off=st.lists(st.floats(-8e-3, 8e-3), min_size=3, max_size=3))
+def test_passivity_for_any_friction_law(model, static, ratio, vs, off):
+    """With d = 0 the coupled system only loses energy, whatever the friction parameters."""
+    fr = pm.BearingFriction(static=static, coulomb=ratio * static, stribeck_velocity=vs, viscous=0.3)
+    sim = pm.simulate_proof_mass_loop(None, 0.5, None, initial_offset=off, friction=fr,
+                                      bearing_noise=0.0, force_limit=None, model=model,
+                                      return_states=True)
+    E = model.energy(sim.x_fine)
+    assert np.all(np.diff(E) <= 1e-9 * max(E[0], 1e-12))
+    assert np.all(sim.friction_work() >= -1e-12)
+    assert np.all(np.abs(sim.friction_fine - fr.viscous * sim.v_fine) <= fr.static * (1 + 1e-9))
