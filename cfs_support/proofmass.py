@@ -124,6 +124,27 @@ API
   closed-loop RMS disturbance response through the nonlinear actuators.
 * :func:`noise_floor`: Welch PSD of the sampled accelerometers (Fig. 7.6).
 
+Typical use (Chapter 7 notebook)::
+
+    from cfs_support import proofmass as pm
+    model = pm.proof_mass_model()                  # build once, reuse (caches)
+    # Fig. 7.5: controller Kd (3 accelerometers 4-6 -> 3 proof-mass commands, dt = 1/200)
+    r = pm.disturbance_frf(Kd, amplitude=2.0, model=model)     # vc1 chirp, 2 N peak
+    r.omega, r.rms_open, r.rms_closed                           # RMS over all six sensors
+    # small vs large disturbance, finite travel
+    pm.disturbance_frf(Kd, 0.05, model=model); pm.disturbance_frf(Kd, 13.0, model=model, stroke=0.0127)
+    # Fig. 7.6: proof mass 1 -> accelerometers, with bearing noise, 3 averages
+    f = pm.measure_proof_mass_frf(5e-3, actuator=0, n_avg=3, model=model)
+    f.H[:, 3, 0], f.H_ref[:, 3, 0]                             # colocated: noisy vs linear
+    # describing function of the stiction
+    g = pm.effective_gain_vs_amplitude([1e-4, 1e-3, 1e-2], bearing_noise=0.0, model=model)
+
+Effect of the platform feedback (``platform_feedback=True`` vs the truth's
+approximation): structural modes shift by at most 0.14 % (mode 6), modal
+dampings rise slightly (mode 6: 1.86 % -> 1.98 %), and the local-loop poles
+move from (31, 160) to about (30.4, 181) rad/s - the identified ``p1, p2``
+of a real rig are those of the coupled loop.
+
 Discrete controller
 -------------------
 As :func:`implementation.closed_loop_discrete`: the accelerometers are
