@@ -230,7 +230,7 @@ def _initial_thetas(w, logd, order):
     return starts
 
 
-def fit_dscale(omega, d, order, *, weights=None, axis_margin=1e-9):
+def fit_dscale(omega, d, order, *, weights=None, axis_margin=1e-9, corner_range=None):
     """Fit a stable, minimum-phase ``D(s)`` of given order to ``|d(jw)|`` (6.3.3).
 
     Parameters
@@ -246,6 +246,18 @@ def fit_dscale(omega, d, order, *, weights=None, axis_margin=1e-9):
         bound, to fit best where mu is large).
     axis_margin : float
         A pole or zero with ``Re >= -axis_margin * |.|`` is rejected.
+    corner_range : float, optional
+        Keep every corner frequency (pole and zero magnitude) within
+        ``[omega[0] / corner_range, omega[-1] * corner_range]`` (> 1).  The
+        default (None) allows a factor ``e^6 ~ 400``.  A D-scale whose data
+        rise at the top of the grid (where the uncertainty channel carries
+        almost no signal) otherwise tends to put a pole hundreds of times
+        above the grid; that pole is meaningless for mu but makes the scaled
+        plant stiff enough that the H-infinity Riccati solutions of the next
+        K-step are numerically lost (seen on the CFS voice-coil setup of
+        notebook 06).  A second-order factor ``s^2 + a s + b`` is bounded
+        through its natural frequency ``sqrt(b)`` and ``a <= e * corner_range
+        * omega[-1]`` (so one root of an overdamped factor may reach that).
 
     Returns
     -------
@@ -281,6 +293,9 @@ def fit_dscale(omega, d, order, *, weights=None, axis_margin=1e-9):
         wt = np.asarray(weights, float).ravel()
         if wt.shape != w.shape or not np.all(np.isfinite(wt)) or np.any(wt < 0) or wt.sum() <= 0:
             raise ValueError("weights must be finite, nonnegative, not all zero, one per frequency")
+    if corner_range is not None and (isinstance(corner_range, bool) or not np.isfinite(corner_range)
+                                     or corner_range <= 1.0):
+        raise ValueError(f"corner_range must be a finite factor > 1, got {corner_range!r}")
     sw = np.sqrt(wt / wt.sum())
     logd = np.log(dm)
     w2 = w * w
@@ -296,7 +311,8 @@ def fit_dscale(omega, d, order, *, weights=None, axis_margin=1e-9):
             _, J = _logmag_and_jac(th, w2, order)
             return sw[:, None] * J
 
-        lo_c, hi_c = np.log(w[0]) - 6.0, np.log(w[-1]) + 6.0
+        margin = 6.0 if corner_range is None else float(np.log(corner_range))
+        lo_c, hi_c = np.log(w[0]) - margin, np.log(w[-1]) + margin
         nq, nl = _factor_layout(order)
         lb, ub = [-np.inf], [np.inf]
         for _ in range(2):
@@ -547,7 +563,8 @@ def _scaled_plant(P, DL, DRi, nmeas, ncon):
 
 
 def dk_iteration(setup, omega, *, n_iter=4, order=1, nmeas=None, ncon=None, blocks=None,
-                 hinf_options=None, mu_options=None, fit_weighting="mu", progress=True):
+                 hinf_options=None, mu_options=None, fit_weighting="mu", fit_options=None,
+                 progress=True):
     """mu-synthesis by D-K iteration (6.3.4).
 
     Parameters
@@ -572,6 +589,9 @@ def dk_iteration(setup, omega, *, n_iter=4, order=1, nmeas=None, ncon=None, bloc
         Passed to :func:`cfs_support.mu.mu_bounds`.
     fit_weighting : {"mu", "uniform"}
         Weight the D-fit residuals by the mu upper bound (default) or uniformly.
+    fit_options : dict, optional
+        Passed to :func:`fit_dscale` (e.g. ``{"corner_range": 3.0}`` to keep
+        the D-scale poles and zeros near the grid).
     progress : bool
         tqdm progress bar over the iterations.
 
@@ -607,6 +627,10 @@ def dk_iteration(setup, omega, *, n_iter=4, order=1, nmeas=None, ncon=None, bloc
     nblocks = len(structure.kinds)
     orders = _orders(order, nblocks)
     hopt = dict(hinf_options or {})
+    fopt = dict(fit_options or {})
+    unknown = sorted(set(fopt) - {"corner_range", "axis_margin"})
+    if unknown:
+        raise ValueError(f"fit_options: unknown key(s) {unknown}; allowed: 'corner_range', 'axis_margin'")
     mopt = dict(mu_options or {})
     mopt.setdefault("progress", False)
 
@@ -664,9 +688,9 @@ def dk_iteration(setup, omega, *, n_iter=4, order=1, nmeas=None, ncon=None, bloc
                     if k == nblocks - 1:
                         new.append(None)
                     elif structure.kinds[k] == "full":
-                        new.append(fit_dscale(w, d_data[k], orders[k], weights=wts))
+                        new.append(fit_dscale(w, d_data[k], orders[k], weights=wts, **fopt))
                     else:
-                        new.append([fit_dscale(w, d_data[k][:, i], orders[k], weights=wts)
+                        new.append([fit_dscale(w, d_data[k][:, i], orders[k], weights=wts, **fopt)
                                     for i in range(d_data[k].shape[1])])
                 fits = new
     except KeyboardInterrupt:

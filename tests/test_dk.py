@@ -223,3 +223,46 @@ def test_dk_stops_cleanly_if_a_later_k_step_fails(setup3, monkeypatch):
     calls["n"] = 1
     with pytest.raises(ValueError, match="rank deficient"):
         dk_iteration(setup3, W[::4], n_iter=2, order=0, progress=False)
+
+
+# ------------------------------------------------------- corner_range option
+def test_dfit_corner_range_keeps_corners_near_the_grid():
+    # data rising at the top of the grid, like the multiplicative-block D-scale
+    # of notebook 06: an unconstrained fit puts its pole far above the grid
+    w = np.logspace(0, np.log10(300), 80)
+    true = control.tf([1.0, 40.0], [1.0, 1e5])
+    d = 3000.0 * np.abs(true(1j * w)).ravel()
+    free = fit_dscale(w, d, 1)
+    assert np.max(np.abs(free.poles)) > 3 * w[-1]
+    for cr in (3.0, 10.0):
+        f = fit_dscale(w, d, 1, corner_range=cr)
+        corners = np.abs(np.concatenate([f.poles, f.zeros]))
+        assert np.all(corners <= cr * w[-1] * (1 + 1e-9)) and np.all(corners >= w[0] / cr * (1 - 1e-9))
+        assert np.all(f.poles.real < 0) and np.all(f.zeros.real < 0)
+        # bounded corners fit the data worse than the free fit, but not absurdly
+        assert free.log_rms <= f.log_rms + 1e-12 < 1.0
+    # a second-order factor is bounded through its natural frequency sqrt(p1 p2)
+    # and its coefficient p1 + p2 <= e * corner_range * w_max
+    f2 = fit_dscale(w, d, 2, corner_range=3.0)
+    for r in (f2.poles, f2.zeros):
+        assert np.sqrt(np.abs(np.prod(r))) <= 3.0 * w[-1] * (1 + 1e-9)
+        assert np.all(np.abs(r) <= np.e * 3.0 * w[-1] * (1 + 1e-9))
+
+
+def test_dfit_corner_range_bad_input():
+    d = np.ones(W.size)
+    for bad in (1.0, 0.5, np.inf, np.nan, True):
+        with pytest.raises(ValueError, match="corner_range must be a finite factor > 1"):
+            fit_dscale(W, d, 1, corner_range=bad)
+    with pytest.raises(ValueError, match="corner_range must be a finite factor > 1"):
+        fit_dscale(W, d, 0, corner_range=0.5)
+
+
+def test_dk_passes_fit_options_to_the_d_fits(setup3):
+    w = W[::4]
+    r = dk_iteration(setup3, w, n_iter=2, order=1, fit_options={"corner_range": 2.0}, progress=False)
+    for f in r.fits_from(0)[:-1]:
+        corners = np.abs(np.concatenate([f.poles, f.zeros]))
+        assert np.all(corners <= 2.0 * w[-1] * (1 + 1e-9)) and np.all(corners >= w[0] / 2.0 * (1 - 1e-9))
+    with pytest.raises(ValueError, match="fit_options: unknown key"):
+        dk_iteration(setup3, w, n_iter=2, fit_options={"weights": None}, progress=False)
