@@ -1282,16 +1282,31 @@ def mu_upper_bound(M, structure, *, progress=True, chunk=2000, mixed=True):
     structure : BlockStructure or sequence
         Uncertainty structure (see :class:`BlockStructure`).
     progress : bool
-        Show a tqdm progress bar over frequency chunks.
+        Show a tqdm progress bar (frequencies solved; the coarse-to-fine
+        scheme solves every 4th frequency first).
     chunk : int
-        Number of frequencies processed together (batched numpy).
+        At most this many frequencies are processed together (memory).
     mixed : bool
-        With real blocks, use the D-G bound (True) or treat them as complex.
+        With real blocks, use the D-G bound (True) or treat them as complex
+        repeated scalars (False: a valid but more conservative bound).
 
     Returns
     -------
     MuResult
-        ``lower`` is NaN; see :func:`mu_bounds` for both bounds.
+        ``lower`` and ``delta`` are NaN; see :func:`mu_bounds` for both bounds.
+
+    Raises
+    ------
+    ValueError
+        ``M`` has NaN/inf entries, the wrong number of dimensions, or a shape
+        that does not match the block sizes.
+
+    Notes
+    -----
+    The frequency axis is assumed ordered (warm starts use neighbours); the
+    bound is valid for any order.  Ctrl-C raises ``KeyboardInterrupt`` (no
+    partial result).  The method is described in the module docstring
+    (Osborne start, smoothed Newton with continuation, eq. 6.5).
     """
     s = _as_structure(structure)
     M = _as_M(M, s)
@@ -1450,6 +1465,22 @@ def mu_bounds(M, structure, *, progress=True, n_restarts=3, iters=30, seed=0, ch
     Returns
     -------
     MuResult
+        ``upper``, ``lower`` (``lower <= mu <= upper``; equal to rounding when
+        the bounds meet), ``d_scales`` / ``g_scales`` of the upper bound and
+        the perturbation ``delta`` of the lower bound.
+
+    Raises
+    ------
+    ValueError
+        Bad ``M`` (NaN/inf, dimensions, shape not matching the blocks).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> M = np.array([[[0.5, 2.0], [0.0, 0.3]]], dtype=complex)
+    >>> res = mu_bounds(M, [1, 1], progress=False)    # two 1x1 complex blocks
+    >>> bool(abs(res.upper[0] - 0.5) < 1e-6), bool(abs(res.lower[0] - 0.5) < 1e-8)
+    (True, True)
     """
     s = _as_structure(structure)
     M = _as_M(M, s)

@@ -78,8 +78,9 @@ def test_single_repeated_scalar_is_spectral_radius():
 
 
 @pytest.mark.parametrize("structure", [[2, 3], [(2, 2, "scalar"), 2], [1, 2, 2],
-                                       [(2, 2, "scalar"), (1, 1, "scalar")]])
+                                       [(2, 2, "scalar"), (1, 2)], [(2, 3), (3, 1), 1]])
 def test_bounds_meet_when_2s_plus_f_at_most_3(structure):
+    """mu equals its upper bound for S repeated scalars and F full blocks, 2S + F <= 3."""
     rng = np.random.default_rng(6)
     s = BlockStructure(structure)
     Ms = _crandn(rng, 10, s.n_rows, s.n_cols)
@@ -295,3 +296,20 @@ def test_block_triangular_is_max_of_diagonal_blocks():
     zero = mu_bounds(np.zeros((2, 5, 5)), [2, 3], progress=False)
     np.testing.assert_array_equal(zero.upper, 0.0)
     np.testing.assert_array_equal(zero.lower, 0.0)
+
+
+def test_mixed_block_diagonal_exact():
+    """M = diag(M_r, M_c): mu = max(max |real eig(M_r)|, sigma_max(M_c)) for (real dI_2, full 2x2)."""
+    rng = np.random.default_rng(17)
+    Mr = np.array([[1.5, 0.4], [0.3, -0.7]])                 # real eigenvalues
+    out = []
+    for scale in (0.5, 3.0):                                  # either block can dominate
+        Mc = scale * (rng.standard_normal((2, 2)) + 1j * rng.standard_normal((2, 2)))
+        M = np.zeros((4, 4), complex)
+        M[:2, :2], M[2:, 2:] = Mr, Mc
+        out.append((M, max(np.abs(np.linalg.eigvals(Mr)).max(), np.linalg.norm(Mc, 2))))
+    Ms = np.stack([m for m, _ in out])
+    exact = np.array([e for _, e in out])
+    res = mu_bounds(Ms, [(2, 2, "real"), 2], progress=False)
+    np.testing.assert_allclose(res.upper, exact, rtol=1e-5)
+    np.testing.assert_allclose(res.lower, exact, rtol=1e-8)
