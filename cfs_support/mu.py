@@ -1169,7 +1169,7 @@ def _lower(M, s, starts, iters, rng, n_random, upper=None, gap=1e-6):
 
 
 def _mixed_lower(M, s, scale, signs, rng, iters,
-                 multipliers=(0.8, 0.9, 1.0, 1.1, 1.25, 1.5, 2.0, 3.0, 5.0, 10.0)):
+                 multipliers=(0.8, 0.9, 1.0, 1.1, 1.25, 1.5, 2.0, 3.0, 5.0, 10.0), n_climb=40):
     """Lower bound with real blocks: scan the real parameters, complex mu of the rest.
 
     For real values ``delta_R`` (``max |delta_i| = rho``) the loop through the
@@ -1225,43 +1225,55 @@ def _mixed_lower(M, s, scale, signs, rng, iters,
     M_CC = M[:, rC][:, :, cC]
     nR = rR.size
     rep = np.concatenate([np.full(s.p[k], i) for i, k in enumerate(real_k)])
-    a = rng.standard_normal((nf, sC.n_cols)) + 1j * rng.standard_normal((nf, sC.n_cols))
-    z = rng.standard_normal((nf, sC.n_rows)) + 1j * rng.standard_normal((nf, sC.n_rows))
+    state = {"a": rng.standard_normal((nf, sC.n_cols)) + 1j * rng.standard_normal((nf, sC.n_cols)),
+             "z": rng.standard_normal((nf, sC.n_rows)) + 1j * rng.standard_normal((nf, sC.n_rows))}
+    best_d = np.zeros((nf, nr))
+
+    def evaluate(dv):
+        """Candidate for real values dv (nf, nr); updates best / bestQ / best_d."""
+        rho = np.maximum(np.abs(dv).max(axis=1), 1e-300)
+        dR = dv[:, rep]                                       # (nf, nR) diagonal of D_R
+        Iz = np.eye(nR) - M_RR * dR[:, None, :]
+        try:
+            X = np.linalg.solve(Iz, M_RC)
+        except np.linalg.LinAlgError:
+            return
+        T = M_CC + (M_CR * dR[:, None, :]) @ X
+        b, w = _power_iteration(T, sC, state["a"], state["z"], iters)
+        QC = _q_from_vectors(b, w, sC)
+        lam = np.linalg.eigvals(T @ QC)
+        l1 = lam[np.arange(nf), np.argmax(np.abs(lam), axis=1)]
+        beta = np.abs(l1)
+        ok = beta > 1e-300
+        ph = np.where(ok, np.conj(l1) / np.maximum(beta, 1e-300), 1.0)
+        sig = np.maximum(rho, 1.0 / np.maximum(beta, 1e-300))     # sigma_max(Delta)
+        Q = np.zeros((nf, s.n_cols, s.n_rows), complex)
+        for i, k in enumerate(real_k):
+            Q[:, s.cols[k], s.rows[k]] = (dv[:, i] / sig)[:, None, None] * np.eye(s.p[k])
+        # Q_C e^{-i arg l1} / beta, normalised by sig
+        QCn = QC * (ph / (np.maximum(beta, 1e-300) * sig))[:, None, None]
+        for j, k in enumerate(cplx_k):
+            Q[:, s.cols[k], s.rows[k]] = QCn[:, sC.cols[j], sC.rows[j]]
+        r = np.where(ok, _rho(M, Q, True), 0.0)
+        imp = r > best
+        best[imp] = r[imp]
+        bestQ[imp] = Q[imp]
+        best_d[imp] = dv[imp]
+        state["a"] = np.einsum("fij,fj->fi", QC, b)       # warm start the next run
+        state["z"] = w
+
+    if nr <= 4:
+        import itertools
+        dirs += [np.array(v, float) for v in itertools.product((-1.0, 1.0), repeat=nr)][1:-1]
     inv_scale = 1.0 / np.maximum(scale, 1e-300)
     for d in dirs:
         d = np.broadcast_to(d, (nf, nr))
         for mult in multipliers:
-            rho = mult * inv_scale
-            dR = d[:, rep] * rho[:, None]                     # (nf, nR) diagonal of D_R
-            Iz = np.eye(nR) - M_RR * dR[:, None, :]
-            try:
-                X = np.linalg.solve(Iz, M_RC)
-            except np.linalg.LinAlgError:
-                continue
-            T = M_CC + (M_CR * dR[:, None, :]) @ X
-            b, w = _power_iteration(T, sC, a, z, iters)
-            QC = _q_from_vectors(b, w, sC)
-            lam = np.linalg.eigvals(T @ QC)
-            i1 = np.argmax(np.abs(lam), axis=1)
-            l1 = lam[np.arange(nf), i1]
-            beta = np.abs(l1)
-            ok = beta > 1e-300
-            ph = np.where(ok, np.conj(l1) / np.maximum(beta, 1e-300), 1.0)
-            sig = np.maximum(rho, 1.0 / np.maximum(beta, 1e-300))     # sigma_max(Delta)
-            Q = np.zeros((nf, s.n_cols, s.n_rows), complex)
-            for i, k in enumerate(real_k):
-                Q[:, s.cols[k], s.rows[k]] = (d[:, i] * rho / sig)[:, None, None] * np.eye(s.p[k])
-            # Q_C e^{-i arg l1} / beta, normalised by sig
-            QCn = QC * (ph / (np.maximum(beta, 1e-300) * sig))[:, None, None]
-            for j, k in enumerate(cplx_k):
-                Q[:, s.cols[k], s.rows[k]] = QCn[:, sC.cols[j], sC.rows[j]]
-            r = np.where(ok, _rho(M, Q, True), 0.0)
-            imp = r > best
-            best[imp] = r[imp]
-            bestQ[imp] = Q[imp]
-            # warm start the next power iteration
-            a = np.einsum("fij,fj->fi", QC, b)
-            z = w
+            evaluate(d * (mult * inv_scale)[:, None])
+    # random hill climb in the real parameters around the best point
+    for it in range(n_climb):
+        step = 0.3 * 0.9 ** it * np.abs(best_d).max(axis=1, keepdims=True)
+        evaluate(best_d + step * rng.standard_normal((nf, nr)))
     return best, bestQ
 
 

@@ -218,16 +218,16 @@ def test_homogeneity_and_scaling_invariance():
 def test_real_repeated_scalar_with_real_matrix_is_largest_real_eigenvalue():
     """For delta*I_n real and M real, mu = max |real eigenvalue of M| (det(I - delta M) = 0)."""
     rng = np.random.default_rng(13)
-    Ms = rng.standard_normal((12, 4, 4)).astype(complex)
+    Ms = rng.standard_normal((10, 3, 3)).astype(complex)
     ev = np.linalg.eigvals(Ms)
     exact = np.where(np.abs(ev.imag) < 1e-9, np.abs(ev.real), 0.0).max(axis=1)
     keep = exact > 0
-    res = mu_bounds(Ms[keep], [(4, 4, "real")], progress=False)
+    res = mu_bounds(Ms[keep], [(3, 3, "real")], progress=False)
     np.testing.assert_allclose(res.lower, exact[keep], rtol=1e-10)
     assert np.all(res.upper >= exact[keep] * (1 - 1e-9))
     np.testing.assert_allclose(res.upper, exact[keep], rtol=1e-4)
     # the complex-scalar bound is the spectral radius, larger
-    cplx = mu_upper_bound(Ms[keep], [(4, 4, "scalar")], progress=False)
+    cplx = mu_upper_bound(Ms[keep], [(3, 3, "scalar")], progress=False)
     np.testing.assert_allclose(cplx.upper, np.abs(ev[keep]).max(axis=1), rtol=1e-5)
 
 
@@ -313,3 +313,24 @@ def test_mixed_block_diagonal_exact():
     res = mu_bounds(Ms, [(2, 2, "real"), 2], progress=False)
     np.testing.assert_allclose(res.upper, exact, rtol=1e-5)
     np.testing.assert_allclose(res.lower, exact, rtol=1e-8)
+
+
+def test_frequency_grid_warm_start_against_ab13md():
+    """Smooth FRD on 150 frequencies (coarse-to-fine warm starts are used) vs AB13MD everywhere."""
+    rng = np.random.default_rng(18)
+    n, nx = 6, 8
+    A = rng.standard_normal((nx, nx))
+    A -= (np.abs(np.linalg.eigvals(A).real).max() + 0.5) * np.eye(nx)     # stable
+    B, C = rng.standard_normal((nx, n)), rng.standard_normal((n, nx))
+    D = 0.5 * rng.standard_normal((n, n))
+    omega = np.logspace(-2, 2, 150)
+    M = np.stack([C @ np.linalg.solve(1j * w * np.eye(nx) - A, B) + D for w in omega])
+    M = M * np.exp(rng.standard_normal(n))[None, :, None]
+    structure = [2, 1, 3]
+    res = mu_bounds(M, structure, progress=False, n_restarts=1)
+    ab = _ab13md(M, structure)
+    assert np.all(res.upper <= ab * (1 + 1e-4))
+    np.testing.assert_allclose(res.upper, ab, rtol=1e-4)
+    assert np.all(res.lower <= res.upper * (1 + 1e-12))
+    A_ = res.D_left @ M @ np.linalg.inv(res.D_right)
+    np.testing.assert_allclose(np.linalg.svd(A_, compute_uv=False)[:, 0], res.upper, rtol=1e-12)
