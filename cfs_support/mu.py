@@ -1161,7 +1161,8 @@ def _lower(M, s, starts, iters, rng, n_random, upper=None, gap=1e-6):
         z = rng.standard_normal((need.size, s.n_rows)) + 1j * rng.standard_normal((need.size, s.n_rows))
         run(need, a, z)
     if real:
-        lb, Q = _mixed_lower(M[need], s, cplx_best[need], [sg[need] for sg in signs], rng, iters)
+        lb, Q = _mixed_lower(M[need], s, cplx_best[need], [sg[need] for sg in signs], rng, iters,
+                             upper=None if upper is None else upper[need])
         imp = lb > best[need]
         best[need[imp]] = lb[imp]
         bestQ[need[imp]] = Q[imp]
@@ -1169,7 +1170,8 @@ def _lower(M, s, starts, iters, rng, n_random, upper=None, gap=1e-6):
 
 
 def _mixed_lower(M, s, scale, signs, rng, iters,
-                 multipliers=(0.8, 0.9, 1.0, 1.1, 1.25, 1.5, 2.0, 3.0, 5.0, 10.0), n_climb=40):
+                 multipliers=(0.8, 0.9, 1.0, 1.1, 1.25, 1.5, 2.0, 3.0, 5.0, 10.0), n_climb=40,
+                 upper=None, start=None, climb_steps=0, inner_iters=10):
     """Lower bound with real blocks: scan the real parameters, complex mu of the rest.
 
     For real values ``delta_R`` (``max |delta_i| = rho``) the loop through the
@@ -1193,10 +1195,14 @@ def _mixed_lower(M, s, scale, signs, rng, iters,
     # directions of the real parameter vector
     dirs = [np.eye(nr)[i] for i in range(nr)]
     dirs += [-d for d in dirs]
-    for sg in signs:
-        sg = np.where(sg >= 0, 1.0, -1.0)
-        dirs.append(sg)          # per-frequency (nf, nr)
-        dirs.append(-sg)
+    if nr > 1:
+        seen = []
+        for sg in signs:
+            sg = np.where(sg >= 0, 1.0, -1.0)     # per-frequency (nf, nr)
+            sg = sg * sg[:, :1]                   # sign of the first block +1 (pairs +-)
+            if not any(np.array_equal(sg, o) for o in seen):
+                seen.append(sg)
+                dirs += [sg, -sg]
     if not cplx_k:
         if nr <= 6:
             import itertools
@@ -1239,7 +1245,7 @@ def _mixed_lower(M, s, scale, signs, rng, iters,
         except np.linalg.LinAlgError:
             return
         T = M_CC + (M_CR * dR[:, None, :]) @ X
-        b, w = _power_iteration(T, sC, state["a"], state["z"], iters)
+        b, w = _power_iteration(T, sC, state["a"], state["z"], inner_iters)
         QC = _q_from_vectors(b, w, sC)
         lam = np.linalg.eigvals(T @ QC)
         l1 = lam[np.arange(nf), np.argmax(np.abs(lam), axis=1)]
@@ -1254,14 +1260,26 @@ def _mixed_lower(M, s, scale, signs, rng, iters,
         QCn = QC * (ph / (np.maximum(beta, 1e-300) * sig))[:, None, None]
         for j, k in enumerate(cplx_k):
             Q[:, s.cols[k], s.rows[k]] = QCn[:, sC.cols[j], sC.rows[j]]
-        r = np.where(ok, _rho(M, Q, True), 0.0)
-        imp = r > best
-        best[imp] = r[imp]
-        bestQ[imp] = Q[imp]
-        best_d[imp] = dv[imp]
+        # I - M Q / (1/sig) is singular by construction: value 1/sig; verify the
+        # improving candidates exactly (largest real eigenvalue of M Q)
+        cand = np.where(ok, 1.0 / sig, 0.0)
+        ii = np.nonzero(cand > best * (1 + 1e-12))[0]
+        if ii.size:
+            r = _rho(M[ii], Q[ii], True)
+            imp = r > best[ii]
+            jj = ii[imp]
+            best[jj] = r[imp]
+            bestQ[jj] = Q[jj]
+            best_d[jj] = dv[jj]
         state["a"] = np.einsum("fij,fj->fi", QC, b)       # warm start the next run
         state["z"] = w
 
+    if start is not None:                      # hill-climb only (recursive call)
+        best[:], bestQ[:], best_d[:] = start
+        for it in range(climb_steps):
+            step = 0.3 * 0.9 ** it * np.abs(best_d).max(axis=1, keepdims=True)
+            evaluate(best_d + step * rng.standard_normal((nf, nr)))
+        return best, bestQ
     if nr <= 4:
         import itertools
         dirs += [np.array(v, float) for v in itertools.product((-1.0, 1.0), repeat=nr)][1:-1]
@@ -1270,10 +1288,15 @@ def _mixed_lower(M, s, scale, signs, rng, iters,
         d = np.broadcast_to(d, (nf, nr))
         for mult in multipliers:
             evaluate(d * (mult * inv_scale)[:, None])
-    # random hill climb in the real parameters around the best point
-    for it in range(n_climb):
-        step = 0.3 * 0.9 ** it * np.abs(best_d).max(axis=1, keepdims=True)
-        evaluate(best_d + step * rng.standard_normal((nf, nr)))
+    # random hill climb in the real parameters around the best point, where
+    # the bound is not yet within 1e-4 of the upper bound
+    climb = np.ones(nf, bool) if upper is None else best < upper * (1 - 1e-4)
+    sel = np.nonzero(climb)[0]
+    if sel.size and n_climb:
+        sub = _mixed_lower(M[sel], s, scale[sel], [], rng, iters, multipliers=(), n_climb=0,
+                           start=(best[sel], bestQ[sel], best_d[sel]), climb_steps=n_climb,
+                           inner_iters=inner_iters)
+        best[sel], bestQ[sel] = sub
     return best, bestQ
 
 
