@@ -18,4 +18,7 @@ A_full_information:
   quick: {id_w_max: 45.0, id_step: 1, id_max_nfev: 30, n_freq_mu: 150, n_iter: 2, dscale_order: 1,
           n_coarse: 30, n_fine: 400, n_eval: 1500}
   full: {id_w_max: 60.0, id_step: 1, id_max_nfev: 200, n_freq_mu: 1000, n_iter: 4, dscale_order: 1,
-         n_coarse: 40, n_fine: 4000, n_eval: 4000}
+         n_coarse: 40, n_fine: 2000, n_eval: 4000}
+07_docked_control:
+  quick: {id_step: 2, id_max_nfev: 30, n_freq_mu: 60, n_iter: 1, dscale_order: 0, n_eval: 1500}
+  full: {id_step: 1, id_max_nfev: 60, n_freq_mu: 200, n_iter: 2, dscale_order: 0, n_eval: 3000}

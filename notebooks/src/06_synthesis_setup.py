@@ -50,7 +50,7 @@ n_iter = 4               # K-steps of the D-K iteration
 dscale_order = 1         # order of the D-scale fits (thesis: below 2)
 corner_range = 3.0       # D-fit poles/zeros within [w_min/3, 3 w_max]
 n_coarse = 40            # 6.5.4 grid study: coarse grid ...
-n_fine = 4000            # ... and fine grid
+n_fine = 2000            # ... and fine grid
 hsv_threshold = 1e-4     # 7.2.2
 fs = 200.0               # Hz, CFS real-time computer
 gap_tol = 0.05           # target for the relative gap between the mu bounds
@@ -349,33 +349,75 @@ res.claim("sec_6_3_4.dk_improves_on_iteration_1", bool(dk.mu_peak < dk.iteration
 # ## 6.5.4 Frequency-grid resolution and the μ peak
 #
 # μ is only computed at the chosen frequencies, so a coarse grid can step over
-# a narrow peak and report a μ that is too small (optimistic).  The same
-# closed loop (the kept controller) analysed on a coarse and on a fine grid:
+# a narrow peak and report a μ that is too small (optimistic): "frequencies
+# where μ > 1 can be missed".  The kept controller's closed loop is analysed
+# on a coarse grid and on a fine grid that contains the coarse points, for two
+# measures: robust performance (all three blocks, what D-K minimises) and
+# robust stability (the two uncertainty blocks only, 6.5.6: "Robust stability
+# of the system is measured by calculating μ only with respect to the
+# uncertainty Δ-blocks").  For contrast, the same is done for the
+# *uncontrolled* setup ($K = 0$, $M = P_{11}$), whose performance μ has peaks
+# as narrow as the lightly damped modes (its robust-stability μ is zero: with
+# $K = 0$ nothing drives the additive block, and the multiplicative block only
+# sees the plant output, which does not feed back).
 
 # %%
 M_best = setup.P.lft(dk.K, ny=setup.nmeas, nu=setup.ncon)
 structure = to_mu_structure(setup.blocks)
-peaks = {}
-for name, n in (("coarse", n_coarse), ("D-K grid", n_freq_mu), ("fine", n_fine)):
-    wg = np.geomspace(w_mu[0], w_mu[1], n)
-    t0 = time.perf_counter()
-    mb = mu_bounds(closed_loop_frd(M_best, wg), structure, progress=False)
-    peaks[name] = (n, float(mb.upper.max()), float(wg[np.argmax(mb.upper)]), time.perf_counter() - t0, wg, mb.upper)
-show_table([[k, v[0], v[1], v[2], f"{v[3]:.2f}"] for k, v in peaks.items()],
-           ["grid", "frequencies", "μ peak", "at ω (rad/s)", "seconds"], caption="μ peak against grid resolution (6.5.4)")
-fig, ax = plt.subplots(figsize=(7, 4))
-for k, v in peaks.items():
-    ax.semilogx(v[4], v[5], "o-" if k == "coarse" else "-", ms=3, lw=0.9, label=f"{k} ({v[0]} points)")
-ax.set_xlabel("frequency (rad/s)"); ax.set_ylabel("μ upper bound"); ax.grid(True, which="both", alpha=0.3)
-ax.set_title("Same closed loop, three frequency grids"); ax.legend(fontsize="small")
+structure_rs = to_mu_structure(setup.blocks[:-1])
+z_rs = slice(0, setup.block_slices()[-1][0].start)
+w_rs = slice(0, setup.block_slices()[-1][1].start)
+n_fine_nested = (n_coarse - 1) * int(np.ceil((n_fine - 1) / (n_coarse - 1))) + 1   # fine grid contains the coarse one
+grids = {"coarse": np.geomspace(w_mu[0], w_mu[1], n_coarse), "fine": np.geomspace(w_mu[0], w_mu[1], n_fine_nested)}
+P = setup.P
+P11 = control.StateSpace(P.A, P.B[:, :setup.n_w], P.C[:setup.n_z], P.D[:setup.n_z, :setup.n_w])
+study, curves = [], {}
+for sysname, Msys in (("kept controller", M_best), ("uncontrolled, K = 0", P11)):
+    for gname, wg in grids.items():
+        Mf = closed_loop_frd(Msys, wg)
+        t0 = time.perf_counter()
+        rp = mu_bounds(Mf, structure, progress=False).upper
+        # with K = 0 the uncertainty inputs z_add = W_a u vanish: robust stability is trivial there
+        rs = mu_bounds(Mf[:, z_rs, w_rs], structure_rs, progress=False).upper if Msys is M_best else None
+        curves[(sysname, gname)] = (wg, rp, rs)
+        study.append([sysname, gname, wg.size, float(rp.max()), float(wg[np.argmax(rp)]),
+                      None if rs is None else float(rs.max()), None if rs is None else float(wg[np.argmax(rs)]),
+                      f"{time.perf_counter() - t0:.2f}"])
+show_table(study, ["loop", "grid", "frequencies", "robust-performance μ peak", "at ω (rad/s)",
+                   "robust-stability μ peak", "at ω (rad/s)", "seconds"],
+           caption="μ peaks against grid resolution (6.5.4)")
+fig, axs = plt.subplots(1, 2, figsize=(11, 4))
+for ax, k, title in ((axs[0], 1, "robust performance μ"), (axs[1], 2, "robust stability μ")):
+    for (sysname, gname), c in curves.items():
+        if c[k] is None:
+            continue
+        ax.loglog(c[0], c[k], "o" if gname == "coarse" else "-", ms=3, lw=0.9,
+                  label=f"{sysname}, {gname} ({c[0].size} points)")
+    ax.set_xlabel("frequency (rad/s)"); ax.set_title(title); ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize="x-small")
+axs[0].set_ylabel("μ upper bound")
 plt.show()
-grid_change = (peaks["fine"][1] - peaks["coarse"][1]) / peaks["fine"][1]
-print(f"coarse grid underestimates the peak by {100 * grid_change:.2f} %")
-res.claim("sec_6_5_4.coarse_grid_peak_rel_change", grid_change, tol=0.5,
-          note=f"(fine - coarse)/fine mu peak, {n_coarse} vs {n_fine} log-spaced points; informative: "
-               "positive means the coarse grid missed part of the peak")
-res.claim("sec_6_5_4.coarse_not_above_fine", bool(peaks["coarse"][1] <= peaks["fine"][1] * (1 + 1e-6)),
-          note="a sub-grid cannot find a larger peak than the fine grid (to the bound's accuracy)")
+change = {(r[0], q): (study[i + 1][c] - r[c]) / study[i + 1][c] for i, r in enumerate(study) if r[1] == "coarse"
+          for q, c in (("rp", 3), ("rs", 5)) if r[c] is not None}
+for (sysname, q), v in change.items():
+    print(f"{sysname}: the coarse grid underestimates the {'robust-performance' if q == 'rp' else 'robust-stability'} "
+          f"peak by {100 * v:.2f} %")
+rp_change, rs_change = change[("kept controller", "rp")], change[("kept controller", "rs")]
+res.claim("sec_6_5_4.coarse_grid_peak_rel_change", rp_change, tol=0.5,
+          note=f"(fine - coarse)/fine robust-performance mu peak of the kept controller, {n_coarse} vs "
+               f"{n_fine_nested} log-spaced points; informative")
+res.claim("sec_6_5_4.rs_coarse_grid_peak_rel_change", rs_change, tol=0.5,
+          note="(fine - coarse)/fine robust-stability mu peak of the kept controller; informative")
+res.claim("sec_6_5_4.open_loop_coarse_grid_peak_rel_change", change[("uncontrolled, K = 0", "rp")], tol=0.95,
+          note="(fine - coarse)/fine robust-performance mu peak of the uncontrolled setup, whose peaks are as "
+               "narrow as the modes; informative")
+res.claim("sec_6_5_4.coarse_not_above_fine",
+          bool(all(r[c] <= study[i + 1][c] * (1 + 1e-6) for i, r in enumerate(study) if r[1] == "coarse"
+                   for c in (3, 5) if r[c] is not None)),
+          note="the coarse grid is a subset of the fine one, so it cannot find a larger peak")
+res.claim("sec_6_5_6.robust_stability_mu_peak", study[1][5], tol=1.0,
+          note="mu with respect to the uncertainty blocks only, fine grid; < 1: robustly stable for the modelled "
+               "uncertainty (nominal model)")
 
 # %% [markdown]
 # ## 7.2.2 Implementation: reduction, ZOH and the truth in discrete time
@@ -479,6 +521,7 @@ plot_frf_magnitude(ax, w_eval, {"open loop (truth)": r_ol, "closed loop, impleme
                    styles={"open loop (truth)": {"ls": "--"}}, ylabel="RMS sum, acc 4–6 / pm 1",
                    title="Voice-coil controller on the truth (cf. Fig. 7.1)")
 ax.set_xscale("log")
+ax.xaxis.set_minor_formatter(plt.NullFormatter())
 plt.show()
 from scipy.signal import find_peaks
 pk, _ = find_peaks(np.log(r_ol), prominence=0.3)
