@@ -1,0 +1,309 @@
+"""The Chapter 7 controller design flow on identified models.
+
+Thesis Chapter 7 designs every controller on *identified* models
+(Chapter 3 for the CFS, 5.5 for Str2), synthesises it in continuous time
+(6.3-6.5), reduces it, puts it in block-diagonal real form, discretises it
+with a zero-order hold at 200 Hz (7.2.2) and runs it on the structure.  This
+module strings the existing pieces together so that notebooks 06 and 07 call
+one function per step:
+
+* :func:`identify_cfs_model` -- the two-stage modal fit of notebook 06
+  (voice-coil columns first, then the proof-mass column with its actuator
+  poles, eq. 5.2) on measured FRFs;
+* :func:`design_controller` -- :func:`cfs_support.synthesis.synthesis_setup`
+  plus :func:`cfs_support.dk.dk_iteration` (``n_iter=1`` is plain
+  sub-optimal H-infinity synthesis with a mu analysis of the result);
+* :func:`implement_and_evaluate` -- reduction, ZOH and the discrete closed
+  loop with the one-sample computation delay on a plant that is **passed
+  in** (the truth in the notebooks; this module never imports the truth
+  simulators);
+* :func:`clamp_channels_frd` -- a bolted (clamped) port from measured
+  free-port accelerances (Schur complement, used for the Str2 bolt);
+* :func:`double_differentiator_fit` -- how close a response is to the
+  rigid-body ``c * omega^2`` limit of 7.2.3.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+import control
+
+from ._checks import as_frd_array, as_frequency_grid
+from .dk import DKResult, dk_iteration
+from .identification import fit_modal
+from .implementation import ClosedLoopResult, ReductionResult, closed_loop_discrete, implement_controller
+from .modal import ModalModel
+from .synthesis import SynthesisSetup, synthesis_setup
+
+__all__ = [
+    "identify_cfs_model",
+    "Design",
+    "design_controller",
+    "Implemented",
+    "implement_and_evaluate",
+    "clamp_channels_frd",
+    "DoubleDifferentiatorFit",
+    "double_differentiator_fit",
+]
+
+
+def identify_cfs_model(omega, H, n_modes=9, *, voice_coil_columns=(0, 1, 2), proof_mass_column=3,
+                       max_nfev=200, progress=False):
+    """Two-stage modal identification of the CFS (Chapter 3; notebook 06).
+
+    Stage 1 fits the voice-coil columns (inertance form, ``n_modes`` modes);
+    stage 2 adds the proof-mass column with the actuator term of eq. (5.2),
+    ``m s^2 / ((s + p1)(s + p2))``, starting from stage 1, the columns
+    weighted by the inverse of their RMS magnitude (the proof-mass numbers,
+    displacement input, would otherwise swamp the voice coils).
+
+    Parameters
+    ----------
+    omega : array_like (nf,)
+        Frequencies [rad/s].
+    H : array_like (nf, ny, nu)
+        Measured FRFs; the columns named below are used.
+    n_modes : int
+    voice_coil_columns : sequence of int
+    proof_mass_column : int or None
+        Column of the proof-mass input; ``None`` stops after stage 1.
+    max_nfev : int
+        Function evaluations per stage.
+    progress : bool
+
+    Returns
+    -------
+    ModalModel
+        Inputs: the voice-coil columns, then the proof-mass column.
+    """
+    w = as_frequency_grid(omega)
+    H = as_frd_array(H, nf=w.size, name="H")
+    vc = [int(i) for i in voice_coil_columns]
+    if not vc or any(i < 0 or i >= H.shape[2] for i in vc):
+        raise ValueError(f"voice_coil_columns must index the {H.shape[2]} input columns, got {vc}")
+    if proof_mass_column is not None:
+        pm = int(proof_mass_column)
+        if pm < 0 or pm >= H.shape[2] or pm in vc:
+            raise ValueError(f"proof_mass_column must be another input column (0..{H.shape[2] - 1}), got {pm}")
+    fit_vc = fit_modal(w, H[:, :, vc], n_modes, allow_unstable=True, max_nfev=max_nfev, progress=progress)
+    m = fit_vc.model
+    if proof_mass_column is None:
+        return m
+    Hs = H[:, :, vc + [pm]]
+    ny, nv = H.shape[1], len(vc)
+    start = ModalModel(f=m.f, zeta=m.zeta, c=m.c, b=np.hstack([m.b, np.zeros((n_modes, 1))]),
+                       residual=np.hstack([m.residual, np.zeros((ny, 1))]), actuator_inputs=(nv,),
+                       actuator_poles=np.array([[2.0 * w[-1], 4.0 * w[-1]]]))
+    col_weight = 1.0 / np.sqrt(np.mean(np.abs(Hs) ** 2, axis=0))
+    fit_all = fit_modal(w, Hs, initial=start, weight=col_weight, fit_actuator_poles=True,
+                        max_nfev=max_nfev, progress=progress)
+    return fit_all.model
+
+
+@dataclass
+class Design:
+    """Result of :func:`design_controller`.
+
+    Attributes
+    ----------
+    setup : SynthesisSetup
+    dk : DKResult
+    K : control.StateSpace
+        The kept (smallest mu peak) continuous controller, ``u = K y``.
+    mu_peak : float
+        Its mu upper-bound peak on the analysis grid.
+    """
+
+    setup: SynthesisSetup
+    dk: DKResult
+    K: control.StateSpace
+    mu_peak: float
+
+
+def design_controller(plant, omega_mu, *, n_iter=1, order=0, rho_max=0.45, corner_range=3.0,
+                      structural=None, progress=False, **setup_kw):
+    """Synthesis setup (Figs. 6.9-6.10) + D-K iteration (6.3.4) on a model.
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        Identified nominal model (or ``P_hat`` of the docking uncertainty,
+        7.3.1, with ``structural`` naming its docking channels).
+    omega_mu : array_like
+        mu / D-scale grid [rad/s].
+    n_iter : int
+        K-steps (1: plain sub-optimal H-infinity synthesis, ``D = I``).
+    order : int
+        D-scale fit order.
+    rho_max : float
+        ``rho(X Y)/gamma^2`` bound of each K-step (6.5.3 rule of thumb 0.45).
+    corner_range : float
+        D-fit corners within this factor of the grid.
+    structural : dict, optional
+        Passed to :func:`cfs_support.synthesis.synthesis_setup`.
+    **setup_kw
+        The other keywords of :func:`cfs_support.synthesis.synthesis_setup`.
+
+    Returns
+    -------
+    Design
+    """
+    setup = synthesis_setup(plant, structural=structural, **setup_kw)
+    dk = dk_iteration(setup, omega_mu, n_iter=n_iter, order=order, hinf_options={"rho_max": rho_max},
+                      fit_options={"corner_range": corner_range}, progress=progress)
+    return Design(setup=setup, dk=dk, K=dk.K, mu_peak=float(dk.mu_peak))
+
+
+@dataclass
+class Implemented:
+    """Result of :func:`implement_and_evaluate`.
+
+    Attributes
+    ----------
+    Kd : control.StateSpace
+        Reduced, modal-form, ZOH-discretised controller.
+    reduction : ReductionResult
+    loop : ClosedLoopResult
+        Discrete closed loop on the given plant (one-sample delay).
+    n_states_before, n_states_after : int
+    """
+
+    Kd: control.StateSpace
+    reduction: ReductionResult
+    loop: ClosedLoopResult
+    n_states_before: int
+    n_states_after: int
+
+
+def implement_and_evaluate(K, plant, *, fs=200.0, hsv_threshold=1e-4, Kd=None, **loop_kw):
+    """7.2.2 implementation of ``K`` and its discrete closed loop on ``plant``.
+
+    Parameters
+    ----------
+    K : control.StateSpace
+        Continuous controller.
+    plant : control.StateSpace
+        Continuous plant to evaluate on (the truth in the notebooks; passed
+        in, never imported here).
+    fs : float
+        Controller rate [Hz].
+    hsv_threshold : float
+        Keep Hankel singular values above this (7.2.2: 1e-4).
+    Kd : control.StateSpace, optional
+        Already implemented controller (skips the reduction; e.g. the same
+        controller on a second plant).
+    **loop_kw
+        Passed to :func:`cfs_support.implementation.closed_loop_discrete`.
+
+    Returns
+    -------
+    Implemented
+    """
+    if Kd is None:
+        Kd, red = implement_controller(K, fs=fs, hsv_threshold=hsv_threshold)
+    else:
+        red = None
+    loop = closed_loop_discrete(plant, Kd, **loop_kw)
+    return Implemented(Kd=Kd, reduction=red, loop=loop, n_states_before=int(K.nstates),
+                       n_states_after=int(Kd.nstates))
+
+
+def clamp_channels_frd(H, keep, clamp):
+    """Accelerance of a port whose ``clamp`` channels are held fixed (a bolt).
+
+    With the colocated accelerance ``a = H f`` partitioned into kept (``k``)
+    and clamped (``c``) channels, holding ``a_c = 0`` needs
+    ``f_c = -H_cc^{-1} H_ck f_k``, so ``a_k = (H_kk - H_kc H_cc^{-1} H_ck) f_k``
+    (a Schur complement, frequency by frequency).  Used to turn the
+    free-rotation Case-3 Str2 measurement (5.7) into the rotation-clamped
+    model of the bolt (5.5.4).
+
+    Parameters
+    ----------
+    H : array_like (nf, n, n)
+        Square colocated FRD.
+    keep, clamp : sequence of int
+        Disjoint channel index sets.
+
+    Returns
+    -------
+    ndarray (nf, len(keep), len(keep))
+    """
+    H = as_frd_array(H, name="H")
+    n = H.shape[1]
+    if H.shape[2] != n:
+        raise ValueError(f"H must be square (colocated port), got {H.shape[1]}x{H.shape[2]}")
+    k = [int(i) for i in keep]
+    c = [int(i) for i in clamp]
+    if not k or set(k) & set(c) or any(i < 0 or i >= n for i in k + c):
+        raise ValueError(f"keep {k} and clamp {c} must be disjoint, non-empty index sets in 0..{n - 1}")
+    if not c:
+        return H[:, k][:, :, k].copy()
+    Hcc = H[:, c][:, :, c]
+    cond = np.linalg.cond(Hcc)
+    if np.any(~np.isfinite(cond)) or np.any(cond > 1e12):
+        j = int(np.argmax(~np.isfinite(cond) | (cond > 1e12)))
+        raise ValueError(f"H_cc (clamped channels) is singular at frequency index {j}")
+    X = np.linalg.solve(Hcc, H[:, c][:, :, k])
+    return H[:, k][:, :, k] - H[:, k][:, :, c] @ X
+
+
+@dataclass
+class DoubleDifferentiatorFit:
+    """Result of :func:`double_differentiator_fit`.
+
+    Attributes
+    ----------
+    gain : float
+        ``c`` of the best fit ``c * omega^2`` (log least squares).
+    slope : float
+        Slope of the free log-log line fit (2 = double differentiator).
+    rms_db, max_db : float
+        RMS and largest deviation [dB] of the data from ``c * omega^2``.
+    """
+
+    gain: float
+    slope: float
+    rms_db: float
+    max_db: float
+
+
+def double_differentiator_fit(omega, magnitude, band=None):
+    """How close a magnitude curve is to a double differentiator ``c omega^2``.
+
+    7.2.3: "The response of the system appears to be approaching that of a
+    double differentiator.  This corresponds to a two zero rollup of a
+    rigid structural system excited by the proof mass actuator dynamics."
+    The fit is in log magnitude: ``log c = mean(log|H| - 2 log omega)``; the
+    deviations are in dB.  Also the free slope of a straight-line fit of
+    ``log|H|`` against ``log omega``.
+
+    Parameters
+    ----------
+    omega : array_like (nf,)
+    magnitude : array_like (nf,)
+        Positive magnitudes (e.g. an RMS sum).
+    band : (float, float), optional
+        Frequency band [rad/s] of the fit (default: the whole grid).
+
+    Returns
+    -------
+    DoubleDifferentiatorFit
+    """
+    w = as_frequency_grid(omega)
+    m = np.asarray(magnitude, dtype=float)
+    if m.shape != w.shape:
+        raise ValueError(f"magnitude has shape {m.shape}, expected {w.shape} (one value per frequency)")
+    if not np.all(np.isfinite(m)) or np.any(m <= 0):
+        raise ValueError("magnitude must be finite and positive")
+    sel = np.ones(w.size, bool) if band is None else (w >= band[0]) & (w <= band[1])
+    if np.count_nonzero(sel) < 2:
+        raise ValueError(f"band {band} contains fewer than two grid frequencies")
+    lw, lm = np.log(w[sel]), np.log(m[sel])
+    logc = float(np.mean(lm - 2.0 * lw))
+    dev = 20.0 / np.log(10.0) * (lm - 2.0 * lw - logc)
+    slope = float(np.polyfit(lw, lm, 1)[0])
+    return DoubleDifferentiatorFit(gain=float(np.exp(logc)), slope=slope,
+                                   rms_db=float(np.sqrt(np.mean(dev ** 2))), max_db=float(np.max(np.abs(dev))))

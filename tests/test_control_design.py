@@ -1,0 +1,124 @@
+"""Tests of cfs_support.control_design (the Chapter 7 design flow)."""
+import warnings
+
+import numpy as np
+import pytest
+import control
+
+from cfs_support import control_design as cd
+from cfs_support.assembly import chain_mdk, mdk_statespace
+from cfs_support.dk import closed_loop_frd
+from cfs_support.modal import ModalModel
+
+from _plants import flex_plant
+
+
+# ---------------------------------------------------------------- clamp_channels_frd
+def _mass_spring_accelerance(omega):
+    """Two masses joined by a spring, force/acceleration at both (colocated, exact)."""
+    M, D, K = chain_mdk([1.0, 2.0], [0.0, 0.0], [0.0, 50.0])   # free-free: ground spring 0
+    D = 0.001 * K
+    G = mdk_statespace(M, D, K, outputs=("acceleration",))
+    return G, closed_loop_frd(G, omega)
+
+
+def test_clamp_equals_constrained_structure():
+    """Clamping mass 2 (a_2 = 0) leaves mass 1 on the spring to ground: a_1/f_1 = -w^2/(k - m w^2 + j w d)."""
+    w = np.linspace(1.0, 20.0, 50)
+    _, H = _mass_spring_accelerance(w)
+    Hk = cd.clamp_channels_frd(H, keep=[0], clamp=[1])
+    expected = -w ** 2 / (50.0 - 1.0 * w ** 2 + 1j * w * 0.05)
+    np.testing.assert_allclose(Hk[:, 0, 0], expected, rtol=1e-9)
+
+
+def test_clamp_nothing_returns_submatrix():
+    w = np.linspace(1.0, 5.0, 4)
+    _, H = _mass_spring_accelerance(w)
+    np.testing.assert_allclose(cd.clamp_channels_frd(H, [1], []), H[:, 1:, 1:])
+
+
+def test_clamp_bad_input():
+    w = np.linspace(1.0, 5.0, 4)
+    _, H = _mass_spring_accelerance(w)
+    with pytest.raises(ValueError, match="disjoint"):
+        cd.clamp_channels_frd(H, [0], [0])
+    with pytest.raises(ValueError, match="square"):
+        cd.clamp_channels_frd(H[:, :, :1], [0], [])
+    Hs = H.copy()
+    Hs[2, 1, 1] = 0.0
+    with pytest.raises(ValueError, match="singular at frequency index 2"):
+        cd.clamp_channels_frd(Hs, [0], [1])
+
+
+# ---------------------------------------------------------------- double differentiator
+def test_double_differentiator_exact():
+    w = np.geomspace(1.0, 50.0, 100)
+    fit = cd.double_differentiator_fit(w, 0.3 * w ** 2)
+    assert fit.gain == pytest.approx(0.3, rel=1e-12)
+    assert fit.slope == pytest.approx(2.0, abs=1e-10)
+    assert fit.rms_db < 1e-9 and fit.max_db < 1e-9
+
+
+def test_double_differentiator_deviation_in_db():
+    """A factor-of-10 step halfway: deviations are +-10 dB about the geometric mean."""
+    w = np.geomspace(1.0, 100.0, 200)
+    m = w ** 2 * np.where(w < 10.0, 1.0, 10.0)
+    fit = cd.double_differentiator_fit(w, m)
+    assert fit.max_db == pytest.approx(10.0, rel=1e-6)
+    assert fit.rms_db == pytest.approx(10.0, rel=1e-6)
+
+
+def test_double_differentiator_bad_input():
+    w = np.geomspace(1.0, 10.0, 5)
+    with pytest.raises(ValueError, match="positive"):
+        cd.double_differentiator_fit(w, -np.ones(5))
+    with pytest.raises(ValueError, match="shape"):
+        cd.double_differentiator_fit(w, np.ones(4))
+    with pytest.raises(ValueError, match="fewer than two"):
+        cd.double_differentiator_fit(w, np.ones(5), band=(20.0, 30.0))
+
+
+# ---------------------------------------------------------------- identification
+def test_identify_cfs_model_recovers_modes():
+    """Noise-free data of a known 2-mode model with a proof-mass-like actuator column."""
+    true = ModalModel(f=np.array([4.0, 9.0]), zeta=np.array([0.02, 0.015]),
+                      c=np.array([[1.0, 0.5], [0.4, -1.0]]), b=np.array([[0.8, 0.3, 0.5], [0.2, -0.6, 0.4]]),
+                      residual=np.zeros((2, 3)), actuator_inputs=(2,), actuator_poles=np.array([[60.0, 90.0]]))
+    w = np.linspace(1.0, 20.0, 200)
+    H = true.frd(w)
+    m = cd.identify_cfs_model(w, H, 2, voice_coil_columns=(0, 1), proof_mass_column=2, max_nfev=100)
+    np.testing.assert_allclose(np.sort(m.f), [4.0, 9.0], rtol=1e-4)
+    err = np.linalg.norm(m.frd(w) - H) / np.linalg.norm(H)
+    assert err < 1e-3
+
+
+def test_identify_bad_columns():
+    w = np.linspace(1.0, 20.0, 10)
+    H = np.ones((10, 2, 3), complex)
+    with pytest.raises(ValueError, match="voice_coil_columns"):
+        cd.identify_cfs_model(w, H, 1, voice_coil_columns=(5,))
+    with pytest.raises(ValueError, match="proof_mass_column"):
+        cd.identify_cfs_model(w, H, 1, voice_coil_columns=(0,), proof_mass_column=0, max_nfev=2)
+
+
+# ---------------------------------------------------------------- design and implementation
+def test_design_and_implement_on_chain():
+    """Design on a 3-mass chain (displacement sensing), evaluate on the same plant at 200 Hz."""
+    G = flex_plant(3, accel=False)
+    w = np.geomspace(0.5, 100.0, 40)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        des = cd.design_controller(G, w, n_iter=1, control_inputs=[0, 1], disturbance_inputs=[2],
+                                   measured_outputs=[0, 1], performance_outputs=[0, 1],
+                                   additive=0.06, multiplicative=0.06, delay=1.5 / 200.0)
+        imp = cd.implement_and_evaluate(des.K, G, fs=200.0, control_inputs=[0, 1], measured_outputs=[0, 1],
+                                        disturbance_inputs=[2], performance_outputs=[0, 1],
+                                        omega=np.linspace(1.0, 20.0, 100))
+    assert des.mu_peak > 0 and des.K.ninputs == 2 and des.K.noutputs == 2
+    assert imp.loop.stable
+    assert imp.n_states_after <= imp.n_states_before == des.K.nstates
+    assert imp.Kd.dt == pytest.approx(1 / 200.0)
+    # reusing the implemented controller gives the same loop
+    imp2 = cd.implement_and_evaluate(des.K, G, Kd=imp.Kd, control_inputs=[0, 1], measured_outputs=[0, 1],
+                                     disturbance_inputs=[2], performance_outputs=[0, 1])
+    np.testing.assert_allclose(np.sort(np.abs(imp2.loop.poles)), np.sort(np.abs(imp.loop.poles)))
