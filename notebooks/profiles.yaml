@@ -22,6 +22,3 @@ A_full_information:
 07_docked_control:
   quick: {id_step: 2, id_max_nfev: 30, n_freq_mu: 60, n_iter: 1, dscale_order: 0, n_eval: 1500}
   full: {id_step: 1, id_max_nfev: 60, n_freq_mu: 200, n_iter: 2, dscale_order: 0, n_eval: 3000}
-07_docked_control:
-  quick: {id_step: 2, id_max_nfev: 30, n_freq_mu: 60, n_iter: 1, dscale_order: 0, n_eval: 1500}
-  full: {id_step: 1, id_max_nfev: 60, n_freq_mu: 200, n_iter: 2, dscale_order: 0, n_eval: 3000}
