@@ -8,8 +8,8 @@ a random lightly damped modal system (15 modes, damping 1-10 %, plus a direct
 term) with 24 inputs/outputs and random diagonal input/output scalings, so
 that the D-scales matter -- a stand-in for the closed-loop CFS synthesis setup
 of Figure 6.10 (two 6x6 full uncertainty blocks, a 3x3 block and a 9x9
-performance block).  A second structure with five blocks (28 x 28) is also
-timed.
+performance block).  A second structure with five blocks (28 x 28) and a
+mixed structure (a real 1x1 parameter, D-G bound) are also timed.
 
 Compared:
 
@@ -93,29 +93,43 @@ def rel(a, b):
     return (a - b) / b
 
 
-def run_case(name, structure, nf, n_dkpy, seed):
+def run_case(name, structure, nf, n_dkpy, seed, reps=3):
     s = BlockStructure(structure)
     omega, M = cfs_like_frd(nf=nf, n=s.n_rows, seed=seed)
     row = {"case": name, "structure": [list(b) for b in s.blocks], "n": s.n_rows, "nf": nf}
 
-    # ours: median of 3 runs (the machine is shared; AB13MD's long loop averages itself)
+    # ours: median of `reps` runs (the machine is shared; AB13MD's long loop averages itself)
     times = []
-    for _ in range(3):
+    for _ in range(reps):
         t0 = time.perf_counter()
         ours = mu_upper_bound(M, s, progress=False)
         times.append(time.perf_counter() - t0)
     row["ours_upper_s"] = float(np.median(times))
     row["ours_upper_s_runs"] = times
     times = []
-    for _ in range(3):
+    for _ in range(reps):
         t0 = time.perf_counter()
         both = mu_bounds(M, s, progress=False)
         times.append(time.perf_counter() - t0)
     row["ours_bounds_s"] = float(np.median(times))
-    # D-scales really achieve the reported bound
-    A = both.D_left @ M @ np.linalg.inv(both.D_right)
-    row["dscale_check_max_rel"] = float(np.max(np.abs(
-        np.linalg.svd(A, compute_uv=False)[:, 0] / both.upper - 1)))
+    if not s.has_real:
+        # D-scales really achieve the reported bound
+        A = both.D_left @ M @ np.linalg.inv(both.D_right)
+        row["dscale_check_max_rel"] = float(np.max(np.abs(
+            np.linalg.svd(A, compute_uv=False)[:, 0] / both.upper - 1)))
+    else:
+        # D-G certificate: M^* X_L M + j(G M - M^* G) - upper^2 X_R <= 0
+        XL = np.conj(np.swapaxes(both.D_left, 1, 2)) @ both.D_left
+        XR = np.conj(np.swapaxes(both.D_right, 1, 2)) @ both.D_right
+        MH = np.conj(np.swapaxes(M, 1, 2))
+        G = both.G
+        L = MH @ XL @ M + 1j * (G @ M - MH @ np.conj(np.swapaxes(G, 1, 2))) \
+            - both.upper[:, None, None] ** 2 * XR
+        row["dscale_check_max_rel"] = float(np.max(
+            np.linalg.eigvalsh(L)[:, -1] / (both.upper ** 2 * np.linalg.eigvalsh(XR)[:, -1])))
+        cplx = mu_upper_bound(M, s, progress=False, mixed=False)
+        row["mixed_over_complex_median"] = float(np.median(ours.upper / cplx.upper))
+        row["mixed_over_complex_min"] = float(np.min(ours.upper / cplx.upper))
     row["lower_over_upper_min"] = float(np.min(both.lower / both.upper))
     row["lower_over_upper_median"] = float(np.median(both.lower / both.upper))
 
@@ -151,10 +165,14 @@ def main(argv=None):
     nf = 200 if args.quick else 1000
     # dkpy needs ~40-80 s per frequency on this machine: a few frequencies only
     cases = [
-        ("CFS-like 24x24: 6,6,3 + 9 perf", [6, 6, 3, 9], 2 if args.quick else 3),
-        ("28x28: 6,6,3,3 + 10 perf", [6, 6, 3, 3, 10], 0 if args.quick else 1),
+        ("CFS-like 24x24: 6,6,3 + 9 perf", [6, 6, 3, 9], 2 if args.quick else 3, 3),
+        ("28x28: 6,6,3,3 + 10 perf", [6, 6, 3, 3, 10], 0 if args.quick else 1, 3),
+        # mixed mu: a real 1x1 parameter (AB13MD handles real blocks of size 1
+        # only; dkpy none), D-G bound
+        ("mixed 24x24: real 1 + 6,6,3 + 8 perf", [(1, 1, "real"), 6, 6, 3, 8], 0, 1),
     ]
-    rows = [run_case(name, st, nf, n_dkpy, seed=i) for i, (name, st, n_dkpy) in enumerate(cases)]
+    rows = [run_case(name, st, nf, n_dkpy, seed=i, reps=reps)
+            for i, (name, st, n_dkpy, reps) in enumerate(cases)]
 
     hdr = f"{'method':34s} {'time [s]':>10s} {'x ours':>8s} {'max |rel| vs ours':>18s}"
     for row in rows:
@@ -175,6 +193,9 @@ def main(argv=None):
         print(f"ours - AB13MD relative: min {row['vs_ab13md_min_rel']:.2e}, max {row['vs_ab13md_max_rel']:.2e}; "
               f"lower/upper min {row['lower_over_upper_min']:.4f}, median {row['lower_over_upper_median']:.4f}; "
               f"D-scale recheck {row['dscale_check_max_rel']:.1e}")
+        if "mixed_over_complex_median" in row:
+            print(f"mixed (D-G) / complex upper bound: median {row['mixed_over_complex_median']:.4f}, "
+                  f"min {row['mixed_over_complex_min']:.4f}")
     meta = {"numpy": np.__version__, "slycot": getattr(slycot, "__version__", "?")}
     try:
         import dkpy
