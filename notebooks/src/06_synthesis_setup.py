@@ -342,6 +342,11 @@ running_best = np.minimum.accumulate([it.mu_peak for it in dk.iterations])
 res.claim("sec_6_3_4.best_mu_not_increasing",
           bool(np.all(np.diff(running_best) <= 0) and dk.mu_peak == running_best[-1]),
           note="best-so-far mu peak never increases and the kept controller has the smallest peak")
+if len(dk.iterations) > 1:
+    added = dk.iterations[1].n_states_plant - dk.iterations[0].n_states_plant
+    res.claim("sec_6_5_5.dscale_states_added", bool(added == 2 * 6 * dscale_order),
+              note=f"scaled plant grows by {added} states: 6 per D-fit order per 3x3 block (3 for D, 3 for D^-1), "
+                   "two fitted blocks, as 6.5.5 counts")
 res.claim("sec_6_3_4.dk_improves_on_iteration_1", bool(dk.mu_peak < dk.iterations[0].mu_peak),
           note="the D-scaled K-steps find a controller with a smaller mu peak than the unscaled (D = I) one")
 
@@ -496,6 +501,16 @@ show_table(nearest_poles(cl.poles), ["pole modulus", "ω equivalent (rad/s)", "�
            caption="Closed-loop poles nearest the unit circle (truth, discrete)")
 show_table(nearest_poles(ol_poles), ["pole modulus", "ω equivalent (rad/s)", "ζ equivalent"],
            caption="Open-loop poles nearest the unit circle (truth, discrete), for comparison")
+# every iteration's controller through the same chain (evaluation on the truth)
+rows = []
+for it in dk.iterations:
+    Kd_i, red_i = implement_controller(it.K, fs=fs, hsv_threshold=hsv_threshold)
+    cl_i = closed_loop_discrete(truth, Kd_i, **{**loop_kw, "omega": None})
+    rows.append([it.iteration + 1, it.mu_peak, it.K.nstates, red_i.K.nstates, cl_i.stable, cl_i.spectral_radius])
+show_table(rows, ["iteration", "μ peak (design)", "states", "states after HSV > 1e-4", "stable on truth",
+                  "largest pole modulus"], caption="Every D-K iteration's controller, implemented (7.2.2)")
+res.claim("sec_7_2_2.all_iterations_stable", bool(all(r[4] for r in rows)),
+          note="each iteration's controller, reduced and ZOH-discretised, is stable on the truth at 200 Hz")
 res.claim("sec_7_2_2.states_before", dk.K.nstates, tol=60,
           note="continuous controller states (thesis: 45 to 60); passes if <= 60")
 res.claim("sec_7_2_2.states_after", red.K.nstates, tol=35,
