@@ -348,8 +348,11 @@ def identify_attachment_weights(base, omega, H_modified, ports, location, mass, 
             return np.concatenate([E.real.ravel(), E.imag.ravel()])
 
         x0 = np.concatenate([alpha[free], [0.0]])
+        r_, rx_ = _resid_attach(base, S)
+        res_scale = float(np.max(np.abs((cx * alpha[None]) @ cx.T))) / max(float(np.max(rx_ ** 2)), 1e-300)
         try:
-            sol = least_squares(resid, x0, x_scale=np.concatenate([np.abs(alpha[free]) + 1e-12, [1.0]]),
+            sol = least_squares(resid, x0, x_scale=np.concatenate([np.abs(alpha[free]) + 1e-12,
+                                                                   [max(res_scale, 1e-300)]]),
                                 max_nfev=100 * x0.size)
             x, ok, smsg = sol.x, sol.status > 0, sol.message
         except KeyboardInterrupt:
@@ -367,9 +370,9 @@ def identify_attachment_weights(base, omega, H_modified, ports, location, mass, 
     if fit_residual and alpha_res < 0:
         r_, rx_ = _resid_attach(base, S)
         modal_part = float(np.max(np.abs((cx * alpha[None]) @ cx.T)))
-        if abs(alpha_res) * float(np.max(rx_ ** 2)) <= 1e-9 * max(modal_part, 1e-300):
+        if abs(alpha_res) * float(np.max(rx_ ** 2)) <= 1e-4 * max(modal_part, 1e-300):
             msgs.append(f"alpha_res = {alpha_res:.3g} at {location!r} is negligible (its port term is below "
-                        "1e-9 of the modal part) and was set to 0")
+                        "1e-4 of the modal part) and was set to 0")
             alpha_res = 0.0
     if alpha_res < 0:
         txt = (f"negative residual modal weight alpha_res = {alpha_res:.4g} at {location!r}: non-physical "
@@ -593,12 +596,13 @@ def modal_state_weights(alpha, n_extra=0):
 
     The states of mode ``m`` are ``(f_m q_m, q_m')``; with ``alpha`` the
     inverse modal mass, the mode's energy is ``(f^2 q^2 + q'^2) / (2
-    alpha)``, so each state gets weight ``1/alpha_m``; ``n_extra``
+    alpha)``, so each state gets weight ``1/alpha_m`` (``alpha = inf``:
+    weight 0, e.g. for a mode whose weight was not identified); ``n_extra``
     actuator states get weight 0.
     """
     a = np.atleast_1d(np.asarray(alpha, float))
-    if a.ndim != 1 or not np.all(np.isfinite(a)) or np.any(a <= 0):
-        raise ValueError("alpha must be positive finite modal weights (energy weights 1/alpha)")
+    if a.ndim != 1 or np.any(np.isnan(a)) or np.any(a <= 0):
+        raise ValueError("alpha must be positive modal weights (energy weights 1/alpha; inf gives weight 0)")
     return np.concatenate([np.repeat(1.0 / a, 2), np.zeros(int(n_extra))])
 
 

@@ -1,0 +1,683 @@
+# %% [markdown]
+# # Chapter 5.5–5.8 — Connecting a second structure to the CFS from identified models
+#
+# Sections 5.5–5.7 of the thesis test the response-synthesis procedure of
+# 5.3 on hardware: a small beam-like structure, "Str2" (two steel masses on
+# thin aluminium strips, 1.48 kg), is identified in a test fixture, a known
+# mass is attached to each structure to find the modal weights, and the
+# identified models are connected by the LFT of Fig. 4.13 to predict the
+# Caltech Flexible Structure (CFS, "the LSS") with Str2 bolted to the centre
+# of its bottom plate.  The prediction is then compared with the response
+# measured on the joined hardware.
+#
+# Here the hardware is simulated (`cfs_support.truth`, `cfs_support.str2`:
+# used **only** to produce measurements and clearly labelled truth
+# references), and everything on the estimation side goes through
+# `cfs_support.identification` and `cfs_support.connection`, which never see
+# the simulators.  Three fixtures are compared: the thesis's Case 1 (o-ring
+# flexure, exciter at mass #2, suspension wire), Case 2 (threaded rod at
+# mass #1, exciter not rigidly grounded), and a **Case 3** that is not in
+# the thesis: the ideal fixture suggested by its Section 5.7 (calibrated
+# force and torque at the bolt point, rotation sensed there, no wire).
+
+# %% parameters
+profile = "full"
+results_dir = "../results"
+cfs_files = ("../data/cfs_frf_full.uff", "../data/cfs_frf_massmod_0953.uff")
+cfs_geometry_file = "../data/cfs_truth.json"   # known sensor geometry only (positions, axes)
+sample_rate_hz = 200.0          # D/A and A/D rate (3.5.1, 5.5.2): zero-order hold
+cfs_band = (3.0, 45.0)          # rad/s, fit band of the nine CFS modes
+freq_stride = 2                 # every n-th frequency of the UFF files in the CFS fits
+cfs_max_nfev = 200              # evaluations of the CFS fit's LM polish
+hold_iterations = 3             # alternations of data correction and alpha fit (sampled data)
+str2_band = (1.0, 60.0)         # rad/s, fit band of the Str2 case data
+lss_mass = 0.953                # kg at the CFS bottom-plate centre (5.5.3)
+str2_mass = 0.614               # kg on Str2 (5.5.3)
+noise = 0.01                    # relative sensor noise of the simulated experiments
+str2_n_avg = 3                  # averages of the Str2 experiments
+combined_n_avg = 3              # averages of the joined-system experiment
+combined_record = 163.84        # s, record of the joined-system experiment (as the UFF files)
+metric_band = (3.0, 40.0)       # rad/s, band of the prediction-quality metric
+improve_max_nfev = 60           # evaluations of the a posteriori improvement (5.6.3)
+case3_n_freq = 500              # stepped-sine frequencies of the Case 3 experiment
+seed = 5
+
+# %%
+import json
+import time
+import warnings
+
+import numpy as np
+import matplotlib.pyplot as plt
+
+from cfs_support import assembly as asm
+from cfs_support import connection as cn
+from cfs_support import identification as idf
+from cfs_support import str2
+from cfs_support.experiment import exact_frf
+from cfs_support.plotting import plot_frf_magnitude, plot_rms_sums, rms_sum, show_table
+from cfs_support.results import Results, thesis_values
+from cfs_support.uff import read_frf_uff
+
+t_start = time.perf_counter()
+res = Results("05b_connection_cases", profile)
+t55, t56 = thesis_values("table_5_5"), thesis_values("table_5_6")
+rng = np.random.default_rng(seed)
+rows_fmt = lambda x: np.round(np.asarray(x, float), 4).tolist()   # noqa: E731
+
+# %% [markdown]
+# ## The procedure (5.3)
+#
+# Each structure gets two experiments.  The **full identification** fits the
+# modal model of eq. 5.1, multiplied for a displacement-commanded exciter
+# by the actuator term of eq. 5.2 (5.5.2),
+#
+# $$T_{ij}(\omega_k) = \left[\sum_{m=1}^{M} \frac{c_i^{(m)} b_j^{(m)} (-\omega_k^2)}
+#   {(f_m^2 - \omega_k^2) + 2\sqrt{-1} f_m \zeta_m \omega_k} + b_j^r c_i^r \right]
+#   \left[\frac{m_j (-\omega_k^2)}{(\sqrt{-1}\omega_k + p_1)(\sqrt{-1}\omega_k + p_2)} \right].$$
+#
+# The **partial identification** attaches a known mass $\hat m$ at a point
+# of known geometry and fits the modal weights $\alpha^{(m)}$ (and a residual
+# weight $\alpha^{(r)}$, 5.7) in $b^{(m)}_{\rm attach} = \alpha^{(m)}
+# c^{(m)}_{\rm attach}$ so that the mass LFT of Fig. 5.1 reproduces the
+# modified structure.  Each structure uses its own test mass as the unit of
+# mass (no calibration needed); the weights of Str2 are then multiplied by
+# the mass ratio $0.953/0.614$ (5.3.3) so that both models are in the same
+# generalised force unit.  Finally the attachment models are connected by
+# Fig. 4.13: equal accelerations at the joint, equal and opposite forces.
+#
+# ## The CFS: full identification from the measured sets
+#
+# The two UFF-58 files are the CFS measurements of Chapter 3 (nominal) and
+# of 5.5.3 (0.953 kg at the bottom-plate centre): sampled-data FRFs through
+# the 200 Hz hold, fitted with the hold model (`hold_fs`).  The known sensor
+# geometry — the positions and axes of the six accelerometers, read from
+# the `sensors` entry of `data/cfs_truth.json` (the only part of that file
+# used here: it is what an experimenter knows about their own set-up) —
+# gives the artificial sensors at the bottom-plate centre (platform 3):
+# accelerometers 4–6 are on the bottom plate, a rigid platform moving in its
+# plane, so $x$, $y$ and $\theta$ of its centre follow from their readings
+# (`connection.sensor_map_at_point`).
+
+# %%
+with open(cfs_geometry_file) as fh:
+    sensors = json.load(fh)["sensors"]
+S_bc = cn.sensor_map_at_point(sensors, platform=3, point=(0.0, 0.0), directions=("x", "y"))
+show_table([[d, *np.round(S_bc[k], 4)] for k, d in enumerate(("x", "y"))],
+           ["bottom-centre motion", *[s["name"] for s in sensors]],
+           caption="Artificial sensors at the bottom-plate centre from the known accelerometer geometry")
+
+cfs_data = {}
+for key, path in zip(("original", "modified"), cfs_files):
+    w_all, H_all, in_names, out_names = read_frf_uff(path)
+    sel = np.flatnonzero((w_all >= cfs_band[0]) & (w_all <= cfs_band[1]))[::freq_stride]
+    cfs_data[key] = (w_all[sel], H_all[sel])
+w_cfs = cfs_data["original"][0]
+est = idf.initial_estimates(w_cfs, cfs_data["original"][1], 9, actuator_inputs=(3, 4, 5),
+                            hold_fs=sample_rate_hz, allow_unstable=True)
+cfs_fit = idf.fit_modal(w_cfs, cfs_data["original"][1], initial=est, fit_actuator_poles=True,
+                        hold_fs=sample_rate_hz, max_nfev=cfs_max_nfev, progress=False)
+cfs = cfs_fit.model
+res.claim("sec_5_5.cfs_fit.converged", bool(cfs_fit.converged), note=cfs_fit.message)
+res.claim("sec_5_5.cfs_fit.rel_error", idf.total_error(cfs, w_cfs, cfs_data["original"][1], hold_fs=sample_rate_hz)
+          / float(np.sum(np.abs(cfs_data["original"][1]) ** 2)), tol=1e-3,
+          note="36-channel fit (sampled-data model) vs the UFF data: sum|E|^2 / sum|H|^2")
+print(f"[{time.perf_counter() - t_start:.1f} s] CFS fit: {w_cfs.size} frequencies, modes (rad/s) {np.round(cfs.f, 3)}")
+
+# %% [markdown]
+# ## Str2 in its fixtures: full identification (5.5.2, Figs. 5.6–5.7)
+#
+# The simulated Str2 experiment follows 5.5.2: a chirp (0.1–15 Hz) on the
+# displacement command of the exciter's local loop, data at 200 Hz, FFT
+# division, and the LVDT response divided out of the accelerometer FRFs, so
+# the data are actuator-displacement to acceleration.  Only two
+# accelerometers exist, re-oriented for each direction, so each direction
+# is a separate experiment and a separate model.  Case 1 (o-ring flexure)
+# is fitted without actuator dynamics ("because of the flexure, actuator
+# dynamics are not needed", Fig. 5.6), Case 2 (threaded rod) with the
+# factor of eq. 5.2 (Fig. 5.7).  The number of modes is what the data in
+# 1–60 rad/s support: the two direction-1 pendulum modes for Case 1 (the
+# flexible mode is not seen), one mode per direction for Case 2.
+
+# %%
+case_spec = {1: {"n_modes": 2, "actuator": ()}, 2: {"n_modes": 1, "actuator": (0,)}}
+str2_data, str2_fit = {}, {}
+for case, spec in case_spec.items():
+    for d in (1, 2):
+        for key, dm in (("original", 0.0), ("modified", str2_mass)):
+            w, H, lab = str2.measure_case_frf(case, d, dm, rng=rng, noise=noise, n_avg=str2_n_avg)
+            sel = (w >= str2_band[0]) & (w <= str2_band[1])
+            str2_data[case, d, key] = (w[sel], H[sel])
+        w, H = str2_data[case, d, "original"]
+        act = spec["actuator"]
+        r = idf.fit_modal(w, H, spec["n_modes"], actuator_inputs=act,
+                          actuator_poles=[(-150.0, -150.0)] if act else None, fit_actuator_poles=bool(act),
+                          allow_unstable=True, progress=False)
+        str2_fit[case, d] = r.model
+        rel = idf.total_error(r.model, w, H) / float(np.sum(np.abs(H) ** 2))
+        res.claim(f"fig_5_{5 + case}.case{case}.d{d}.rel_error", rel, tol=0.1,
+                  note="Str2 case fit vs its data (sum|E|^2/sum|H|^2); the data carry 1 % sensor noise, "
+                       "cross-axis pick-up of the other direction and fixture modes outside the band")
+
+fig, axes = plt.subplots(2, 2, figsize=(11, 7))
+for row, case in enumerate((1, 2)):
+    for col, d in enumerate((1, 2)):
+        w, H = str2_data[case, d, "original"]
+        plot_frf_magnitude(axes[row, col], w, {"data": H[:, 1, 0], "identified model": str2_fit[case, d].frd(w)[:, 1, 0]},
+                           styles={"data": {"ls": "none", "marker": ".", "ms": 3, "color": "0.5"}},
+                           title=f"Case {case}, accel. 2, direction {d}")
+plt.tight_layout(); plt.show()
+
+# %% [markdown]
+# *Figs. 5.6–5.7 analogue.* Str2 accelerometer #2 over the actuator
+# displacement (LVDT), directions 1 and 2, data and identified models.
+# Case 1 shows only the pendulum modes of the hanging structure; in Case 2
+# direction 1 the flexible mode, and direction 2 is dominated by the mode
+# of the whole exciter/structure assembly near 28 rad/s (5.6.2: "it is
+# believed that this was not a structural mode").
+#
+# ## Partial identification of the modal weights (5.5.3) and Table 5.5
+#
+# CFS: 0.953 kg at the bottom-plate centre (its own mass unit, $\hat m = 1$),
+# the UFF "modified" set, sampled-data aware (`hold_fs`: the hold model is
+# inverted for the modified data with the modified model's feed-through,
+# alternating with the fit).  The starting frequencies of the modified
+# structure come from the automatic estimates on the modified data; a close
+# pair that the estimates do not resolve gets one start for both modes.
+# Str2: 0.614 kg at mass #1 (Case 1) or mass #2 (Case 2), "the actuator and
+# the attachment locations were different"; the accelerometers sit on the
+# masses, so the port of each mass is its accelerometer (the thesis's
+# assumption that the sensors are at the attachment points).  For Case 2 the
+# weights found at mass #2 are used at mass #1 (invariance of the
+# $\alpha^{(m)}$ with respect to the modification location, 5.4).  Str2's
+# fits include the residual modal weight $\alpha^{(r)}$ of 5.7.
+
+# %%
+est_mod = idf.initial_estimates(*cfs_data["modified"], 9, actuator_inputs=(3, 4, 5), hold_fs=sample_rate_hz,
+                                allow_unstable=True)
+f_start = cn.modified_frequency_start(cfs.f, est_mod.f)
+with warnings.catch_warnings(record=True) as caught:
+    warnings.simplefilter("always")
+    cfs_w = cn.identify_attachment_weights(cfs, *cfs_data["modified"], {"bottom_centre": S_bc}, "bottom_centre",
+                                           1.0, mass_unit=lss_mass, hold_fs=sample_rate_hz,
+                                           hold_iterations=hold_iterations, f_modified=f_start)
+res.claim("table_5_5.lss.alpha_converged", cfs_w.converged, note=cfs_w.message)
+print(f"[{time.perf_counter() - t_start:.1f} s] CFS modal weights (unit 0.953 kg):", np.round(cfs_w.alpha, 5))
+
+str2_ports = {1: {"mass1": np.array([[1.0, 0.0]]), "mass2": np.array([[0.0, 1.0]])}}
+mod_location = {1: "mass1", 2: "mass2"}
+str2_w = {}
+for case in (1, 2):
+    for d in (1, 2):
+        w, Hm = str2_data[case, d, "modified"]
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            wt = cn.identify_attachment_weights(str2_fit[case, d], w, Hm, str2_ports[1], mod_location[case], 1.0,
+                                                mass_unit=str2_mass, fit_residual=True)
+        for c in caught:
+            print(f"Case {case} d{d}: warning: {c.message}")
+        str2_w[case, d] = cn.mass_ratio_normalisation(wt, lss_mass)
+        res.claim(f"table_5_5.case{case}.d{d}.alpha_converged", wt.converged, note=wt.message)
+show_table([[f"Case {c}", d, rows_fmt(str2_w[c, d].alpha), str2_w[c, d].alpha_res, str2_w[c, d].relative_error,
+             str2_w[c, d].converged] for c in (1, 2) for d in (1, 2)],
+           ["case", "direction", "α (unit 0.953 kg)", "α_res", "rel. error of the fit", "converged"],
+           caption="Str2 modal weights after the mass-ratio normalisation")
+print({k: (rows_fmt(v.alpha), v.alpha_res) for k, v in str2_w.items()})
+
+# %% [markdown]
+# Table 5.5: the natural frequencies of each identified model and of the
+# same model with the test mass attached by the LFT with the identified
+# weights (what the thesis tabulates: "these values resulted from the
+# $\alpha^{(m)}$ partial identification"); for the CFS also the truth
+# (labelled: a reference from the simulator, not used above).
+
+# %%
+def lft_modified_frequencies(base, weights, S):
+    sys, port = cn.attachment_model(base, weights, S)
+    return asm.modal_properties(asm.add_mass(sys, weights.mass, port))[0]
+
+
+def in_band(f, lo=0.5, hi=150.0):
+    f = np.sort(np.asarray(f))
+    return f[(f >= lo) & (f <= hi)]
+
+
+lss_mod = in_band(lft_modified_frequencies(cfs, cfs_w, S_bc))
+lss_orig = np.sort(cfs.f)
+from cfs_support import truth  # truth reference only (labelled)
+lss_truth_mod = truth.modal_properties(mass_at_bottom_centre=lss_mass)["omega"]
+rows = []
+for i in range(9):
+    res.claim(f"table_5_5.lss.original_{i + 1}", lss_orig[i], thesis=t55["lss"]["original"][i], tol=0.02)
+    res.claim(f"table_5_5.lss.modified_{i + 1}", lss_mod[i], thesis=t55["lss"]["modified"][i], tol=0.06,
+              reference=lss_truth_mod[i],
+              note="LFT of the identified CFS model with the identified alpha; the simulated CFS's modified pair "
+                   "sits lower than the thesis's (its 0.953 kg shifts the pair by 11 %, the thesis's by 6 %)")
+    res.claim(f"table_5_5.lss.modified_{i + 1}_truth_err", abs(lss_mod[i] / lss_truth_mod[i] - 1), tol=5e-3,
+              note="identified + LFT vs the modified truth (reference)")
+    rows.append([i + 1, lss_orig[i], t55["lss"]["original"][i], lss_mod[i], lss_truth_mod[i], t55["lss"]["modified"][i]])
+show_table(rows, ["mode", "original (identified)", "original (thesis)", "modified (LFT, identified α)",
+                  "modified (truth)", "modified (thesis)"], caption="Table 5.5, Caltech LSS (rad/s)")
+
+rows = []
+for case in (1, 2):
+    for d in (1, 2):
+        orig = np.sort(str2_fit[case, d].f)
+        modf = in_band(lft_modified_frequencies(str2_fit[case, d], str2_w[case, d], str2_ports[1][mod_location[case]]),
+                       0.3, 150)
+        th_f = {(1, 1): t55["case1"]["original"][2], (2, 1): t55["case2"]["original"][0],
+                (2, 2): t55["case2"]["original"][2]}.get((case, d))
+        th_m = {(1, 1): t55["case1"]["modified"][2], (2, 1): t55["case2"]["modified"][0],
+                (2, 2): t55["case2"]["modified"][2]}.get((case, d))
+        if th_f is not None:
+            res.claim(f"table_5_5.case{case}.d{d}.original_main", orig[-1], thesis=th_f, tol=0.1,
+                      note="highest identified Str2 mode in the fit band (Case 1: pendulum, Case 2 d1: flexible, "
+                           "d2: exciter/structure assembly) vs the thesis's hardware")
+            res.claim(f"table_5_5.case{case}.d{d}.modified_main", modf[modf > 0.5 * orig[-1]][0] if np.any(modf > 0.5 * orig[-1]) else modf[-1],
+                      thesis=th_m, tol=0.2, note="the same mode with 0.614 kg (LFT with the identified alpha)")
+        rows.append([f"Case {case}", d, rows_fmt(orig), rows_fmt(modf)])
+rows.append(["Case 1 (thesis)", "", t55["case1"]["original"], t55["case1"]["modified"]])
+rows.append(["Case 2 (thesis)", "", t55["case2"]["original"], t55["case2"]["modified"]])
+show_table(rows, ["case", "direction", "original (rad/s)", "modified (LFT, identified α)"],
+           caption="Table 5.5, Str2 Cases 1 and 2 (thesis values are targets)")
+
+# %% [markdown]
+# The thesis's Str2 values are those of its hardware: Case 1's pendulum
+# modes near 8.3 rad/s (the simulated wire gives 3.65 and 8.84), Case 2's
+# flexible mode at 10.64 (simulated 11.09) and the exciter/structure mode at
+# 29.7 (simulated 28.3).  The simulated modes above 60 rad/s (clamps, rod
+# rocking) are outside our fit band.
+#
+# ## Figs. 5.8–5.9 — RMS sums of the original and modified systems
+
+# %%
+fig, axes = plt.subplots(1, 3, figsize=(14, 3.8))
+w, Hm = cfs_data["modified"]
+sysP, portP = cn.attachment_model(cfs, cfs_w, S_bc)
+modP = asm.add_mass(sysP, cfs_w.mass, portP)
+H_lft = exact_frf(modP, w, fs=sample_rate_hz)[:, :6, :6]
+plot_rms_sums(axes[0], w, {"original data": cfs_data["original"][1], "modified data": Hm,
+                           "modified, LFT of identified model": H_lft},
+              styles={"original data": {"ls": ":"}}, title="Fig. 5.8: CFS, 0.953 kg at bottom centre")
+for k, case in enumerate((1, 2)):
+    d = 1
+    w, H = str2_data[case, d, "original"]
+    sysS, portS = cn.attachment_model(str2_fit[case, d], cn.mass_ratio_normalisation(str2_w[case, d], str2_mass),
+                                      str2_ports[1][mod_location[case]], inputs=[0])
+    modS = asm.add_mass(sysS, 1.0, portS)
+    plot_rms_sums(axes[k + 1], w, {"original data": H, "modified data": str2_data[case, d, "modified"][1],
+                                   "modified, LFT of identified model": exact_frf(modS, w)[:, :2, :1]},
+                  styles={"original data": {"ls": ":"}}, title=f"Fig. 5.9: Str2 Case {case}, direction 1")
+plt.tight_layout(); plt.show()
+e_lss = float(np.linalg.norm(H_lft - Hm) / np.linalg.norm(Hm))
+res.claim("fig_5_8.lss.lft_rel_err", e_lss, tol=0.05,
+          note="sampled-data FRF of the LFT-modified identified CFS vs the modified UFF data (relative 2-norm)")
+
+# %% [markdown]
+# ## The "experimental" joined system and the predictions (5.5.4, Table 5.6)
+#
+# The joined hardware is the CFS truth with Str2 bolted on
+# (`str2.measure_bolted_frf`), measured with the same simulated experiment
+# as the UFF files (chirp 0.2–20 Hz, 200 Hz hold, 1 % noise).  Its outputs
+# are the six CFS accelerometers and Str2's two accelerometers in both
+# directions; inputs the three voice coils and three proof masses.
+#
+# The predictions connect the CFS attachment model (ports $x$, $y$ at the
+# bottom centre with $b = \alpha c$) to the two-direction Str2 attachment
+# model (ports at mass #1) through `connection.predict_connection`; the
+# pair per direction that drops out of the constraint is removed by the
+# nearest-zero truncation (the models carry residuals).  The predicted FRFs
+# are evaluated as sampled-data FRFs (`exact_frf` with the hold), like the
+# data.
+
+# %%
+exp_settings = dict(noise=noise, n_avg=combined_n_avg, record=combined_record, fs=sample_rate_hz, excitation="chirp",
+                    excitation_length=40.96, band=(0.2, 20.0), hold="zoh", grid="excitation")
+w_exp, H_exp, lab_exp = str2.measure_bolted_frf(rng=rng, **exp_settings)
+band_sel = (w_exp >= 1.0) & (w_exp <= 45.0)
+w_exp, H_exp = w_exp[band_sel], H_exp[band_sel]
+bolted_truth = str2.str2_bolted_to_cfs()
+truth_modes = in_band(str2.damped_modes(bolted_truth, band=(0.5, 45.0))[0])
+print(f"[{time.perf_counter() - t_start:.1f} s] outputs:", lab_exp["outputs"])
+print("truth joined modes (reference):", np.round(truth_modes, 3))
+
+P_sys, P_port = cn.attachment_model(cfs, cfs_w, S_bc)
+n_P_out = P_sys.noutputs      # acc1..acc6, x, y
+
+
+def str2_model(case, weights=None, fits=None):
+    """Both directions of a case, ports at mass #1 (the bolt), measured input dropped."""
+    weights = str2_w if weights is None else weights
+    fits = str2_fit if fits is None else fits
+    parts = [cn.attachment_model(fits[case, d], weights[case, d], str2_ports[1]["mass1"], inputs=[])
+             for d in (1, 2)]
+    return cn.append_models(parts)
+
+
+def predicted_frf(pred, omega):
+    """Sampled-data FRF of the prediction, channels as the experiment: CFS inputs to
+    acc1..acc6, str2 acc1/acc2 direction 1, direction 2."""
+    outs = list(range(6)) + [n_P_out + k for k in (0, 1, 3, 4)]
+    H = exact_frf(pred.joined, omega, fs=sample_rate_hz, inputs=list(range(6)))
+    return H[:, outs, :]
+
+
+def predict_case(case, weights=None, fits=None, allow_unconverged=False):
+    K_sys, K_port, _ = str2_model(case, weights, fits)
+    wts = [cfs_w] + [(weights or str2_w)[case, d] for d in (1, 2)]
+    return cn.predict_connection(P_sys, K_sys, P_port, K_port, weights=wts, allow_unconverged=allow_unconverged)
+
+
+preds = {}
+for case in (1, 2):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        preds[case] = predict_case(case)
+    for c in caught:
+        print(f"Case {case}: warning: {c.message}")
+    print(f"Case {case}: {preds[case].joined.nstates} states; unstable poles of the full model: "
+          f"{np.round(preds[case].unstable_poles, 4)}")
+
+# %% [markdown]
+# ### Table 5.6 — predicted joined-system modes and their origin
+#
+# The origin of each predicted mode is decided from its eigenvector: the
+# share of its energy in the states of each substructure's model, with the
+# modal states of `ModalModel.to_statespace` weighted by $1/\alpha^{(m)}$
+# (the inverse modal weights are the modal masses, 5.7, in the common
+# normalised unit; `connection.mode_origins`).
+
+# %%
+def origins(pred, case_weights):
+    pos = lambda a: np.where(a > 0, a, np.inf)   # noqa: E731  (non-positive weight: no energy weight)
+    wP = cn.modal_state_weights(pos(cfs_w.alpha), n_extra=2 * len(cfs.actuator_inputs))
+    wK = np.concatenate([cn.modal_state_weights(pos(case_weights[d].alpha)) for d in (1, 2)])
+    w_all = np.concatenate([wP, wK])
+    if w_all.size != pred.full.nstates:
+        raise RuntimeError("state count mismatch")
+    return cn.mode_origins(pred.full, pred.n_states_P, w_all, band=(0.3, 150.0))
+
+
+table56 = {}
+for case in (1, 2):
+    org = origins(preds[case], {d: str2_w[case, d] for d in (1, 2)})
+    table56[case] = org
+    show_table([[k + 1, o["omega"], o["zeta"], o["fraction_first"], o["origin"]] for k, o in enumerate(org)],
+               ["mode", "ω predicted (rad/s)", "ζ", "energy share in the LSS model", "origin"],
+               caption=f"Table 5.6, Case {case}: predicted joined modes (before removing the dropped pairs)")
+th = [[c, rows_fmt([x if x is not None else np.nan for x in t56[f"case{c}"]["combined"]]), t56[f"case{c}"]["origin"]]
+      for c in (1, 2)]
+show_table(th, ["case", "thesis: combined (rad/s)", "thesis: origin"], caption="Table 5.6 as printed (targets)")
+
+# %% [markdown]
+# ## Figs. 5.10–5.11 — RMS sums of the combined behaviour, and the metric
+#
+# The prediction quality is summarised by one number per case:
+#
+# $$E = \sqrt{\frac{1}{N}\sum_{k,i,j} \bigl(\log_{10}|\hat T_{ij}(\omega_k)| - \log_{10}|T_{ij}(\omega_k)|\bigr)^2},
+#   \qquad 3 \le \omega_k \le 40\ \text{rad/s},$$
+#
+# over all 60 channels (`connection.log_magnitude_rms_error`), in decades.
+# Each combined mode of the truth (reference) below 40 rad/s is also matched
+# to the nearest predicted mode.
+
+# %%
+H_pred = {case: predicted_frf(preds[case], w_exp) for case in (1, 2)}
+metric = {case: cn.log_magnitude_rms_error(w_exp, H_pred[case], H_exp, band=metric_band) for case in (1, 2)}
+H_cfs_alone = idf.sampled_frd(cfs, w_exp, sample_rate_hz)
+fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+for k, case in enumerate((1, 2)):
+    plot_rms_sums(axes[k], w_exp, {"original LSS (model)": H_cfs_alone, "experimental combined": H_exp[:, :6],
+                                   f"predicted, Case {case}": H_pred[case][:, :6]},
+                  styles={"original LSS (model)": {"ls": ":"}, "experimental combined": {"ls": "--"}},
+                  title=f"Fig. 5.{10 + k}: combined behaviour, Case {case} (36 CFS channels)")
+plt.tight_layout(); plt.show()
+
+
+def mode_table(pred, label):
+    om = in_band(asm.modal_properties(pred.joined)[0], 0.3, 150)
+    ref = truth_modes[truth_modes < 40.0]
+    pairs, err = cn.match_modes(om, ref)
+    return om, ref, err
+
+
+rows = []
+for case in (1, 2):
+    om, ref, err = mode_table(preds[case], f"Case {case}")
+    res.claim(f"fig_5_{9 + case}.case{case}.log_rms_error", metric[case], tol=1.0,
+              note="RMS of log10|pred| - log10|exp| over all 60 channels, 3-40 rad/s (decades); "
+                   "bound 1 decade = informational")
+    for i, e in enumerate(err):
+        res.claim(f"table_5_6.case{case}.mode_{i + 1}_freq_err", abs(e), tol=0.5,
+                  note=f"nearest predicted mode vs the joined truth mode {ref[i]:.4g} rad/s (relative); "
+                       "informational bound 50 %")
+    rows.append([f"Case {case}", metric[case], rows_fmt(om[om < 45]), rows_fmt(err)])
+show_table(rows, ["prediction", "log-RMS error (decades)", "predicted modes < 45 rad/s", "rel. freq. error per truth mode"],
+           caption=f"Prediction quality; truth joined modes (reference): {rows_fmt(truth_modes)}")
+
+# %% [markdown]
+# ## Figs. 5.12–5.13 — voice coil #1 to Str2 accelerometer #2
+
+# %%
+fig, axes = plt.subplots(2, 2, figsize=(11, 7))
+for row, case in enumerate((1, 2)):
+    for col, d in enumerate((1, 2)):
+        o = 7 if d == 1 else 9
+        plot_frf_magnitude(axes[row, col], w_exp, {"experimental": H_exp[:, o, 0], f"predicted Case {case}": H_pred[case][:, o, 0]},
+                           styles={"experimental": {"ls": "--"}},
+                           title=f"Fig. 5.{12 + row}: VC1 → Str2 accel. 2, dir. {d}")
+plt.tight_layout(); plt.show()
+
+# %% [markdown]
+# ## Figs. 5.14–5.15 — a posteriori improvement of Case 2 (5.6.3)
+#
+# The thesis adjusted Case 2's model by hand against the combined data:
+# the residual participation of direction 2 was reduced, Str2's mode 1 was
+# moved from 10.63 to 11.0 rad/s and its participation increased.  Here the
+# same three parameters are optimised (`connection.a_posteriori_improvement`,
+# least squares on the log-magnitude error of all 60 channels): a factor on
+# direction 2's residual weight $\alpha^{(r)}$, the frequency of the
+# direction-1 mode and a factor on its output participation factors.
+
+# %%
+def case2_variant(x):
+    """x = (static port inertance of direction 1 and 2 from the residual, alpha_res (c_x^r)^2;
+    frequency of the direction-1 mode; factor on its output participation factors)."""
+    fits, weights = dict(str2_fit), dict(str2_w)
+    f1 = fits[2, 1].copy()
+    f1.f = f1.f.copy(); f1.f[0] = x[2]
+    f1.c = f1.c.copy(); f1.c[:, 0] *= x[3]
+    fits[2, 1] = f1
+    for k, d in enumerate((1, 2)):
+        wd = str2_w[2, d]
+        rx = float(fits[2, d].residual[0, 0])       # residual at the mass-#1 sensor
+        weights[2, d] = cn.AttachmentWeights(alpha=wd.alpha, alpha_res=x[k] / rx ** 2, converged=True,
+                                             message="a posteriori", location=wd.location, mass=wd.mass,
+                                             mass_unit=wd.mass_unit, identifiable=wd.identifiable)
+    return fits, weights
+
+
+def predict_variant(x):
+    fits, weights = case2_variant(x)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        K_sys, K_port, _ = str2_model(2, weights, fits)
+        return cn.predict_connection(P_sys, K_sys, P_port, K_port)
+
+
+x0 = np.array([str2_w[2, d].alpha_res * float(str2_fit[2, d].residual[0, 0]) ** 2 for d in (1, 2)]
+              + [str2_fit[2, 1].f[0], 1.0])
+x0[:2] = np.maximum(x0[:2], 0.0)     # start from the nearest passive point (alpha_res >= 0)
+imp = cn.a_posteriori_improvement(lambda x: predicted_frf(predict_variant(x), w_exp), x0, w_exp, H_exp,
+                                  bounds=([0.0, 0.0, 0.8 * x0[2], 0.2], [5.0, 5.0, 1.25 * x0[2], 5.0]),
+                                  band=metric_band, max_nfev=improve_max_nfev, progress=False)
+preds["2i"] = predict_variant(imp.x)
+H_pred["2i"] = predicted_frf(preds["2i"], w_exp)
+metric["2i"] = cn.log_magnitude_rms_error(w_exp, H_pred["2i"], H_exp, band=metric_band)
+print(f"[{time.perf_counter() - t_start:.1f} s] improvement done")
+show_table([["direction-1 static port inertance α_res (c_x^r)² (1/unit mass)", imp.x0[0], imp.x[0]],
+            ["direction-2 static port inertance α_res (c_x^r)²", imp.x0[1], imp.x[1]],
+            ["Str2 mode 1 (direction 1) frequency, rad/s", imp.x0[2], imp.x[2]],
+            ["mode 1 output participation factor (factor)", imp.x0[3], imp.x[3]],
+            ["log-RMS error (decades)", imp.cost0, imp.cost]],
+           ["parameter", "identified (Case 2)", "improved"], caption=f"5.6.3 improvement: {imp.message}")
+res.claim("fig_5_14.improved.log_rms_error", metric["2i"], tol=metric[2],
+          note="Case 2 after the a posteriori improvement; bound: Case 2's own error")
+res.claim("fig_5_14.improved.str2_mode1", imp.x[2], thesis=t56["improved_case2"]["str2_mode1_to"], tol=0.1,
+          note="optimised frequency of Str2's direction-1 mode (thesis: moved by hand from 10.63 to 11.0)")
+fig, axes = plt.subplots(1, 3, figsize=(15, 4))
+plot_rms_sums(axes[0], w_exp, {"experimental combined": H_exp[:, :6], "predicted Case 2": H_pred[2][:, :6],
+                               "improved Case 2": H_pred["2i"][:, :6]},
+              styles={"experimental combined": {"ls": "--"}, "predicted Case 2": {"ls": ":"}},
+              title="Fig. 5.14: RMS, improved Case 2")
+for col, d in enumerate((1, 2)):
+    o = 7 if d == 1 else 9
+    plot_frf_magnitude(axes[col + 1], w_exp, {"experimental": H_exp[:, o, 0], "improved Case 2": H_pred["2i"][:, o, 0]},
+                       styles={"experimental": {"ls": "--"}}, title=f"Fig. 5.15: VC1 → Str2 accel. 2, dir. {d}")
+plt.tight_layout(); plt.show()
+
+# %% [markdown]
+# ## Beyond the thesis: Case 3, the fixture of 5.7
+#
+# 5.7: "the best approach is to fully sense all directions of motion at the
+# attachment locations."  Case 3 is that fixture: a rigidly grounded
+# exciter with a load cell gives a calibrated force and a torque at the top
+# face of mass #1 (where the bolt goes), the translations and the rotations
+# about the two horizontal axes are sensed there, and the weight is carried
+# by a soft suspension instead of a wire (no pendulum of its own).  With a
+# calibrated colocated port the model is "immediately compatible" (5.2): no
+# mass test is needed on Str2, and its weights are in kg, so the CFS weights
+# are normalised to a 1 kg unit.  The connection constrains the two
+# translations to the CFS's bottom centre and the two rotations to zero:
+# the CFS model has no tilt sensors, and its bottom plate is taken as rigid
+# in tilt (two zero "ground" channels on the CFS side, `n_ground=2`).  The
+# twist about the vertical is not constrained (no torsional modal weights
+# from a mass at the centre); the small polar inertia of Str2 is the
+# expected residual error on the torsion modes.
+
+# %% [markdown]
+# **The experiment.** With the soft suspension the rigid-body modes of
+# Case 3 are near 0.08 rad/s (a 77 s period): a 41 s chirp record never
+# reaches a steady state, and the chirp FRFs of `measure_case_frf` are
+# dominated by the rigid-body transient below 10 rad/s (leakage).  The
+# ideal fixture gets the ideal experiment: a stepped-sine test (steady-state
+# phasors through the 200 Hz hold, `exact_frf` with `fs`, each value with
+# 1 % complex sensor noise as above), from 1 to 400 rad/s so that the
+# flexible modes of direction 1 (125 and 273 rad/s) are inside the data.
+# Each direction is fitted separately (3 modes in direction 1, the rocking
+# mode and one out-of-band mode in direction 2), with the hold model.
+
+# %%
+sys3 = str2.str2_case_truth(3, direction="both")     # the simulated hardware (measurement only)
+w3 = np.geomspace(1.0, 400.0, case3_n_freq)
+H3 = exact_frf(sys3, w3, fs=sample_rate_hz)
+H3 = H3 * (1 + noise * (rng.standard_normal(H3.shape) + 1j * rng.standard_normal(H3.shape)) / np.sqrt(2))
+lab3 = {"inputs": list(sys3.input_labels), "outputs": list(sys3.output_labels)}
+oi = {n: k for k, n in enumerate(lab3["outputs"])}
+ii = {n: k for k, n in enumerate(lab3["inputs"])}
+case3_dirs = {1: (["str2_acc1_d1", "str2_acc2_d1", "acc_d1_m1", "rotacc_r2_m1"], ["force_d1_m1", "torque_r2_m1"], 3),
+              2: (["str2_acc1_d2", "str2_acc2_d2", "acc_d2_m1", "rotacc_r1_m1"], ["force_d2_m1", "torque_r1_m1"], 2)}
+case3_fit, parts3 = {}, []
+for d, (outs, ins, n3) in case3_dirs.items():
+    Hd = H3[:, [oi[o] for o in outs]][:, :, [ii[i] for i in ins]]
+    m3 = idf.fit_modal(w3, Hd, n3, allow_unstable=True, hold_fs=sample_rate_hz, progress=False).model
+    case3_fit[d] = m3
+    rel3 = idf.total_error(m3, w3, Hd, hold_fs=sample_rate_hz) / float(np.sum(np.abs(Hd) ** 2))
+    res.claim(f"sec_5_7.case3.d{d}.fit_rel_error", rel3, tol=0.1,
+              note=f"Case 3 direction {d} fit (4 outputs x 2 inputs) vs its stepped-sine data")
+    print(f"Case 3 direction {d}: modes {np.round(m3.f, 3)} rad/s, rel. error {rel3:.3g}")
+    parts3.append(cn.port_model(m3, [0, 1], [2, 3]))
+K3, _, offs3 = cn.append_models(parts3)
+# port order: force d1, force d2, torque r2, torque r1  <->  CFS x, y, ground, ground
+K3_port = asm.Port(inputs=(0, offs3[1][1] + 0, 1, offs3[1][1] + 1),
+                   outputs=(2, offs3[1][2] + 2, 3, offs3[1][2] + 3))
+cfs_w_kg = cn.mass_ratio_normalisation(cfs_w, 1.0)
+P3, P3_port = cn.attachment_model(cfs, cfs_w_kg, S_bc, n_ground=2)
+with warnings.catch_warnings(record=True) as caught:
+    warnings.simplefilter("always")
+    preds[3] = cn.predict_connection(P3, K3, P3_port, K3_port, weights=[cfs_w], n_drop=0)
+for c in caught:
+    print("Case 3: warning:", c.message)
+outs3 = list(range(6)) + [P3.noutputs + k for k in (0, 1, offs3[1][2] + 0, offs3[1][2] + 1)]
+H_pred[3] = exact_frf(preds[3].joined, w_exp, fs=sample_rate_hz, inputs=list(range(6)))[:, outs3, :]
+metric[3] = cn.log_magnitude_rms_error(w_exp, H_pred[3], H_exp, band=metric_band)
+om3 = in_band(asm.modal_properties(preds[3].joined)[0], 0.3, 150)
+ref = truth_modes[truth_modes < 40.0]
+pairs3, err3 = cn.match_modes(om3, ref)
+res.claim("sec_5_7.case3.log_rms_error", metric[3], tol=0.1,
+          note="Case 3 prediction, all 60 channels, 3-40 rad/s (target: below 0.1 decade)")
+res.claim("sec_5_7.case3.max_mode_freq_err", float(np.max(np.abs(err3))), tol=0.01, expected=True,
+          note="every combined truth mode below 40 rad/s vs the nearest Case-3 predicted mode: within 1 %")
+for i, e in enumerate(err3):
+    res.claim(f"sec_5_7.case3.mode_{i + 1}_freq_err", abs(e), tol=0.01,
+              note=f"joined truth mode {ref[i]:.4g} rad/s (relative)")
+show_table([[i + 1, ref[i], om3[pairs3[i][0]], err3[i]] for i in range(ref.size)],
+           ["mode", "truth joined (reference)", "Case 3 predicted", "rel. error"],
+           caption="Case 3: predicted vs the joined truth")
+fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+plot_rms_sums(axes[0], w_exp, {"experimental combined": H_exp[:, :6], "predicted Case 2": H_pred[2][:, :6],
+                               "predicted Case 3": H_pred[3][:, :6]},
+              styles={"experimental combined": {"ls": "--"}, "predicted Case 2": {"ls": ":"}},
+              title="Case 3 vs Case 2: RMS of the 36 CFS channels")
+plot_frf_magnitude(axes[1], w_exp, {"experimental": H_exp[:, 7, 0], "predicted Case 3": H_pred[3][:, 7, 0]},
+                   styles={"experimental": {"ls": "--"}}, title="Case 3: VC1 → Str2 accel. 2, dir. 1")
+plt.tight_layout(); plt.show()
+
+# %% [markdown]
+# ## Section 5.7 — negative residual weights and unstable predictions
+#
+# If a fitted $\alpha^{(r)}$ is negative the prediction of a passive system
+# has unstable poles (5.7).  The fits above:
+
+# %%
+rows = []
+for case in (1, 2):
+    for d in (1, 2):
+        rows.append([f"Case {case}", d, str2_w[case, d].alpha_res, "negative: warned" if str2_w[case, d].alpha_res < 0 else "≥ 0"])
+show_table(rows, ["case", "direction", "α_res (unit 0.953 kg)", ""], caption="Residual modal weights")
+for case in (1, 2, "2i", 3):
+    up = preds[case].unstable_poles
+    print(f"Case {case}: {up.size} unstable poles in the full connected model" +
+          (f": {np.round(up, 4)}" if up.size else ""))
+    res.claim(f"sec_5_7.case{case}.n_unstable_poles", int(up.size), tol=0,
+              note="poles with positive real part of the full connected model (Fig. 4.13); a passive "
+                   "joined structure has none")
+
+# %% [markdown]
+# ## The ordering of the prediction quality
+#
+# Required by the analysis (and checked on synthetic data in
+# `tests/test_connection.py`): Case 1 worse than Case 2, the improved Case
+# 2 better than Case 2, Case 3 best.
+
+# %%
+print({k: round(v, 4) for k, v in metric.items()})
+show_table([[f"Case {k}", metric[k]] for k in (1, 2, "2i", 3)], ["prediction", "log-RMS error (decades)"],
+           caption="Prediction-quality metric, 3-40 rad/s, all 60 channels")
+res.claim("sec_5_6.ordering.case1_worse_than_case2", bool(metric[1] > metric[2]), expected=True,
+          note=f"E1 = {metric[1]:.4g}, E2 = {metric[2]:.4g}")
+res.claim("sec_5_6.ordering.improved_better_than_case2", bool(metric["2i"] < metric[2]), expected=True,
+          note=f"E2i = {metric['2i']:.4g}")
+res.claim("sec_5_7.ordering.case3_best", bool(metric[3] < min(metric[1], metric[2], metric["2i"])), expected=True,
+          note=f"E3 = {metric[3]:.4g}")
+res.claim("sec_5_7.case3_vs_case2.log_rms_ratio", metric[3] / metric[2], tol=1.0,
+          note="how far Case 3's error falls below Case 2's (ratio)")
+
+# %% [markdown]
+# ## Qualitative targets of 5.6
+
+# %%
+pair = truth_modes[:2]
+res.claim("sec_5_6.experiment.first_bending_pair", float(np.mean(pair)), thesis=t56["experiment"]["first_bending_pair"],
+          tol=0.05, note="mean of the joined truth's first bending pair (rad/s)")
+res.claim("sec_5_6.experiment.str2_flexible_mode", float(str2.bolted_flexible_mode()[0]), thesis=t56["experiment"]["str2_flexible_mode"],
+          tol=0.1, note="Str2 flexible mode in the joined truth (rad/s)")
+print(f"wall time: {time.perf_counter() - t_start:.1f} s")
+
+# %% [markdown]
+# ## Claims of this page
+
+# %%
+show_table([[c.id, c.thesis, c.value, c.rel_diff, c.passed] for c in res.claims],
+           ["claim", "thesis", "computed", "rel. diff", "pass"])
+res.write(results_dir);
