@@ -20,7 +20,9 @@ one function per step:
 * :func:`clamp_channels_frd` -- a bolted (clamped) port from measured
   free-port accelerances (Schur complement, used for the Str2 bolt);
 * :func:`double_differentiator_fit` -- how close a response is to the
-  rigid-body ``c * omega^2`` limit of 7.2.3.
+  rigid-body ``c * omega^2`` limit of 7.2.3;
+* :func:`residualize_fast_modes` -- drop truth modes above the Nyquist
+  frequency (statically) so that a 200 Hz loop can be closed on them.
 """
 from __future__ import annotations
 
@@ -46,6 +48,7 @@ __all__ = [
     "clamp_channels_frd",
     "DoubleDifferentiatorFit",
     "double_differentiator_fit",
+    "residualize_fast_modes",
 ]
 
 
@@ -307,3 +310,56 @@ def double_differentiator_fit(omega, magnitude, band=None):
     slope = float(np.polyfit(lw, lm, 1)[0])
     return DoubleDifferentiatorFit(gain=float(np.exp(logc)), slope=slope,
                                    rms_db=float(np.sqrt(np.mean(dev ** 2))), max_db=float(np.max(np.abs(dev))))
+
+
+def residualize_fast_modes(sys, f_max_hz):
+    """Remove the modes above ``f_max_hz`` by static residualisation (DC matched).
+
+    A truth model with a very stiff mode far above the band (the CFS with
+    Str2 bolted on has a ~390 Hz mode of Str2 in its stiff direction) cannot
+    be closed with a 200 Hz loop by
+    :func:`cfs_support.implementation.closed_loop_discrete`, which refuses
+    modes above the Nyquist frequency.  This keeps such a mode's static
+    contribution (``control.modred(..., method="matchdc")`` on the modal
+    form, i.e. singular perturbation) and drops its dynamics.  What the
+    sampled loop would do with the aliased mode itself is not modelled; use
+    it only for modes far above the controller bandwidth.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        Continuous system.
+    f_max_hz : float
+        Keep poles with ``|lambda| <= 2 pi f_max_hz``.
+
+    Returns
+    -------
+    sys_r : control.StateSpace
+        Same inputs/outputs (labels kept).
+    removed_hz : ndarray
+        Natural frequencies [Hz] of the removed poles.
+    """
+    if not isinstance(sys, control.StateSpace) or sys.dt not in (0, None):
+        raise TypeError("sys must be a continuous-time control.StateSpace")
+    if not (np.isfinite(f_max_hz) and f_max_hz > 0):
+        raise ValueError(f"f_max_hz must be a positive frequency in Hz, got {f_max_hz!r}")
+    Sm, _ = control.modal_form(control.StateSpace(sys.A, sys.B, sys.C, sys.D))
+    lam = np.linalg.eigvals(np.asarray(Sm.A))
+    A = np.asarray(Sm.A)
+    # modal form is block diagonal: a state belongs to the block of the eigenvalue on its diagonal block
+    fast = np.zeros(A.shape[0], bool)
+    i = 0
+    while i < A.shape[0]:
+        blk = 2 if i + 1 < A.shape[0] and (A[i + 1, i] != 0 or A[i, i + 1] != 0) else 1
+        ev = np.linalg.eigvals(A[i:i + blk, i:i + blk])
+        if np.max(np.abs(ev)) > 2 * np.pi * f_max_hz:
+            fast[i:i + blk] = True
+        i += blk
+    removed = np.abs(lam[np.abs(lam) > 2 * np.pi * f_max_hz]) / (2 * np.pi)
+    if not np.any(fast):
+        out = sys
+    else:
+        red = control.modred(Sm, np.flatnonzero(fast), method="matchdc")
+        out = control.ss(red.A, red.B, red.C, red.D, inputs=list(sys.input_labels),
+                         outputs=list(sys.output_labels))
+    return out, np.sort(removed)

@@ -38,13 +38,24 @@ max_controller_gain = 10.0
 rho_max = 0.45           # 6.5.3
 n_freq_mu = 200          # mu / D-scale grid
 w_mu = (1.0, 300.0)      # rad/s
-n_iter = 2               # K-steps of the D-K iteration (1 = plain sub-optimal H-inf)
+n_iter = 2               # K-steps of the D-K iteration; 1: plain sub-optimal H-inf
 dscale_order = 0         # D-scale fit order
 hsv_threshold = 1e-4     # 7.2.2
 fs = 200.0               # Hz
 n_eval = 3000            # frequencies of the discrete closed-loop evaluation
 peak_target = 10.0       # 7.2.3: "modal peak reduction of at least 10:1 for the first few modes"
 n_first = 5              # "the first five modes" (7.3.2)
+mass_mod_file = "../data/cfs_frf_massmod_0953.uff"   # 5.5.3: 0.953 kg at the bottom-plate centre
+cfs_geometry_file = "../data/cfs_truth.json"        # known sensor geometry only (positions, axes)
+lss_mass = 0.953         # kg (5.5.3)
+alpha_band = (3.0, 45.0) # rad/s, band of the partial identification
+alpha_stride = 2         # every n-th frequency of the mass-modified set
+str2_noise = 0.01        # relative noise on the Str2 fixture FRFs
+str2_n_freq = 400        # frequencies of the Str2 fixture FRFs
+str2_band = (1.0, 60.0)  # rad/s
+robust_levels = 0.10     # 7.3.2, Fig. 7.13: 10 % additive and 10 % multiplicative
+f_nyquist_keep = 90.0    # Hz: truth modes above are residualised for the 200 Hz loop (see text)
+seed = 7
 
 # %%
 import time
@@ -56,8 +67,14 @@ import control
 from cfs_support import control_design as cd
 from cfs_support.docking import peak_reduction, nearest_axis_poles
 from cfs_support.uff import read_frf_uff
+from cfs_support.dk import closed_loop_frd
 from cfs_support.plotting import plot_frf_magnitude, plot_frf_phase, rms_sum, show_table
 from cfs_support.results import Results
+import json
+from cfs_support import connection as cn
+from cfs_support import docking as dkg
+from cfs_support.assembly import Port, connect_lft, modal_properties, add_mass
+from cfs_support.identification import fit_modal
 
 from slycot.exceptions import SlycotResultWarning
 
@@ -66,6 +83,7 @@ res = Results("07_docked_control", profile)
 VC, PM1 = [0, 1, 2], 3
 ACC456 = [3, 4, 5]
 t_start = time.perf_counter()
+rng = np.random.default_rng(seed)
 
 # %% [markdown]
 # ## The nominal model, identified from the measured FRFs
@@ -217,6 +235,241 @@ print(f"largest closed/open amplification: acc 4-6 {pr_nom.max_amplification:.2f
 res.claim("fig_7_3.energy_shifted_to_unsensed", bool(amp_13 > 1.0),
           note="somewhere the closed-loop response at the unsensed accelerometers 1-3 exceeds the open loop "
                "(7.2.3: energy shifted to locations without control sensing)")
+
+# %% [markdown]
+# ## 7.3 Robust control of the docked structure
+#
+# ### The identified models of the two structures (5.3, 5.5)
+#
+# The docking uncertainty of 7.3.1 needs both structures' force-to-
+# acceleration models at the connection point, from identification only.
+#
+# **CFS (primary, $P$).** The bottom-plate centre has no actuator and no
+# sensor.  As in Chapter 5 (notebook 05b), accelerometers 4–6 sit on the
+# rigid bottom plate, so the plate-centre translations follow from their
+# readings and the known geometry (`connection.sensor_map_at_point`), and the
+# modal weights $\alpha^{(m)}$ of the synthesised attachment forces,
+# $b_{\rm attach} = \alpha^{(m)} c_{\rm attach}$, are identified from the
+# measured mass-modified set (`data/cfs_frf_massmod_0953.uff`, 0.953 kg at
+# the centre), then re-expressed per kilogram (`mass_ratio_normalisation`),
+# so that the port force is in newtons.  The port is the two in-plane
+# translations (the twist is not identifiable from a point mass).
+#
+# **Str2 (secondary, $K$).** The improved Case-2 Str2 model of notebook 05b
+# was not available when this page was written, so Str2's attachment model
+# is identified here from the ideal fixture of 5.7 ("Case 3": measured force
+# and torque at the top face of mass #1, colocated translation and rotation
+# sensing).  Two honest caveats: (i) a time-domain chirp on that fixture
+# gives FRFs that are off by ~70 % (the 0.08 rad/s suspension modes of the
+# almost free body never decay within the record), so the fixture's
+# *steady-state* FRFs are used, with 1 % complex noise; (ii) the bolt clamps
+# the rotations of mass #1, so the clamped-rotation accelerance is formed from
+# the measured 4×4 port matrix by the Schur complement
+# $H_{tt} - H_{tr}H_{rr}^{-1}H_{rt}$ (`control_design.clamp_channels_frd`)
+# and fitted with one mode (the direction-1 bending, the direction-2 mode
+# is far above the band) plus the mass-line residual.
+
+# %%
+with open(cfs_geometry_file) as fh:
+    sensors = json.load(fh)["sensors"]
+S_bc = cn.sensor_map_at_point(sensors, platform=3, point=(0.0, 0.0), directions=("x", "y"))
+w_m, H_m, _, _ = read_frf_uff(mass_mod_file)
+sel_m = np.flatnonzero((w_m >= alpha_band[0]) & (w_m <= alpha_band[1]))[::alpha_stride]
+t0 = time.perf_counter()
+with warnings.catch_warnings(record=True) as caught:
+    warnings.simplefilter("always")
+    cfs_w = cn.identify_attachment_weights(model, w_m[sel_m], H_m[sel_m][:, :, VC + [PM1]],
+                                           {"bottom_centre": S_bc}, "bottom_centre", 1.0, mass_unit=lss_mass)
+cfs_w1 = cn.mass_ratio_normalisation(cfs_w, 1.0)          # port force in N
+P_att, port_att = cn.attachment_model(model, cfs_w1, S_bc)  # inputs vc1-3, pm1, Fx, Fy; outputs acc1-6, ax, ay
+print(f"CFS modal weights at the bottom centre: {time.perf_counter() - t0:.1f} s, converged {cfs_w.converged}, "
+      f"relative error {cfs_w.relative_error:.3g}")
+
+from cfs_support import str2   # truth side: only to simulate the Str2 fixture measurement (labelled)
+from cfs_support.experiment import exact_frf
+
+w_s2 = np.linspace(str2_band[0], str2_band[1], str2_n_freq)
+H_fix = exact_frf(str2.str2_case_truth(3, direction="both"), w_s2)
+H_fix = H_fix * (1 + str2_noise * (rng.standard_normal(H_fix.shape) + 1j * rng.standard_normal(H_fix.shape)) / np.sqrt(2))
+# port: inputs force_d1, torque_r2, force_d2, torque_r1 ; colocated outputs acc_d1_m1, rotacc_r2_m1, acc_d2_m1, rotacc_r1_m1
+H_bolt = cd.clamp_channels_frd(H_fix[:, [2, 3, 6, 7]][:, :, [0, 1, 2, 3]], keep=[0, 2], clamp=[1, 3])
+fit_s2 = fit_modal(w_s2, H_bolt, 1, allow_unstable=True, max_nfev=100, progress=False)
+K_str2 = fit_s2.model.to_statespace()
+err_s2 = float(np.linalg.norm(fit_s2.model.frd(w_s2) - H_bolt) / np.linalg.norm(H_bolt))
+print(f"Str2 attachment model: mode {fit_s2.model.f[0]:.3f} rad/s, ζ {fit_s2.model.zeta[0]:.4f}, "
+      f"mass line {np.round(np.diag(fit_s2.model.residual), 4)} (1/kg), relative fit error {err_s2:.3f}")
+res.claim("sec_7_3.str2_model.fit_error", err_s2, tol=0.15,
+          note="Str2 clamped-rotation attachment model (1 mode + residual) vs its fixture FRFs")
+
+# %% [markdown]
+# The two models joined by the connection of Fig. 4.13 (equal accelerations,
+# opposite forces; `assembly.connect_lft`) predict the docked structure; the
+# truth's modes are shown for reference (labelled: from the simulator):
+
+# %%
+PORT = Port((4, 5), (3, 4))          # Fx, Fy -> ax, ay in P below
+P_cfs = control.StateSpace(P_att.A, P_att.B, P_att.C[[3, 4, 5, 6, 7]], P_att.D[[3, 4, 5, 6, 7]])
+P_docked_id = connect_lft(P_cfs, K_str2, PORT)
+f_dock_id = np.sort(modal_properties(P_docked_id)[0])
+f_dock_id = f_dock_id[f_dock_id < id_w_max]
+truth_docked_full = str2.str2_bolted_to_cfs()                    # evaluation only
+f_dock_truth = np.sort(modal_properties(truth_docked_full)[0])
+f_dock_truth = f_dock_truth[f_dock_truth < id_w_max]
+nrow = max(f_dock_id.size, f_dock_truth.size)
+pad = lambda a, k: a[k] if k < a.size else np.nan   # noqa: E731
+show_table([[k + 1, pad(f_dock_id, k), pad(f_dock_truth, k)] for k in range(nrow)],
+           ["mode", "predicted from identified models (rad/s)", "truth (rad/s)"],
+           caption="Modes of the CFS with Str2 bolted on")
+k_s2 = int(np.argmin(np.abs(f_dock_id - fit_s2.model.f[0] * 0.75)))   # the new mode between 10 and 14 rad/s
+i_s2_truth = int(np.argmin(np.abs(f_dock_truth - f_dock_id[k_s2])))
+res.claim("sec_7_3.docked_prediction.str2_mode_rel_err", abs(f_dock_id[k_s2] / f_dock_truth[i_s2_truth] - 1), tol=0.05,
+          note=f"predicted Str2 mode {f_dock_id[k_s2]:.3f} rad/s vs truth {f_dock_truth[i_s2_truth]:.3f} rad/s "
+               "(the mode the thesis saw at 11 rad/s)")
+
+# %% [markdown]
+# ### The docking uncertainty $\hat P$ (Figs. 7.7–7.9) and which δ is which
+#
+# `docking.docking_uncertainty` builds $\hat P$ with
+# $\mathcal F_l(\hat P, \delta I) = \mathcal F_l(P, -K^{-1}\hat\delta I)$,
+# $\hat\delta = (1-\delta)/2$ (Fig. 7.7); the only inversion is
+# $[K + \tfrac12 P_{22}]^{-1}$.  Section 7.3.1 says both "when $\delta = -1$,
+# the resulting transfer function gives the original plant" and "$\delta = -1$
+# generates the attached system".  Closing $\hat P$ numerically:
+
+# %%
+P_hat = dkg.docking_uncertainty(P_cfs, K_str2, p_port=PORT)
+ext = dkg.docking_extremes(P_hat)
+w_chk = np.linspace(2.0, 60.0, 400)
+P11 = control.StateSpace(P_cfs.A, P_cfs.B[:, :4], P_cfs.C[:3], P_cfs.D[:3, :4])
+H11 = closed_loop_frd(P11, w_chk)
+Hdock = closed_loop_frd(P_docked_id, w_chk)[:, :3, :4]
+rel = lambda a, b: float(np.linalg.norm(a - b) / np.linalg.norm(b))   # noqa: E731
+rows = []
+for d in (+1.0, -1.0):
+    Hd = closed_loop_frd(dkg.docked_family(P_hat, [d])[0], w_chk)
+    rows.append([f"δ = {d:+g}", rel(Hd, H11), rel(Hd, Hdock)])
+show_table(rows, ["closing P̂ with", "rel. difference from the original P₁₁", "rel. difference from the docked F_l(P, −K⁻¹)"],
+           caption="The two ends of the docking family")
+res.claim("sec_7_3_1.delta_plus1_is_original", rows[0][1], tol=1e-8,
+          note="F_l(P_hat, +I) equals the undocked plant P11 (relative FRD difference); the thesis's first sentence "
+               "('delta = -1 gives the original plant') has the sign of its printed Fig. 7.9, the map of Fig. 7.7 "
+               "gives delta = +1")
+res.claim("sec_7_3_1.delta_minus1_is_docked", rows[1][2], tol=1e-8,
+          note="F_l(P_hat, -I) equals the docked structure F_l(P, -K^-1) (relative FRD difference); the thesis's "
+               "second sentence is the right one")
+print(f"docking_extremes: original at δ = {ext.delta_original:+g}, docked at δ = {ext.delta_docked:+g}; "
+      f"P̂ has {P_hat.nstates} states = {P_cfs.nstates} (CFS) + {K_str2.nstates} (Str2), as 7.3.1 says")
+
+# %% [markdown]
+# So **δ = +1 is the original plant and δ = −1 the docked one** (with the map
+# $\hat\delta = (1-\delta)/2$ of Fig. 7.7).  The first of the two sentences
+# in 7.3.1 belongs to the printed Fig. 7.9, whose whole Δ-input column has
+# the opposite sign — the same family with $\delta \to -\delta$.
+#
+# ### The three docking controllers (Figs. 7.11–7.13)
+#
+# * **(a)** the best nominal voice-coil controller of 7.2.3 (above);
+# * **(b)** the same additive and multiplicative uncertainty plus the docking
+#   block on $\hat P$, a full complex 2×2 block as in the thesis
+#   ("a full complex Δ-block is used here");
+# * **(c)** 10 % additive and 10 % multiplicative uncertainty, no
+#   structural block, on the nominal model.
+#
+# Each is implemented as in 7.2.2 and run at 200 Hz on the truth CFS and on
+# the truth CFS with Str2 bolted on (`str2.str2_bolted_to_cfs`).  The bolted
+# truth has a 390 Hz mode (Str2 in its stiff direction), above the 100 Hz
+# Nyquist frequency, which `closed_loop_discrete` refuses; it is residualised
+# statically (`control_design.residualize_fast_modes`, DC-matched), far above
+# any controller bandwidth.
+
+# %%
+spec_full = dkg.structural_spec(P_hat, kind="full")
+hat_kw = {**setup_kw, "measured_outputs": [0, 1, 2], "performance_outputs": [0, 1, 2]}
+t0 = time.perf_counter()
+des_rob = cd.design_controller(P_hat, w_mu_grid, structural=spec_full, **design_kw, **hat_kw)
+t_b = time.perf_counter() - t0
+t0 = time.perf_counter()
+des_big = cd.design_controller(G_nom, w_mu_grid, **design_kw,
+                               **{**setup_kw, "additive": robust_levels, "multiplicative": robust_levels})
+t_c = time.perf_counter() - t0
+print(f"designs: (b) {t_b:.1f} s, (c) {t_c:.1f} s")
+truth_docked, removed_hz = cd.residualize_fast_modes(truth_docked_full, f_nyquist_keep)
+print(f"bolted truth: residualised modes at {np.round(removed_hz, 1)} Hz")
+loop46 = {**loop_kw, "performance_outputs": ACC456}
+designs = {"a": ("(a) nominal", des_nom), "b": ("(b) docking block", des_rob), "c": ("(c) 10 % + 10 %", des_big)}
+evals = {}
+for key, (label, des) in designs.items():
+    on_orig = cd.implement_and_evaluate(des.K, truth, fs=fs, hsv_threshold=hsv_threshold, **loop46)
+    on_dock = cd.implement_and_evaluate(des.K, truth_docked, Kd=on_orig.Kd, **loop46)
+    evals[key] = (on_orig, on_dock)
+ol_dock_poles = dkg.nearest_axis_poles(control.sample_system(truth_docked, 1 / fs), n=12)
+i_ol = int(np.argmin(np.abs(ol_dock_poles.frequency - f_dock_truth[i_s2_truth])))
+print(f"open-loop Str2 mode on the bolted truth: {ol_dock_poles.frequency[i_ol]:.3f} rad/s, "
+      f"ζ = {ol_dock_poles.damping[i_ol]:.4f}")
+
+# %% [markdown]
+# Figs. 7.11–7.13 analogues: RMS sum at accelerometers 4–6 to proof mass 1,
+# on the original CFS (left) and with Str2 docked (right), open loop dashed.
+
+# %%
+fig, axs = plt.subplots(3, 2, figsize=(11, 10), sharex=True)
+figno = {"a": "7.11", "b": "7.12", "c": "7.13"}
+for row, (key, (label, des)) in enumerate(designs.items()):
+    for col, (name, imp) in enumerate((("original CFS", evals[key][0]), ("CFS + Str2", evals[key][1]))):
+        lp = imp.loop
+        plot_frf_magnitude(axs[row, col], w_eval, {"open loop": rms_sum(lp.frd_open), "closed loop": rms_sum(lp.frd)},
+                           styles={"open loop": {"ls": "--"}}, ylabel="RMS sum acc 4–6",
+                           title=f"Fig. {figno[key]} {label}: {name}" + ("" if lp.stable else " — UNSTABLE"))
+        axs[row, col].set_xscale("log")
+plt.tight_layout()
+plt.show()
+
+rows = []
+for key, (label, des) in designs.items():
+    for name, imp, fm in (("original", evals[key][0], f_id), ("docked", evals[key][1], f_dock_id)):
+        lp = imp.loop
+        ap = dkg.nearest_axis_poles(lp.poles, n=3, dt=1 / fs)
+        pr = peak_reduction(w_eval, lp.frd_open, lp.frd, fm)
+        js = int(np.argmin(np.abs(dkg.nearest_axis_poles(lp.poles, n=40, dt=1 / fs).frequency - f_dock_id[k_s2])))
+        rows.append([label, name, lp.stable, float(np.max(ap.s.real)),
+                     ", ".join(f"{z.real:.3f}{z.imag:+.2f}j" for z in ap.s), float(np.min(pr.ratio[:n_first])),
+                     float(pr.ratio[0]), des.mu_peak, imp.n_states_before, imp.n_states_after])
+        fig_id = f"fig_{figno[key].replace('.', '_')}"
+        thesis_unstable = key == "a" and name == "docked"     # Fig. 7.11(b): "the closed loop performance is unstable"
+        res.claim(f"{fig_id}.{name}.stable", bool(lp.stable), expected=not thesis_unstable,
+                  note=f"{label} on the {name} truth at 200 Hz; expected = the thesis's outcome "
+                       f"({'unstable' if thesis_unstable else 'stable'}); the value is what the simulation gives")
+        if not thesis_unstable:
+            res.claim(f"{fig_id}.{name}.max_real_pole", float(np.max(ap.s.real)), tol=0.0,
+                      note="largest real part (1/s) of the equivalent s = fs ln z of the closed-loop poles; "
+                           "passes if <= 0 (stable)")
+        else:
+            print(f"{label} on the docked truth: largest Re s = {np.max(ap.s.real):.4f} 1/s")
+        for m in range(n_first):
+            res.claim(f"{fig_id}.{name}.peak_reduction.mode_{m + 1}", peak_target / float(pr.ratio[m]), tol=1.0,
+                      note=f"target/ratio, ratio {pr.ratio[m]:.3g}:1 at {fm[m]:.2f} rad/s; passes at >= 10:1")
+    res.claim(f"fig_{figno[key].replace('.', '_')}.mu_peak", des.mu_peak, tol=1.0,
+              note="mu upper-bound peak of the design's closed loop on its own setup (<= 1: robust performance)")
+show_table(rows, ["controller", "plant", "stable", "max Re s (1/s)", "3 poles nearest the axis (s = fs ln z)",
+                  "min peak reduction, first 5 modes", "mode 1 reduction", "μ peak (design)", "states", "after reduction"],
+           caption="The three docking controllers on the truth (200 Hz, one-sample delay)")
+
+# %% [markdown]
+# The Str2 mode in closed loop: its damping with each controller, against
+# the open loop.  The thesis's nominal controller *destabilised* this mode
+# ("the tail wagging the dog"); here the outcome is stated as it comes out.
+
+# %%
+rows = [["open loop", ol_dock_poles.frequency[i_ol], ol_dock_poles.damping[i_ol]]]
+for key, (label, des) in designs.items():
+    ap = dkg.nearest_axis_poles(evals[key][1].loop.poles, n=60, dt=1 / fs)
+    near = np.flatnonzero(np.abs(ap.frequency - f_dock_truth[i_s2_truth]) < 1.5)
+    j = near[np.argmin(ap.damping[near])] if near.size else int(np.argmin(np.abs(ap.frequency - f_dock_truth[i_s2_truth])))
+    rows.append([label, ap.frequency[j], ap.damping[j]])
+    res.claim(f"fig_{figno[key].replace('.', '_')}.docked.str2_mode_unstable", bool(ap.damping[j] < 0), expected=(key == "a"),
+              note=f"least-damped closed-loop pole near the Str2 mode: ζ = {ap.damping[j]:.4f} "
+                   f"(open loop {ol_dock_poles.damping[i_ol]:.4f})")
+show_table(rows, ["loop", "ω (rad/s)", "ζ"], caption="Least-damped pole near the Str2 mode (bolted truth)")
 
 # %% [markdown]
 # ## Claims of this chapter
