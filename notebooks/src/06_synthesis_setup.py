@@ -480,7 +480,8 @@ def nearest_poles(poles, n=6):
 
 k_nyq = float(np.linalg.norm(np.asarray(Kd(np.exp(1j * np.pi)))[:, :], 2))
 k_dc = float(np.linalg.norm(np.asarray(Kd(1.0)), 2))
-print(f"implemented controller gain: |K| = {k_dc:.3g} at DC, {k_nyq:.3g} at the Nyquist frequency ({fs / 2:g} Hz)")
+print(f"implemented controller gain: |K| = {k_dc:.3g} at DC, {k_nyq:.3g} at the Nyquist frequency ({fs / 2:g} Hz); "
+      "the effort weight 1/10 bounds the closed-loop map to u, not K itself")
 remedy_log = [["as designed", cl.stable, cl.spectral_radius]]
 if not cl.stable:
     print("The implemented loop is UNSTABLE: trying the documented remedies.")
@@ -525,9 +526,13 @@ res.claim("sec_7_2_2.spectral_radius", cl.spectral_radius, tol=1.0,
 # Finally, the disturbance response the thesis plots in Fig. 7.1: the RMS sum
 # of the responses at accelerometers 4–6 to proof mass 1, open and closed
 # loop, on the truth.  The modal peaks are reduced; the rise with frequency is
-# the proof-mass dynamics.  Some modes of the close pairs are barely changed:
-# the voice coils and bottom-bay sensors see one member of each pair much
-# more than the other.
+# the proof-mass dynamics.  The pole tables above show that one member of each
+# close pair (about 5.6, 14.5 and 24.9 rad/s) keeps its open-loop damping.
+# The objective is the *disturbance response*, not the modes: the table after
+# the figure lists, from the identified model, how strongly proof mass 1
+# drives each mode into accelerometers 4–6 (the gauge-free residue norm
+# $\|c^{(m)}_{4:6}\|\,|b^{(m)}_{pm1}|$); the untouched members are the weakly
+# excited ones.
 
 # %%
 r_ol, r_cl = rms_sum(cl.frd_open), rms_sum(cl.frd)
@@ -542,6 +547,10 @@ from scipy.signal import find_peaks
 pk, _ = find_peaks(np.log(r_ol), prominence=0.3)
 show_table([[w_eval[k], r_ol[k] / r_cl[k]] for k in pk], ["open-loop peak ω (rad/s)", "open/closed-loop ratio"],
            caption="Modal peak reduction on the truth")
+resid = np.linalg.norm(model.c[ACC456], axis=0) * np.abs(model.b[:, PM1])
+show_table([[m + 1, model.f[m], resid[m]] for m in range(n_modes)],
+           ["mode", "ω identified (rad/s)", "residue norm pm1 → acc 4–6"],
+           caption="How strongly the disturbance drives each mode (identified model)")
 res.claim("sec_7_2_3.first_peak_reduced", bool(r_ol[pk[0]] / r_cl[pk[0]] > 1.0),
           note="the first modal peak of the RMS sum is lower in closed loop (truth, implemented controller)")
 print(f"total run time {time.perf_counter() - t_start:.1f} s")
