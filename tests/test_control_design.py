@@ -122,3 +122,31 @@ def test_design_and_implement_on_chain():
     imp2 = cd.implement_and_evaluate(des.K, G, Kd=imp.Kd, control_inputs=[0, 1], measured_outputs=[0, 1],
                                      disturbance_inputs=[2], performance_outputs=[0, 1])
     np.testing.assert_allclose(np.sort(np.abs(imp2.loop.poles)), np.sort(np.abs(imp.loop.poles)))
+
+
+# ---------------------------------------------------------------- residualize_fast_modes
+def test_residualize_fast_modes_keeps_dc_and_slow_modes():
+    """A stiff spring (mode far above the band) is removed; DC gain and the slow modes are kept."""
+    M, D, K = chain_mdk([1.0, 0.01], [0.0, 0.0], [40.0, 4.0e5])   # second mode ~1 kHz, zeta ~3 %
+    D = 1e-5 * K + 0.01 * M
+    G = mdk_statespace(M, D, K, outputs=("displacement",))
+    Gr, removed = cd.residualize_fast_modes(G, 100.0)
+    assert Gr.nstates == G.nstates - 2
+    assert removed.size == 2 and np.all(removed > 100.0)
+    np.testing.assert_allclose(np.asarray(Gr.dcgain()), np.asarray(G.dcgain()), rtol=1e-8)
+    slow = np.sort(np.abs(np.linalg.eigvals(Gr.A)))
+    assert np.max(slow) < 2 * np.pi * 100.0
+    w = np.linspace(0.5, 20.0, 50)
+    Hr, H = closed_loop_frd(Gr, w), closed_loop_frd(G, w)
+    assert np.linalg.norm(Hr - H) / np.linalg.norm(H) < 1e-3
+    # nothing to remove: the same system back
+    G2, rem2 = cd.residualize_fast_modes(Gr, 100.0)
+    assert rem2.size == 0 and G2.nstates == Gr.nstates
+
+
+def test_residualize_bad_input():
+    G = flex_plant(2)
+    with pytest.raises(ValueError, match="positive frequency"):
+        cd.residualize_fast_modes(G, -1.0)
+    with pytest.raises(TypeError, match="continuous-time"):
+        cd.residualize_fast_modes(control.c2d(G, 0.01), 10.0)

@@ -472,6 +472,53 @@ for key, (label, des) in designs.items():
 show_table(rows, ["loop", "ω (rad/s)", "ζ"], caption="Least-damped pole near the Str2 mode (bolted truth)")
 
 # %% [markdown]
+# ## 7.3.2 The mass-modified CFS (Fig. 7.10)
+#
+# The thesis put 430 g and 953 g at the bottom bay of the controlled CFS,
+# with a controller "designed with the 953 gram mass attached to the model of
+# the CFS".  Here the 953 g is attached to the **identified** model through its
+# synthesised bottom-centre port (the α-weighted attachment model above,
+# `assembly.add_mass`, Fig. 4.6), the controller is designed on that model
+# with the voice-coil setup of 7.2.3, and it is run at 200 Hz on the truth
+# with 0, 430 and 953 g at the bottom-plate centre
+# (`cfs_truth(mass_at_bottom_centre=...)`).
+
+# %%
+G_mass_full = add_mass(P_att, lss_mass, port_att)
+G_mass = control.StateSpace(G_mass_full.A, G_mass_full.B[:, :4], G_mass_full.C[ACC456], G_mass_full.D[np.ix_(ACC456, range(4))])
+des_mass = cd.design_controller(G_mass, w_mu_grid, **design_kw, **setup_kw)
+masses = (0.0, 0.430, lss_mass)
+mass_eval = {}
+Kd_mass = None
+for mkg in masses:
+    tm = cfs_truth(mass_at_bottom_centre=mkg)            # evaluation only
+    imp = cd.implement_and_evaluate(des_mass.K, tm, fs=fs, hsv_threshold=hsv_threshold, Kd=Kd_mass, **loop46)
+    Kd_mass = imp.Kd
+    mass_eval[mkg] = imp
+fig, ax = plt.subplots(figsize=(7.5, 4.2))
+curves = {"open loop, unmodified (truth)": rms_sum(mass_eval[0.0].loop.frd_open)}
+curves.update({f"closed loop, {1000 * mkg:.0f} g": rms_sum(mass_eval[mkg].loop.frd) for mkg in masses})
+plot_frf_magnitude(ax, w_eval, curves, styles={"open loop, unmodified (truth)": {"ls": "--"}},
+                   ylabel="RMS sum acc 4–6 / pm 1", title="Fig. 7.10 — controller designed with 953 g, mass-modified truth")
+ax.set_xscale("log")
+plt.show()
+band_hi = (w_eval >= 15.0) & (w_eval <= 45.0)
+rows = []
+for mkg in masses:
+    lp = mass_eval[mkg].loop
+    f_m = np.sort(modal_properties(cfs_truth(mass_at_bottom_centre=mkg))[0])[:n_first]   # truth modes: window centres
+    pr = peak_reduction(w_eval, lp.frd_open, lp.frd, f_m)
+    hi = float(np.sqrt(np.mean(rms_sum(lp.frd)[band_hi] ** 2)))
+    rows.append([1000 * mkg, lp.stable, lp.spectral_radius, float(np.min(pr.ratio)), hi])
+    res.claim(f"fig_7_10.mass_{1000 * mkg:.0f}g.stable", bool(lp.stable),
+              note="controller designed on the identified model + 953 g, run on the mass-modified truth")
+show_table(rows, ["mass (g)", "stable", "spectral radius", "min peak reduction, first 5 modes (own open loop)",
+                  "closed-loop RMS 15–45 rad/s"], caption="Controller of Fig. 7.10 on the mass-modified truth")
+res.claim("fig_7_10.mass_lowers_high_freq_response", bool(rows[2][4] < rows[0][4]),
+          note=f"closed-loop RMS level 15-45 rad/s with 953 g ({rows[2][4]:.4g}) below the unmodified one "
+               f"({rows[0][4]:.4g}); 7.3.2: 'addition of these masses slightly reduces the higher frequency responses'")
+
+# %% [markdown]
 # ## Claims of this chapter
 
 # %%
