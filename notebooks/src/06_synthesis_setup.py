@@ -450,14 +450,15 @@ def implement_and_evaluate(K):
     return Kd, red, closed_loop_discrete(truth, Kd, **loop_kw)
 
 
-Kd, red, cl = implement_and_evaluate(dk.K)
+K_impl = dk.K
+Kd, red, cl = implement_and_evaluate(K_impl)
 fig, ax = plt.subplots(figsize=(7, 4))
 ax.semilogy(np.arange(1, red.hsv.size + 1), red.hsv, "o", ms=4)
 ax.axhline(hsv_threshold, color="r", ls="--", label="threshold $10^{-4}$")
 ax.set_xlabel("state"); ax.set_ylabel("Hankel singular value"); ax.grid(True, which="both", alpha=0.3)
 ax.set_title("Hankel singular values of the kept controller (7.2.2)"); ax.legend()
 plt.show()
-print(f"controller states: {dk.K.nstates} before, {red.K.nstates} after reduction "
+print(f"controller states: {K_impl.nstates} before, {red.K.nstates} after reduction "
       f"({red.n_unstable} unstable states kept exactly; {int(np.sum(red.hsv < 1e-10))} HSVs below 1e-10, "
       f"i.e. non-minimal states); H∞ error bound {red.error_bound:.3g}")
 
@@ -493,7 +494,7 @@ if not cl.stable:
         Kd2, red2, cl2 = implement_and_evaluate(dk2.K)
         remedy_log.append([label, cl2.stable, cl2.spectral_radius])
         if cl2.stable:
-            Kd, red, cl = Kd2, red2, cl2
+            K_impl, Kd, red, cl = dk2.K, Kd2, red2, cl2
             break
 show_table(remedy_log, ["controller", "stable on truth (200 Hz, 1-sample delay)", "largest pole modulus"],
            caption="Implemented loop on the truth")
@@ -512,7 +513,7 @@ show_table(rows, ["iteration", "μ peak (design)", "states", "states after HSV >
                   "largest pole modulus"], caption="Every D-K iteration's controller, implemented (7.2.2)")
 res.claim("sec_7_2_2.all_iterations_stable", bool(all(r[4] for r in rows)),
           note="each iteration's controller, reduced and ZOH-discretised, is stable on the truth at 200 Hz")
-res.claim("sec_7_2_2.states_before", dk.K.nstates, tol=60,
+res.claim("sec_7_2_2.states_before", K_impl.nstates, tol=60,
           note="continuous controller states (thesis: 45 to 60); passes if <= 60")
 res.claim("sec_7_2_2.states_after", red.K.nstates, tol=35,
           note="states after HSV > 1e-4 truncation (thesis: around 30); passes if <= 35")
