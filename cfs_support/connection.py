@@ -60,6 +60,7 @@ __all__ = [
     "append_models",
     "colocated_alpha",
     "modified_frequency_start",
+    "modal_model_from_poles",
 ]
 
 _DIRS = ("x", "y", "theta")
@@ -188,6 +189,21 @@ def _check_mass(mass, name="mass"):
     return m
 
 
+def _check_masses(mass, nd):
+    """Scalar mass (every direction) or one positive generalised mass per port direction
+    (e.g. ``(m, m, J)`` for x, y and the polar inertia about the vertical)."""
+    if np.ndim(mass) == 0:
+        return _check_mass(mass)
+    v = np.asarray(mass, float).ravel()
+    if v.size != nd:
+        raise ValueError(f"mass has {v.size} entries but the port has {nd} directions")
+    return np.array([_check_mass(x, f"mass[{k}]") for k, x in enumerate(v)])
+
+
+def _mass_matrix(m_hat, nd):
+    return np.diag(m_hat) if np.ndim(m_hat) else m_hat * np.eye(nd)
+
+
 def _check_base(base):
     if not isinstance(base, ModalModel):
         raise TypeError(f"base must be a ModalModel, got {type(base).__name__}")
@@ -225,7 +241,7 @@ def _static_limit(base, cx, alpha, m_hat, modal=True):
     Tix = (base.c * alpha[None]) @ cx.T
     Txx = (cx * alpha[None]) @ cx.T
     Txj = cx @ base.b
-    K = -m_hat * np.eye(cx.shape[0])
+    K = -_mass_matrix(m_hat, cx.shape[0])
     return Tinf + Tix @ K @ np.linalg.solve(np.eye(cx.shape[0]) - Txx @ K, Txj)
 
 
@@ -243,7 +259,7 @@ def _mod_frd_res(base, w, S, alpha, alpha_res, m_hat):
         Tix = Tix + alpha_res * np.outer(r, rx)[None]
         Txj = Txj + (rx[:, None] * np.ones((1, base.nu)))[None] * Af[:, None, :]
         Txx = Txx + alpha_res * np.outer(rx, rx)[None]
-    K = -m_hat * np.eye(cx.shape[0])
+    K = -_mass_matrix(m_hat, cx.shape[0])
     Sm = np.eye(cx.shape[0])[None] - Txx @ K[None]
     return T + Tix @ K[None] @ np.linalg.solve(Sm, Txj)
 
@@ -276,8 +292,11 @@ def identify_attachment_weights(base, omega, H_modified, ports, location, mass, 
         port, :func:`sensor_map_at_point` for a rigid platform).
     location : str
         Port where the mass was attached (must be a key of ``ports``).
-    mass : float
-        Attached mass, > 0, in units of ``mass_unit`` kg.
+    mass : float or (nd,) array
+        Attached mass, > 0, in units of ``mass_unit`` kg; or one generalised
+        mass per port direction (e.g. ``(m, m, J)`` for a body with polar
+        inertia ``J`` on an ``(x, y, theta)`` port, ``J`` in
+        ``mass_unit`` kg m^2).
     mass_unit : float
         Physical size (kg) of the mass unit (recorded for the normalisation).
     fit_residual : bool
@@ -310,15 +329,15 @@ def identify_attachment_weights(base, omega, H_modified, ports, location, mass, 
     if location not in ports:
         raise ValueError(f"no port for modification location {location!r}: the model has ports "
                          f"{sorted(ports)}; a mass there cannot be modelled")
-    m = _check_mass(mass)
-    mass_unit = _check_mass(mass_unit, "mass_unit")
     S = as_finite_matrix(np.atleast_2d(ports[location]), name=f"ports[{location!r}]", shape=(None, base.ny))
+    m = _check_masses(mass, S.shape[0])
+    mass_unit = _check_mass(mass_unit, "mass_unit")
     w, Hm = idf._check_data(omega, H_modified, shape=(base.ny, base.nu), name="H_modified")
     cx = S @ base.c
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         if hold_fs is None:
-            r = idf.identify_modal_weights(base, w, Hm, cx, m, max_relative_error=max_relative_error,
+            r = idf.identify_modal_weights(base, w, Hm, cx, _mass_matrix(m, cx.shape[0]), max_relative_error=max_relative_error,
                                            progress=progress, **kwargs)
         else:
             Z, Kh = _hold_terms(base, w, hold_fs)
@@ -327,7 +346,7 @@ def identify_attachment_weights(base, omega, H_modified, ports, location, mass, 
                 Sinf = _static_limit(base, cx, np.ones(base.n_modes) if a_prev is None else a_prev, m,
                                      modal=a_prev is not None)
                 Hc = (Hm - Kh[:, None, :] * Sinf[None]) / Z[:, None, None]
-                r = idf.identify_modal_weights(base, w, Hc, cx, m, max_relative_error=max_relative_error,
+                r = idf.identify_modal_weights(base, w, Hc, cx, _mass_matrix(m, cx.shape[0]), max_relative_error=max_relative_error,
                                                progress=progress, alpha0=a_prev, **kw)
                 a_prev = r.alpha
                 kw.pop("f_modified", None)
@@ -760,6 +779,42 @@ def a_posteriori_improvement(predict, x0, omega, H_exp, *, bounds=(-np.inf, np.i
     finally:
         bar.close()
     return ImprovementResult(x=best["x"], x0=x0, cost0=c0, cost=best["c"], success=ok, message=msg, nfev=nfev)
+
+
+def modal_model_from_poles(omega, H, f, zeta, hold_fs=None, rank_tol=1.0):
+    """Modal model (eq. 5.1) of MIMO data at given poles: linear least squares
+    for the residues (:func:`cfs_support.identification.fit_residues`,
+    sampled-data basis with ``hold_fs``) and the rank-one split of each
+    residue by its dominant singular pair (the per-mode modal assumption).
+    Used to assemble one model of channels identified in separate fits
+    (e.g. the directions and the twist of the Case-3 fixture).  With
+    ``rank_tol < 1`` every singular pair above ``rank_tol`` times the
+    largest is kept as a further mode at the same pole (a pseudo-mode that
+    stands for out-of-band dynamics is not rank one); ``rank_tol = 1``
+    keeps the rank-one model of eq. 5.1.
+
+    Returns
+    -------
+    ModalModel
+    """
+    w = as_frequency_grid(omega)
+    A = as_frd_array(H, nf=w.size)
+    f = np.atleast_1d(np.asarray(f, float))
+    z = np.atleast_1d(np.asarray(zeta, float))
+    if f.shape != z.shape or f.ndim != 1 or f.size == 0 or np.any(f <= 0) or np.any(z <= 0):
+        raise ValueError("f and zeta must be equal-length positive arrays")
+    R, D = idf.fit_residues(w, A, f, z, residual=True, hold_fs=hold_fs)
+    cs, bs, fs, zs = [], [], [], []
+    for m in range(f.size):
+        U, sv, Vt = np.linalg.svd(R[m])
+        keep = sv > rank_tol * sv[0] if sv.size and sv[0] > 0 else np.zeros(sv.size, bool)
+        keep[0] = True
+        for k in np.flatnonzero(keep):
+            cs.append(U[:, k] * np.sqrt(sv[k]))
+            bs.append(Vt[k] * np.sqrt(sv[k]))
+            fs.append(f[m])
+            zs.append(z[m])
+    return ModalModel(f=np.array(fs), zeta=np.array(zs), c=np.array(cs).T, b=np.array(bs), residual=D)
 
 
 def append_models(models):

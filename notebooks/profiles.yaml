@@ -26,4 +26,4 @@ A_full_information:
   quick: {cfs_max_nfev: 30, hold_iterations: 2, str2_n_avg: 1, combined_n_avg: 1, combined_record: 40.96,
           improve_max_nfev: 12, case3_n_freq: 250}
   full: {cfs_max_nfev: 200, hold_iterations: 3, str2_n_avg: 3, combined_n_avg: 3, combined_record: 163.84,
-         improve_max_nfev: 60, case3_n_freq: 500}
+         improve_max_nfev: 60, case3_n_freq: 250}

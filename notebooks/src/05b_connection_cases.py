@@ -39,7 +39,8 @@ combined_n_avg = 3              # averages of the joined-system experiment
 combined_record = 163.84        # s, record of the joined-system experiment (as the UFF files)
 metric_band = (3.0, 40.0)       # rad/s, band of the prediction-quality metric
 improve_max_nfev = 60           # evaluations of the a posteriori improvement (5.6.3)
-case3_n_freq = 500              # stepped-sine frequencies of the Case 3 experiment
+case3_n_freq = 250              # stepped-sine frequencies of the Case 3 experiment
+lss_inertia = 0.0048            # kg m^2: polar inertia of the 0.953 kg disc (0.2 m diameter) of the Case-3 CFS test
 seed = 5
 
 # %%
@@ -53,8 +54,8 @@ import matplotlib.pyplot as plt
 from cfs_support import assembly as asm
 from cfs_support import connection as cn
 from cfs_support import identification as idf
-from cfs_support import str2
-from cfs_support.experiment import exact_frf
+from cfs_support import str2, truth     # the simulated hardware: measurements and labelled references only
+from cfs_support.experiment import exact_frf, measure_frf
 from cfs_support.plotting import plot_frf_magnitude, plot_rms_sums, rms_sum, show_table
 from cfs_support.results import Results, thesis_values
 from cfs_support.uff import read_frf_uff
@@ -244,7 +245,6 @@ def in_band(f, lo=0.5, hi=150.0):
 
 lss_mod = in_band(lft_modified_frequencies(cfs, cfs_w, S_bc))
 lss_orig = np.sort(cfs.f)
-from cfs_support import truth  # truth reference only (labelled)
 lss_truth_mod = truth.modal_properties(mass_at_bottom_centre=lss_mass)["omega"]
 rows = []
 for i in range(9):
@@ -551,9 +551,9 @@ plt.tight_layout(); plt.show()
 # translations to the CFS's bottom centre and the two rotations to zero:
 # the CFS model has no tilt sensors, and its bottom plate is taken as rigid
 # in tilt (two zero "ground" channels on the CFS side, `n_ground=2`).  The
-# twist about the vertical is not constrained (no torsional modal weights
-# from a mass at the centre); the small polar inertia of Str2 is the
-# expected residual error on the torsion modes.
+# twist about the vertical is constrained too (Str2's torque port about
+# the vertical, the CFS's $\theta$ at the bottom centre): that needs one
+# more CFS test, below.
 
 # %% [markdown]
 # **The experiment.** With the soft suspension the rigid-body modes of
@@ -568,7 +568,7 @@ plt.tight_layout(); plt.show()
 # mode and one out-of-band mode in direction 2), with the hold model.
 
 # %%
-sys3 = str2.str2_case_truth(3, direction="both")     # the simulated hardware (measurement only)
+sys3 = str2.str2_case_truth(3, direction="both", twist_port=True)   # the simulated hardware (measurement only)
 w3 = np.geomspace(1.0, 400.0, case3_n_freq)
 H3 = exact_frf(sys3, w3, fs=sample_rate_hz)
 H3 = H3 * (1 + noise * (rng.standard_normal(H3.shape) + 1j * rng.standard_normal(H3.shape)) / np.sqrt(2))
@@ -577,28 +577,59 @@ oi = {n: k for k, n in enumerate(lab3["outputs"])}
 ii = {n: k for k, n in enumerate(lab3["inputs"])}
 case3_dirs = {1: (["str2_acc1_d1", "str2_acc2_d1", "acc_d1_m1", "rotacc_r2_m1"], ["force_d1_m1", "torque_r2_m1"], 3),
               2: (["str2_acc1_d2", "str2_acc2_d2", "acc_d2_m1", "rotacc_r1_m1"], ["force_d2_m1", "torque_r1_m1"], 2)}
-case3_fit, parts3 = {}, []
+poles3 = []
 for d, (outs, ins, n3) in case3_dirs.items():
     Hd = H3[:, [oi[o] for o in outs]][:, :, [ii[i] for i in ins]]
     m3 = idf.fit_modal(w3, Hd, n3, allow_unstable=True, hold_fs=sample_rate_hz, progress=False).model
-    case3_fit[d] = m3
-    rel3 = idf.total_error(m3, w3, Hd, hold_fs=sample_rate_hz) / float(np.sum(np.abs(Hd) ** 2))
-    res.claim(f"sec_5_7.case3.d{d}.fit_rel_error", rel3, tol=0.1,
-              note=f"Case 3 direction {d} fit (4 outputs x 2 inputs) vs its stepped-sine data")
-    print(f"Case 3 direction {d}: modes {np.round(m3.f, 3)} rad/s, rel. error {rel3:.3g}")
-    parts3.append(cn.port_model(m3, [0, 1], [2, 3]))
-K3, _, offs3 = cn.append_models(parts3)
-# port order: force d1, force d2, torque r2, torque r1  <->  CFS x, y, ground, ground
-K3_port = asm.Port(inputs=(0, offs3[1][1] + 0, 1, offs3[1][1] + 1),
-                   outputs=(2, offs3[1][2] + 2, 3, offs3[1][2] + 3))
-cfs_w_kg = cn.mass_ratio_normalisation(cfs_w, 1.0)
-P3, P3_port = cn.attachment_model(cfs, cfs_w_kg, S_bc, n_ground=2)
+    poles3.append(m3)
+    print(f"Case 3 direction {d}: modes {np.round(m3.f, 3)} rad/s")
+# one model of all 9 x 5 channels (the twist is a rigid-body residual) at the poles of the direction fits;
+# residues of rank > 1 (the out-of-band pseudo-modes) are kept as several modes at one pole
+case3 = cn.modal_model_from_poles(w3, H3, np.concatenate([m.f for m in poles3]),
+                                  np.concatenate([m.zeta for m in poles3]), hold_fs=sample_rate_hz,
+                                  rank_tol=1e-3)
+rel3 = idf.total_error(case3, w3, H3, hold_fs=sample_rate_hz) / float(np.sum(np.abs(H3) ** 2))
+res.claim("sec_5_7.case3.fit_rel_error", rel3, tol=0.05,
+          note="Case 3 model (9 outputs x 5 inputs, twist port included) vs its stepped-sine data")
+port_in = [ii[n] for n in ("force_d1_m1", "force_d2_m1", "torque_z_m1", "torque_r2_m1", "torque_r1_m1")]
+port_out = [oi[n] for n in ("acc_d1_m1", "acc_d2_m1", "rotacc_z_m1", "rotacc_r2_m1", "rotacc_r1_m1")]
+K3, K3_port = cn.port_model(case3, port_in, port_out)
+
+# %% [markdown]
+# **The twist needs the CFS's torsional modal weights.**  Str2's
+# accelerometers sit off the vertical axis, so in the bolted structure they
+# see the twist of the CFS bottom plate (5.6.2 suspected exactly this);
+# constraining the twist needs the weights $\alpha^{(m)}$ of the CFS's
+# torsional modes, which a point mass at the centre cannot give (it does
+# not load them).  So Case 3 adds one more CFS partial identification: the
+# same 0.953 kg as a disc of known polar inertia $J$ (`lss_inertia`) at the
+# bottom-plate centre, measured with the same experiment as the UFF files,
+# and the Fig. 5.1 LFT with the generalised mass ${\rm diag}(\hat m, \hat m, J)$
+# on the port $(x, y, \theta)$ of the bottom centre.
+
+# %%
+cfs_inertia_test = truth.cfs_truth(mass_at_bottom_centre=lss_mass, inertia_at_bottom_centre=lss_inertia)
+w_j, H_j = measure_frf(cfs_inertia_test, rng=rng, **exp_settings)
+sel = np.flatnonzero((w_j >= cfs_band[0]) & (w_j <= cfs_band[1]))[::freq_stride]
+w_j, H_j = w_j[sel], H_j[sel]
+S_xyt = cn.sensor_map_at_point(sensors, platform=3, point=(0.0, 0.0), directions=("x", "y", "theta"))
+est_j = idf.initial_estimates(w_j, H_j, 9, actuator_inputs=(3, 4, 5), hold_fs=sample_rate_hz, allow_unstable=True)
+with warnings.catch_warnings(record=True):
+    warnings.simplefilter("always")
+    cfs_wj = cn.identify_attachment_weights(cfs, w_j, H_j, {"bottom_centre_xyt": S_xyt}, "bottom_centre_xyt",
+                                            [1.0, 1.0, lss_inertia / lss_mass], mass_unit=lss_mass,
+                                            hold_fs=sample_rate_hz, hold_iterations=hold_iterations,
+                                            f_modified=cn.modified_frequency_start(cfs.f, est_j.f))
+res.claim("sec_5_7.case3.cfs_inertia_test.alpha_converged", cfs_wj.converged, note=cfs_wj.message)
+print("CFS modal weights from the mass + inertia test (unit 0.953 kg):", np.round(cfs_wj.alpha, 5))
+cfs_w_kg = cn.mass_ratio_normalisation(cfs_wj, 1.0)        # Str2's port is calibrated in N and kg
+P3, P3_port = cn.attachment_model(cfs, cfs_w_kg, S_xyt, n_ground=2)
 with warnings.catch_warnings(record=True) as caught:
     warnings.simplefilter("always")
-    preds[3] = cn.predict_connection(P3, K3, P3_port, K3_port, weights=[cfs_w], n_drop=0)
+    preds[3] = cn.predict_connection(P3, K3, P3_port, K3_port, weights=[cfs_wj], n_drop=0)
 for c in caught:
     print("Case 3: warning:", c.message)
-outs3 = list(range(6)) + [P3.noutputs + k for k in (0, 1, offs3[1][2] + 0, offs3[1][2] + 1)]
+outs3 = list(range(6)) + [P3.noutputs + oi[n] for n in ("str2_acc1_d1", "str2_acc2_d1", "str2_acc1_d2", "str2_acc2_d2")]
 H_pred[3] = exact_frf(preds[3].joined, w_exp, fs=sample_rate_hz, inputs=list(range(6)))[:, outs3, :]
 metric[3] = cn.log_magnitude_rms_error(w_exp, H_pred[3], H_exp, band=metric_band)
 om3 = in_band(asm.modal_properties(preds[3].joined)[0], 0.3, 150)
