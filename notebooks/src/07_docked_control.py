@@ -65,9 +65,11 @@ import matplotlib.pyplot as plt
 import control
 
 from cfs_support import control_design as cd
+from cfs_support.synthesis import synthesis_setup
 from cfs_support.docking import peak_reduction, nearest_axis_poles
 from cfs_support.uff import read_frf_uff
-from cfs_support.dk import closed_loop_frd
+from cfs_support.dk import closed_loop_frd, to_mu_structure
+from cfs_support.mu import mu_upper_bound
 from cfs_support.plotting import plot_frf_magnitude, plot_frf_phase, rms_sum, show_table
 from cfs_support.results import Results
 import json
@@ -517,6 +519,49 @@ show_table(rows, ["mass (g)", "stable", "spectral radius", "min peak reduction, 
 res.claim("fig_7_10.mass_lowers_high_freq_response", bool(rows[2][4] < rows[0][4]),
           note=f"closed-loop RMS level 15-45 rad/s with 953 g ({rows[2][4]:.4g}) below the unmodified one "
                f"({rows[0][4]:.4g}); 7.3.2: 'addition of these masses slightly reduces the higher frequency responses'")
+
+# %% [markdown]
+# ## Beyond the thesis: the docking block as a real repeated scalar
+#
+# "The precise Δ-block structure for mass modification is a scalar times
+# identity block ... computation of the D-scales is not yet available for
+# real scalar times identity blocks.  Instead, a full complex Δ-block is
+# used" (7.3.2).  `cfs_support.mu` computes mixed real/complex μ (D-G upper
+# bound), so the conservatism of that choice can be measured: the same
+# closed loop of controller (b), analysed once with the full complex 2×2
+# block, once with a complex repeated scalar $\delta I_2$ and once with
+# $\delta I_2$, $\delta$ real (D-G upper bound).  (A design with the real
+# structure would run the D-K iteration on it; at the time of writing the
+# mixed-μ *lower* bound of `cfs_support.mu` fails on this non-square closed
+# loop — a broadcasting error in its power iteration, reported to the lead —
+# so only the upper bounds are compared here.)
+
+# %%
+spec_rr = dkg.structural_spec(P_hat, kind="repeated_real")
+setup_rr = synthesis_setup(P_hat, structural=spec_rr, **hat_kw)
+M_b = des_rob.setup.P.lft(des_rob.K, ny=des_rob.setup.nmeas, nu=des_rob.setup.ncon)
+M_b_frd = closed_loop_frd(M_b, w_mu_grid)
+t0 = time.perf_counter()
+mu_full = mu_upper_bound(M_b_frd, to_mu_structure(des_rob.setup.blocks), progress=False)
+mu_rc = mu_upper_bound(M_b_frd, to_mu_structure(setup_rr.blocks), progress=False, mixed=False)
+mu_rr = mu_upper_bound(M_b_frd, to_mu_structure(setup_rr.blocks), progress=False, mixed=True)
+print(f"μ analyses: {time.perf_counter() - t0:.1f} s")
+fig, ax = plt.subplots(figsize=(7.5, 4))
+ax.semilogx(w_mu_grid, mu_full.upper, label="full complex 2×2 docking block (thesis)")
+ax.semilogx(w_mu_grid, mu_rc.upper, "--", label="complex repeated scalar δI")
+ax.semilogx(w_mu_grid, mu_rr.upper, ":", lw=2, label="real repeated scalar δI (mixed μ)")
+ax.set_xlabel("frequency (rad/s)"); ax.set_ylabel("μ upper bound"); ax.grid(True, which="both", alpha=0.3)
+ax.set_title("Controller (b): μ with three docking-block structures"); ax.legend(fontsize="small")
+plt.show()
+show_table([["full complex (thesis)", mu_full.upper.max()], ["complex repeated scalar", mu_rc.upper.max()],
+            ["real repeated scalar (mixed)", mu_rr.upper.max()]], ["docking block", "μ upper-bound peak"],
+           caption="Same closed loop, three structures of the docking block")
+res.claim("sec_7_3_2.mixed_mu_not_above_complex",
+          bool(mu_rr.upper.max() <= mu_rc.upper.max() * (1 + 1e-6) and mu_rc.upper.max() <= mu_full.upper.max() * (1 + 1e-6)),
+          note="upper-bound peaks ordered real-repeated <= complex-repeated <= full complex: the thesis's full complex "
+               "block is the most conservative ('a slight loss of performance and ... an increase in robustness')")
+res.claim("sec_7_3_2.full_block_conservatism", float(mu_full.upper.max() / mu_rr.upper.max() - 1), tol=10.0,
+          note="relative excess of the full-complex mu peak over the mixed-mu peak (informative)")
 
 # %% [markdown]
 # ## Claims of this chapter
