@@ -53,7 +53,7 @@ __all__ = [
 
 
 def identify_cfs_model(omega, H, n_modes=9, *, voice_coil_columns=(0, 1, 2), proof_mass_column=3,
-                       max_nfev=200, progress=False):
+                       max_nfev=200, stage1=None, progress=False):
     """Two-stage modal identification of the CFS (Chapter 3; notebook 06).
 
     Stage 1 fits the voice-coil columns (inertance form, ``n_modes`` modes);
@@ -70,35 +70,47 @@ def identify_cfs_model(omega, H, n_modes=9, *, voice_coil_columns=(0, 1, 2), pro
         Measured FRFs; the columns named below are used.
     n_modes : int
     voice_coil_columns : sequence of int
-    proof_mass_column : int or None
-        Column of the proof-mass input; ``None`` stops after stage 1.
+    proof_mass_column : int, sequence of int, or None
+        Column(s) of the proof-mass inputs; ``None`` stops after stage 1.
     max_nfev : int
         Function evaluations per stage.
+    stage1 : ModalModel, optional
+        Skip stage 1 and start stage 2 from this model's modes and its
+        first ``len(voice_coil_columns)`` input weights (e.g. an earlier
+        identification, to add proof-mass columns cheaply).
     progress : bool
 
     Returns
     -------
     ModalModel
-        Inputs: the voice-coil columns, then the proof-mass column.
+        Inputs: the voice-coil columns, then the proof-mass column(s).
     """
     w = as_frequency_grid(omega)
     H = as_frd_array(H, nf=w.size, name="H")
     vc = [int(i) for i in voice_coil_columns]
     if not vc or any(i < 0 or i >= H.shape[2] for i in vc):
         raise ValueError(f"voice_coil_columns must index the {H.shape[2]} input columns, got {vc}")
+    pms = []
     if proof_mass_column is not None:
-        pm = int(proof_mass_column)
-        if pm < 0 or pm >= H.shape[2] or pm in vc:
-            raise ValueError(f"proof_mass_column must be another input column (0..{H.shape[2] - 1}), got {pm}")
-    fit_vc = fit_modal(w, H[:, :, vc], n_modes, allow_unstable=True, max_nfev=max_nfev, progress=progress)
-    m = fit_vc.model
-    if proof_mass_column is None:
+        pms = [int(i) for i in np.atleast_1d(proof_mass_column)]
+        if not pms or any(i < 0 or i >= H.shape[2] or i in vc for i in pms) or len(set(pms)) != len(pms):
+            raise ValueError(f"proof_mass_column must name other input columns (0..{H.shape[2] - 1}), got {pms}")
+    if stage1 is None:
+        m = fit_modal(w, H[:, :, vc], n_modes, allow_unstable=True, max_nfev=max_nfev, progress=progress).model
+    else:
+        if not isinstance(stage1, ModalModel) or stage1.ny != H.shape[1] or stage1.nu < len(vc):
+            raise ValueError(f"stage1 must be a ModalModel with {H.shape[1]} outputs and at least {len(vc)} inputs")
+        n_modes = stage1.n_modes
+        m = ModalModel(f=stage1.f, zeta=stage1.zeta, c=stage1.c, b=stage1.b[:, :len(vc)],
+                       residual=stage1.residual[:, :len(vc)])
+    if not pms:
         return m
-    Hs = H[:, :, vc + [pm]]
-    ny, nv = H.shape[1], len(vc)
-    start = ModalModel(f=m.f, zeta=m.zeta, c=m.c, b=np.hstack([m.b, np.zeros((n_modes, 1))]),
-                       residual=np.hstack([m.residual, np.zeros((ny, 1))]), actuator_inputs=(nv,),
-                       actuator_poles=np.array([[2.0 * w[-1], 4.0 * w[-1]]]))
+    Hs = H[:, :, vc + pms]
+    ny, nv, npm = H.shape[1], len(vc), len(pms)
+    start = ModalModel(f=m.f, zeta=m.zeta, c=m.c, b=np.hstack([m.b, np.zeros((n_modes, npm))]),
+                       residual=np.hstack([m.residual, np.zeros((ny, npm))]),
+                       actuator_inputs=tuple(range(nv, nv + npm)),
+                       actuator_poles=np.tile([2.0 * w[-1], 4.0 * w[-1]], (npm, 1)))
     col_weight = 1.0 / np.sqrt(np.mean(np.abs(Hs) ** 2, axis=0))
     fit_all = fit_modal(w, Hs, initial=start, weight=col_weight, fit_actuator_poles=True,
                         max_nfev=max_nfev, progress=progress)

@@ -56,6 +56,13 @@ str2_band = (1.0, 60.0)  # rad/s
 robust_levels = 0.10     # 7.3.2, Fig. 7.13: 10 % additive and 10 % multiplicative
 f_nyquist_keep = 90.0    # Hz: truth modes above are residualised for the 200 Hz loop (see text)
 seed = 7
+pm_id_max_nfev = 20      # evaluations to add the proof-mass columns 2-3 to the identified model
+pm_noise_level = 1.0     # sensor-noise weight of the proof-mass design (see text: the roll-off it buys)
+pm_max_controller_gain = 0.1   # effort weight 1/0.1 (command in m per m/s^2)
+pm_amplitudes = [0.05, 2.0, 13.0]   # N, peak voice-coil-1 chirp: small, medium, large (7.2.4)
+pm_stroke = 0.0127       # m, finite travel used with the large disturbance (assumption: +-1/2 inch)
+pm_duration = 40.96      # s, chirp record of the nonlinear experiments
+pm_n_avg = 3             # averages of the Fig. 7.6 experiment
 
 # %%
 import time
@@ -519,6 +526,107 @@ show_table(rows, ["mass (g)", "stable", "spectral radius", "min peak reduction, 
 res.claim("fig_7_10.mass_lowers_high_freq_response", bool(rows[2][4] < rows[0][4]),
           note=f"closed-loop RMS level 15-45 rad/s with 953 g ({rows[2][4]:.4g}) below the unmodified one "
                f"({rows[0][4]:.4g}); 7.3.2: 'addition of these masses slightly reduces the higher frequency responses'")
+
+# %% [markdown]
+# ## 7.2.4 Proof-mass control (Figs. 7.5–7.6)
+#
+# The second arrangement of 7.2.2: the three proof masses (displacement
+# commands through their local loops, eq. 3.14) minimise the bottom-bay
+# accelerations 4–6, the disturbance is voice coil 1.  The identified model
+# gets the proof-mass columns 2 and 3 (stage 2 of the fit, started from the
+# model above).  The proof-mass channels have a large feed-through
+# (displacement in, acceleration out: $m_p s^2 G(s) \to m_p p_1 p_2$), so
+# a controller that does not roll off is destabilised at the Nyquist
+# frequency by the ZOH and the one-sample delay (every design with 1 % sensor
+# noise tried for this page was unstable on the truth at $z=-1$); the
+# sensor-noise weight is raised to `pm_noise_level`, which rolls the
+# controller off.  The linear truth (`cfs_truth`) gives the designed loop;
+# the nonlinear actuators of `cfs_support.proofmass` (stiction, bearing
+# noise, force saturation) give what the hardware would do.
+
+# %%
+model_pm = cd.identify_cfs_model(w_data[sel], H_data[sel], n_modes, proof_mass_column=(3, 4, 5),
+                                 max_nfev=pm_id_max_nfev, stage1=model)
+Gp_id = model_pm.to_statespace()
+G_pmc = control.StateSpace(Gp_id.A, Gp_id.B, Gp_id.C[ACC456], Gp_id.D[ACC456])   # vc1-3, pm1-3 -> acc 4-6
+PMS = [3, 4, 5]
+pm_setup_kw = dict(control_inputs=PMS, disturbance_inputs=[0], disturbance_integrators=0, disturbance_gain=1.0,
+                   additive=additive_level, multiplicative=multiplicative_level, noise=pm_noise_level,
+                   max_controller_gain=pm_max_controller_gain, delay=1.5 / fs)
+des_pm = cd.design_controller(G_pmc, w_mu_grid, **design_kw, **pm_setup_kw)
+imp_pm = cd.implement_and_evaluate(des_pm.K, truth, fs=fs, hsv_threshold=hsv_threshold, control_inputs=PMS,
+                                   measured_outputs=ACC456, disturbance_inputs=[0], performance_outputs=ALL_ACC,
+                                   omega=w_eval)
+pr_pm_lin = peak_reduction(w_eval, imp_pm.loop.frd_open, imp_pm.loop.frd, f_id)
+print(f"proof-mass controller: μ {des_pm.mu_peak:.3f}, {imp_pm.n_states_before} -> {imp_pm.n_states_after} states; "
+      f"linear truth loop stable = {imp_pm.loop.stable}")
+res.claim("fig_7_5.linear.stable", bool(imp_pm.loop.stable), note="proof-mass controller on the linear truth, 200 Hz")
+
+from cfs_support import proofmass as pmod    # truth side: the nonlinear actuators (evaluation only)
+
+pm_model = pmod.proof_mass_model()
+t0 = time.perf_counter()
+pm_runs = {}
+for amp in pm_amplitudes:
+    extra = {"stroke": pm_stroke} if amp == max(pm_amplitudes) else {}
+    pm_runs[amp] = pmod.disturbance_frf(imp_pm.Kd, amp, model=pm_model, rng=seed, duration=pm_duration, **extra)
+print(f"nonlinear experiments: {time.perf_counter() - t0:.1f} s")
+fig, axs = plt.subplots(1, 2, figsize=(12, 4.2))
+plot_frf_magnitude(axs[0], w_eval, {"open loop (linear truth)": rms_sum(imp_pm.loop.frd_open),
+                                    "closed loop (linear truth)": rms_sum(imp_pm.loop.frd)},
+                   styles={"open loop (linear truth)": {"ls": "--"}}, ylabel="RMS sum, all six acc / vc 1",
+                   title="Fig. 7.5 — proof-mass controller, linear truth")
+r_mid = pm_runs[pm_amplitudes[1]]
+curves = {"open loop": r_mid.rms_open}
+curves.update({f"closed, {a:g} N" + (" (stroke limit)" if a == max(pm_amplitudes) else ""): pm_runs[a].rms_closed
+               for a in pm_amplitudes if not pm_runs[a].diverged})
+plot_frf_magnitude(axs[1], r_mid.omega, curves, styles={"open loop": {"ls": "--"}}, ylabel="RMS sum, all six acc / vc 1",
+                   title="Fig. 7.5 — through the nonlinear proof masses (chirp)")
+for ax in axs:
+    ax.set_xscale("log"); ax.set_xlim(2.0, 60.0)
+plt.show()
+rows = [["linear truth", "—", "—", float(np.min(pr_pm_lin.ratio[:3])), float(pr_pm_lin.ratio[0]), False]]
+for amp, r in pm_runs.items():
+    if r.diverged:
+        rows.append([f"nonlinear, {amp:g} N", "—", "—", np.nan, np.nan, True])
+        continue
+    pr = peak_reduction(r.omega, r.rms_open, r.rms_closed, f_id[:3])
+    rows.append([f"nonlinear, {amp:g} N", np.round(r.stuck_fraction, 2).tolist(),
+                 np.round(1000 * r.peak_command, 2).tolist(), float(np.min(pr.ratio)), float(pr.ratio[0]), False])
+show_table(rows, ["loop", "fraction of time stuck (pm 1–3)", "peak command (mm)", "min reduction, modes 1–3",
+                  "mode-1 reduction", "diverged"], caption="Proof-mass controller: linear and nonlinear actuators")
+res.claim("fig_7_5.less_than_voice_coils", bool(pr_pm_lin.ratio[0] < pr_nom.ratio[0]),
+          note=f"mode-1 reduction with proof masses ({pr_pm_lin.ratio[0]:.3g}:1, all six acc / vc1) below the voice "
+               f"coils' ({pr_nom.ratio[0]:.3g}:1): 'performance here is much less' (7.2.4)")
+small, mid = pm_runs[pm_amplitudes[0]], pm_runs[pm_amplitudes[1]]
+res.claim("fig_7_5.stiction_small_disturbance", bool(np.mean(small.stuck_fraction) > np.mean(mid.stuck_fraction)),
+          note="the masses are stuck more of the time at the small disturbance (stiction, 3.4.2)")
+
+# %% [markdown]
+# ### Fig. 7.6: colocated proof mass 1 / accelerometer 4, model and experiment
+#
+# "It can be seen that structure dynamics are obscured by noise created by
+# the actuator": a chirp on proof mass 1 through the nonlinear actuator (with
+# bearing noise), three averages, against the identified model and the
+# friction- and noise-free reference.
+
+# %%
+fr76 = pmod.measure_proof_mass_frf(5e-3, actuator=0, n_avg=pm_n_avg, model=pm_model, rng=seed)
+w76 = fr76.omega
+H_mod76 = model_pm.frd(w76)[:, 3, 3]
+fig, ax = plt.subplots(figsize=(7.5, 4.2))
+plot_frf_magnitude(ax, w76, {"experiment (nonlinear, bearing noise)": fr76.H[:, 3, 0],
+                             "friction/noise-free reference": fr76.H_ref[:, 3, 0],
+                             "identified model": H_mod76},
+                   styles={"friction/noise-free reference": {"ls": ":"}, "identified model": {"ls": "--"}},
+                   title="Fig. 7.6 — proof mass 1 to accelerometer 4 (colocated)")
+ax.set_xscale("log"); ax.set_xlim(1.0, 60.0)
+plt.show()
+lo = (w76 >= 1.0) & (w76 <= 5.0)
+dev = float(np.median(np.abs(fr76.H[lo, 3, 0] / fr76.H_ref[lo, 3, 0] - 1)))
+print(f"median relative deviation of the measured colocated FRF from the reference, 1-5 rad/s: {dev:.2f}")
+res.claim("fig_7_6.colocated_noise_deviation", dev, tol=10.0,
+          note="median |H/H_ref - 1| at 1-5 rad/s, proof mass 1 -> acc 4 (informative: large = obscured by noise)")
 
 # %% [markdown]
 # ## Beyond the thesis: the docking block as a real repeated scalar
