@@ -102,15 +102,19 @@ scaled matrix of the upper bound plus seeded random restarts.  Every candidate
 ``Q`` is evaluated exactly (``rho(M Q)`` by an eigenvalue decomposition), so
 the reported lower bound is always valid.  With real blocks only real
 eigenvalues of ``M Delta`` count (``Delta / lambda`` must stay in the real
-structure).  The real parameters are then scanned (each real block alone and
-along the sign pattern of the power iteration, magnitudes on a grid relative
-to the complex-mu lower bound); for each value the real loop is closed and the
-complex blocks of the resulting LFT are handled by the power iteration, which
-gives an explicit destabilising ``Delta``.  Without complex blocks the
-vertices ``delta_i = +-1`` are tried (exact for a single real block:
+structure).  The real parameters are then scanned (each real block alone,
+the sign pattern of the power iteration and the sign vertices, magnitudes on
+a grid relative to the complex-mu lower bound) and refined by a seeded random
+hill climb; for each value the real loop is closed and the complex blocks of
+the resulting LFT are handled by the power iteration, which gives an explicit
+destabilising ``Delta``.  Without complex blocks the vertices
+``delta_i = +-1`` are tried (exact for a single real block:
 ``mu = max |real eigenvalue|``).  This mixed lower bound is a heuristic: on
-random problems it is within 0-25 % of the upper bound, and it can be 0 for
-several purely real blocks facing a complex M.
+random problems it is within 0-8 % of the upper bound (a brute-force grid
+over the real parameters does not do better by more than ~5 %), and for
+several purely real blocks facing a complex ``M`` it is usually 0 (finding
+``delta`` with ``det(I - M Delta) = 0`` then needs a root search in the real
+parameters, not implemented).
 
 References
 ----------
@@ -276,6 +280,8 @@ def _as_structure(structure):
 
 def _as_M(M, structure, name="M"):
     A = np.asarray(M)
+    if not (np.issubdtype(A.dtype, np.number) or A.dtype == bool):
+        raise TypeError(f"{name} must be a numeric (complex) array, got dtype {A.dtype}")
     if A.ndim == 2:
         A = A[None]
     elif A.ndim != 3:

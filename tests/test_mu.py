@@ -151,6 +151,12 @@ def test_bad_input():
         BlockStructure([])
     with pytest.raises(ValueError, match="FRD array"):
         mu_lower_bound(np.zeros((2, 2, 2, 2)), [2], progress=False)
+    with pytest.raises(TypeError, match="numeric"):
+        mu_bounds([["a", "b"], ["c", "d"]], [2], progress=False)
+    with pytest.raises(ValueError, match="no frequencies"):
+        mu_upper_bound(np.zeros((0, 2, 2)), [2], progress=False)
+    with pytest.raises(ValueError, match="sizes must be integers"):
+        BlockStructure([(1.5, 2)])
 
 
 def _pad_to_square_blocks(M, structure):
