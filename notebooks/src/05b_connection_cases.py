@@ -282,6 +282,13 @@ show_table(rows, ["case", "direction", "original (rad/s)", "modified (LFT, ident
            caption="Table 5.5, Str2 Cases 1 and 2 (thesis values are targets)")
 
 # %% [markdown]
+# For the CFS the identified model with the LFT of the identified weights
+# reproduces the modified truth to a few tenths of a percent; the simulated
+# CFS reacts more strongly to the 0.953 kg than the thesis's hardware (its
+# first pair falls to about 4.92–4.96 rad/s, the thesis's to 5.20–5.28),
+# so the "modified" entries of the first bending pairs differ from the
+# printed ones by more than the identification error.
+#
 # The thesis's Str2 values are those of its hardware: Case 1's pendulum
 # modes near 8.3 rad/s (the simulated wire gives 3.65 and 8.84), Case 2's
 # flexible mode at 10.64 (simulated 11.09) and the exciter/structure mode at
@@ -469,15 +476,36 @@ for row, case in enumerate((1, 2)):
 plt.tight_layout(); plt.show()
 
 # %% [markdown]
+# **What the simulation says about Case 2.**  The threaded rod and the
+# displacement-tracking exciter hold mass #1: in the identified model the
+# output weights of the flexible mode at mass #1 are tiny, and the
+# low-frequency "following" of the rod is the quasi-static residual times
+# the actuator term (5.5.2: "these residual components balance the actuator
+# controller dynamics").  At the bolt (mass #1) the attachment model's
+# inertance then comes almost only from the residual weight
+# $\alpha^{(r)}$, and the modification test with the mass at mass #2
+# cannot determine it: the rod imposes the motion of mass #1 kinematically,
+# whatever mass is added.  The fit returns $\alpha^{(r)} \approx 0$,
+# slightly negative in both directions, and the connection predicts two
+# real unstable poles (5.7: "if $\alpha^{(res)}$ is negative ... the method
+# predicted unstable poles"; see the Sec. 5.7 table below) and a Str2 that
+# is rigid and massless at the bolt, which clamps the bottom plate.  That is
+# why, in this simulation, Case 2 is *worse* than Case 1, the reverse of the
+# thesis's ranking.
+#
 # ## Figs. 5.14–5.15 — a posteriori improvement of Case 2 (5.6.3)
 #
 # The thesis adjusted Case 2's model by hand against the combined data:
 # the residual participation of direction 2 was reduced, Str2's mode 1 was
 # moved from 10.63 to 11.0 rad/s and its participation increased.  Here the
-# same three parameters are optimised (`connection.a_posteriori_improvement`,
-# least squares on the log-magnitude error of all 60 channels): a factor on
-# direction 2's residual weight $\alpha^{(r)}$, the frequency of the
-# direction-1 mode and a factor on its output participation factors.
+# same kind of parameters are optimised (`connection.a_posteriori_improvement`,
+# bounded least squares on the log-magnitude error of all 60 channels): the
+# static port inertance $\alpha^{(r)} (c_x^{(r)})^2$ of each direction (the
+# quasi-static component, started from the nearest passive value 0), the
+# frequency of the direction-1 mode and a factor on its output
+# participation factors.  (The start differs from Case 2 itself by the
+# clipping of the negative $\alpha^{(r)}$ to 0, so the "identified" error in
+# the table is that of the clipped start.)
 
 # %%
 def case2_variant(x):
@@ -587,7 +615,7 @@ for d, (outs, ins, n3) in case3_dirs.items():
 # residues of rank > 1 (the out-of-band pseudo-modes) are kept as several modes at one pole
 case3 = cn.modal_model_from_poles(w3, H3, np.concatenate([m.f for m in poles3]),
                                   np.concatenate([m.zeta for m in poles3]), hold_fs=sample_rate_hz,
-                                  rank_tol=1e-3)
+                                  rank_tol=1e-3, relative=True)
 rel3 = idf.total_error(case3, w3, H3, hold_fs=sample_rate_hz) / float(np.sum(np.abs(H3) ** 2))
 res.claim("sec_5_7.case3.fit_rel_error", rel3, tol=0.05,
           note="Case 3 model (9 outputs x 5 inputs, twist port included) vs its stepped-sine data")
@@ -635,6 +663,7 @@ metric[3] = cn.log_magnitude_rms_error(w_exp, H_pred[3], H_exp, band=metric_band
 om3 = in_band(asm.modal_properties(preds[3].joined)[0], 0.3, 150)
 ref = truth_modes[truth_modes < 40.0]
 pairs3, err3 = cn.match_modes(om3, ref)
+print("Case 3 predicted modes (rad/s):", np.round(om3[om3 < 45], 3))
 res.claim("sec_5_7.case3.log_rms_error", metric[3], tol=0.1,
           note="Case 3 prediction, all 60 channels, 3-40 rad/s (target: below 0.1 decade)")
 res.claim("sec_5_7.case3.max_mode_freq_err", float(np.max(np.abs(err3))), tol=0.01, expected=True,
@@ -642,8 +671,18 @@ res.claim("sec_5_7.case3.max_mode_freq_err", float(np.max(np.abs(err3))), tol=0.
 for i, e in enumerate(err3):
     res.claim(f"sec_5_7.case3.mode_{i + 1}_freq_err", abs(e), tol=0.01,
               note=f"joined truth mode {ref[i]:.4g} rad/s (relative)")
-show_table([[i + 1, ref[i], om3[pairs3[i][0]], err3[i]] for i in range(ref.size)],
-           ["mode", "truth joined (reference)", "Case 3 predicted", "rel. error"],
+# reference: the same connection with the EXACT Case-3 fixture model (the simulator's, not identified):
+# separates the identification error of Str2's port from the connection method itself
+Kx, Kx_port = sys3, asm.Port(inputs=tuple(port_in), outputs=tuple(port_out))
+pred3x = cn.predict_connection(P3, Kx, P3_port, Kx_port, weights=[cfs_wj], n_drop=0)
+om3x = in_band(asm.modal_properties(pred3x.joined)[0], 0.3, 150)
+_, err3x = cn.match_modes(om3x, ref)
+res.claim("sec_5_7.case3_exact_fixture.max_mode_freq_err", float(np.max(np.abs(err3x))), tol=0.01,
+          note="identified CFS (+ mass/inertia test) joined to the exact Case-3 fixture model (truth reference): "
+               "the method with a perfect Str2 port model")
+show_table([[i + 1, ref[i], om3[pairs3[i][0]], err3[i], err3x[i]] for i in range(ref.size)],
+           ["mode", "truth joined (reference)", "Case 3 predicted", "rel. error",
+            "rel. error with the exact fixture model (reference)"],
            caption="Case 3: predicted vs the joined truth")
 fig, axes = plt.subplots(1, 2, figsize=(12, 4))
 plot_rms_sums(axes[0], w_exp, {"experimental combined": H_exp[:, :6], "predicted Case 2": H_pred[2][:, :6],
@@ -679,7 +718,14 @@ for case in (1, 2, "2i", 3):
 #
 # Required by the analysis (and checked on synthetic data in
 # `tests/test_connection.py`): Case 1 worse than Case 2, the improved Case
-# 2 better than Case 2, Case 3 best.
+# 2 better than Case 2, Case 3 best.  The claims below state what this
+# simulation gives; they are not tuned to pass.  The improved Case 2 is
+# better than Case 2 and Case 3 is the best, but **Case 1 comes out better
+# than Case 2**: the simulated rod fixture hides Str2's inertia at the bolt
+# from the partial identification (above), while the soft flexure of Case 1
+# leaves the masses' inertia in the pendulum modes, which the mass test at
+# mass #1 does weigh.  The thesis's Case 2 hardware evidently gave a usable
+# residual weight; ours, being exactly kinematic, cannot.
 
 # %%
 print({k: round(v, 4) for k, v in metric.items()})
@@ -696,6 +742,27 @@ res.claim("sec_5_7.case3_vs_case2.log_rms_ratio", metric[3] / metric[2], tol=1.0
 
 # %% [markdown]
 # ## Qualitative targets of 5.6
+#
+# * The joined truth has its first bending pair near 4.6 rad/s (thesis: the
+#   5.5/5.6 pair "moved to about 4.7") and the Str2 flexible mode at
+#   11.8 rad/s (thesis 11.0; the Str2 simulator's tuning splits the
+#   disagreement between 5.5.1's 12 rad/s clamped and 5.6's 11.0 joined).
+# * Case 1 (Table 5.6 above): as in the thesis, the Str2 pendulum modes are
+#   constrained into the lowest joined modes (near 1.5 rad/s), the upper
+#   pendulum pair moves down from about 8.8 to about 7 rad/s (thesis: from
+#   8.3 to 5.9 and 6.0) and the flexible mode is not predicted (the
+#   identified Case 1 model has none); the CFS pair is predicted *above*
+#   the joined truth, as the thesis's Case 1 seemed to move it up.
+# * Case 2: the thesis predicted the fundamental near 4.9 and pushed the
+#   second first-bending mode down to 3.2 rad/s; here the whole bottom plate
+#   is clamped by the massless, rigid Str2 model and the unstable pair
+#   appears instead (see above); the a posteriori improvement restores the
+#   low modes.
+# * Case 3 (not in the thesis): the first bending pair, the Str2 flexible
+#   mode and the torsion modes are within 1 %; the second bending pair is
+#   split too far by the small cross-coupling errors of the identified
+#   fixture model, while the exact fixture model meets the 1 % target for
+#   every mode (the connection itself is exact).
 
 # %%
 pair = truth_modes[:2]
