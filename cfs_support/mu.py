@@ -808,25 +808,6 @@ def _smooth_derivs_sq(A, st, gens, tau, need_hess=True, pre=None, cut=40.0):
     return g, grad, hess, l1, pre
 
 
-def _sym_prod(Bj, Bl, n):
-    I = np.eye(n)
-    X = I if Bj is None else Bj
-    Yb = I if Bl is None else Bl
-    return 0.5 * (X @ Yb + Yb @ X)
-
-
-def _cross(Ct, A, s, kj, Bj, kl, Bl):
-    """tr(C~ GL_j A GR_l) = tr(B^R_l C~[c_l, r_j] B^L_j A[r_j, c_l])."""
-    rj, cl = s.rows[kj], s.cols[kl]
-    C = Ct[:, cl, rj]
-    Ab = A[:, rj, cl]
-    if Bj is not None:
-        C = C @ Bj
-    if Bl is not None:
-        C = Bl @ C
-    return np.einsum("fab,fba->f", C, Ab)
-
-
 def _g_value(st, M, tau, fast=False):
     """Smooth value g_tau and lambda_max at a state (for the line search)."""
     A = st.scaled(M)
