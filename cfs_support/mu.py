@@ -1104,7 +1104,7 @@ def _power_iteration(M, s, a, z, iters):
                 ip = np.einsum("fi,fi->f", np.conj(b[:, r]), w[:, c])
                 q = ip / np.maximum(np.abs(ip), 1e-300)
                 a[:, c] = q[:, None] * b[:, r]
-    return b, w
+    return b, w, z
 
 
 def _lower(M, s, starts, iters, rng, n_random, upper=None, gap=1e-6):
@@ -1123,7 +1123,7 @@ def _lower(M, s, starts, iters, rng, n_random, upper=None, gap=1e-6):
 
     def run(idx, a, z):
         Mi = M[idx]
-        b, w = _power_iteration(Mi, s, a, z, iters)
+        b, w, _ = _power_iteration(Mi, s, a, z, iters)
         Q = _q_from_vectors(b, w, s)
         r = _rho(Mi, Q, real)
         imp = r > best[idx]
@@ -1232,7 +1232,7 @@ def _mixed_lower(M, s, scale, signs, rng, iters,
         except np.linalg.LinAlgError:
             return
         T = M_CC + (M_CR * dR[:, None, :]) @ X
-        b, w = _power_iteration(T, sC, state["a"], state["z"], inner_iters)
+        b, w, zz = _power_iteration(T, sC, state["a"], state["z"], inner_iters)
         QC = _q_from_vectors(b, w, sC)
         lam = np.linalg.eigvals(T @ QC)
         l1 = lam[np.arange(nf), np.argmax(np.abs(lam), axis=1)]
@@ -1259,7 +1259,7 @@ def _mixed_lower(M, s, scale, signs, rng, iters,
             bestQ[jj] = Q[jj]
             best_d[jj] = dv[jj]
         state["a"] = np.einsum("fij,fj->fi", QC, b)       # warm start the next run
-        state["z"] = w
+        state["z"] = zz
 
     if start is not None:                      # hill-climb only (recursive call)
         best[:], bestQ[:], best_d[:] = start

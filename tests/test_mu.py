@@ -340,3 +340,21 @@ def test_frequency_grid_warm_start_against_ab13md():
     assert np.all(res.lower <= res.upper * (1 + 1e-12))
     A_ = res.D_left @ M @ np.linalg.inv(res.D_right)
     np.testing.assert_allclose(np.linalg.svd(A_, compute_uv=False)[:, 0], res.upper, rtol=1e-12)
+
+
+def test_standalone_lower_bound_is_valid_and_seeded():
+    rng = np.random.default_rng(19)
+    s = BlockStructure([(1, 1, "real"), 2, (2, 1)])
+    Ms = _crandn(rng, 6, s.n_rows, s.n_cols)
+    lo1 = mu_lower_bound(Ms, s, progress=False, seed=3)
+    lo2 = mu_lower_bound(Ms, s, progress=False, seed=3)
+    np.testing.assert_array_equal(lo1.lower, lo2.lower)           # deterministic
+    up = mu_upper_bound(Ms, s, progress=False)
+    assert np.all(lo1.lower <= up.upper * (1 + 1e-9))
+    assert np.all(np.isnan(lo1.upper)) and np.all(np.isnan(up.lower))
+    # the real block of delta is real, and the largest real eigenvalue of M delta is the bound
+    d = lo1.delta
+    assert np.all(np.abs(d[:, 0, 0].imag) == 0) and np.all(np.abs(d[:, 0, 0]) <= 1)
+    ev = np.linalg.eigvals(Ms @ d)
+    real_ev = np.where(np.abs(ev.imag) <= 1e-9 * np.abs(ev), np.abs(ev.real), 0).max(axis=1)
+    np.testing.assert_allclose(real_ev, lo1.lower, rtol=1e-9)
