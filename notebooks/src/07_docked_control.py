@@ -63,6 +63,10 @@ pm_amplitudes = [0.05, 2.0, 13.0]   # N, peak voice-coil-1 chirp: small, medium,
 pm_stroke = 0.0127       # m, finite travel used with the large disturbance (assumption: +-1/2 inch)
 pm_duration = 40.96      # s, chirp record of the nonlinear experiments
 pm_n_avg = 3             # averages of the Fig. 7.6 experiment
+sim_t_dock = 8.0         # s, docking instant of the time-domain simulation
+sim_duration = 40.96     # s
+sim_band = (0.5, 8.0)    # Hz, band of the pseudo-random proof-mass-1 disturbance
+sim_level = 1e-3         # m, RMS scale of the proof-mass-1 displacement disturbance
 
 # %%
 import time
@@ -670,6 +674,72 @@ res.claim("sec_7_3_2.mixed_mu_not_above_complex",
                "block is the most conservative ('a slight loss of performance and ... an increase in robustness')")
 res.claim("sec_7_3_2.full_block_conservatism", float(mu_full.upper.max() / mu_rr.upper.max() - 1), tol=10.0,
           note="relative excess of the full-complex mu peak over the mixed-mu peak (informative)")
+
+# %% [markdown]
+# ## Beyond the thesis: docking in the time domain, controller on
+#
+# "Visually, Str2's motion in its main direction 1 mode increased with time
+# when the controller is on ... A descriptive analogy is motions of the tail
+# wagging the dog" (7.3.2).  `docking.docking_simulation` runs the 200 Hz loop
+# (ZOH, one-sample delay) on the truth CFS with a resting Str2 appended, and
+# switches at $t_0$ to the bolted truth, the state carried over by a
+# perfectly inelastic impact (`mdk_switch_map` with the generalised momentum
+# conserved, on the assembly's constraint basis `L`).  Disturbance: a
+# pseudo-random proof-mass-1 command (band `sim_band`).  The bolted truth is
+# used unreduced (its 390 Hz mode is integrated exactly by the ZOH
+# discretisation, `alias_check="off"`).
+
+# %%
+from cfs_support.experiment import pseudo_random
+
+bolt = str2.str2_bolted_mdk()                      # truth side: constraint basis and mass matrix (evaluation only)
+L_b, M_b_full, keep_b = bolt["L"], bolt["M_full"], bolt["keep"]
+n2, nr = len(keep_b), L_b.shape[1]
+ix2 = np.ix_(keep_b, keep_b)
+M2, D2, K2 = bolt["str2"]["M"][ix2], bolt["str2"]["D"][ix2], bolt["str2"]["K"][ix2]
+A2 = np.block([[np.zeros((n2, n2)), np.eye(n2)], [-np.linalg.solve(M2, K2), -np.linalg.solve(M2, D2)]])
+n_s2_out = truth_docked_full.noutputs - truth.noutputs
+str2_rest = control.ss(A2, np.zeros((2 * n2, 1)), np.zeros((n_s2_out, 2 * n2)), np.zeros((n_s2_out, 1)))
+plant_free = dkg.append_secondary(truth, str2_rest)  # Str2 at rest before docking: its sensors read zero
+nq = 9                                               # CFS truth DOFs; states [q, q', proof-mass loops]
+q_cols = list(range(nq)) + list(range(truth.nstates, truth.nstates + n2))
+v_cols = list(range(nq, 2 * nq)) + list(range(truth.nstates + n2, truth.nstates + 2 * n2))
+switch = dkg.assemble_state_map(truth_docked_full.nstates, plant_free.nstates,
+                                [(list(range(2 * nr)), q_cols + v_cols, dkg.mdk_switch_map(L_b, M_b_full)),
+                                 (list(range(2 * nr, 2 * nr + 6)), list(range(2 * nq, 2 * nq + 6)), "identity")])
+_, u_dist = pseudo_random(fs, sim_duration, sim_band, rng=seed)
+n_sim = u_dist.size
+dist = (sim_level * u_dist)[:, None]
+Kzero = control.ss(np.zeros((1, 1)), np.zeros((1, 3)), np.zeros((3, 1)), np.zeros((3, 3)), 1 / fs)
+sims = {}
+for label, Kd_ in (("open loop", Kzero), ("(a) nominal", evals["a"][0].Kd), ("(b) docking block", evals["b"][0].Kd)):
+    sims[label] = dkg.docking_simulation(plant_free, truth_docked_full, Kd_, fs, t0=sim_t_dock, t_end=(n_sim - 1) / fs,
+                                         disturbance=dist, disturbance_inputs=[PM1], control_inputs=VC,
+                                         measured_outputs=ACC456, switch_map=switch, alias_check="off")
+i_s2 = list(truth_docked_full.output_labels).index("str2_acc2_d1")
+fig, axs = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
+for label, sm in sims.items():
+    axs[0].plot(sm.t, sm.y[:, i_s2], lw=0.7, label=label)
+    axs[1].plot(sm.t, sm.y[:, 4], lw=0.7, label=label)
+for ax, nm in zip(axs, ("Str2 accelerometer 2, direction 1 (m/s²)", "CFS accelerometer 5 (m/s²)")):
+    ax.axvline(sims["open loop"].t_switch, color="k", ls="--", lw=0.8)
+    ax.set_ylabel(nm); ax.grid(True, alpha=0.3); ax.legend(fontsize="small", loc="upper left")
+axs[1].set_xlabel("time (s)")
+axs[0].set_title("Str2 docks at the dashed line; 200 Hz loop on the truth")
+plt.show()
+rows = []
+for label, sm in sims.items():
+    s2 = float(np.sqrt(np.mean(sm.rms(t_start=sim_t_dock + 5.0, channels=[i_s2]) ** 2)))
+    s2_late = float(sm.rms(t_start=0.5 * (sim_t_dock + sim_duration), channels=[i_s2])[0])
+    bay = float(np.sqrt(np.mean(sm.rms(t_start=sim_t_dock + 5.0, channels=ACC456) ** 2)))
+    rows.append([label, sm.stable_docked, s2, s2_late, bay])
+show_table(rows, ["loop", "docked loop stable", "Str2 acc RMS, t0+5 s … end", "Str2 acc RMS, last part",
+                  "RMS acc 4–6 after docking"], caption="Docking with the controller on (time domain)")
+res.claim("sec_7_3_2.docking_sim.nominal_str2_grows", bool(rows[1][3] > 2.0 * rows[0][3]), expected=True,
+          note=f"thesis: with the nominal controller Str2's motion grows ('tail wagging the dog'); here Str2 acc RMS "
+               f"late {rows[1][3]:.3g} vs open loop {rows[0][3]:.3g} (value = grows by more than 2x)")
+res.claim("sec_7_3_2.docking_sim.robust_calm", bool(rows[2][1] and rows[2][3] <= 1.5 * rows[0][3]),
+          note="robust controller (b): docked loop stable and Str2 no livelier than in open loop (within 50 %)")
 
 # %% [markdown]
 # ## Claims of this chapter
