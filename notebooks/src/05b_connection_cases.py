@@ -56,7 +56,7 @@ from cfs_support import connection as cn
 from cfs_support import identification as idf
 from cfs_support import str2, truth     # the simulated hardware: measurements and labelled references only
 from cfs_support.experiment import exact_frf, measure_frf
-from cfs_support.plotting import plot_frf_magnitude, plot_rms_sums, rms_sum, show_table
+from cfs_support.plotting import plot_frf_magnitude, plot_rms_sums, show_table
 from cfs_support.results import Results, thesis_values
 from cfs_support.uff import read_frf_uff
 
@@ -590,7 +590,7 @@ plt.tight_layout(); plt.show()
 # dominated by the rigid-body transient below 10 rad/s (leakage).  The
 # ideal fixture gets the ideal experiment: a stepped-sine test (steady-state
 # phasors through the 200 Hz hold, `exact_frf` with `fs`, each value with
-# 1 % complex sensor noise as above), from 1 to 400 rad/s so that the
+# 1 % complex sensor noise, averaged `str2_n_avg` times), from 1 to 400 rad/s so that the
 # flexible modes of direction 1 (125 and 273 rad/s) are inside the data.
 # Each direction is fitted separately (3 modes in direction 1, the rocking
 # mode and one out-of-band mode in direction 2), with the hold model.
@@ -599,7 +599,8 @@ plt.tight_layout(); plt.show()
 sys3 = str2.str2_case_truth(3, direction="both", twist_port=True)   # the simulated hardware (measurement only)
 w3 = np.geomspace(1.0, 400.0, case3_n_freq)
 H3 = exact_frf(sys3, w3, fs=sample_rate_hz)
-H3 = H3 * (1 + noise * (rng.standard_normal(H3.shape) + 1j * rng.standard_normal(H3.shape)) / np.sqrt(2))
+H3 = H3 * (1 + noise / np.sqrt(str2_n_avg) * (rng.standard_normal(H3.shape) + 1j * rng.standard_normal(H3.shape))
+            / np.sqrt(2))                                    # str2_n_avg averaged readings per frequency
 lab3 = {"inputs": list(sys3.input_labels), "outputs": list(sys3.output_labels)}
 oi = {n: k for k, n in enumerate(lab3["outputs"])}
 ii = {n: k for k, n in enumerate(lab3["inputs"])}
