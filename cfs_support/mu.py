@@ -999,7 +999,9 @@ def _optimise_upper(M, s, use_g, state0=None, t_levels=(30, 1e3, 3e4, 1e6, 3e7))
             "stats": {"iterations": 0, "work": 0}}
     if gens.n == 0:
         return best
-    _newton(M, st, gens, t_levels, best, best["stats"])
+    # the D-G problem has long curved valleys (|G| large): allow more steps per level
+    _newton(M, st, gens, t_levels, best, best["stats"], max_per_level=50 if use_g else 12,
+            max_iter=300 if use_g else 80)
     return best
 
 

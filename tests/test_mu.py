@@ -358,3 +358,29 @@ def test_standalone_lower_bound_is_valid_and_seeded():
     ev = np.linalg.eigvals(Ms @ d)
     real_ev = np.where(np.abs(ev.imag) <= 1e-9 * np.abs(ev), np.abs(ev.real), 0).max(axis=1)
     np.testing.assert_allclose(real_ev, lo1.lower, rtol=1e-9)
+
+
+@settings(max_examples=10, deadline=None)
+@given(n_real=st.integers(1, 3), full=st.lists(st.integers(1, 3), min_size=0, max_size=2),
+       seed=st.integers(0, 10_000))
+def test_random_mixed_structures_against_ab13md(n_real, full, seed):
+    """1x1 real blocks (all AB13MD supports) with complex full blocks: D-G bound vs AB13MD."""
+    rng = np.random.default_rng(seed)
+    structure = [(1, 1, "real")] * n_real + full
+    n = n_real + sum(full)
+    Ms = _crandn(rng, 3, n, n)
+    res = mu_bounds(Ms, structure, progress=False, n_restarts=1)
+    ab = _ab13md(Ms, structure)
+    # at least as tight as SLICOT (AB13MD itself stops early on some purely
+    # real cases, where ours is lower: both are valid bounds) ...
+    assert np.all(res.upper <= ab * (1 + 1e-4) + 1e-9)
+    assert np.all(res.lower <= res.upper * (1 + 1e-9) + 1e-12)
+    # ... and ours is certified: M^* X_L M + j(G M - M^* G) - upper^2 X_R <= 0
+    XL = np.conj(np.swapaxes(res.D_left, 1, 2)) @ res.D_left
+    XR = np.conj(np.swapaxes(res.D_right, 1, 2)) @ res.D_right
+    MH = np.conj(np.swapaxes(Ms, 1, 2))
+    G = res.G
+    L = MH @ XL @ Ms + 1j * (G @ Ms - MH @ np.conj(np.swapaxes(G, 1, 2))) \
+        - res.upper[:, None, None] ** 2 * XR
+    scale = np.linalg.eigvalsh(MH @ XL @ Ms)[:, -1] + np.linalg.eigvalsh(XR)[:, -1]
+    assert np.all(np.linalg.eigvalsh(L)[:, -1] <= 1e-9 * scale)
