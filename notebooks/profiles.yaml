@@ -25,7 +25,7 @@ A_full_information:
   full: {id_step: 1, id_max_nfev: 60, n_freq_mu: 200, n_iter: 2, dscale_order: 0, n_eval: 3000, alpha_stride: 2,
          pm_id_max_nfev: 20, pm_duration: 40.96, pm_n_avg: 3, sim_duration: 40.96}
 05b_connection_cases:
-  quick: {cfs_max_nfev: 60, hold_iterations: 2, str2_n_avg: 1, combined_n_avg: 1, combined_record: 40.96,
+  quick: {cfs_max_nfev: 60, hold_iterations: 3, str2_n_avg: 1, combined_n_avg: 1, combined_record: 40.96,
           improve_max_nfev: 12, case3_n_freq: 250}
   full: {cfs_max_nfev: 200, hold_iterations: 3, str2_n_avg: 3, combined_n_avg: 3, combined_record: 163.84,
          improve_max_nfev: 60, case3_n_freq: 250}
