@@ -329,6 +329,9 @@ def identify_attachment_weights(base, omega, H_modified, ports, location, mass, 
     if location not in ports:
         raise ValueError(f"no port for modification location {location!r}: the model has ports "
                          f"{sorted(ports)}; a mass there cannot be modelled")
+    if fit_residual and hold_fs is not None:
+        raise ValueError("fit_residual and hold_fs cannot be combined: the residual weight is fitted on "
+                         "continuous-time data only")
     S = as_finite_matrix(np.atleast_2d(ports[location]), name=f"ports[{location!r}]", shape=(None, base.ny))
     m = _check_masses(mass, S.shape[0])
     mass_unit = _check_mass(mass_unit, "mass_unit")

@@ -282,6 +282,8 @@ def test_bad_input_messages(primary):
             cn.identify_attachment_weights(baseP, W, Hm, ports, "m2", bad)
     with pytest.raises(ValueError, match="positive finite mass"):
         cn.mass_ratio_normalisation(wP, 0.0)
+    with pytest.raises(ValueError, match="fit_residual and hold_fs cannot be combined"):
+        cn.identify_attachment_weights(baseP, W, Hm, ports, "m2", 0.5, fit_residual=True, hold_fs=200.0)
     bad_w = cn.AttachmentWeights(alpha=wP.alpha, alpha_res=0.0, converged=False, message="stalled",
                                  location="m2", mass=1.0)
     S1, p1 = cn.port_model(modal_exact(MS, KS), [0], [0])
