@@ -250,6 +250,28 @@ res.claim("fig_7_3.energy_shifted_to_unsensed", bool(amp_13 > 1.0),
                "(7.2.3: energy shifted to locations without control sensing)")
 
 # %% [markdown]
+# ### What comes out for the voice-coil controller
+#
+# * **Stable on the truth** at 200 Hz with the delay; the controller is
+#   reduced from the mid-thirties to the mid-twenties of states (thesis: 45–60
+#   down to about 30).
+# * **Peak reduction.** The first three modes (the 5.6 rad/s pair and
+#   10.3 rad/s) come down by roughly 6–8:1 and modes 6–8 by about 3:1 — but
+#   not the thesis's "at least 10:1", and the 14 rad/s pair (modes 4–5) is
+#   hardly reduced (about 1.3:1).  Exploratory designs (not on this page:
+#   disturbance gains 6–200, 1–6 % uncertainty, 0.1–1 % noise, effort limits
+#   10–300, ρ bounds 0.45–0.9) left these numbers saturated, so the claims
+#   that encode 10:1 fail honestly.  The close modal pairs have identical
+#   ratios because their ±10 % windows overlap.
+# * **Double differentiator.** The closed-loop RMS sum is closer to a pure
+#   $c\,\omega^2$ than the open loop (smaller dB deviation, slope nearer 2), the
+#   trend 7.2.3 describes, but it is still several dB from the rigid-body
+#   limit.
+# * **Energy moved elsewhere** (Fig. 7.3): the unsensed accelerometers 1–3
+#   are amplified at low frequency and at the 14 rad/s pair, where the
+#   closed loop is above the open loop.
+
+# %% [markdown]
 # ## 7.3 Robust control of the docked structure
 #
 # ### The identified models of the two structures (5.3, 5.5)
@@ -340,7 +362,7 @@ res.claim("sec_7_3.docked_prediction.str2_mode_rel_err", abs(f_dock_id[k_s2] / f
                "(the mode the thesis saw at 11 rad/s)")
 
 # %% [markdown]
-# ### The docking uncertainty $\hat P$ (Figs. 7.7–7.9) and which δ is which
+# ### The docking uncertainty P̂ (Figs. 7.7–7.9) and which δ is which
 #
 # `docking.docking_uncertainty` builds $\hat P$ with
 # $\mathcal F_l(\hat P, \delta I) = \mathcal F_l(P, -K^{-1}\hat\delta I)$,
@@ -485,6 +507,28 @@ for key, (label, des) in designs.items():
 show_table(rows, ["loop", "ω (rad/s)", "ζ"], caption="Least-damped pole near the Str2 mode (bolted truth)")
 
 # %% [markdown]
+# ### What comes out for the docking controllers
+#
+# * **(a) does not go unstable here.**  The thesis's best nominal controller
+#   destabilised the 11 rad/s Str2 mode; on the simulated CFS + Str2 the
+#   nominal controller is stable and even adds a little damping to that mode
+#   (table above; the claim `fig_7_11.docked.stable` compares with the
+#   thesis's outcome and fails).  What it does lose is **performance**: on the
+#   docked structure its reduction of the first (4.6 rad/s) mode drops to
+#   about 2–3:1, against 7–8:1 on the original CFS.
+# * **(b), designed on P̂ with the docking block**, is stable on both plants
+#   and keeps roughly 6–7:1 on the first docked mode while matching (a) on the
+#   original CFS — the thesis's finding that the structural uncertainty buys
+#   a controller "robust to the structural docking" with little loss.  Its μ
+#   peak on its own setup is above 1 (robust performance is not certified for
+#   the whole family at this performance level).
+# * **(c), 10 % additive and multiplicative**, is stable on both but behaves
+#   like (a) on the docked structure: plain unstructured uncertainty does not
+#   buy the docked performance (7.3.2: "its performance is not as good").
+# * The 14 rad/s pair stays poorly controlled by all three, so every
+#   "10:1 on the first five modes" claim fails.
+
+# %% [markdown]
 # ## 7.3.2 The mass-modified CFS (Fig. 7.10)
 #
 # The thesis put 430 g and 953 g at the bottom bay of the controlled CFS,
@@ -530,6 +574,14 @@ show_table(rows, ["mass (g)", "stable", "spectral radius", "min peak reduction, 
 res.claim("fig_7_10.mass_lowers_high_freq_response", bool(rows[2][4] < rows[0][4]),
           note=f"closed-loop RMS level 15-45 rad/s with 953 g ({rows[2][4]:.4g}) below the unmodified one "
                f"({rows[0][4]:.4g}); 7.3.2: 'addition of these masses slightly reduces the higher frequency responses'")
+
+# %% [markdown]
+# As in the thesis, the controller stays stable with either mass, and the
+# added mass lowers the closed-loop response above 15 rad/s ("additional mass
+# reduces the effect of disturbances on the system because the structure has
+# a larger inertia").  Against each configuration's *own* open loop the
+# smallest first-five-mode ratio is below 1 — again the 14 rad/s pair, where
+# this design moves energy.
 
 # %% [markdown]
 # ## 7.2.4 Proof-mass control (Figs. 7.5–7.6)
@@ -607,6 +659,22 @@ res.claim("fig_7_5.stiction_small_disturbance", bool(np.mean(small.stuck_fractio
           note="the masses are stuck more of the time at the small disturbance (stiction, 3.4.2)")
 
 # %% [markdown]
+# **What comes out.** With linear actuators the proof-mass controller reduces
+# the first modes by about 3.5:1 (all six accelerometers, voice-coil-1
+# disturbance) against 7–8:1 for the voice coils: "performance here is much
+# less".  Through the nonlinear actuators the picture depends on the level:
+# at a small disturbance the masses are stuck most of the time and the
+# controller does little (stiction, 3.4.2); at a medium level (2 N) most of
+# the linear performance is recovered, though the commands (20–30 mm) would
+# exceed a ±12.7 mm travel; at the large level with that stroke limit the
+# commands saturate and the reduction falls again.  The simulated loop did
+# **not** go unstable at the large disturbance (the thesis: "it becomes
+# unstable at higher frequencies"): the stroke and force limits here only
+# saturate, and the thesis's instability mechanism is not in this model.
+# The thesis's "for small motions, performance can still be obtained" is the
+# opposite of what the stiction model gives at very small motions.
+
+# %% [markdown]
 # ### Fig. 7.6: colocated proof mass 1 / accelerometer 4, model and experiment
 #
 # "It can be seen that structure dynamics are obscured by noise created by
@@ -676,6 +744,12 @@ res.claim("sec_7_3_2.full_block_conservatism", float(mu_full.upper.max() / mu_rr
           note="relative excess of the full-complex mu peak over the mixed-mu peak (informative)")
 
 # %% [markdown]
+# The full complex block of the thesis costs only a few per cent of μ here
+# (the repeated complex scalar is almost the same; the real scalar saves a
+# little more, about 4–6 %): the thesis's "slight loss of performance" is
+# confirmed as slight.
+
+# %% [markdown]
 # ## Beyond the thesis: docking in the time domain, controller on
 #
 # "Visually, Str2's motion in its main direction 1 mode increased with time
@@ -740,6 +814,14 @@ res.claim("sec_7_3_2.docking_sim.nominal_str2_grows", bool(rows[1][3] > 2.0 * ro
                f"late {rows[1][3]:.3g} vs open loop {rows[0][3]:.3g} (value = grows by more than 2x)")
 res.claim("sec_7_3_2.docking_sim.robust_calm", bool(rows[2][1] and rows[2][3] <= 1.5 * rows[0][3]),
           note="robust controller (b): docked loop stable and Str2 no livelier than in open loop (within 50 %)")
+
+# %% [markdown]
+# No "tail wagging the dog" on the simulated hardware: with the nominal
+# controller (a) the docked loop is stable (as in the frequency-domain
+# analysis above) and Str2's motion after the docking is as in open loop;
+# the robust controller (b) keeps it at about the same level.  The claim
+# `sec_7_3_2.docking_sim.nominal_str2_grows` records the thesis's
+# observation and fails.
 
 # %% [markdown]
 # ## Claims of this chapter
