@@ -73,6 +73,7 @@ import time
 import warnings
 import numpy as np
 import matplotlib.pyplot as plt
+from matplotlib.ticker import NullFormatter
 import control
 
 from cfs_support import control_design as cd
@@ -166,7 +167,7 @@ fig, ax = plt.subplots(figsize=(7.5, 4.2))
 plot_frf_magnitude(ax, w_eval, {"open loop (truth)": r_ol, "closed loop (truth, 200 Hz)": r_cl},
                    styles={"open loop (truth)": {"ls": "--"}}, ylabel="RMS sum, acc 4–6 / pm 1",
                    title="Fig. 7.1 — best voice-coil controller (truth CFS)")
-ax.set_xscale("log")
+ax.set_xscale("log"); ax.xaxis.set_minor_formatter(NullFormatter())
 plt.show()
 show_table([[m + 1, pr_nom.mode_freqs[m], pr_nom.open_peak[m], pr_nom.closed_peak[m], pr_nom.ratio[m],
              pr_nom.ratio_db[m]] for m in range(n_modes)],
@@ -219,7 +220,7 @@ c62 = {"open loop (truth)": cl.frd_open[:, 5, 0], "closed loop (truth)": cl.frd[
 sty = {"open loop (truth)": {"ls": "--"}}
 plot_frf_magnitude(axs[0], w_eval, c62, styles=sty, title="Fig. 7.2 — proof mass 1 to accelerometer 6")
 plot_frf_phase(axs[1], w_eval, c62, styles=sty)
-axs[0].set_xscale("log")
+axs[0].set_xscale("log"); axs[0].xaxis.set_minor_formatter(NullFormatter())
 plt.show()
 
 # %% [markdown]
@@ -236,7 +237,7 @@ plot_frf_magnitude(ax, w_eval, {"open loop, all six": r_ol6, "closed loop, all s
                                 "closed loop, acc 1–3 only": r_cl13},
                    styles={"open loop, all six": {"ls": "--"}, "closed loop, acc 1–3 only": {"ls": ":"}},
                    ylabel="RMS sum / pm 1", title="Fig. 7.3 — response at all accelerometers (truth)")
-ax.set_xscale("log")
+ax.set_xscale("log"); ax.xaxis.set_minor_formatter(NullFormatter())
 plt.show()
 pr6 = peak_reduction(w_eval, cl.frd_open, cl.frd, f_id)
 pr13 = peak_reduction(w_eval, cl.frd_open[:, :3], cl.frd[:, :3], f_id)
@@ -455,7 +456,7 @@ for row, (key, (label, des)) in enumerate(designs.items()):
         plot_frf_magnitude(axs[row, col], w_eval, {"open loop": rms_sum(lp.frd_open), "closed loop": rms_sum(lp.frd)},
                            styles={"open loop": {"ls": "--"}}, ylabel="RMS sum acc 4–6",
                            title=f"Fig. {figno[key]} {label}: {name}" + ("" if lp.stable else " — UNSTABLE"))
-        axs[row, col].set_xscale("log")
+        axs[row, col].set_xscale("log"); axs[row, col].xaxis.set_minor_formatter(NullFormatter())
 plt.tight_layout()
 plt.show()
 
@@ -557,7 +558,7 @@ curves = {"open loop, unmodified (truth)": rms_sum(mass_eval[0.0].loop.frd_open)
 curves.update({f"closed loop, {1000 * mkg:.0f} g": rms_sum(mass_eval[mkg].loop.frd) for mkg in masses})
 plot_frf_magnitude(ax, w_eval, curves, styles={"open loop, unmodified (truth)": {"ls": "--"}},
                    ylabel="RMS sum acc 4–6 / pm 1", title="Fig. 7.10 — controller designed with 953 g, mass-modified truth")
-ax.set_xscale("log")
+ax.set_xscale("log"); ax.xaxis.set_minor_formatter(NullFormatter())
 plt.show()
 band_hi = (w_eval >= 15.0) & (w_eval <= 45.0)
 rows = []
@@ -639,7 +640,7 @@ curves.update({f"closed, {a:g} N" + (" (stroke limit)" if a == max(pm_amplitudes
 plot_frf_magnitude(axs[1], r_mid.omega, curves, styles={"open loop": {"ls": "--"}}, ylabel="RMS sum, all six acc / vc 1",
                    title="Fig. 7.5 — through the nonlinear proof masses (chirp)")
 for ax in axs:
-    ax.set_xscale("log"); ax.set_xlim(2.0, 60.0)
+    ax.set_xscale("log"); ax.xaxis.set_minor_formatter(NullFormatter()); ax.set_xlim(2.0, 60.0)
 plt.show()
 rows = [["linear truth", "—", "—", float(np.min(pr_pm_lin.ratio[:3])), float(pr_pm_lin.ratio[0]), False]]
 for amp, r in pm_runs.items():
@@ -692,7 +693,7 @@ plot_frf_magnitude(ax, w76, {"experiment (nonlinear, bearing noise)": fr76.H[:, 
                              "identified model": H_mod76},
                    styles={"friction/noise-free reference": {"ls": ":"}, "identified model": {"ls": "--"}},
                    title="Fig. 7.6 — proof mass 1 to accelerometer 4 (colocated)")
-ax.set_xscale("log"); ax.set_xlim(1.0, 60.0)
+ax.set_xscale("log"); ax.xaxis.set_minor_formatter(NullFormatter()); ax.set_xlim(1.0, 60.0)
 plt.show()
 lo = (w76 >= 1.0) & (w76 <= 5.0)
 dev = float(np.median(np.abs(fr76.H[lo, 3, 0] / fr76.H_ref[lo, 3, 0] - 1)))
