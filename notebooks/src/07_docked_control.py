@@ -81,7 +81,7 @@ from cfs_support.synthesis import synthesis_setup
 from cfs_support.docking import peak_reduction, nearest_axis_poles
 from cfs_support.uff import read_frf_uff
 from cfs_support.dk import closed_loop_frd, to_mu_structure
-from cfs_support.mu import mu_upper_bound
+from cfs_support.mu import mu_bounds, mu_upper_bound
 from cfs_support.plotting import plot_frf_magnitude, plot_frf_phase, rms_sum, show_table
 from cfs_support.results import Results
 import json
@@ -711,11 +711,11 @@ res.claim("fig_7_6.colocated_noise_deviation", dev, tol=10.0,
 # bound), so the conservatism of that choice can be measured: the same
 # closed loop of controller (b), analysed once with the full complex 2×2
 # block, once with a complex repeated scalar $\delta I_2$ and once with
-# $\delta I_2$, $\delta$ real (D-G upper bound).  (A design with the real
-# structure would run the D-K iteration on it; at the time of writing the
-# mixed-μ *lower* bound of `cfs_support.mu` fails on this non-square closed
-# loop — a broadcasting error in its power iteration, reported to the lead —
-# so only the upper bounds are compared here.)
+# $\delta I_2$, $\delta$ real (D-G upper bound and the mixed lower bound).
+# Then a controller is designed with the real structure: the D-step fits
+# per-channel D-scales, which commute with $\delta I$ (no G-scales: the
+# K-step treats the block as complex); with a single K-step (the quick
+# profile) it coincides with (b).
 
 # %%
 spec_rr = dkg.structural_spec(P_hat, kind="repeated_real")
@@ -725,17 +725,19 @@ M_b_frd = closed_loop_frd(M_b, w_mu_grid)
 t0 = time.perf_counter()
 mu_full = mu_upper_bound(M_b_frd, to_mu_structure(des_rob.setup.blocks), progress=False)
 mu_rc = mu_upper_bound(M_b_frd, to_mu_structure(setup_rr.blocks), progress=False, mixed=False)
-mu_rr = mu_upper_bound(M_b_frd, to_mu_structure(setup_rr.blocks), progress=False, mixed=True)
+mu_rr = mu_bounds(M_b_frd, to_mu_structure(setup_rr.blocks), progress=False)
 print(f"μ analyses: {time.perf_counter() - t0:.1f} s")
 fig, ax = plt.subplots(figsize=(7.5, 4))
 ax.semilogx(w_mu_grid, mu_full.upper, label="full complex 2×2 docking block (thesis)")
 ax.semilogx(w_mu_grid, mu_rc.upper, "--", label="complex repeated scalar δI")
-ax.semilogx(w_mu_grid, mu_rr.upper, ":", lw=2, label="real repeated scalar δI (mixed μ)")
+ax.semilogx(w_mu_grid, mu_rr.upper, ":", lw=2, label="real repeated scalar δI (mixed μ, upper)")
+ax.semilogx(w_mu_grid, mu_rr.lower, "-.", lw=1, label="real repeated scalar δI (mixed μ, lower)")
 ax.set_xlabel("frequency (rad/s)"); ax.set_ylabel("μ upper bound"); ax.grid(True, which="both", alpha=0.3)
 ax.set_title("Controller (b): μ with three docking-block structures"); ax.legend(fontsize="small")
 plt.show()
 show_table([["full complex (thesis)", mu_full.upper.max()], ["complex repeated scalar", mu_rc.upper.max()],
-            ["real repeated scalar (mixed)", mu_rr.upper.max()]], ["docking block", "μ upper-bound peak"],
+            ["real repeated scalar (mixed)", mu_rr.upper.max()],
+            ["real repeated scalar, lower bound", mu_rr.lower.max()]], ["docking block", "μ peak"],
            caption="Same closed loop, three structures of the docking block")
 res.claim("sec_7_3_2.mixed_mu_not_above_complex",
           bool(mu_rr.upper.max() <= mu_rc.upper.max() * (1 + 1e-6) and mu_rc.upper.max() <= mu_full.upper.max() * (1 + 1e-6)),
@@ -743,12 +745,33 @@ res.claim("sec_7_3_2.mixed_mu_not_above_complex",
                "block is the most conservative ('a slight loss of performance and ... an increase in robustness')")
 res.claim("sec_7_3_2.full_block_conservatism", float(mu_full.upper.max() / mu_rr.upper.max() - 1), tol=10.0,
           note="relative excess of the full-complex mu peak over the mixed-mu peak (informative)")
+res.claim("sec_7_3_2.mixed_mu_gap", float((mu_rr.upper.max() - mu_rr.lower.max()) / mu_rr.upper.max()), tol=0.1,
+          note="relative gap between the mixed-mu upper and lower bound peaks (thesis, 6.5.4: within 10 % on structures)")
+if n_iter > 1:
+    t0 = time.perf_counter()
+    des_rr = cd.design_controller(P_hat, w_mu_grid, structural=spec_rr, **design_kw, **hat_kw)
+    rows = []
+    for name, plant in (("original", truth), ("docked", truth_docked)):
+        imp = cd.implement_and_evaluate(des_rr.K, plant, fs=fs, hsv_threshold=hsv_threshold, **loop46)
+        fm = f_id if name == "original" else f_dock_id
+        ev_b = evals["b"][0 if name == "original" else 1].loop
+        pr = peak_reduction(w_eval, imp.loop.frd_open, imp.loop.frd, fm)
+        pr_b = peak_reduction(w_eval, ev_b.frd_open, ev_b.frd, fm)
+        rows.append([name, imp.loop.stable, float(pr.ratio[0]), float(pr_b.ratio[0])])
+        res.claim(f"sec_7_3_2.real_block_design.{name}.stable", bool(imp.loop.stable),
+                  note="controller designed with the real repeated docking block, on the truth at 200 Hz")
+    show_table(rows, ["plant", "stable", "mode-1 reduction (real-block design)", "mode-1 reduction, (b)"],
+               caption=f"Design with the real repeated docking block: mixed-μ peak {des_rr.mu_peak:.3f} "
+                       f"(complex-block design (b): {des_rob.mu_peak:.3f}); {time.perf_counter() - t0:.1f} s")
+else:
+    print("single K-step (n_iter = 1): the real-block design is the same H-inf synthesis as (b); skipped")
 
 # %% [markdown]
 # The full complex block of the thesis costs only a few per cent of μ here
 # (the repeated complex scalar is almost the same; the real scalar saves a
 # little more, about 4–6 %): the thesis's "slight loss of performance" is
-# confirmed as slight.
+# confirmed as slight, and the controller designed with the real block
+# performs like (b).
 
 # %% [markdown]
 # ## Beyond the thesis: docking in the time domain, controller on
