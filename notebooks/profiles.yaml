@@ -26,6 +26,6 @@ A_full_information:
          pm_id_max_nfev: 20, pm_duration: 40.96, pm_n_avg: 3, sim_duration: 40.96}
 05b_connection_cases:
   quick: {cfs_max_nfev: 60, hold_iterations: 3, str2_n_avg: 1, combined_n_avg: 1, combined_record: 40.96,
-          improve_max_nfev: 12, case3_n_freq: 250}
+          improve_max_nfev: 8, case3_n_freq: 250}
   full: {cfs_max_nfev: 200, hold_iterations: 3, str2_n_avg: 3, combined_n_avg: 3, combined_record: 163.84,
          improve_max_nfev: 60, case3_n_freq: 250}
