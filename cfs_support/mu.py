@@ -94,7 +94,10 @@ Upper bound (right side of eq. 6.5).  The thesis (following the mu-Tools
    minimised in the same way over ``(D, G~)`` with ``N = A^* A + j(G~ A -
    A^* G~)``, ``G = D^* G~ D`` (``lambda_max(N)`` is quasi-convex in the
    original ``(X, G)``).  Starting from the complex-only optimum, the mixed
-   bound is never above the complex bound.
+   bound is never above the complex bound.  With complex blocks present it
+   matches or beats AB13MD (real 1x1 blocks); for purely real structures of
+   several blocks the optimiser can stop up to ~0.2 % above AB13MD (long
+   curved valleys with ``|G| -> infinity``) -- still a valid, certified bound.
 
 Lower bound (left side of eq. 6.5): the power iteration of Packard & Doyle
 (1993) for complex blocks, started from the top singular vectors of the
