@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["as_frequency_grid", "as_frd_array", "as_finite_matrix"]
+__all__ = ["as_frequency_grid", "as_frd_array", "as_finite_matrix", "as_rng"]
 
 
 def as_frequency_grid(omega, name="omega"):
@@ -112,3 +112,23 @@ def as_finite_matrix(X, name="X", shape=None):
     if not np.all(np.isfinite(A)):
         raise ValueError(f"{name} contains NaN or inf")
     return A
+
+
+def as_rng(rng):
+    """Return a :class:`numpy.random.Generator` from ``rng``.
+
+    ``None`` gives the fixed seed 0 (every simulated experiment is
+    reproducible), an int is used as a seed, a Generator is returned as is.
+
+    Raises
+    ------
+    TypeError
+        For anything else.
+    """
+    if rng is None:
+        return np.random.default_rng(0)
+    if isinstance(rng, np.random.Generator):
+        return rng
+    if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool):
+        return np.random.default_rng(int(rng))
+    raise TypeError(f"rng must be a numpy Generator or an int seed, got {type(rng).__name__}")

@@ -42,7 +42,7 @@ from scipy.signal import cont2discrete
 
 import control
 
-from ._checks import as_frequency_grid, as_frd_array
+from ._checks import as_frequency_grid, as_frd_array, as_rng
 
 __all__ = [
     "chirp",
@@ -171,14 +171,7 @@ def excitation_signal(kind="chirp", fs=200.0, duration=40.96, band=(0.2, 20.0), 
     raise ValueError(f"excitation must be 'chirp' or 'pseudo_random', got {kind!r}")
 
 
-def _as_rng(rng):
-    if rng is None:
-        return np.random.default_rng(0)
-    if isinstance(rng, np.random.Generator):
-        return rng
-    if isinstance(rng, (int, np.integer)):
-        return np.random.default_rng(int(rng))
-    raise TypeError(f"rng must be a numpy Generator or an int seed, got {type(rng).__name__}")
+_as_rng = as_rng  # shared validator (cfs_support._checks)
 
 
 def _check_sys(sys):

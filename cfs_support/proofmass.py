@@ -169,7 +169,7 @@ import scipy.linalg as sla
 import control
 from tqdm import tqdm
 
-from ._checks import as_finite_matrix
+from ._checks import as_finite_matrix, as_rng
 from . import truth as _truth
 
 __all__ = [
@@ -1002,14 +1002,7 @@ def _signal(x, n, name, ncol, default_col=0):
     return out
 
 
-def _as_rng(rng):
-    if rng is None:
-        return np.random.default_rng(0)
-    if isinstance(rng, np.random.Generator):
-        return rng
-    if isinstance(rng, (int, np.integer)):
-        return np.random.default_rng(int(rng))
-    raise TypeError(f"rng must be a numpy Generator or an int seed, got {type(rng).__name__}")
+_as_rng = as_rng  # shared validator (cfs_support._checks)
 
 
 def _controller(controller_d, fs, n_meas):

@@ -1,0 +1,46 @@
+"""Tests of cfs_support._checks: the shared input validators."""
+import numpy as np
+import pytest
+
+from cfs_support._checks import as_finite_matrix, as_frd_array, as_frequency_grid, as_rng
+
+
+def test_frequency_grid_errors_name_the_problem():
+    assert as_frequency_grid([1, 2, 3]).dtype == float
+    with pytest.raises(ValueError, match="strictly increasing"):
+        as_frequency_grid([1.0, 3.0, 2.0])
+    with pytest.raises(ValueError, match="NaN or inf"):
+        as_frequency_grid([1.0, np.nan])
+    with pytest.raises(ValueError, match="1-D"):
+        as_frequency_grid(np.ones((2, 2)))
+    with pytest.raises(ValueError, match="complex"):
+        as_frequency_grid([1j, 2j])
+    with pytest.raises(ValueError, match="empty"):
+        as_frequency_grid([])
+
+
+def test_frd_array_shapes():
+    H = as_frd_array(np.ones(4))
+    assert H.shape == (4, 1, 1) and H.dtype == complex
+    with pytest.raises(ValueError, match="3 frequencies but the frequency grid has 4"):
+        as_frd_array(np.ones((3, 2, 2)), nf=4)
+    with pytest.raises(ValueError, match="has 2 outputs \\(ny\\), expected 3"):
+        as_frd_array(np.ones((3, 2, 2)), shape=(3, None))
+    with pytest.raises(ValueError, match="NaN or inf"):
+        as_frd_array(np.full((2, 1, 1), np.inf))
+    with pytest.raises(ValueError, match="shape \\(nf, ny, nu\\)"):
+        as_frd_array(np.ones((2, 2)))
+
+
+def test_finite_matrix_and_rng():
+    with pytest.raises(ValueError, match="has 2 rows, expected 3"):
+        as_finite_matrix(np.ones((2, 2)), shape=(3, None))
+    a = as_rng(5).normal(size=3)
+    assert np.allclose(a, np.random.default_rng(5).normal(size=3))
+    g = np.random.default_rng(1)
+    assert as_rng(g) is g
+    assert np.allclose(as_rng(None).normal(size=2), np.random.default_rng(0).normal(size=2))
+    with pytest.raises(TypeError, match="Generator or an int seed"):
+        as_rng("seed")
+    with pytest.raises(TypeError, match="Generator or an int seed"):
+        as_rng(True)
