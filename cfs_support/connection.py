@@ -40,6 +40,7 @@ from tqdm import tqdm
 from . import assembly as asm
 from . import identification as idf
 from ._checks import as_finite_matrix, as_frd_array, as_frequency_grid
+from .experiment import exact_frf
 from .modal import ModalModel, modal_factor
 
 __all__ = [
@@ -61,6 +62,16 @@ __all__ = [
     "colocated_alpha",
     "modified_frequency_start",
     "modal_model_from_poles",
+    "frequencies_in_band",
+    "modified_frequencies",
+    "directional_attachment_model",
+    "predict_directional_connection",
+    "prediction_frf",
+    "prediction_mode_origins",
+    "predicted_mode_errors",
+    "static_port_inertance",
+    "improvement_start",
+    "improvement_variant",
 ]
 
 _DIRS = ("x", "y", "theta")
@@ -930,3 +941,344 @@ def modified_frequency_start(f_base, f_estimates, max_shift=0.2):
         out.append(c[np.argmin(np.abs(c - f))] if c.size else f)
     return np.array(out)
 
+
+
+# ----------------------------------------------------------------------------
+# chapter-5 workflow helpers (Table 5.5, 5.5.4, Table 5.6, 5.6.3)
+# ----------------------------------------------------------------------------
+def frequencies_in_band(f, band=(0.5, 150.0)):
+    """Sorted frequencies inside the closed interval ``band``.
+
+    Parameters
+    ----------
+    f : array_like
+        Frequencies in rad/s (any order).
+    band : (lo, hi)
+        Closed interval in rad/s, ``lo <= hi``.
+
+    Returns
+    -------
+    ndarray
+        ``sort(f)`` restricted to ``lo <= f <= hi``.
+    """
+    fa = np.sort(np.atleast_1d(np.asarray(f, float)))
+    if fa.ndim != 1 or np.any(np.isnan(fa)):
+        raise ValueError("f must be a 1-D array of frequencies without NaN")
+    lo, hi = _check_band(band)
+    return fa[(fa >= lo) & (fa <= hi)]
+
+
+def _check_band(band):
+    try:
+        lo, hi = (float(v) for v in band)
+    except (TypeError, ValueError):
+        raise ValueError(f"band must be a pair (lo, hi) of frequencies, got {band!r}") from None
+    if not (np.isfinite(lo) and np.isfinite(hi)) or lo > hi:
+        raise ValueError(f"band must be finite with lo <= hi, got {band!r}")
+    return lo, hi
+
+
+def modified_frequencies(base, weights, sensor_map):
+    """Natural frequencies of an identified model with its test mass attached (Table 5.5).
+
+    The attachment model ``b_attach = alpha c_attach`` of ``base`` at the
+    port ``sensor_map`` (:func:`attachment_model`, with the residual weight
+    of 5.7) is closed with the mass ``weights.mass`` by the LFT of Fig. 5.1
+    (:func:`cfs_support.assembly.add_mass`): the "modified" column of
+    Table 5.5, which the thesis obtained the same way ("these values
+    resulted from the alpha^(m) partial identification").
+
+    Parameters
+    ----------
+    base : ModalModel
+        Identified model (eq. 5.1).
+    weights : AttachmentWeights
+        Its modal weights; ``weights.mass`` is the attached mass in the
+        fit's mass unit.
+    sensor_map : (nd, ny) array
+        Port map of the attachment point (as for :func:`attachment_model`).
+
+    Returns
+    -------
+    ndarray
+        Natural frequencies (rad/s) of the modified model, sorted.
+    """
+    sys, port = attachment_model(base, weights, sensor_map)
+    return np.sort(asm.modal_properties(asm.add_mass(sys, weights.mass, port))[0])
+
+
+def directional_attachment_model(models, weights, sensor_map, *, inputs=()):
+    """One attachment model of several separately identified directions (5.5.2).
+
+    Str2 was identified one direction at a time (two accelerometers,
+    re-oriented per experiment), giving one modal model and one set of
+    weights per direction.  Each gets its attachment model at the same
+    port (``sensor_map``, e.g. the accelerometer at the bolt) without its
+    measured inputs, and the models are appended block-diagonally
+    (:func:`append_models`): port directions in the order of ``models``.
+
+    Parameters
+    ----------
+    models : sequence of ModalModel
+    weights : sequence of AttachmentWeights
+        Same length as ``models``.
+    sensor_map : (nd, ny) array
+        Port map, the same for every direction's model.
+    inputs : sequence of int
+        Measured inputs kept in each model (default none: the measured
+        input of a Str2 fixture is not an input of the joined structure).
+
+    Returns
+    -------
+    sys, port, offsets
+        As :func:`append_models`.
+    """
+    models, weights = list(models), list(weights)
+    if not models or len(models) != len(weights):
+        raise ValueError(f"models and weights must be non-empty and of equal length, "
+                         f"got {len(models)} and {len(weights)}")
+    return append_models([attachment_model(m, w, sensor_map, inputs=list(inputs))
+                          for m, w in zip(models, weights)])
+
+
+def predict_directional_connection(P, p_port, models, weights, sensor_map, *, p_weights=None,
+                                   check_weights=True, allow_unconverged=False, n_drop=None):
+    """Connect a primary attachment model to a direction-wise identified secondary (5.5.4).
+
+    :func:`directional_attachment_model` of the secondary, then
+    :func:`predict_connection` (Fig. 4.13) with the default nearest-zero
+    removal of the dropped pairs.
+
+    Parameters
+    ----------
+    P : control.StateSpace
+        Primary attachment model (:func:`attachment_model`).
+    p_port : assembly.Port
+        Its port, directions in the order of ``models``.
+    models, weights, sensor_map
+        As :func:`directional_attachment_model`.
+    p_weights : AttachmentWeights or None
+        The primary's weights, checked with the secondary's.
+    check_weights : bool
+        Pass the weights to :func:`predict_connection` for its convergence
+        and sign checks (``False``: no weight checks, e.g. inside an
+        optimisation where the weights are modified on purpose).
+    allow_unconverged : bool
+        As :func:`predict_connection`.
+    n_drop : int or None
+        As :func:`predict_connection` (default: one pair per port direction).
+
+    Returns
+    -------
+    ConnectionPrediction
+    """
+    K, k_port, _ = directional_attachment_model(models, weights, sensor_map)
+    wts = ([] if p_weights is None else [p_weights]) + list(weights) if check_weights else ()
+    return predict_connection(P, K, p_port, k_port, weights=wts, allow_unconverged=allow_unconverged,
+                              n_drop=n_drop)
+
+
+def prediction_frf(prediction, omega, inputs, outputs, hold_fs=None):
+    """FRF of a predicted joined system on the channels of an experiment (5.5.4).
+
+    Parameters
+    ----------
+    prediction : ConnectionPrediction or control.StateSpace
+        The ``joined`` model of a prediction is used.
+    omega : (nf,) array
+        Frequencies in rad/s.
+    inputs, outputs : sequence of int
+        Input and output indices of the joined model, in the order of the
+        experiment's channels.
+    hold_fs : float or None
+        Sampling rate (Hz) of the zero-order hold: the FRF a sampled-data
+        experiment measures (:func:`cfs_support.experiment.exact_frf`);
+        ``None`` for the continuous FRF.
+
+    Returns
+    -------
+    (nf, len(outputs), len(inputs)) complex array
+    """
+    sys = prediction.joined if isinstance(prediction, ConnectionPrediction) else prediction
+    if not isinstance(sys, control.StateSpace):
+        raise TypeError("prediction must be a ConnectionPrediction or a control.StateSpace")
+    outs = [int(o) for o in outputs]
+    if not outs or min(outs) < -sys.noutputs or max(outs) >= sys.noutputs:
+        raise ValueError(f"outputs must be non-empty indices of the {sys.noutputs} outputs, got {outs}")
+    H = exact_frf(sys, omega, fs=hold_fs, inputs=[int(i) for i in inputs])
+    return H[:, outs, :]
+
+
+def _alpha_of(w):
+    a = w.alpha if isinstance(w, AttachmentWeights) else w
+    a = np.atleast_1d(np.asarray(a, float))
+    return np.where(a > 0, a, np.inf)
+
+
+def _n_extra_list(n_extra, n):
+    ne = [int(n_extra)] * n if np.ndim(n_extra) == 0 else [int(v) for v in n_extra]
+    if len(ne) != n or any(v < 0 for v in ne):
+        raise ValueError(f"n_extra must be a non-negative int or {n} of them, got {n_extra!r}")
+    return ne
+
+
+def prediction_mode_origins(prediction, weights_first, weights_second, *, n_extra_first=0, n_extra_second=0,
+                            band=None, labels=("LSS", "Second")):
+    """Origin of each mode of a connected prediction from its eigenvectors (Table 5.6).
+
+    The state energy weights are :func:`modal_state_weights` of each
+    substructure model's ``alpha`` (the inverse modal masses, 5.7, in the
+    common normalised unit), in the state order of
+    :func:`predict_connection`'s ``full`` model: the primary's models, then
+    the secondary's (e.g. the two Str2 directions of
+    :func:`directional_attachment_model`).  A non-positive (or NaN) weight
+    gets no energy weight (``alpha = inf``), since it is no modal mass.
+    Then :func:`mode_origins`.
+
+    Parameters
+    ----------
+    prediction : ConnectionPrediction
+    weights_first, weights_second : sequence of AttachmentWeights or arrays
+        ``alpha`` of each model of the primary / secondary, in state order.
+    n_extra_first, n_extra_second : int or sequence of int
+        Non-modal states (actuator states of eq. 5.2, two per actuator
+        input) after each model's modal states, weight 0.
+    band : (lo, hi) or None
+        Only modes with ``lo <= omega <= hi``.
+    labels : (str, str)
+
+    Returns
+    -------
+    list of dict
+        As :func:`mode_origins`.
+    """
+    if not isinstance(prediction, ConnectionPrediction):
+        raise TypeError("prediction must be a ConnectionPrediction (predict_connection)")
+    parts = []
+    for ws, ne in ((weights_first, n_extra_first), (weights_second, n_extra_second)):
+        ws = list(ws)
+        for w, n in zip(ws, _n_extra_list(ne, len(ws))):
+            parts.append(modal_state_weights(_alpha_of(w), n_extra=n))
+    w_all = np.concatenate(parts) if parts else np.zeros(0)
+    if w_all.size != prediction.full.nstates:
+        raise ValueError(f"state count mismatch: the weights give {w_all.size} states, the connected model "
+                         f"has {prediction.full.nstates} (check n_extra and the order of the models)")
+    return mode_origins(prediction.full, prediction.n_states_P, w_all, band=band, labels=labels)
+
+
+def predicted_mode_errors(prediction, reference, band=(0.3, 150.0)):
+    """Predicted joined modes matched to reference modes (Table 5.6, 5.6).
+
+    Parameters
+    ----------
+    prediction : ConnectionPrediction or control.StateSpace
+        Its ``joined`` model's natural frequencies inside ``band`` are the
+        predicted modes.
+    reference : array_like
+        Reference natural frequencies (e.g. of the measured joined system).
+    band : (lo, hi)
+
+    Returns
+    -------
+    omega : ndarray
+        Predicted natural frequencies in the band, sorted.
+    pairs : list of (i_pred, i_ref)
+    rel_err : ndarray
+        ``f_pred / f_ref - 1`` per reference mode (:func:`match_modes`).
+    """
+    sys = prediction.joined if isinstance(prediction, ConnectionPrediction) else prediction
+    if not isinstance(sys, control.StateSpace):
+        raise TypeError("prediction must be a ConnectionPrediction or a control.StateSpace")
+    om = frequencies_in_band(asm.modal_properties(sys)[0], band)
+    pairs, err = match_modes(om, reference)
+    return om, pairs, err
+
+
+def static_port_inertance(model, weights, sensor=0):
+    """Static port inertance of the residual term, ``alpha_res (c_x^r)^2`` (5.6.3, 5.7).
+
+    ``c_x^r`` is the residual of ``model`` at output ``sensor`` (the port
+    sensor) for its first input; the product is what the connection sees
+    of the residual weight, independent of the gauge of ``c^r``.
+
+    Returns
+    -------
+    float
+    """
+    _check_base(model)
+    if not isinstance(weights, AttachmentWeights):
+        raise TypeError("weights must be an AttachmentWeights")
+    if not 0 <= int(sensor) < model.residual.shape[0]:
+        raise ValueError(f"sensor must index the {model.residual.shape[0]} outputs, got {sensor}")
+    return float(weights.alpha_res * float(model.residual[int(sensor), 0]) ** 2)
+
+
+def improvement_start(models, weights, *, direction=0, mode=0, sensor=0, passive=True):
+    """Start vector of the a posteriori improvement of 5.6.3 (see :func:`improvement_variant`).
+
+    ``x0 = (alpha_res (c_x^r)^2 of each direction, f_mode of direction
+    ``direction``, 1)``; with ``passive`` the inertances are clipped to
+    ``>= 0`` (the nearest passive point: a negative residual weight
+    predicts unstable poles, 5.7).
+
+    Returns
+    -------
+    ndarray, shape (len(models) + 2,)
+    """
+    models, weights = list(models), list(weights)
+    if not models or len(models) != len(weights):
+        raise ValueError("models and weights must be non-empty and of equal length")
+    x0 = np.array([static_port_inertance(m, w, sensor) for m, w in zip(models, weights)]
+                  + [models[direction].f[mode], 1.0])
+    if passive:
+        x0[:len(models)] = np.maximum(x0[:len(models)], 0.0)
+    return x0
+
+
+def improvement_variant(models, weights, x, *, direction=0, mode=0, sensor=0):
+    """Models and weights adjusted as in the a posteriori improvement of 5.6.3.
+
+    The thesis adjusted Case 2 by hand against the combined data: the
+    residual participation was reduced, Str2's mode 1 moved from 10.63 to
+    11.0 rad/s and its participation increased.  The parameters here are
+    ``x = (s_1, ..., s_D, f, g)``: the static port inertance ``s_d =
+    alpha_res (c_x^r)^2`` of each direction (so ``alpha_res = s_d /
+    (c_x^r)^2``), the frequency ``f`` of mode ``mode`` of direction
+    ``direction`` and a factor ``g`` on that mode's output participation
+    factors ``c^(mode)``.  The inputs are not modified.
+
+    Parameters
+    ----------
+    models : sequence of ModalModel
+    weights : sequence of AttachmentWeights
+    x : array_like, shape (len(models) + 2,)
+    direction, mode, sensor : int
+        The adjusted direction and mode; the port sensor (residual row).
+
+    Returns
+    -------
+    models, weights : lists
+        Copies; the weights are flagged converged, message "a posteriori".
+    """
+    models, weights = list(models), list(weights)
+    nd = len(models)
+    if nd == 0 or len(weights) != nd:
+        raise ValueError("models and weights must be non-empty and of equal length")
+    x = np.asarray(x, float)
+    if x.shape != (nd + 2,) or not np.all(np.isfinite(x)):
+        raise ValueError(f"x must be {nd + 2} finite numbers (inertance per direction, frequency, factor), "
+                         f"got shape {x.shape}")
+    m = models[direction].copy()
+    m.f[mode] = x[nd]
+    m.c[:, mode] *= x[nd + 1]
+    models[direction] = m
+    out_w = []
+    for k, (mk, wk) in enumerate(zip(models, weights)):
+        rx = float(mk.residual[sensor, 0])
+        if rx == 0:
+            raise ValueError(f"direction {k}: zero residual at the port sensor, the static inertance "
+                             "cannot be set through alpha_res")
+        out_w.append(AttachmentWeights(alpha=wk.alpha, alpha_res=x[k] / rx ** 2, converged=True,
+                                       message="a posteriori", location=wk.location, mass=wk.mass,
+                                       mass_unit=wk.mass_unit, identifiable=wk.identifiable))
+    return models, out_w

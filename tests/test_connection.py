@@ -322,3 +322,124 @@ def test_generalised_mass_port_and_modal_model_from_poles():
     ex = modal_exact(MS, KS)
     mm = cn.modal_model_from_poles(W, H, ex.f, ex.zeta)
     assert np.max(np.abs(mm.frd(W) - H)) < 1e-8 * np.max(np.abs(H))
+
+
+# ---------------------------------------------------------------------------- chapter-5 workflow helpers
+SA_GAUGE, SB_GAUGE = 0.7, 1.3
+
+
+def two_directions():
+    """Two copies of the free S, each 'identified' alone (calibrated input at its mass 2,
+    rigid mode in the residual: alpha = 1/s^2, alpha_res = total mass 0.8), to be bolted
+    at their mass 1 to P's mass 1 and mass 2 - a two-direction port like Str2's."""
+    models = [modal_exact(MS, KS, gauge=[g], inputs=[1]) for g in (SA_GAUGE, SB_GAUGE)]
+    weights = [cn.AttachmentWeights(alpha=np.array([1 / g ** 2]), alpha_res=0.8, converged=True, message="",
+                                    location="m1", mass=1.0) for g in (SA_GAUGE, SB_GAUGE)]
+    return models, weights
+
+
+def two_direction_truth():
+    Z = np.zeros((2, 2))
+    M2, K2 = np.block([[MS, Z], [Z, MS]]), np.block([[KS, Z], [Z, KS]])
+    Mj, Dj, Kj, _ = asm.join_mdk(MP, BETA * KP, KP, M2, BETA * K2, K2, dofs1=[0, 1], dofs2=[0, 2])
+    return Mj, Kj, exact_frf(asm.mdk_statespace(Mj, Dj, Kj, outputs=("acceleration",)), W)[:, :, :1]
+
+
+@pytest.fixture(scope="module")
+def directional(primary):
+    baseP, wP = primary
+    wP = cn.mass_ratio_normalisation(wP, 1.0)           # S's weights are in kg
+    P_sys, P_port = cn.attachment_model(baseP, wP, np.eye(2))
+    models, weights = two_directions()
+    pred = cn.predict_directional_connection(P_sys, P_port, models, weights, [[1.0, 0.0]], p_weights=wP, n_drop=0)
+    return P_sys, P_port, wP, models, weights, pred
+
+
+def test_frequencies_in_band_and_modified_frequencies(primary):
+    assert cn.frequencies_in_band([5.0, 0.1, 2.0, 150.0, 151.0]).tolist() == [2.0, 5.0, 150.0]
+    assert cn.frequencies_in_band([3.0, 1.0], (1.0, 1.0)).tolist() == [1.0]
+    base, wt = primary                          # weights from 0.5 kg at mass 2 (unit 0.5 kg, mass 1.0)
+    f_lft = cn.modified_frequencies(base, wt, np.array([[0.0, 1.0]]))
+    f_true = np.sqrt(eigh(KP, with_mass(MP, 1, 0.5), eigvals_only=True))
+    assert np.allclose(f_lft, f_true, rtol=1e-6)    # |lambda| = undamped frequency (proportional damping)
+    assert np.all(np.diff(f_lft) > 0)
+    with pytest.raises(ValueError, match="lo <= hi"):
+        cn.frequencies_in_band([1.0], (2.0, 1.0))
+    with pytest.raises(ValueError, match="pair"):
+        cn.frequencies_in_band([1.0], 3.0)
+    with pytest.raises(ValueError, match="NaN"):
+        cn.frequencies_in_band([1.0, np.nan])
+
+
+def test_directional_connection_reproduces_the_joined_truth(directional):
+    """Two separately identified directions appended at one port map, connected to P's
+    two-direction port: the joined FRF and natural frequencies are those of the
+    directly assembled structure (the connection is exact for exact models)."""
+    P_sys, P_port, wP, models, weights, pred = directional
+    Mj, Kj, Ht = two_direction_truth()
+    no = P_sys.noutputs
+    H = cn.prediction_frf(pred, W, inputs=[0], outputs=[0, 1, no + 1, no + 4])
+    assert np.max(np.abs(H - Ht)) < 1e-6 * np.max(np.abs(Ht))
+    f_true = np.sqrt(eigh(Kj, Mj, eigvals_only=True))
+    om, pairs, err = cn.predicted_mode_errors(pred, f_true, band=(0.1, 100.0))
+    assert np.max(np.abs(err)) < 1e-6 and len(pairs) == f_true.size
+    # the appended model is the block-diagonal union of the per-direction attachment models
+    K, k_port, offs = cn.directional_attachment_model(models, weights, [[1.0, 0.0]])
+    Ka, _ = cn.attachment_model(models[0], weights[0], [[1.0, 0.0]], inputs=[])
+    assert K.nstates == 2 * Ka.nstates and offs[1] == (Ka.nstates, Ka.ninputs, Ka.noutputs)
+    assert k_port.outputs == (Ka.noutputs - 1, 2 * Ka.noutputs - 1)
+    # an unconverged weight is refused unless the weights are not checked
+    bad = [weights[0], cn.AttachmentWeights(**{**weights[1].__dict__, "converged": False, "message": "x"})]
+    with pytest.raises(ValueError, match="did not converge"):
+        cn.predict_directional_connection(P_sys, P_port, models, bad, [[1.0, 0.0]], n_drop=0)
+    un = cn.predict_directional_connection(P_sys, P_port, models, bad, [[1.0, 0.0]], check_weights=False, n_drop=0)
+    assert np.allclose(np.sort_complex(np.linalg.eigvals(un.joined.A)), np.sort_complex(np.linalg.eigvals(pred.joined.A)))
+    with pytest.raises(ValueError, match="equal length"):
+        cn.directional_attachment_model(models, weights[:1], [[1.0, 0.0]])
+    with pytest.raises(ValueError, match="outputs must be"):
+        cn.prediction_frf(pred, W, [0], [pred.joined.noutputs])
+
+
+def test_prediction_mode_origins_weights_by_inverse_modal_mass(directional):
+    P_sys, P_port, wP, models, weights, pred = directional
+    org = cn.prediction_mode_origins(pred, [wP], weights)
+    manual = cn.mode_origins(pred.full, pred.n_states_P, np.concatenate(
+        [cn.modal_state_weights(wP.alpha)] + [cn.modal_state_weights(w.alpha) for w in weights]))
+    assert [o["fraction_first"] for o in org] == pytest.approx([o["fraction_first"] for o in manual], rel=1e-12)
+    assert len(org) == 4 and all(0 <= o["fraction_first"] <= 1 for o in org)
+    assert org[-1]["origin"] == "Second"        # the highest joined mode is the S flexible motion
+    # a non-positive weight is no modal mass: its states get no energy (as alpha = inf)
+    neg = cn.prediction_mode_origins(pred, [wP], [weights[0], np.array([-1.0])])
+    inf = cn.prediction_mode_origins(pred, [wP], [weights[0], np.array([np.inf])])
+    assert [o["fraction_first"] for o in neg] == pytest.approx([o["fraction_first"] for o in inf], rel=1e-12)
+    with pytest.raises(ValueError, match="state count mismatch"):
+        cn.prediction_mode_origins(pred, [wP], weights, n_extra_first=2)
+    with pytest.raises(ValueError, match="n_extra"):
+        cn.prediction_mode_origins(pred, [wP], weights, n_extra_second=[0])
+    with pytest.raises(TypeError, match="ConnectionPrediction"):
+        cn.prediction_mode_origins(pred.full, [wP], weights)
+
+
+def test_improvement_variant_round_trip_and_parameters(directional):
+    """x0 of improvement_start (not clipped) reproduces the identified models; each
+    parameter acts on what 5.6.3 adjusted."""
+    P_sys, P_port, wP, models, weights, pred = directional
+    assert cn.static_port_inertance(models[0], weights[0]) == pytest.approx(
+        0.8 * float(models[0].residual[0, 0]) ** 2, rel=1e-14)
+    x0 = cn.improvement_start(models, weights, passive=False)
+    assert x0[2] == models[0].f[0] and x0[3] == 1.0
+    m0, w0 = cn.improvement_variant(models, weights, x0)
+    assert [w.alpha_res for w in w0] == pytest.approx([0.8, 0.8], rel=1e-12)
+    assert np.array_equal(m0[0].f, models[0].f) and np.array_equal(m0[0].c, models[0].c)
+    x = np.array([0.3, 0.5, 1.1 * x0[2], 2.0])
+    m1, w1 = cn.improvement_variant(models, weights, x)
+    assert [cn.static_port_inertance(m, w) for m, w in zip(m1, w1)] == pytest.approx([0.3, 0.5], rel=1e-12)
+    assert m1[0].f[0] == pytest.approx(1.1 * models[0].f[0]) and np.allclose(m1[0].c, 2.0 * models[0].c)
+    assert np.array_equal(m1[1].f, models[1].f) and np.array_equal(models[0].c, m0[0].c)   # inputs not mutated
+    assert all(w.converged and w.message == "a posteriori" for w in w1)
+    neg = [weights[0], cn.AttachmentWeights(**{**weights[1].__dict__, "alpha_res": -0.1})]
+    assert cn.improvement_start(models, neg)[1] == 0.0 < -cn.improvement_start(models, neg, passive=False)[1]
+    with pytest.raises(ValueError, match="must be 4 finite numbers"):
+        cn.improvement_variant(models, weights, [1.0, 2.0])
+    with pytest.raises(ValueError, match="sensor must index"):
+        cn.static_port_inertance(models[0], weights[0], sensor=5)

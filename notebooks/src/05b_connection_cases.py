@@ -233,17 +233,7 @@ print({k: (rows_fmt(v.alpha), v.alpha_res) for k, v in str2_w.items()})
 # (labelled: a reference from the simulator, not used above).
 
 # %%
-def lft_modified_frequencies(base, weights, S):
-    sys, port = cn.attachment_model(base, weights, S)
-    return asm.modal_properties(asm.add_mass(sys, weights.mass, port))[0]
-
-
-def in_band(f, lo=0.5, hi=150.0):
-    f = np.sort(np.asarray(f))
-    return f[(f >= lo) & (f <= hi)]
-
-
-lss_mod = in_band(lft_modified_frequencies(cfs, cfs_w, S_bc))
+lss_mod = cn.frequencies_in_band(cn.modified_frequencies(cfs, cfs_w, S_bc))
 lss_orig = np.sort(cfs.f)
 lss_truth_mod = truth.modal_properties(mass_at_bottom_centre=lss_mass)["omega"]
 rows = []
@@ -259,12 +249,18 @@ for i in range(9):
 show_table(rows, ["mode", "original (identified)", "original (thesis)", "modified (LFT, identified α)",
                   "modified (truth)", "modified (thesis)"], caption="Table 5.5, Caltech LSS (rad/s)")
 
+# %% [markdown]
+# The same for Str2 in Cases 1 and 2: each direction's identified model,
+# and the same model with the 0.614 kg at the modification location (mass
+# #1 in Case 1, mass #2 in Case 2), by the LFT with its identified weights.
+
+# %%
 rows = []
 for case in (1, 2):
     for d in (1, 2):
         orig = np.sort(str2_fit[case, d].f)
-        modf = in_band(lft_modified_frequencies(str2_fit[case, d], str2_w[case, d], str2_ports[1][mod_location[case]]),
-                       0.3, 150)
+        modf = cn.frequencies_in_band(cn.modified_frequencies(str2_fit[case, d], str2_w[case, d],
+                                                              str2_ports[1][mod_location[case]]), (0.3, 150))
         th_f = {(1, 1): t55["case1"]["original"][2], (2, 1): t55["case2"]["original"][0],
                 (2, 2): t55["case2"]["original"][2]}.get((case, d))
         th_m = {(1, 1): t55["case1"]["modified"][2], (2, 1): t55["case2"]["modified"][0],
@@ -344,42 +340,21 @@ w_exp, H_exp, lab_exp = str2.measure_bolted_frf(rng=rng, **exp_settings)
 band_sel = (w_exp >= 1.0) & (w_exp <= 45.0)
 w_exp, H_exp = w_exp[band_sel], H_exp[band_sel]
 bolted_truth = str2.str2_bolted_to_cfs()
-truth_modes = in_band(str2.damped_modes(bolted_truth, band=(0.5, 45.0))[0])
+truth_modes = cn.frequencies_in_band(str2.damped_modes(bolted_truth, band=(0.5, 45.0))[0])
 print(f"[{time.perf_counter() - t_start:.1f} s] outputs:", lab_exp["outputs"])
 print("truth joined modes (reference):", np.round(truth_modes, 3))
 
 P_sys, P_port = cn.attachment_model(cfs, cfs_w, S_bc)
-n_P_out = P_sys.noutputs      # acc1..acc6, x, y
-
-
-def str2_model(case, weights=None, fits=None):
-    """Both directions of a case, ports at mass #1 (the bolt), measured input dropped."""
-    weights = str2_w if weights is None else weights
-    fits = str2_fit if fits is None else fits
-    parts = [cn.attachment_model(fits[case, d], weights[case, d], str2_ports[1]["mass1"], inputs=[])
-             for d in (1, 2)]
-    return cn.append_models(parts)
-
-
-def predicted_frf(pred, omega):
-    """Sampled-data FRF of the prediction, channels as the experiment: CFS inputs to
-    acc1..acc6, str2 acc1/acc2 direction 1, direction 2."""
-    outs = list(range(6)) + [n_P_out + k for k in (0, 1, 3, 4)]
-    H = exact_frf(pred.joined, omega, fs=sample_rate_hz, inputs=list(range(6)))
-    return H[:, outs, :]
-
-
-def predict_case(case, weights=None, fits=None, allow_unconverged=False):
-    K_sys, K_port, _ = str2_model(case, weights, fits)
-    wts = [cfs_w] + [(weights or str2_w)[case, d] for d in (1, 2)]
-    return cn.predict_connection(P_sys, K_sys, P_port, K_port, weights=wts, allow_unconverged=allow_unconverged)
-
+# the experiment's channels: CFS inputs to acc1..acc6, Str2 acc1/acc2 of direction 1, of direction 2
+exp_inputs, exp_outputs = list(range(6)), list(range(6)) + [P_sys.noutputs + k for k in (0, 1, 3, 4)]
+S_bolt = str2_ports[1]["mass1"]        # both Str2 directions connect at mass #1 (the bolt)
 
 preds = {}
 for case in (1, 2):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        preds[case] = predict_case(case)
+        preds[case] = cn.predict_directional_connection(P_sys, P_port, [str2_fit[case, d] for d in (1, 2)],
+                                                        [str2_w[case, d] for d in (1, 2)], S_bolt, p_weights=cfs_w)
     for c in caught:
         print(f"Case {case}: warning: {c.message}")
     print(f"Case {case}: {preds[case].joined.nstates} states; unstable poles of the full model: "
@@ -395,19 +370,10 @@ for case in (1, 2):
 # normalised unit; `connection.mode_origins`).
 
 # %%
-def origins(pred, case_weights):
-    pos = lambda a: np.where(a > 0, a, np.inf)   # noqa: E731  (non-positive weight: no energy weight)
-    wP = cn.modal_state_weights(pos(cfs_w.alpha), n_extra=2 * len(cfs.actuator_inputs))
-    wK = np.concatenate([cn.modal_state_weights(pos(case_weights[d].alpha)) for d in (1, 2)])
-    w_all = np.concatenate([wP, wK])
-    if w_all.size != pred.full.nstates:
-        raise RuntimeError("state count mismatch")
-    return cn.mode_origins(pred.full, pred.n_states_P, w_all, band=(0.3, 150.0))
-
-
 table56 = {}
 for case in (1, 2):
-    org = origins(preds[case], {d: str2_w[case, d] for d in (1, 2)})
+    org = cn.prediction_mode_origins(preds[case], [cfs_w], [str2_w[case, d] for d in (1, 2)],
+                                     n_extra_first=2 * len(cfs.actuator_inputs), band=(0.3, 150.0))
     table56[case] = org
     show_table([[k + 1, o["omega"], o["zeta"], o["fraction_first"], o["origin"]] for k, o in enumerate(org)],
                ["mode", "ω predicted (rad/s)", "ζ", "energy share in the LSS model", "origin"],
@@ -429,7 +395,8 @@ show_table(th, ["case", "thesis: combined (rad/s)", "thesis: origin"], caption="
 # to the nearest predicted mode.
 
 # %%
-H_pred = {case: predicted_frf(preds[case], w_exp) for case in (1, 2)}
+H_pred = {case: cn.prediction_frf(preds[case], w_exp, exp_inputs, exp_outputs, hold_fs=sample_rate_hz)
+          for case in (1, 2)}
 metric = {case: cn.log_magnitude_rms_error(w_exp, H_pred[case], H_exp, band=metric_band) for case in (1, 2)}
 H_cfs_alone = idf.sampled_frd(cfs, w_exp, sample_rate_hz)
 fig, axes = plt.subplots(1, 2, figsize=(12, 4))
@@ -441,16 +408,10 @@ for k, case in enumerate((1, 2)):
 plt.tight_layout(); plt.show()
 
 
-def mode_table(pred, label):
-    om = in_band(asm.modal_properties(pred.joined)[0], 0.3, 150)
-    ref = truth_modes[truth_modes < 40.0]
-    pairs, err = cn.match_modes(om, ref)
-    return om, ref, err
-
-
+ref = truth_modes[truth_modes < 40.0]    # the joined truth's modes below 40 rad/s (reference)
 rows = []
 for case in (1, 2):
-    om, ref, err = mode_table(preds[case], f"Case {case}")
+    om, _, err = cn.predicted_mode_errors(preds[case], ref, band=(0.3, 150))
     res.claim(f"fig_5_{9 + case}.case{case}.log_rms_error", metric[case], tol=1.0,
               note="RMS of log10|pred| - log10|exp| over all 60 channels, 3-40 rad/s (decades); "
                    "bound 1 decade = informational")
@@ -508,39 +469,24 @@ plt.tight_layout(); plt.show()
 # the table is that of the clipped start.)
 
 # %%
-def case2_variant(x):
-    """x = (static port inertance of direction 1 and 2 from the residual, alpha_res (c_x^r)^2;
-    frequency of the direction-1 mode; factor on its output participation factors)."""
-    fits, weights = dict(str2_fit), dict(str2_w)
-    f1 = fits[2, 1].copy()
-    f1.f = f1.f.copy(); f1.f[0] = x[2]
-    f1.c = f1.c.copy(); f1.c[:, 0] *= x[3]
-    fits[2, 1] = f1
-    for k, d in enumerate((1, 2)):
-        wd = str2_w[2, d]
-        rx = float(fits[2, d].residual[0, 0])       # residual at the mass-#1 sensor
-        weights[2, d] = cn.AttachmentWeights(alpha=wd.alpha, alpha_res=x[k] / rx ** 2, converged=True,
-                                             message="a posteriori", location=wd.location, mass=wd.mass,
-                                             mass_unit=wd.mass_unit, identifiable=wd.identifiable)
-    return fits, weights
+fits2, weights2 = [str2_fit[2, d] for d in (1, 2)], [str2_w[2, d] for d in (1, 2)]
 
 
 def predict_variant(x):
-    fits, weights = case2_variant(x)
+    """The Case-2 prediction with the 5.6.3 parameters x (weights modified on purpose: not checked)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        K_sys, K_port, _ = str2_model(2, weights, fits)
-        return cn.predict_connection(P_sys, K_sys, P_port, K_port)
+        return cn.predict_directional_connection(P_sys, P_port, *cn.improvement_variant(fits2, weights2, x),
+                                                 S_bolt, check_weights=False)
 
 
-x0 = np.array([str2_w[2, d].alpha_res * float(str2_fit[2, d].residual[0, 0]) ** 2 for d in (1, 2)]
-              + [str2_fit[2, 1].f[0], 1.0])
-x0[:2] = np.maximum(x0[:2], 0.0)     # start from the nearest passive point (alpha_res >= 0)
-imp = cn.a_posteriori_improvement(lambda x: predicted_frf(predict_variant(x), w_exp), x0, w_exp, H_exp,
-                                  bounds=([0.0, 0.0, 0.8 * x0[2], 0.2], [5.0, 5.0, 1.25 * x0[2], 5.0]),
-                                  band=metric_band, max_nfev=improve_max_nfev, progress=False)
+x0 = cn.improvement_start(fits2, weights2)     # from the nearest passive point (alpha_res >= 0)
+imp = cn.a_posteriori_improvement(
+    lambda x: cn.prediction_frf(predict_variant(x), w_exp, exp_inputs, exp_outputs, hold_fs=sample_rate_hz),
+    x0, w_exp, H_exp, bounds=([0.0, 0.0, 0.8 * x0[2], 0.2], [5.0, 5.0, 1.25 * x0[2], 5.0]),
+    band=metric_band, max_nfev=improve_max_nfev, progress=False)
 preds["2i"] = predict_variant(imp.x)
-H_pred["2i"] = predicted_frf(preds["2i"], w_exp)
+H_pred["2i"] = cn.prediction_frf(preds["2i"], w_exp, exp_inputs, exp_outputs, hold_fs=sample_rate_hz)
 metric["2i"] = cn.log_magnitude_rms_error(w_exp, H_pred["2i"], H_exp, band=metric_band)
 print(f"[{time.perf_counter() - t_start:.1f} s] improvement done")
 show_table([["direction-1 static port inertance α_res (c_x^r)² (1/unit mass)", imp.x0[0], imp.x[0]],
@@ -553,6 +499,13 @@ res.claim("fig_5_14.improved.log_rms_error", metric["2i"], tol=metric[2],
           note="Case 2 after the a posteriori improvement; bound: Case 2's own error")
 res.claim("fig_5_14.improved.str2_mode1", imp.x[2], thesis=t56["improved_case2"]["str2_mode1_to"], tol=0.1,
           note="optimised frequency of Str2's direction-1 mode (thesis: moved by hand from 10.63 to 11.0)")
+
+# %% [markdown]
+# The improved Case 2 against the combined data: the RMS sums of the 36
+# CFS channels (Fig. 5.14) and voice coil #1 to Str2 accelerometer #2 in
+# both directions (Fig. 5.15).
+
+# %%
 fig, axes = plt.subplots(1, 3, figsize=(15, 4))
 plot_rms_sums(axes[0], w_exp, {"experimental combined": H_exp[:, :6], "predicted Case 2": H_pred[2][:, :6],
                                "improved Case 2": H_pred["2i"][:, :6]},
@@ -651,6 +604,17 @@ with warnings.catch_warnings(record=True):
                                             f_modified=cn.modified_frequency_start(cfs.f, est_j.f))
 res.claim("sec_5_7.case3.cfs_inertia_test.alpha_converged", cfs_wj.converged, note=cfs_wj.message)
 print("CFS modal weights from the mass + inertia test (unit 0.953 kg):", np.round(cfs_wj.alpha, 5))
+
+# %% [markdown]
+# **The Case-3 prediction.** The CFS weights are converted to a 1 kg unit
+# (Str2's port is calibrated), the CFS attachment model gets the port
+# $(x, y, \theta)$ of the bottom centre plus the two tilt "ground" channels, and
+# it is connected to Str2's five-direction port model with no pairs
+# removed (`n_drop=0`).
+# The prediction is compared with the combined data (metric) and each
+# joined truth mode below 40 rad/s with the nearest predicted mode.
+
+# %%
 cfs_w_kg = cn.mass_ratio_normalisation(cfs_wj, 1.0)        # Str2's port is calibrated in N and kg
 P3, P3_port = cn.attachment_model(cfs, cfs_w_kg, S_xyt, n_ground=2)
 with warnings.catch_warnings(record=True) as caught:
@@ -659,11 +623,9 @@ with warnings.catch_warnings(record=True) as caught:
 for c in caught:
     print("Case 3: warning:", c.message)
 outs3 = list(range(6)) + [P3.noutputs + oi[n] for n in ("str2_acc1_d1", "str2_acc2_d1", "str2_acc1_d2", "str2_acc2_d2")]
-H_pred[3] = exact_frf(preds[3].joined, w_exp, fs=sample_rate_hz, inputs=list(range(6)))[:, outs3, :]
+H_pred[3] = cn.prediction_frf(preds[3], w_exp, exp_inputs, outs3, hold_fs=sample_rate_hz)
 metric[3] = cn.log_magnitude_rms_error(w_exp, H_pred[3], H_exp, band=metric_band)
-om3 = in_band(asm.modal_properties(preds[3].joined)[0], 0.3, 150)
-ref = truth_modes[truth_modes < 40.0]
-pairs3, err3 = cn.match_modes(om3, ref)
+om3, pairs3, err3 = cn.predicted_mode_errors(preds[3], ref, band=(0.3, 150))
 print("Case 3 predicted modes (rad/s):", np.round(om3[om3 < 45], 3))
 res.claim("sec_5_7.case3.log_rms_error", metric[3], tol=0.1,
           note="Case 3 prediction, all 60 channels, 3-40 rad/s (target: below 0.1 decade)")
@@ -672,12 +634,17 @@ res.claim("sec_5_7.case3.max_mode_freq_err", float(np.max(np.abs(err3))), tol=0.
 for i, e in enumerate(err3):
     res.claim(f"sec_5_7.case3.mode_{i + 1}_freq_err", abs(e), tol=0.01,
               note=f"joined truth mode {ref[i]:.4g} rad/s (relative)")
-# reference: the same connection with the EXACT Case-3 fixture model (the simulator's, not identified):
-# separates the identification error of Str2's port from the connection method itself
+
+# %% [markdown]
+# **Reference: the exact fixture model.** The same connection with the
+# simulator's exact Case-3 fixture model instead of the identified one
+# (a truth reference, not an estimate) separates the identification error
+# of Str2's port model from the error of the connection method itself.
+
+# %%
 Kx, Kx_port = sys3, asm.Port(inputs=tuple(port_in), outputs=tuple(port_out))
 pred3x = cn.predict_connection(P3, Kx, P3_port, Kx_port, weights=[cfs_wj], n_drop=0)
-om3x = in_band(asm.modal_properties(pred3x.joined)[0], 0.3, 150)
-_, err3x = cn.match_modes(om3x, ref)
+_, _, err3x = cn.predicted_mode_errors(pred3x, ref, band=(0.3, 150))
 res.claim("sec_5_7.case3_exact_fixture.max_mode_freq_err", float(np.max(np.abs(err3x))), tol=0.01,
           note="identified CFS (+ mass/inertia test) joined to the exact Case-3 fixture model (truth reference): "
                "the method with a perfect Str2 port model")
