@@ -593,3 +593,114 @@ def sinusoidal_steady_state(sys, omega, u, inputs=None):
     B, D = sys.B[:, idx], sys.D[:, idx]
     x = np.linalg.solve(1j * omega * np.eye(sys.nstates) - sys.A, B @ u)
     return x, sys.C @ x + D @ u
+
+
+def stepped_sine_measurement(sys, noise, rng=None, fs=None, hold="zoh", inputs=None):
+    """A stepped-sine experiment on ``sys``: exact FRF times ``1 + noise * eps`` (5.5).
+
+    Returns the ``measure`` callable that
+    :func:`cfs_support.identification.refine_resonance_grid` zooms with:
+    every call measures the requested frequencies once, each value
+    multiplied by ``1 + noise * eps`` with ``eps`` complex Gaussian of unit
+    standard deviation (real and imaginary parts ``N(0, 1/2)``, drawn from
+    ``rng`` in that order).  This is the relative measurement error of the
+    Str1/Str2 experiments of notebook 05a, where the zoom bands around
+    ``zeta ~ 1e-4`` resonances make FFT-based measurement (:func:`measure_frf`)
+    unaffordable.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        The simulated structure (continuous time).
+    noise : float
+        Relative noise level (standard deviation of ``|eps|``), >= 0.
+    rng : numpy.random.Generator or int, optional
+        Random generator or seed; the same generator is used on every call.
+    fs, hold, inputs
+        Passed to :func:`exact_frf` (``fs=None``: no hold).
+
+    Returns
+    -------
+    measure : callable
+        ``measure(w) -> H`` of shape ``(w.size, ny, nu)``.
+    """
+    _check_sys(sys)
+    if not np.isscalar(noise) or not np.isfinite(noise) or noise < 0:
+        raise ValueError(f"noise must be a finite relative level >= 0, got {noise!r}")
+    rng = as_rng(rng)
+
+    def measure(w):
+        H = exact_frf(sys, w, fs=fs, hold=hold, inputs=inputs)
+        eps = (rng.standard_normal(H.shape) + 1j * rng.standard_normal(H.shape)) / np.sqrt(2)
+        return H * (1 + noise * eps)
+
+    return measure
+
+
+def steady_state_modal_amplitudes(sys, omega, u, Phi, M, inputs=None):
+    """Modal coordinates of the steady-state response to a sinusoidal drive (3.5.4).
+
+    With the state phasor ``x`` of :func:`sinusoidal_steady_state` whose
+    first ``n_dof`` entries are the displacements ``q`` and mass-normalised
+    mode shapes ``Phi`` (``Phi^T M Phi = I``), the modal amplitudes are
+    ``eta = Phi^T M q``.  ``Phi`` and ``M`` are passed in (the truth's, in
+    the notebooks; this module never imports the truth simulators).
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        Continuous-time, stable system whose state starts with ``q``.
+    omega : float
+        Drive frequency, rad/s.
+    u : (n_inputs,) array_like
+        Amplitudes of the driven inputs.
+    Phi : (n_dof, n_modes) array
+        Mass-normalised mode shapes.
+    M : (n_dof, n_dof) array
+        Mass matrix.
+    inputs : sequence of str or int, optional
+        The driven inputs (default: all).
+
+    Returns
+    -------
+    eta : (n_modes,) complex array
+    """
+    Phi = np.asarray(Phi)
+    M = np.asarray(M)
+    if Phi.ndim != 2 or M.ndim != 2 or M.shape != (Phi.shape[0], Phi.shape[0]):
+        raise ValueError(f"Phi must be (n_dof, n_modes) and M (n_dof, n_dof), got shapes {Phi.shape} and {M.shape}")
+    if not (np.all(np.isfinite(Phi)) and np.all(np.isfinite(M))):
+        raise ValueError("Phi or M contains NaN or inf")
+    n_dof = M.shape[0]
+    _check_sys(sys)
+    if sys.nstates < n_dof:
+        raise ValueError(f"sys has {sys.nstates} states, fewer than the {n_dof} degrees of freedom of M")
+    x, _ = sinusoidal_steady_state(sys, omega, u, inputs=inputs)
+    return Phi.T @ M @ x[:n_dof]
+
+
+def modal_excitation_purity(sys, omega, u, Phi, M, target, other, inputs=None):
+    """Other mode's over target mode's steady-state modal amplitude (3.5.4).
+
+    ``|eta_other| / |eta_target|`` from :func:`steady_state_modal_amplitudes`:
+    0 for a drive that excites only the target mode (e.g. the pseudo-inverse
+    of identified input weights of a closely spaced pair).
+
+    Parameters
+    ----------
+    sys, omega, u, Phi, M, inputs
+        As in :func:`steady_state_modal_amplitudes`.
+    target, other : int
+        Mode indices (columns of ``Phi``).
+
+    Returns
+    -------
+    float
+    """
+    eta = steady_state_modal_amplitudes(sys, omega, u, Phi, M, inputs=inputs)
+    for name, k in (("target", target), ("other", other)):
+        if int(k) != k or not 0 <= k < eta.size:
+            raise ValueError(f"{name} must be a mode index in 0..{eta.size - 1}, got {k!r}")
+    if eta[target] == 0:
+        raise ValueError("the drive does not excite the target mode (zero modal amplitude)")
+    return float(abs(eta[other]) / abs(eta[target]))

@@ -2367,3 +2367,43 @@ def run_benchmark(name, method="thesis", max_iter=150, seed=0, damping_reading="
     return {"result": res, "model": model, "initial_error": res.initial_error, "final_error": res.final_error,
             "noise_floor": total_error(P["exact"], w, H), "iterations": res.n_iter, "wall_time": res.wall_time,
             "problem": P}
+
+
+def window_relative_errors(model, omega, H, band, hold_fs=None):
+    """Per-channel fit error in a frequency window, relative to the data there (3.5.4).
+
+    ``e_ij = sum_k |T_ij(w_k) - H_ij(w_k)|^2 / sum_k |H_ij(w_k)|^2`` over the
+    frequencies ``band[0] <= w_k <= band[1]``: the channel error of eq. 3.5
+    restricted to a window and normalised by the channel's data energy in it.
+    Used for Figs. 3.11 / 3.12 (which channels a wrong closely spaced pair
+    fits and which it does not).
+
+    Parameters
+    ----------
+    model : ModalModel
+    omega : (nf,) array
+        Measured frequencies, rad/s, strictly increasing.
+    H : (nf, ny, nu) complex array
+        Measured FRFs.
+    band : (float, float)
+        Window ``(low, high)`` in rad/s (inclusive).
+    hold_fs : float, optional
+        Zero-order-hold sample rate of the measurement (:func:`sampled_frd`).
+
+    Returns
+    -------
+    (ny, nu) array
+    """
+    w, H = _check_data(omega, H)
+    b = np.asarray(band, dtype=float).reshape(-1)
+    if b.size != 2 or not (np.all(np.isfinite(b)) and b[0] < b[1]):
+        raise ValueError(f"band must be two finite frequencies (low < high) in rad/s, got {band!r}")
+    win = (w >= b[0]) & (w <= b[1])
+    if not np.any(win):
+        raise ValueError(f"no measured frequency inside the band {band!r}")
+    Hw = H[win]
+    energy = np.sum(np.abs(Hw) ** 2, axis=0)
+    if np.any(energy == 0):
+        raise ValueError("a channel has zero data in the band: its relative error is undefined")
+    E = sampled_frd(model, w[win], hold_fs) - Hw
+    return np.sum(np.abs(E) ** 2, axis=0) / energy

@@ -435,3 +435,55 @@ class ModalModel:
         p = self.f * (-self.zeta + disc)
         q = self.f * (-self.zeta - disc)
         return np.concatenate([p, q])
+
+
+def synthesised_attachment_model(base, alpha, *, drive_input=0, attach_output=1, drive_residual=None):
+    """Attachment model with synthesised input weights at the connection point (5.6, Table 5.4).
+
+    A structure identified with a force only at its drive point gets a
+    second input at the attachment point whose input weights are
+    synthesised from the mass test, ``b_attach = alpha * c_attach`` (5.4):
+    ``alpha`` are the modal weights identified from the mass-modified
+    frequencies and ``c_attach`` the identified output weights of the
+    sensor at the attachment point.  The outputs are those of ``base``;
+    the inputs are ``[drive force, attachment force]``.  No residual is
+    synthesised for the attachment column (no residual modal weight
+    ``alpha^(r)`` is identified, 5.7).
+
+    Parameters
+    ----------
+    base : ModalModel
+        Identified model (inertance form).
+    alpha : (M,) array_like
+        Modal weights of the attachment point (one per mode).
+    drive_input : int
+        Input of ``base`` kept as the drive-point force.
+    attach_output : int
+        Output of ``base`` at the attachment point (its row of ``c``).
+    drive_residual : (ny,) array_like, optional
+        Residual column of the drive input (default: ``base``'s own).
+
+    Returns
+    -------
+    ModalModel
+        ``ny`` outputs, 2 inputs.
+    """
+    if not isinstance(base, ModalModel):
+        raise TypeError(f"base must be a ModalModel, got {type(base).__name__}")
+    ny, nu = base.c.shape[0], base.b.shape[1]
+    if int(drive_input) != drive_input or not 0 <= drive_input < nu:
+        raise ValueError(f"drive_input must be an input index in 0..{nu - 1}, got {drive_input!r}")
+    if int(attach_output) != attach_output or not 0 <= attach_output < ny:
+        raise ValueError(f"attach_output must be an output index in 0..{ny - 1}, got {attach_output!r}")
+    alpha = np.asarray(alpha, dtype=float)
+    if alpha.shape != base.f.shape or not np.all(np.isfinite(alpha)):
+        raise ValueError(f"alpha must hold one finite modal weight per mode ({base.f.size}), got shape {alpha.shape}")
+    b = np.column_stack([base.b[:, drive_input], alpha * base.c[attach_output]])
+    if drive_residual is None:
+        r1 = base.residual[:, drive_input]
+    else:
+        r1 = np.asarray(drive_residual, dtype=float)
+        if r1.shape != (ny,) or not np.all(np.isfinite(r1)):
+            raise ValueError(f"drive_residual must hold {ny} finite values (one per output), got shape {r1.shape}")
+    return ModalModel(f=base.f, zeta=base.zeta, c=base.c, b=b, residual=np.column_stack([r1, np.zeros(ny)]),
+                      form=base.form)

@@ -254,3 +254,58 @@ def test_sinusoidal_steady_state_matches_frf_and_time_simulation():
         ex.sinusoidal_steady_state(sys, -1.0, u)
     with pytest.raises(ValueError, match="NaN"):
         ex.sinusoidal_steady_state(sys, w0, [np.nan, 1.0])
+
+
+def test_stepped_sine_measurement_noise_model_and_reproducibility():
+    """noise=0 is the exact FRF; the relative error has unit-variance complex Gaussian statistics."""
+    sys = modal_system()
+    w = np.linspace(1.0, 20.0, 400)
+    H0 = ex.exact_frf(sys, w)
+    assert np.array_equal(ex.stepped_sine_measurement(sys, 0.0, rng=1)(w), H0)
+    noise = 0.02
+    Hn = ex.stepped_sine_measurement(sys, noise, rng=np.random.default_rng(3))(w)
+    eps = (Hn / H0 - 1) / noise
+    assert abs(np.mean(np.abs(eps) ** 2) - 1) < 0.1          # 1600 samples: std of the mean ~0.025
+    assert abs(np.mean(eps.real ** 2) - 0.5) < 0.06 and abs(np.mean(eps.imag ** 2) - 0.5) < 0.06
+    rng = np.random.default_rng(3)                           # draw order: real part, then imaginary part
+    ref = (rng.standard_normal(H0.shape) + 1j * rng.standard_normal(H0.shape)) / np.sqrt(2)
+    assert np.allclose(eps, ref, rtol=1e-9, atol=1e-9)
+    meas = ex.stepped_sine_measurement(sys, noise, rng=5)    # one generator across calls
+    a, b = meas(w[:3]), meas(w[:3])
+    assert not np.array_equal(a, b)
+    assert np.array_equal(np.concatenate([a, b]), np.concatenate(
+        [f(w[:3]) for f in [ex.stepped_sine_measurement(sys, noise, rng=5)] for _ in range(2)]))
+    with pytest.raises(ValueError, match="noise must be a finite relative level"):
+        ex.stepped_sine_measurement(sys, -0.1)
+    with pytest.raises(TypeError, match="control.StateSpace"):
+        ex.stepped_sine_measurement(np.eye(2), 0.01)
+
+
+def _mdk_chain():
+    from cfs_support.assembly import chain_mdk, mdk_statespace
+    M, _, K = chain_mdk([1.0, 1.5, 0.7], [0.0] * 3, [40.0, 25.0, 30.0])
+    a, b = 0.002, 0.01
+    D = a * K + b * M
+    return M, D, K, a, b, mdk_statespace(M, D, K, outputs=("acceleration",))
+
+
+def test_steady_state_modal_amplitudes_match_modal_formula_and_pure_drive():
+    """Rayleigh damping: eta_m = phi_m^T f / (w_m^2 - w^2 + j w (a w_m^2 + b)); f = M phi_k drives mode k only."""
+    import scipy.linalg as sla
+    M, D, K, a, b, sys = _mdk_chain()
+    lam, Phi = sla.eigh(K, M)
+    w0 = 0.9 * np.sqrt(lam[1])
+    u = np.array([0.3, -1.0, 0.5])
+    eta = ex.steady_state_modal_amplitudes(sys, w0, u, Phi, M)
+    ref = Phi.T @ u / (lam - w0 ** 2 + 1j * w0 * (a * lam + b))
+    assert np.allclose(eta, ref, rtol=1e-10, atol=1e-14)
+    u_pure = M @ Phi[:, 1]
+    assert ex.modal_excitation_purity(sys, w0, u_pure, Phi, M, target=1, other=0) < 1e-12
+    r = ex.modal_excitation_purity(sys, w0, u, Phi, M, target=1, other=2)
+    assert np.isclose(r, abs(ref[2]) / abs(ref[1]), rtol=1e-10)
+    with pytest.raises(ValueError, match="Phi must be"):
+        ex.steady_state_modal_amplitudes(sys, w0, u, Phi[:2], M)
+    with pytest.raises(ValueError, match="mode index"):
+        ex.modal_excitation_purity(sys, w0, u, Phi, M, target=3, other=0)
+    with pytest.raises(ValueError, match="does not excite the target"):
+        ex.modal_excitation_purity(sys, w0, np.zeros(3), Phi, M, target=2, other=0)

@@ -611,3 +611,24 @@ def test_fit_modal_frequency_bounds():
     assert f[0] >= 5.06 - 1e-12
     with pytest.raises(ValueError, match="freq_bounds must be a relative tolerance"):
         fit_modal(w, H, initial=start, freq_bounds=np.ones((2, 2)), progress=False)
+
+
+def test_window_relative_errors():
+    """Zero on the model's own data; a 10 % gain error gives 0.1^2 / 1.1^2 in every channel; only the window counts."""
+    rng = np.random.default_rng(4)
+    model = ModalModel(f=[5.5, 6.1, 12.0], zeta=[0.01, 0.012, 0.02], c=rng.normal(size=(2, 3)),
+                       b=rng.normal(size=(3, 2)))
+    w = np.linspace(3.0, 20.0, 300)
+    H = model.frd(w)
+    assert np.allclose(ident.window_relative_errors(model, w, H, (5.0, 6.5)), 0, atol=1e-28)
+    H2 = H.copy()
+    H2[(w >= 5.0) & (w <= 6.5)] *= 1.1
+    H2[w > 8.0] *= 3.0                                  # outside the window: ignored
+    e = ident.window_relative_errors(model, w, H2, (5.0, 6.5))
+    assert e.shape == (2, 2) and np.allclose(e, 0.01 / 1.21, rtol=1e-12)
+    with pytest.raises(ValueError, match="band must be two finite frequencies"):
+        ident.window_relative_errors(model, w, H, (6.5, 5.0))
+    with pytest.raises(ValueError, match="no measured frequency inside the band"):
+        ident.window_relative_errors(model, w, H, (30.0, 40.0))
+    with pytest.raises(ValueError, match="zero data in the band"):
+        ident.window_relative_errors(model, w, np.zeros_like(H), (5.0, 6.5))

@@ -159,3 +159,29 @@ def test_dict_roundtrip_json():
     back = ModalModel.from_dict(json.loads(json.dumps(model.to_dict())))
     assert np.allclose(back.frd(W), model.frd(W), rtol=1e-15)
     assert back.actuator_inputs == model.actuator_inputs
+
+
+def test_synthesised_attachment_model_columns():
+    """Column 0 is the drive input as identified; column 1 has b = alpha * c_attach and no residual (5.4)."""
+    from cfs_support.modal import synthesised_attachment_model
+    base = _random_model(7, M=3, ny=2, nu=3, actuators=False)
+    alpha = np.array([0.4, -1.2, 0.8])
+    att = synthesised_attachment_model(base, alpha, drive_input=2, attach_output=1)
+    assert att.b.shape == (3, 2) and att.c.shape == (2, 3)
+    H, Hb = att.frd(W), base.frd(W)
+    assert np.allclose(H[:, :, 0], Hb[:, :, 2], rtol=1e-12, atol=1e-12)
+    # attachment column from eq. 3.1 directly: sum_m c_i alpha_m c_att,m (-w^2) / (f^2 - w^2 + 2j f z w)
+    den = base.f ** 2 - W[:, None] ** 2 + 2j * base.f * base.zeta * W[:, None]
+    direct = (-W[:, None] ** 2 / den * (alpha * base.c[1])) @ base.c.T
+    assert np.allclose(H[:, :, 1], direct, rtol=1e-10, atol=1e-12)
+    r = np.array([0.1, -0.2])
+    att_r = synthesised_attachment_model(base, alpha, drive_residual=r)
+    assert np.array_equal(att_r.residual, np.column_stack([r, np.zeros(2)]))
+    with pytest.raises(ValueError, match="alpha must hold one finite modal weight per mode"):
+        synthesised_attachment_model(base, alpha[:2])
+    with pytest.raises(ValueError, match="attach_output must be an output index"):
+        synthesised_attachment_model(base, alpha, attach_output=2)
+    with pytest.raises(ValueError, match="drive_residual must hold 2"):
+        synthesised_attachment_model(base, alpha, drive_residual=[1.0])
+    with pytest.raises(TypeError, match="base must be a ModalModel"):
+        synthesised_attachment_model(None, alpha)

@@ -503,15 +503,8 @@ hold_f = np.ones(n_modes, bool)
 hold_f[:2] = False
 wrong = idf.fit_modal(w36, H36, initial=start_wrong, free={"f": hold_f}, hold_fs=sample_rate_hz,
                       max_nfev=wrong_max_nfev, progress=False).model
-win = (w36 >= 5.0) & (w36 <= 6.5)
-
-
-def window_errors(mdl):
-    E = idf.sampled_frd(mdl, w36[win], sample_rate_hz) - H36[win]
-    return np.sum(np.abs(E) ** 2, axis=0) / np.sum(np.abs(H36[win]) ** 2, axis=0)
-
-
-e_wrong, e_right = window_errors(wrong), window_errors(model)
+e_wrong, e_right = (idf.window_relative_errors(mdl, w36, H36, (5.0, 6.5), hold_fs=sample_rate_hz)
+                    for mdl in (wrong, model))
 rows = [[f"{output_names[i]}/{input_names[j]}", e_wrong[i, j], e_right[i, j]]
         for i in range(len(output_names)) for j in range(len(input_names))]
 show_table(rows, ["channel", f"rel. error, pair at {wrong_pair}", "rel. error, pair at "
@@ -597,14 +590,13 @@ res.claim("fig_3_12.robustness.thesis_freq_2", back_thesis.model.sorted().f[1],
 # %%
 M_truth = truth.cfs_truth_matrices()[0]
 Phi = np.asarray(mp["Phi"])
-n_dof = M_truth.shape[0]
 vc = [k for k, nm in enumerate(input_names) if nm.startswith("vc")] or [0, 1, 2]
 
 
 def modal_ratio(weights_vc, omega, target):
-    x, _ = ex.sinusoidal_steady_state(sys_truth, omega, weights_vc, inputs=[f"vc{k + 1}" for k in range(3)])
-    eta = Phi.T @ M_truth @ x[:n_dof]
-    return float(abs(eta[1 - target]) / abs(eta[target]))
+    """Other / target modal amplitude of the truth driven by the voice coils (labelled truth)."""
+    return ex.modal_excitation_purity(sys_truth, omega, weights_vc, Phi, M_truth, target, 1 - target,
+                                      inputs=[f"vc{k + 1}" for k in range(3)])
 
 
 rows, purity = [], {}

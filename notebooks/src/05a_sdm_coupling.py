@@ -241,33 +241,25 @@ res.claim("fig_5_4.exact.frf_max_rel_err", max(e1, e2), tol=machine_tol,
 # (`cfs_support.identification.refine_resonance_grid`; it only calls the
 # measurement).  Every experiment (original, and mass at $m_2$ or $m_1$)
 # zooms on its own peaks.  The structures are simulated here (the chain
-# models of the exact half, through `cfs_support.experiment.exact_frf`); the
+# models of the exact half, through `cfs_support.experiment.stepped_sine_measurement`); the
 # identification below never sees them.
 
 # %%
 import time
-from cfs_support.experiment import exact_frf
+from cfs_support.experiment import stepped_sine_measurement
 from cfs_support.identification import (attach_mass_frd, fit_modal, identify_modal_weights,
                                         refine_resonance_grid)
-from cfs_support.modal import ModalModel
+from cfs_support.modal import ModalModel, synthesised_attachment_model
 
 rng = np.random.default_rng(noise_seed)
 w_survey = np.geomspace(w_min, w_max, n_survey)
 
 
-def stepped_sine(sys):
-    """The experiment on `sys`: exact FRF at the requested frequencies with relative noise."""
-    def measure(wk):
-        H = exact_frf(sys, wk)
-        eps = (rng.standard_normal(H.shape) + 1j * rng.standard_normal(H.shape)) / np.sqrt(2)
-        return H * (1 + noise * eps)
-    return measure
-
-
 def run_experiment(m, d, k):
+    """Survey and zoom on the chain (m, d, k); every experiment draws from the one seeded `rng`."""
     sys = asm.sdm_chain(m, d, k, outputs=("acceleration",))
-    return refine_resonance_grid(stepped_sine(sys), w_survey, 2, points_per_bandwidth=points_per_bandwidth,
-                                 bandwidths=zoom_bandwidths)
+    return refine_resonance_grid(stepped_sine_measurement(sys, noise, rng), w_survey, 2,
+                                 points_per_bandwidth=points_per_bandwidth, bandwidths=zoom_bandwidths)
 
 
 t_start = time.perf_counter()
@@ -462,14 +454,9 @@ plt.tight_layout(); plt.show()
 # constraint is removed.
 
 # %%
-def attachment_model(base, alpha, residual_m1=None):
-    """Force at m1 (identified) and at the attachment m2 (b = alpha c) to both accelerations."""
-    b = np.column_stack([base.b[:, 0], alpha * base.c[1]])
-    r1 = base.residual[:, 0] if residual_m1 is None else residual_m1
-    return ModalModel(f=base.f, zeta=base.zeta, c=base.c, b=b, residual=np.column_stack([r1, np.zeros(base.ny)]))
-
-
-att = {name: attachment_model(bases[name], alphas[name, "mass2"]) for name in structures}
+# force at m1 (input 0, as identified) and at the attachment m2 (output 1: b = alpha c_2)
+att = {name: synthesised_attachment_model(bases[name], alphas[name, "mass2"], drive_input=0, attach_output=1)
+       for name in structures}
 full_pred = asm.connect(att["I"].to_statespace(), att["II"].to_statespace(), port, port)
 joined_pred = asm.remove_dropped_modes(full_pred, n_dof=1)
 om_p, ze_p = asm.modal_properties(joined_pred)
@@ -617,7 +604,8 @@ print(f"identified half: {time.perf_counter() - t_start:.1f} s wall time")
 # accelerations are small (low frequency):
 
 # %%
-att_r = {name: attachment_model(bases[name], alphas[name, "mass2"], residual_m1=fits_res[name].model.residual[:, 0])
+att_r = {name: synthesised_attachment_model(bases[name], alphas[name, "mass2"], drive_input=0, attach_output=1,
+                                           drive_residual=fits_res[name].model.residual[:, 0])
          for name in structures}
 H_r = frd(asm.connect(att_r["I"].to_statespace(), att_r["II"].to_statespace(), port, port), w)
 show_table([[lab, abs(Hx[0, 0, 0] / H_exact[0, 0, 0] - 1), abs(Hx[0, -1, -1] / H_exact[0, 2, 2] - 1)]

@@ -69,7 +69,8 @@ from cfs_support.mu import mu_bounds
 from cfs_support.identification import fit_modal
 from cfs_support.modal import ModalModel
 from cfs_support.uff import read_frf_uff
-from cfs_support.implementation import implement_controller, closed_loop_discrete, reduce_controller
+from cfs_support.control_design import implement_and_evaluate
+from cfs_support.docking import nearest_axis_poles
 from cfs_support.plotting import plot_frf_magnitude, rms_sum, show_table
 from cfs_support.results import Results, thesis_values
 
@@ -443,15 +444,11 @@ truth = cfs_truth()
 w_eval = np.linspace(2.0, 60.0, n_eval)
 loop_kw = dict(control_inputs=VC, measured_outputs=ACC456, disturbance_inputs=[PM1], performance_outputs=ACC456,
                omega=w_eval)
-
-
-def implement_and_evaluate(K):
-    Kd, red = implement_controller(K, fs=fs, hsv_threshold=hsv_threshold)
-    return Kd, red, closed_loop_discrete(truth, Kd, **loop_kw)
-
+impl_kw = dict(fs=fs, hsv_threshold=hsv_threshold)
 
 K_impl = dk.K
-Kd, red, cl = implement_and_evaluate(K_impl)
+imp = implement_and_evaluate(K_impl, truth, **impl_kw, **loop_kw)
+Kd, red, cl = imp.Kd, imp.reduction, imp.loop
 fig, ax = plt.subplots(figsize=(7, 4))
 ax.semilogy(np.arange(1, red.hsv.size + 1), red.hsv, "o", ms=4)
 ax.axhline(hsv_threshold, color="r", ls="--", label="threshold $10^{-4}$")
@@ -473,10 +470,9 @@ print(f"controller states: {K_impl.nstates} before, {red.K.nstates} after reduct
 
 # %%
 def nearest_poles(poles, n=6):
-    p = poles[np.argsort(-np.abs(poles))]
-    p = p[p.imag >= -1e-12][:n]
-    s = fs * np.log(p.astype(complex))
-    return [[abs(z), abs(sk), -sk.real / max(abs(sk), 1e-300)] for z, sk in zip(p, s)]
+    """Table rows (|z|, |s|, zeta) of the z-plane poles nearest the unit circle (`docking.nearest_axis_poles`)."""
+    ap = nearest_axis_poles(poles, n=n, dt=1 / fs)
+    return [[abs(z), fr, zt] for z, fr, zt in zip(ap.poles, ap.frequency, ap.damping)]
 
 
 k_nyq = float(np.linalg.norm(np.asarray(Kd(np.exp(1j * np.pi)))[:, :], 2))
@@ -491,7 +487,8 @@ if not cl.stable:
         s2 = syn.synthesis_setup(G_nom, **{**setup_kw, **kw})
         dk2 = dk_iteration(s2, w_mu_grid, n_iter=n_iter, order=dscale_order, hinf_options=hopt,
                            fit_options={"corner_range": corner_range}, progress=False)
-        Kd2, red2, cl2 = implement_and_evaluate(dk2.K)
+        imp2 = implement_and_evaluate(dk2.K, truth, **impl_kw, **loop_kw)
+        Kd2, red2, cl2 = imp2.Kd, imp2.reduction, imp2.loop
         remedy_log.append([label, cl2.stable, cl2.spectral_radius])
         if cl2.stable:
             K_impl, Kd, red, cl = dk2.K, Kd2, red2, cl2
@@ -506,9 +503,9 @@ show_table(nearest_poles(ol_poles), ["pole modulus", "ω equivalent (rad/s)", "�
 # every iteration's controller through the same chain (evaluation on the truth)
 rows = []
 for it in dk.iterations:
-    Kd_i, red_i = implement_controller(it.K, fs=fs, hsv_threshold=hsv_threshold)
-    cl_i = closed_loop_discrete(truth, Kd_i, **{**loop_kw, "omega": None})
-    rows.append([it.iteration + 1, it.mu_peak, it.K.nstates, red_i.K.nstates, cl_i.stable, cl_i.spectral_radius])
+    imp_i = implement_and_evaluate(it.K, truth, **impl_kw, **{**loop_kw, "omega": None})
+    rows.append([it.iteration + 1, it.mu_peak, it.K.nstates, imp_i.reduction.K.nstates, imp_i.loop.stable,
+                 imp_i.loop.spectral_radius])
 show_table(rows, ["iteration", "μ peak (design)", "states", "states after HSV > 1e-4", "stable on truth",
                   "largest pole modulus"], caption="Every D-K iteration's controller, implemented (7.2.2)")
 res.claim("sec_7_2_2.all_iterations_stable", bool(all(r[4] for r in rows)),
