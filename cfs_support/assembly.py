@@ -786,6 +786,36 @@ def _singular_static_error(cond, where=""):
     )
 
 
+def _connection_operands(P, K, p_port, k_port, channel_order):
+    """Validate the two structures and their ports for :func:`connect` / :func:`interface_system`.
+
+    Returns ``(P, K, frd_mode, (pP, mP, pK, mK), (pin, pout, kin, kout))``.
+    """
+    if channel_order not in ("thesis", "original"):
+        raise ValueError(f"channel_order must be 'thesis' or 'original', got {channel_order!r}")
+    frd_mode = isinstance(P, np.ndarray) or isinstance(K, np.ndarray)
+    if frd_mode:
+        if not (isinstance(P, np.ndarray) and isinstance(K, np.ndarray)):
+            raise TypeError("P and K must both be StateSpace or both FRD arrays (nf, ny, nu)")
+        P = as_frd_array(P, name="P")
+        K = as_frd_array(K, name="K", nf=P.shape[0])
+        pP, mP = P.shape[1:]
+        pK, mK = K.shape[1:]
+    else:
+        for nm, S in (("P", P), ("K", K)):
+            if not isinstance(S, control.StateSpace):
+                raise TypeError(f"{nm} must be a control.StateSpace or an FRD array, got {type(S).__name__}")
+        pP, mP, pK, mK = P.noutputs, P.ninputs, K.noutputs, K.ninputs
+    pin, pout = _port(p_port, P, "p_port")
+    kin, kout = _port(k_port, K, "k_port")
+    if pin.size != kin.size:
+        raise ValueError(
+            f"p_port has {pin.size} directions but k_port has {kin.size}: "
+            "the attachment ports must match"
+        )
+    return P, K, frd_mode, (pP, mP, pK, mK), (pin, pout, kin, kout)
+
+
 def connect(P, K, p_port, k_port, channel_order="thesis", remove_dropped=False,
             cond_limit=DEFAULT_COND_LIMIT, tol=None):
     """Rigidly connect two structures at attachment ports (Figs. 4.11-4.13).
@@ -864,28 +894,8 @@ def connect(P, K, p_port, k_port, channel_order="thesis", remove_dropped=False,
     ValueError
         Bad ports, or ``D22 + H11`` singular (displacement/velocity outputs).
     """
-    if channel_order not in ("thesis", "original"):
-        raise ValueError(f"channel_order must be 'thesis' or 'original', got {channel_order!r}")
-    frd_mode = isinstance(P, np.ndarray) or isinstance(K, np.ndarray)
-    if frd_mode:
-        if not (isinstance(P, np.ndarray) and isinstance(K, np.ndarray)):
-            raise TypeError("P and K must both be StateSpace or both FRD arrays (nf, ny, nu)")
-        P = as_frd_array(P, name="P")
-        K = as_frd_array(K, name="K", nf=P.shape[0])
-        pP, mP = P.shape[1:]
-        pK, mK = K.shape[1:]
-    else:
-        for nm, S in (("P", P), ("K", K)):
-            if not isinstance(S, control.StateSpace):
-                raise TypeError(f"{nm} must be a control.StateSpace or an FRD array, got {type(S).__name__}")
-        pP, mP, pK, mK = P.noutputs, P.ninputs, K.noutputs, K.ninputs
-    pin, pout = _port(p_port, P, "p_port")
-    kin, kout = _port(k_port, K, "k_port")
-    if pin.size != kin.size:
-        raise ValueError(
-            f"p_port has {pin.size} directions but k_port has {kin.size}: "
-            "the attachment ports must match"
-        )
+    (P, K, frd_mode, (pP, mP, pK, mK),
+     (pin, pout, kin, kout)) = _connection_operands(P, K, p_port, k_port, channel_order)
     n = pin.size
     m_tot, p_tot = mP + mK, pP + pK
     # thesis ordering of the augmented channels; R on inputs (constraint
@@ -970,28 +980,8 @@ def interface_system(P, K, p_port, k_port, channel_order="thesis"):
     control.StateSpace or ndarray (nf, ny, nu)
         State ``(x_P, x_K)``; ``n`` extra outputs and inputs at the end.
     """
-    if channel_order not in ("thesis", "original"):
-        raise ValueError(f"channel_order must be 'thesis' or 'original', got {channel_order!r}")
-    frd_mode = isinstance(P, np.ndarray) or isinstance(K, np.ndarray)
-    if frd_mode:
-        if not (isinstance(P, np.ndarray) and isinstance(K, np.ndarray)):
-            raise TypeError("P and K must both be StateSpace or both FRD arrays (nf, ny, nu)")
-        P = as_frd_array(P, name="P")
-        K = as_frd_array(K, name="K", nf=P.shape[0])
-        pP, mP = P.shape[1:]
-        pK, mK = K.shape[1:]
-    else:
-        for nm, S in (("P", P), ("K", K)):
-            if not isinstance(S, control.StateSpace):
-                raise TypeError(f"{nm} must be a control.StateSpace or an FRD array, got {type(S).__name__}")
-        pP, mP, pK, mK = P.noutputs, P.ninputs, K.noutputs, K.ninputs
-    pin, pout = _port(p_port, P, "p_port")
-    kin, kout = _port(k_port, K, "k_port")
-    if pin.size != kin.size:
-        raise ValueError(
-            f"p_port has {pin.size} directions but k_port has {kin.size}: "
-            "the attachment ports must match"
-        )
+    (P, K, frd_mode, (pP, mP, pK, mK),
+     (pin, pout, kin, kout)) = _connection_operands(P, K, p_port, k_port, channel_order)
     in_order, out_order, Rin, Rs = _constraint_maps(pin, pout, kin, kout, mP, pP, mK, pK)
     if channel_order == "original":
         in_order, out_order = np.arange(mP + mK), np.arange(pP + pK)
