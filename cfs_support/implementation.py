@@ -202,8 +202,9 @@ class ClosedLoopResult:
     omega : ndarray or None
         Frequency grid [rad/s] of the FRDs.
     frd, frd_open : ndarray or None
-        Closed-/open-loop frequency response, shape ``(nf, ny, nu)``,
-        evaluated at ``z = exp(j omega / fs)``.
+        Closed-/open-loop frequency response, shape ``(nf, ny, nu)``, at the
+        sampling instants, ``z = exp(j omega / fs)``, for the disturbance
+        entry chosen in :func:`closed_loop_discrete` (held or analogue).
     """
 
     sys: control.StateSpace
@@ -214,6 +215,22 @@ class ClosedLoopResult:
     omega: Optional[np.ndarray]
     frd: Optional[np.ndarray]
     frd_open: Optional[np.ndarray]
+
+
+def _analog_disturbance_frd(G, Gd, Kd, cu, my, du, py, w, delay, s):
+    """Sampled response to a continuous sinusoidal disturbance (see
+    :func:`closed_loop_discrete`, ``disturbance="analog"``)."""
+    Hc = np.moveaxis(np.asarray(G(1j * w)).reshape(G.noutputs, G.ninputs, -1), -1, 0)
+    Hd = discrete_frd(control.StateSpace(Gd.A, Gd.B[:, cu], Gd.C, Gd.D[:, cu], Gd.dt), w)
+    Kf = discrete_frd(Kd, w)
+    if delay:
+        Kf = Kf * np.exp(-1j * w * Gd.dt)[:, None, None]
+    L = s * Kf                                          # u = L y
+    Gyd, Gzd = Hc[:, my][:, :, du], Hc[:, py][:, :, du]
+    Gyu, Gzu = Hd[:, my], Hd[:, py]
+    eye = np.eye(len(cu))
+    u = np.linalg.solve(eye[None] - L @ Gyu, L @ Gyd)
+    return Gzd + Gzu @ u, Gzd
 
 
 def _idx(idx, n, what):
@@ -232,7 +249,7 @@ def discrete_frd(sys, omega):
 
 def closed_loop_discrete(plant, Kd, *, control_inputs=None, measured_outputs=None,
                          disturbance_inputs=None, performance_outputs=None, omega=None,
-                         computation_delay=True, sign=1):
+                         computation_delay=True, sign=1, disturbance="held"):
     """Discrete controller on a continuous truth plant at the controller's rate.
 
     The plant is discretised exactly with a zero-order hold at ``Kd.dt``
@@ -263,13 +280,31 @@ def closed_loop_discrete(plant, Kd, *, control_inputs=None, measured_outputs=Non
         Include the one-sample delay (default True).
     sign : {1, -1}
         Feedback sign, ``u = sign * K y``.
+    disturbance : {"held", "analog"}
+        How the disturbance reaches the plant in ``frd``/``frd_open``.
+        ``"held"`` (default): through the same zero-order hold as the
+        control (a disturbance written by the computer's D/A); ``sys`` and
+        ``open_loop`` are then exactly these FRDs.  ``"analog"``: a
+        continuous sinusoid ``d(t) = exp(j w t)`` (a physical disturbance or
+        an analogue signal generator), outputs read at the sampling
+        instants.  The sampled response is then exactly at ``exp(j w k T)``:
+        open loop ``G_zd(j w)``; closed loop
+        ``G_zd(j w) + G_zu(z) u`` with
+        ``u = (I - L(z) G_yu(z))^{-1} L(z) G_yd(j w)``, ``L = sign z^-1 Kd``
+        (``z^-1`` only with the delay) and ``G_yu``, ``G_zu`` the ZOH
+        equivalents (:func:`control.sample_system`, exact at the samples).
+        The two differ where the plant has a large direct feed-through from
+        the disturbance input: a held staircase puts its jumps straight into
+        the sampled outputs (the proof-mass inputs of the CFS truth, whose
+        force is flat above the local-loop poles, eq. 3.14).  Stability and
+        the poles do not depend on this choice.
 
     Raises
     ------
     ValueError
         Controller dimensions that do not match the chosen channels, a
-        continuous ``Kd``, or a sampling rate below twice the highest modelled
-        mode of the plant.
+        continuous ``Kd``, a sampling rate below twice the highest modelled
+        mode of the plant, or an unknown ``disturbance``.
     """
     G = _ss(plant, "plant")
     Kd = _ss(Kd, "Kd")
@@ -279,6 +314,9 @@ def closed_loop_discrete(plant, Kd, *, control_inputs=None, measured_outputs=Non
         raise ValueError("Kd must be a discrete-time controller with a numeric dt (see discretize)")
     if sign not in (1, -1):
         raise ValueError(f"sign must be +1 or -1, got {sign!r}")
+    if disturbance not in ("held", "analog"):
+        raise ValueError(f"disturbance must be 'held' (through the D/A hold) or 'analog' (continuous), "
+                         f"got {disturbance!r}")
     dt = float(Kd.dt)
     fs = 1.0 / dt
     fmax = highest_mode_hz(G)
@@ -336,7 +374,10 @@ def closed_loop_discrete(plant, Kd, *, control_inputs=None, measured_outputs=Non
     frd = frd_open = w = None
     if omega is not None:
         w = as_frequency_grid(omega)
-        frd = discrete_frd(CL, w)
-        frd_open = discrete_frd(OL, w)
+        if disturbance == "held":
+            frd = discrete_frd(CL, w)
+            frd_open = discrete_frd(OL, w)
+        else:
+            frd, frd_open = _analog_disturbance_frd(G, Gd, Kd, cu, my, du, py, w, computation_delay, s)
     return ClosedLoopResult(sys=CL, open_loop=OL, poles=poles, stable=rad < 1.0,
                             spectral_radius=rad, omega=w, frd=frd, frd_open=frd_open)

@@ -171,3 +171,74 @@ def test_bad_inputs():
         discretize(G, 0.0)
     with pytest.raises(ValueError, match="continuous-time"):
         discretize(control.sample_system(G, 0.01))
+
+
+def _hybrid_steady_state(G, Kd, w, cu, my, du, py, n_settle=3000, n_periods=4):
+    """Independent check of ``disturbance="analog"``: time-step the sampled-data
+    loop exactly (plant + an oscillator generating ``d(t) = cos(w t)``,
+    discretised over each hold interval with one matrix exponential), with the
+    one-sample computation delay, and read the complex amplitude of the
+    sampled performance outputs at ``w`` from the steady state."""
+    dt = float(Kd.dt)
+    A, B, C, D = (np.asarray(X, float) for X in (G.A, G.B, G.C, G.D))
+    n = A.shape[0]
+    Bu, Bd = B[:, cu], B[:, du[0]]
+    # augmented state [x, c, s] with c = cos(w t), s = sin(w t)
+    Aa = np.zeros((n + 2, n + 2))
+    Aa[:n, :n], Aa[:n, n] = A, Bd
+    Aa[n, n + 1], Aa[n + 1, n] = -w, w
+    M = np.zeros((n + 2 + len(cu), n + 2 + len(cu)))
+    M[:n + 2, :n + 2], M[:n, n + 2:] = Aa, Bu
+    E = scipy.linalg.expm(M * dt)
+    Phi, Gam = E[:n + 2, :n + 2], E[:n + 2, n + 2:]
+    Ak, Bk, Ck, Dk = (np.asarray(X, float) for X in (Kd.A, Kd.B, Kd.C, Kd.D))
+    N = int(round(n_periods * 2 * np.pi / (w * dt)))
+    xi = np.zeros(n + 2)
+    xi[n] = 1.0
+    xk, u = np.zeros(Ak.shape[0]), np.zeros(len(cu))
+    zs = []
+    for k in range(n_settle + N):
+        x, c = xi[:n], xi[n]
+        y = C[my] @ x + D[np.ix_(my, cu)] @ u + D[my, du[0]] * c
+        if k >= n_settle:
+            zs.append(C[py] @ x + D[np.ix_(py, cu)] @ u + D[py, du[0]] * c)
+        v = Ck @ xk + Dk @ y
+        xk = Ak @ xk + Bk @ y
+        xi = Phi @ xi + Gam @ u
+        u = v                                  # applied at the next sample
+    zs = np.array(zs)
+    t = (n_settle + np.arange(N)) * dt
+    # least-squares fit of Re(H e^{jwt}) = a cos + b sin  ->  H = a - j b
+    X = np.column_stack([np.cos(w * t), np.sin(w * t)])
+    ab = np.linalg.lstsq(X, zs, rcond=None)[0]
+    return ab[0] - 1j * ab[1]
+
+
+@pytest.mark.parametrize("accel", [False, True])
+def test_analog_disturbance_matches_time_domain_simulation(hinf_controller, accel):
+    # with acceleration outputs the disturbance force has a direct feed-through
+    G = flex_plant(accel=accel)
+    if accel:   # colocated integral-of-acceleration (velocity) feedback, u = -2/(s+2) y
+        Kd = discretize(control.ss(-2.0 * np.eye(3), np.eye(3), -2.0 * np.eye(3), np.zeros((3, 3))), 200.0)
+    else:
+        Kd, _ = implement_controller(hinf_controller)
+    cu, my, du, py = [0, 1, 2], [0, 1, 2], [1], [0, 2]
+    for w in (3.0, 9.0):
+        res = closed_loop_discrete(G, Kd, control_inputs=cu, measured_outputs=my, disturbance_inputs=du,
+                                   performance_outputs=py, omega=[w], disturbance="analog")
+        ref = _hybrid_steady_state(G, Kd, w, cu, my, du, py)
+        assert np.allclose(res.frd[0, :, 0], ref, rtol=2e-3, atol=1e-6 * np.abs(ref).max())
+        # the open loop is the continuous response at the sampling instants
+        assert np.allclose(res.frd_open[0], frd(G, np.array([w]))[0][np.ix_(py, du)])
+        held = closed_loop_discrete(G, Kd, control_inputs=cu, measured_outputs=my, disturbance_inputs=du,
+                                    performance_outputs=py, omega=[w])
+        assert res.stable and held.stable == res.stable and np.allclose(held.poles, res.poles)
+        # a held staircase is a different input (its hold lags by half a sample): the responses differ
+        assert np.abs(held.frd[0, :, 0] - ref).max() > 1e-3 * np.abs(ref).max()
+
+
+def test_analog_disturbance_bad_option():
+    G = flex_plant()
+    Kd = discretize(control.StateSpace([[-1.0]], [[1.0, 0, 0]], [[0.0], [0.0], [0.0]], np.zeros((3, 3))), 200.0)
+    with pytest.raises(ValueError, match="disturbance must be"):
+        closed_loop_discrete(G, Kd, omega=[1.0], disturbance="zoh")
