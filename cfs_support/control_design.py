@@ -48,6 +48,7 @@ __all__ = [
     "clamp_channels_frd",
     "DoubleDifferentiatorFit",
     "double_differentiator_fit",
+    "rigid_body_headroom",
     "residualize_fast_modes",
 ]
 
@@ -322,6 +323,54 @@ def double_differentiator_fit(omega, magnitude, band=None):
     slope = float(np.polyfit(lw, lm, 1)[0])
     return DoubleDifferentiatorFit(gain=float(np.exp(logc)), slope=slope,
                                    rms_db=float(np.sqrt(np.mean(dev ** 2))), max_db=float(np.max(np.abs(dev))))
+
+
+def rigid_body_headroom(omega, magnitude, gain, mode_freqs, halfwidth=0.1):
+    """Height of each open-loop modal peak above a double-differentiator line.
+
+    A controller that removes the lightly damped peaks makes the structure
+    respond like a rigid body shaken through the proof-mass dynamics, the
+    line ``c omega^2`` of 7.2.3 (:func:`double_differentiator_fit`, fitted
+    to the *closed* loop: the line it approaches).  The ratio of an open-loop
+    peak to that line at the peak's frequency is then the peak reduction that
+    removing the resonance alone buys; more needs the loop to push the
+    response below the rigid-body line.  Same windows as
+    :func:`cfs_support.docking.peak_reduction` (``|omega - omega_m| <=
+    halfwidth omega_m``).
+
+    Parameters
+    ----------
+    omega : array_like (nf,)
+    magnitude : array_like (nf,)
+        Positive open-loop magnitudes (e.g. an RMS sum).
+    gain : float
+        ``c`` of the line (``DoubleDifferentiatorFit.gain``).
+    mode_freqs : array_like
+        Mode frequencies [rad/s].
+    halfwidth : float
+        Relative half-width of each window.
+
+    Returns
+    -------
+    ndarray
+        ``max_window |H| / (c omega_peak^2)`` per mode.
+    """
+    w = as_frequency_grid(omega)
+    m = np.asarray(magnitude, dtype=float)
+    if m.shape != w.shape:
+        raise ValueError(f"magnitude has shape {m.shape}, expected {w.shape} (one value per frequency)")
+    if not np.all(np.isfinite(m)) or np.any(m <= 0):
+        raise ValueError("magnitude must be finite and positive")
+    if not (np.isfinite(gain) and gain > 0):
+        raise ValueError(f"gain must be a positive line constant c, got {gain!r}")
+    out = []
+    for f in np.atleast_1d(np.asarray(mode_freqs, dtype=float)):
+        sel = np.flatnonzero(np.abs(w - f) <= halfwidth * f)
+        if sel.size == 0:
+            raise ValueError(f"no grid frequency within {halfwidth:.0%} of the mode at {f:.4g} rad/s")
+        k = sel[np.argmax(m[sel])]
+        out.append(m[k] / (gain * w[k] ** 2))
+    return np.array(out)
 
 
 def residualize_fast_modes(sys, f_max_hz):

@@ -20,7 +20,7 @@ A_full_information:
   full: {id_w_max: 60.0, id_step: 1, id_max_nfev: 200, n_freq_mu: 1000, n_iter: 4, dscale_order: 1,
          n_coarse: 40, n_fine: 2000, n_eval: 4000}
 07_docked_control:
-  quick: {id_step: 1, id_max_nfev: 30, n_freq_mu: 60, n_iter: 1, dscale_order: 0, n_eval: 1000, alpha_stride: 4,
+  quick: {id_step: 1, id_max_nfev: 30, n_freq_mu: 60, n_iter: 2, dscale_order: 0, n_eval: 1000, alpha_stride: 4,
           pm_id_max_nfev: 6, pm_duration: 20.48, pm_n_avg: 1, sim_duration: 20.48}
   full: {id_step: 1, id_max_nfev: 60, n_freq_mu: 200, n_iter: 2, dscale_order: 0, n_eval: 3000, alpha_stride: 2,
          pm_id_max_nfev: 20, pm_duration: 40.96, pm_n_avg: 3, sim_duration: 40.96}

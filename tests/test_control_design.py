@@ -150,3 +150,28 @@ def test_residualize_bad_input():
         cd.residualize_fast_modes(G, -1.0)
     with pytest.raises(TypeError, match="continuous-time"):
         cd.residualize_fast_modes(control.c2d(G, 0.01), 10.0)
+
+
+def test_rigid_body_headroom_of_a_resonance_on_a_line():
+    # c w^2 line times a single resonance |1 + a w^2/(wn^2 - w^2 + 2j z wn w)|: the peak height over
+    # the line is known in closed form near wn
+    w = np.linspace(2.0, 30.0, 20001)
+    c, wn, z, a = 0.2, 10.0, 0.01, 0.5
+    res = 1.0 + a * w ** 2 / (wn ** 2 - w ** 2 + 2j * z * wn * w)
+    m = c * w ** 2 * np.abs(res)
+    h = cd.rigid_body_headroom(w, m, c, [wn])
+    k = np.argmax(m * (np.abs(w - wn) <= 1.0))
+    assert h[0] == pytest.approx(np.abs(res[k]), rel=1e-12)
+    assert h[0] == pytest.approx(a / (2 * z), rel=0.02)      # the resonance's own peak, a / (2 zeta)
+    # on the line itself there is no headroom
+    assert cd.rigid_body_headroom(w, c * w ** 2, c, [5.0, 20.0]) == pytest.approx([1.0, 1.0])
+
+
+def test_rigid_body_headroom_bad_input():
+    w = np.linspace(1.0, 10.0, 50)
+    with pytest.raises(ValueError, match="gain"):
+        cd.rigid_body_headroom(w, np.ones(50), 0.0, [5.0])
+    with pytest.raises(ValueError, match="no grid frequency"):
+        cd.rigid_body_headroom(w, np.ones(50), 1.0, [50.0])
+    with pytest.raises(ValueError, match="shape"):
+        cd.rigid_body_headroom(w, np.ones(49), 1.0, [5.0])
