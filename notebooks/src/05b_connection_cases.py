@@ -544,9 +544,37 @@ plt.tight_layout(); plt.show()
 # ideal fixture gets the ideal experiment: a stepped-sine test (steady-state
 # phasors through the 200 Hz hold, `exact_frf` with `fs`, each value with
 # 1 % complex sensor noise, averaged `str2_n_avg` times), from 1 to 400 rad/s so that the
-# flexible modes of direction 1 (125 and 273 rad/s) are inside the data.
-# Each direction is fitted separately (3 modes in direction 1, the rocking
-# mode and one out-of-band mode in direction 2), with the hold model.
+# flexible modes of direction 1 are inside the data.
+#
+# **The fit.** Two features of these data decide the model's quality.
+#
+# * *The hold.* The hold model of `fit_modal` (`sampled_frd`) is first
+#   order in the hold, accurate for modes far below the Nyquist frequency
+#   (628 rad/s at 200 Hz).  Direction 2 has stiff local modes above the
+#   band, even above the Nyquist frequency, whose aliased response is felt
+#   in band, and the rotational port channels are, at low frequency, small
+#   differences of large residues (the small local inertia at the bolt):
+#   there a first-order hold error is a large error of the channel.
+#   `cn.fit_sampled_modal` therefore uses the exact zero-order-hold
+#   discretisation of every mode (`cn.sampled_inertance_basis`), and it
+#   weighs each point by the inverse of the data's magnitude, so that the
+#   relative sensor noise counts alike in every channel and at every
+#   frequency (the small low-frequency rotational values included).
+# * *The suspension.*  Its modes lie below the band; in band they are the
+#   mass line plus a $1/s$ (damping) and a $1/s^2$ term, which a constant
+#   residual cannot follow.  They are fitted as modes below the band, and
+#   without a constant residual: every residue then belongs to a mode,
+#   the mass line is a sum of modal residues, and the port model stays
+#   passive (a constant residual traded against a poorly resolved
+#   suspension residue can come out with a negative part).
+#
+# The two directions and the twist are decoupled input groups: each
+# group's columns (all nine outputs, since the cross-axis sensitivity and
+# the offset accelerometers see the other groups) are fitted with one mode
+# below the band, the modes in the band (started at the peaks, and where
+# the fit misses most for modes without a peak) and, in direction 2, two
+# modes above the band (`cn.fit_sampled_modal_groups`); every mode is rank
+# one (eq. 5.1).
 
 # %%
 sys3 = str2.str2_case_truth(3, direction="both", twist_port=True)   # the simulated hardware (measurement only)
@@ -557,22 +585,30 @@ H3 = H3 * (1 + noise / np.sqrt(str2_n_avg) * (rng.standard_normal(H3.shape) + 1j
 lab3 = {"inputs": list(sys3.input_labels), "outputs": list(sys3.output_labels)}
 oi = {n: k for k, n in enumerate(lab3["outputs"])}
 ii = {n: k for k, n in enumerate(lab3["inputs"])}
-case3_dirs = {1: (["str2_acc1_d1", "str2_acc2_d1", "acc_d1_m1", "rotacc_r2_m1"], ["force_d1_m1", "torque_r2_m1"], 3),
-              2: (["str2_acc1_d2", "str2_acc2_d2", "acc_d2_m1", "rotacc_r1_m1"], ["force_d2_m1", "torque_r1_m1"], 2)}
-poles3 = []
-for d, (outs, ins, n3) in case3_dirs.items():
-    Hd = H3[:, [oi[o] for o in outs]][:, :, [ii[i] for i in ins]]
-    m3 = idf.fit_modal(w3, Hd, n3, allow_unstable=True, hold_fs=sample_rate_hz, progress=False).model
-    poles3.append(m3)
-    print(f"Case 3 direction {d}: modes {np.round(m3.f, 3)} rad/s")
-# one model of all 9 x 5 channels (the twist is a rigid-body residual) at the poles of the direction fits;
-# residues of rank > 1 (the out-of-band pseudo-modes) are kept as several modes at one pole
-case3 = cn.modal_model_from_poles(w3, H3, np.concatenate([m.f for m in poles3]),
-                                  np.concatenate([m.zeta for m in poles3]), hold_fs=sample_rate_hz,
-                                  rank_tol=1e-3, relative=True)
-rel3 = idf.total_error(case3, w3, H3, hold_fs=sample_rate_hz) / float(np.sum(np.abs(H3) ** 2))
-res.claim("sec_5_7.case3.fit_rel_error", rel3, tol=0.05,
-          note="Case 3 model (9 outputs x 5 inputs, twist port included) vs its stepped-sine data")
+# input group: (inputs, modes in the band, below it, above it)
+case3_groups = {"direction 1": (["force_d1_m1", "torque_r2_m1"], 3, 1, 0),
+                "direction 2": (["force_d2_m1", "torque_r1_m1"], 1, 1, 2),
+                "twist": (["torque_z_m1"], 0, 1, 0)}
+case3 = cn.fit_sampled_modal_groups(w3, H3, [([ii[i] for i in ins], n_in, n_lo, n_hi)
+                                             for ins, n_in, n_lo, n_hi in case3_groups.values()],
+                                    hold_fs=sample_rate_hz)
+noise_level3 = noise ** 2 / str2_n_avg                       # expected relative error power of the noise
+show_table([[name, np.round(case3.f[g["modes"]], 3).tolist(), np.round(case3.zeta[g["modes"]], 4).tolist(),
+             2 * g["cost"] / noise_level3] for name, g in zip(case3_groups, case3.info["groups"])],
+           ["input group", "modes (rad/s)", "damping", "error / noise level"],
+           caption="Case 3: the fixture model, fitted per input group with the exact hold")
+H3_fit = exact_frf(case3.to_statespace(), w3, fs=sample_rate_hz)
+rel3 = float(np.sum(np.abs(H3_fit - H3) ** 2) / np.sum(np.abs(H3) ** 2))
+res.claim("sec_5_7.case3.fit_rel_error", rel3, tol=2 * noise_level3,
+          note="Case 3 model (9 outputs x 5 inputs, twist port included) vs its stepped-sine data, relative error "
+               f"power; the noise alone gives about {noise_level3:.2g} (target: within twice that)")
+fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+for ax, (o, i) in zip(axes, [("rotacc_r1_m1", "torque_r1_m1"), ("str2_acc2_d1", "force_d1_m1")]):
+    plot_frf_magnitude(ax, w3, {"data": H3[:, oi[o], ii[i]], "model": H3_fit[:, oi[o], ii[i]],
+                                "|model - data|": H3_fit[:, oi[o], ii[i]] - H3[:, oi[o], ii[i]]},
+                       styles={"data": {"ls": "--"}, "|model - data|": {"ls": ":"}}, title=f"Case 3: {i} → {o}")
+    ax.set_xscale("log")
+plt.tight_layout(); plt.show()
 port_in = [ii[n] for n in ("force_d1_m1", "force_d2_m1", "torque_z_m1", "torque_r2_m1", "torque_r1_m1")]
 port_out = [oi[n] for n in ("acc_d1_m1", "acc_d2_m1", "rotacc_z_m1", "rotacc_r2_m1", "rotacc_r1_m1")]
 K3, K3_port = cn.port_model(case3, port_in, port_out)
@@ -726,11 +762,12 @@ res.claim("sec_5_7.case3_vs_case2.log_rms_ratio", metric[3] / metric[2], tol=1.0
 #   is clamped by the massless, rigid Str2 model and the unstable pair
 #   appears instead (see above); the a posteriori improvement restores the
 #   low modes.
-# * Case 3 (not in the thesis): the first bending pair, the Str2 flexible
-#   mode and the torsion modes are within 1 %; the second bending pair is
-#   split too far by the small cross-coupling errors of the identified
-#   fixture model, while the exact fixture model meets the 1 % target for
-#   every mode (the connection itself is exact).
+# * Case 3 (not in the thesis): with the fixture model fitted to the noise
+#   level (exact hold, suspension modes below the band, stiff local modes
+#   above it), every joined mode below 40 rad/s is predicted within 1 %, as
+#   with the simulator's exact fixture model: the identification of Str2's
+#   port no longer limits the prediction (what remains is the error of the
+#   exact fixture model's prediction too).
 
 # %%
 pair = truth_modes[:2]
