@@ -61,7 +61,6 @@ __all__ = [
     "append_models",
     "colocated_alpha",
     "modified_frequency_start",
-    "modal_model_from_poles",
     "sampled_inertance_basis",
     "fit_sampled_modal",
     "fit_sampled_modal_auto",
@@ -797,79 +796,6 @@ def a_posteriori_improvement(predict, x0, omega, H_exp, *, bounds=(-np.inf, np.i
     finally:
         bar.close()
     return ImprovementResult(x=best["x"], x0=x0, cost0=c0, cost=best["c"], success=ok, message=msg, nfev=nfev)
-
-
-def _residues_relative(w, A, f, z, hold_fs):
-    """Residues and residual at fixed poles minimising the *relative* error
-    ``sum |(T_ij - H_ij) / max(|H_ij|, 1e-3 peak_ij)|^2`` channel by channel
-    (same basis as :func:`cfs_support.identification.fit_residues`);
-    channels below 1e-9 of the largest are left at zero."""
-    ny, nu = A.shape[1:]
-    M = f.size
-    zoh = None
-    if hold_fs is not None:
-        Th = idf._check_hold_fs(hold_fs, w)
-        Zh = -np.expm1(-1j * w * Th) / (1j * w * Th)
-        zoh = (Zh, 1.0 - Zh)
-    Phi = idf._basis(w, f, z, "inertance", np.ones(w.size, complex), True, zoh)
-    R = np.zeros((M, ny, nu))
-    D = np.zeros((ny, nu))
-    top = float(np.max(np.abs(A))) if A.size else 0.0
-    for i in range(ny):
-        for j in range(nu):
-            h = A[:, i, j]
-            peak = float(np.max(np.abs(h)))
-            if peak <= 1e-9 * top:          # an empty channel (no coupling): residues stay zero
-                continue
-            sc = 1.0 / np.maximum(np.abs(h), 1e-3 * peak)     # relative error down to 1e-3 of the peak
-            P = Phi * sc[:, None]
-            y = h * sc
-            X = np.linalg.lstsq(np.vstack([P.real, P.imag]), np.concatenate([y.real, y.imag]), rcond=None)[0]
-            R[:, i, j] = X[:M]
-            D[i, j] = X[M]
-    return R, D
-
-
-def modal_model_from_poles(omega, H, f, zeta, hold_fs=None, rank_tol=1.0, relative=False):
-    """Modal model (eq. 5.1) of MIMO data at given poles: linear least squares
-    for the residues (:func:`cfs_support.identification.fit_residues`,
-    sampled-data basis with ``hold_fs``) and the rank-one split of each
-    residue by its dominant singular pair (the per-mode modal assumption).
-    Used to assemble one model of channels identified in separate fits
-    (e.g. the directions and the twist of the Case-3 fixture).  With
-    ``rank_tol < 1`` every singular pair above ``rank_tol`` times the
-    largest is kept as a further mode at the same pole (a pseudo-mode that
-    stands for out-of-band dynamics is not rank one); ``rank_tol = 1``
-    keeps the rank-one model of eq. 5.1.  ``relative=True`` minimises the
-    relative error channel by channel (small low-frequency values, e.g. a
-    rotational inertance below a pendulum mode, then count as much as the
-    peaks: they decide a constrained connection).
-
-    Returns
-    -------
-    ModalModel
-    """
-    w = as_frequency_grid(omega)
-    A = as_frd_array(H, nf=w.size)
-    f = np.atleast_1d(np.asarray(f, float))
-    z = np.atleast_1d(np.asarray(zeta, float))
-    if f.shape != z.shape or f.ndim != 1 or f.size == 0 or np.any(f <= 0) or np.any(z <= 0):
-        raise ValueError("f and zeta must be equal-length positive arrays")
-    if relative:
-        R, D = _residues_relative(w, A, f, z, hold_fs)
-    else:
-        R, D = idf.fit_residues(w, A, f, z, residual=True, hold_fs=hold_fs)
-    cs, bs, fs, zs = [], [], [], []
-    for m in range(f.size):
-        U, sv, Vt = np.linalg.svd(R[m])
-        keep = sv > rank_tol * sv[0] if sv.size and sv[0] > 0 else np.zeros(sv.size, bool)
-        keep[0] = True
-        for k in np.flatnonzero(keep):
-            cs.append(U[:, k] * np.sqrt(sv[k]))
-            bs.append(Vt[k] * np.sqrt(sv[k]))
-            fs.append(f[m])
-            zs.append(z[m])
-    return ModalModel(f=np.array(fs), zeta=np.array(zs), c=np.array(cs).T, b=np.array(bs), residual=D)
 
 
 def sampled_inertance_basis(omega, f, zeta, hold_fs=None):

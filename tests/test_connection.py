@@ -306,9 +306,8 @@ def test_bad_input_messages(primary):
         cn.identify_attachment_weights(P_sys, W, Hm, ports, "m2", 0.5)
 
 
-def test_generalised_mass_port_and_modal_model_from_poles():
-    """A (mass, inertia-like) two-direction port: diag(m1, m2) on both masses of P;
-    and the linear rebuild of a model at known poles."""
+def test_generalised_mass_port():
+    """A (mass, inertia-like) two-direction port: diag(m1, m2) on both masses of P."""
     base = modal_exact(MP, KP, gauge=[0.9, 1.4], inputs=[0])
     Mm = MP + np.diag([0.2, 0.5])
     Hm = exact_frf(mdk_sys(Mm, KP), W)[:, :, :1]
@@ -318,10 +317,6 @@ def test_generalised_mass_port_and_modal_model_from_poles():
         cn.identify_attachment_weights(base, W, Hm, {"both": np.eye(2)}, "both", [0.2, 0.5, 1.0])
     with pytest.raises(ValueError, match=r"mass\[1\] must be a positive"):
         cn.identify_attachment_weights(base, W, Hm, {"both": np.eye(2)}, "both", [0.2, -0.5])
-    H = exact_frf(mdk_sys(MS, KS), W)
-    ex = modal_exact(MS, KS)
-    mm = cn.modal_model_from_poles(W, H, ex.f, ex.zeta)
-    assert np.max(np.abs(mm.frd(W) - H)) < 1e-8 * np.max(np.abs(H))
 
 
 # ---------------------------------------------------------------------------- chapter-5 workflow helpers
