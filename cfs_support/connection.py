@@ -29,6 +29,7 @@ sensors at the attachment point.
 """
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from dataclasses import dataclass, field
 
@@ -73,6 +74,7 @@ __all__ = [
     "prediction_mode_origins",
     "predicted_mode_errors",
     "static_port_inertance",
+    "weighed_mass_residual",
     "improvement_start",
     "improvement_variant",
 ]
@@ -178,6 +180,15 @@ class AttachmentWeights:
     relative_error : float
         Fit error / error of the unmodified base model.
     warnings : list of str
+    alpha_res_std : float
+        Standard error of ``alpha_res`` from the fit's Jacobian (``nan``
+        if it was not fitted).
+    alpha_res_identifiable : bool
+        False when the fitted ``alpha_res`` is not two standard errors
+        above zero: the modification test does not see the quasi-static
+        inertance (a structure with mass has ``alpha_res > 0``), e.g. a
+        fixture that holds the port kinematically.  A prediction from
+        these weights is flagged.
     """
 
     alpha: np.ndarray
@@ -190,6 +201,8 @@ class AttachmentWeights:
     identifiable: np.ndarray = None
     relative_error: float = np.nan
     warnings: list = field(default_factory=list)
+    alpha_res_std: float = np.nan
+    alpha_res_identifiable: bool = True
 
 
 def _check_mass(mass, name="mass"):
@@ -368,6 +381,7 @@ def identify_attachment_weights(base, omega, H_modified, ports, location, mass, 
                 a_prev = r.alpha
                 kw.pop("f_modified", None)
     msgs = [str(c.message) for c in caught if "did NOT converge" not in str(c.message) or hold_fs is None]
+    res_std = np.nan
     if hold_fs is not None and not r.converged:
         msgs.append(r.message)
     alpha, alpha_res, converged, message = r.alpha, 0.0, r.converged, r.message
@@ -397,13 +411,22 @@ def identify_attachment_weights(base, omega, H_modified, ports, location, mass, 
         alpha = alpha.copy()
         alpha[free] = x[:-1]
         alpha_res = float(x[-1])
+        res_std = _last_parameter_std(sol.jac, rr) if ok else np.nan
         rel = float(rr @ rr) / err0 if err0 > 0 else np.inf
         converged = bool(ok and rel <= max_relative_error and np.all(np.isfinite(alpha)))
         message = (f"alpha + alpha_res: {smsg}; relative error {rel:.4g}" +
                    ("" if converged else " -- modal-weight fit did NOT converge"))
     if not converged:
         msgs.append(f"modal-weight fit at {location!r} did not converge: {message}")
-    if fit_residual and alpha_res < 0:
+    res_ok = True
+    if fit_residual and not (alpha_res > 2.0 * res_std):        # (also when res_std is nan or inf)
+        res_ok = False
+        txt = (f"alpha_res = {alpha_res:.4g} +- {res_std:.2g} at {location!r} is not identifiable from this "
+               "modification test (not 2 standard errors above zero; a structure with mass has a positive "
+               "one): the test does not see the quasi-static inertance at the port")
+        warnings.warn(txt, RuntimeWarning, stacklevel=2)
+        msgs.append(txt)
+    if fit_residual and alpha_res < 0 and res_ok:
         r_, rx_ = _resid_attach(base, S)
         modal_part = float(np.max(np.abs((cx * alpha[None]) @ cx.T)))
         if abs(alpha_res) * float(np.max(rx_ ** 2)) <= 1e-4 * max(modal_part, 1e-300):
@@ -422,7 +445,31 @@ def identify_attachment_weights(base, omega, H_modified, ports, location, mass, 
     return AttachmentWeights(alpha=np.asarray(alpha, float), alpha_res=alpha_res, converged=bool(converged),
                              message=message, location=location, mass=m, mass_unit=mass_unit,
                              identifiable=np.asarray(r.identifiable), relative_error=float(rel),
-                             warnings=msgs)
+                             warnings=msgs, alpha_res_std=float(res_std), alpha_res_identifiable=res_ok)
+
+
+def _last_parameter_std(jac, resid):
+    """Standard error of the last parameter of a least-squares fit.
+
+    Heteroscedasticity-robust ("sandwich", HC0) form: the data's errors are
+    relative (sensor noise in per cent), so the large values near the
+    resonances are the noisy ones, and the homoscedastic ``s^2 (J^T J)^-1``
+    would understate the error of a parameter those values determine.  With
+    ``q`` the part of the last Jacobian column orthogonal to the others, the
+    estimate's error is ``q^T e / |q|^2``, so
+    ``std = sqrt(sum q_i^2 r_i^2) / |q|^2`` (``r`` the residuals).
+    """
+    J = np.asarray(jac.toarray() if hasattr(jac, "toarray") else jac, float)
+    m, p = J.shape
+    if m <= p:
+        return np.nan
+    jl, Jo = J[:, -1], J[:, :-1]
+    q = jl - Jo @ np.linalg.lstsq(Jo, jl, rcond=None)[0] if p > 1 else jl
+    nq = float(q @ q)
+    if nq <= 1e-24 * max(float(jl @ jl), 1e-300):
+        return np.inf                      # the data do not depend on the last parameter at all
+    r = np.asarray(resid, float)
+    return float(np.sqrt(np.sum(q ** 2 * r ** 2) * m / (m - p)) / nq)
 
 
 def mass_ratio_normalisation(weights, reference_mass_unit):
@@ -449,7 +496,9 @@ def mass_ratio_normalisation(weights, reference_mass_unit):
     return AttachmentWeights(alpha=weights.alpha * ratio, alpha_res=weights.alpha_res * ratio,
                              converged=weights.converged, message=weights.message, location=weights.location,
                              mass=weights.mass / ratio, mass_unit=ref, identifiable=weights.identifiable,
-                             relative_error=weights.relative_error, warnings=list(weights.warnings))
+                             relative_error=weights.relative_error, warnings=list(weights.warnings),
+                             alpha_res_std=weights.alpha_res_std * ratio,
+                             alpha_res_identifiable=weights.alpha_res_identifiable)
 
 
 # ----------------------------------------------------------------------------
@@ -606,6 +655,10 @@ def predict_connection(P, K, p_port, k_port, *, weights=(), n_drop=None, drop_me
             flagged = True
         if wt.alpha_res < 0:
             msgs.append(f"negative alpha_res at {wt.location!r} (5.7)")
+        if not wt.alpha_res_identifiable:
+            msgs.append(f"alpha_res at {wt.location!r} not identifiable from its modification test: the "
+                        "quasi-static inertance at the port is unknown")
+            flagged = True
     full = asm.connect(P, K, pp, kp, channel_order="original")
     lam = np.linalg.eigvals(full.A)
     scale = max(1.0, float(np.max(np.abs(lam)))) if lam.size else 1.0
@@ -1564,6 +1617,53 @@ def static_port_inertance(model, weights, sensor=0):
     if not 0 <= int(sensor) < model.residual.shape[0]:
         raise ValueError(f"sensor must index the {model.residual.shape[0]} outputs, got {sensor}")
     return float(weights.alpha_res * float(model.residual[int(sensor), 0]) ** 2)
+
+
+def weighed_mass_residual(model, weights, total_mass, sensor=0):
+    """Residual weight from the structure's weighed mass, where the test cannot give it (5.7).
+
+    A mass-modification test identifies ``alpha_res`` only if the added
+    mass changes the quasi-static response; a fixture that holds the port
+    kinematically (Case 2's threaded rod at mass #1, 5.5.2) hides it, and
+    the fitted value is noise - of either sign, and a negative one predicts
+    unstable poles of a passive system (5.7).  The one quasi-static fact an
+    experimenter always has is the structure's total mass: below its modes
+    a free body's translational inertance is ``1/M``.  This sets
+    ``alpha_res`` so that the static port inertance ``alpha_res (c_x^r)^2``
+    (:func:`static_port_inertance`) equals ``mass_unit / total_mass``
+    (rotations at the port are ignored: the rigid-body line of a point
+    force at the centre of mass).
+
+    Parameters
+    ----------
+    model : ModalModel
+        The identified model (single-input, with a residual at ``sensor``).
+    weights : AttachmentWeights
+    total_mass : float
+        Weighed mass of the structure (kg).
+    sensor : int
+        The port sensor (residual row).
+
+    Returns
+    -------
+    AttachmentWeights
+        A copy with the new ``alpha_res`` (flagged identifiable: its value
+        now comes from the scale) and a note in ``warnings``.
+    """
+    _check_base(model)
+    if not isinstance(weights, AttachmentWeights):
+        raise TypeError("weights must be an AttachmentWeights")
+    M = _check_mass(total_mass, "total_mass")
+    if not 0 <= int(sensor) < model.residual.shape[0]:
+        raise ValueError(f"sensor must index the {model.residual.shape[0]} outputs, got {sensor}")
+    rx = float(model.residual[int(sensor), 0])
+    if rx == 0:
+        raise ValueError(f"the model has no residual at sensor {sensor}: alpha_res has no port term to set")
+    ar = weights.mass_unit / M / rx ** 2
+    note = (f"alpha_res = {ar:.4g} at {weights.location!r} from the weighed mass {M:g} kg (static port inertance "
+            f"1/M), replacing the fitted {weights.alpha_res:.4g}")
+    return dataclasses.replace(weights, alpha_res=float(ar), alpha_res_std=np.nan, alpha_res_identifiable=True,
+                               warnings=list(weights.warnings) + [note])
 
 
 def improvement_start(models, weights, *, direction=0, mode=0, sensor=0, passive=True):

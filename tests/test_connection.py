@@ -150,6 +150,55 @@ def test_residual_modal_weight_recovered_for_a_free_structure():
     assert r.converged
     assert r.alpha_res == pytest.approx(0.8, rel=1e-4)    # 1/phi0[1]^2 = total mass (b^r = 1)
     assert r.alpha[0] == pytest.approx(1 / 0.7 ** 2, rel=1e-4)
+    assert r.alpha_res_identifiable and 0 < r.alpha_res_std < 1e-3 * r.alpha_res
+    # the weighed-mass fallback gives the same static port inertance 1/M here (M = 0.8)
+    wm = cn.weighed_mass_residual(base, r, 0.8)
+    assert cn.static_port_inertance(base, wm) == pytest.approx(1 / 0.8, rel=1e-12)
+    assert cn.static_port_inertance(base, r) == pytest.approx(1 / 0.8, rel=1e-4)
+    assert wm.alpha_res_identifiable and "weighed mass" in wm.warnings[-1]
+    with pytest.raises(ValueError, match="total_mass must be a positive"):
+        cn.weighed_mass_residual(base, r, 0.0)
+    with pytest.raises(ValueError, match="sensor must index"):
+        cn.weighed_mass_residual(base, r, 0.8, sensor=3)
+
+
+def test_residual_weight_a_test_cannot_see_is_flagged():
+    """Data in which the added mass leaves the quasi-static term unchanged (Fig. 5.1 with
+    alpha_res = 0, plus 0.5 % noise): the fitted alpha_res is noise about zero, i.e. the
+    test does not see the port's inertia.  It is reported as not identifiable, and a
+    prediction from these weights is flagged."""
+    base = modal_exact(MS, KS, gauge=[0.7], inputs=[1])
+    ports = {"m1": np.array([[1.0, 0.0]])}
+    alpha = np.array([1 / 0.7 ** 2])
+    H0 = cn._mod_frd_res(base, W, ports["m1"], alpha, 0.0, 0.2)
+    fits = []
+    for seed in range(10):          # alpha_res / std should look like a standard normal draw
+        rng = np.random.default_rng(seed)
+        Hm = H0 * (1 + 0.005 * (rng.standard_normal(H0.shape) + 1j * rng.standard_normal(H0.shape)))
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            r = cn.identify_attachment_weights(base, W, Hm, ports, "m1", 0.2, fit_residual=True)
+        assert r.converged and 0 < r.alpha_res_std < 1e-2
+        assert r.alpha == pytest.approx(alpha, rel=0.01)          # the modal weight is still found
+        assert (not r.alpha_res_identifiable) == any("not identifiable" in str(c.message) for c in caught)
+        fits.append(r)
+    z = np.array([f.alpha_res / f.alpha_res_std for f in fits])
+    assert np.mean(np.abs(z)) < 1.5
+    assert sum(not f.alpha_res_identifiable for f in fits) >= 8
+    r = next(f for f in fits if not f.alpha_res_identifiable)
+    assert any("not identifiable" in m for m in r.warnings)
+    rs = cn.mass_ratio_normalisation(r, 2.0)
+    assert not rs.alpha_res_identifiable and rs.alpha_res_std == pytest.approx(r.alpha_res_std * 2.0)
+    # the prediction from it is flagged and says why
+    S_sys, S_port = cn.attachment_model(base, r, ports["m1"], inputs=[0])
+    P_base = modal_exact(MP, KP, inputs=[0])
+    wP_ = cn.AttachmentWeights(alpha=np.ones(P_base.n_modes), alpha_res=0.0, converged=True, message="",
+                               location="p", mass=1.0)
+    P_sys, P_port = cn.attachment_model(P_base, wP_, [[0.0, 1.0]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        pred = cn.predict_connection(P_sys, S_sys, P_port, S_port, weights=[wP_, r])
+    assert pred.flagged and any("not identifiable" in m for m in pred.messages)
 
 
 # ---------------------------------------------------------------------------- connection and ordering
