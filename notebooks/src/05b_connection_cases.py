@@ -33,6 +33,7 @@ hold_iterations = 3             # alternations of data correction and alpha fit 
 str2_band = (1.0, 60.0)         # rad/s, fit band of the Str2 case data
 lss_mass = 0.953                # kg at the CFS bottom-plate centre (5.5.3)
 str2_mass = 0.614               # kg on Str2 (5.5.3)
+str2_total_mass = 1.48          # kg, Str2 on the scale (two steel masses and the strips)
 noise = 0.01                    # relative sensor noise of the simulated experiments
 str2_n_avg = 3                  # averages of the Str2 experiments
 combined_n_avg = 3              # averages of the joined-system experiment
@@ -219,9 +220,11 @@ for case in (1, 2):
             print(f"Case {case} d{d}: warning: {c.message}")
         str2_w[case, d] = cn.mass_ratio_normalisation(wt, lss_mass)
         res.claim(f"table_5_5.case{case}.d{d}.alpha_converged", wt.converged, note=wt.message)
-show_table([[f"Case {c}", d, rows_fmt(str2_w[c, d].alpha), str2_w[c, d].alpha_res, str2_w[c, d].relative_error,
-             str2_w[c, d].converged] for c in (1, 2) for d in (1, 2)],
-           ["case", "direction", "α (unit 0.953 kg)", "α_res", "rel. error of the fit", "converged"],
+show_table([[f"Case {c}", d, rows_fmt(str2_w[c, d].alpha), str2_w[c, d].alpha_res, str2_w[c, d].alpha_res_std,
+             str2_w[c, d].alpha_res_identifiable, str2_w[c, d].relative_error, str2_w[c, d].converged]
+            for c in (1, 2) for d in (1, 2)],
+           ["case", "direction", "α (unit 0.953 kg)", "α_res", "std. error of α_res", "α_res identifiable",
+            "rel. error of the fit", "converged"],
            caption="Str2 modal weights after the mass-ratio normalisation")
 print({k: (rows_fmt(v.alpha), v.alpha_res) for k, v in str2_w.items()})
 
@@ -358,7 +361,33 @@ for case in (1, 2):
     for c in caught:
         print(f"Case {case}: warning: {c.message}")
     print(f"Case {case}: {preds[case].joined.nstates} states; unstable poles of the full model: "
-          f"{np.round(preds[case].unstable_poles, 4)}")
+          f"{np.round(preds[case].unstable_poles, 4)}; flagged: {preds[case].flagged}")
+
+# %% [markdown]
+# **The quasi-static term the tests cannot see.**  The table of weights
+# above gives each fitted $\alpha^{(r)}$ with its standard error (from the
+# fit's Jacobian, robust to the per-cent noise).  In no case is it two
+# standard errors above zero, so these modification tests do not determine
+# the quasi-static inertance at the port, and both predictions above are
+# flagged (`ConnectionPrediction.flagged`).  The one quasi-static fact an
+# experimenter has regardless is the structure's weight: a free body's
+# translational inertance below its modes is $1/M$
+# (`connection.weighed_mass_residual`, with `str2_total_mass`).  The same
+# safeguard is applied to **both** cases, as a second pair of predictions
+# ("weighed" below); the thesis's procedure (the fitted $\alpha^{(r)}$)
+# stays the primary one, as in Tables 5.5-5.6.
+
+# %%
+str2_w_weighed = {(c, d): cn.weighed_mass_residual(str2_fit[c, d], str2_w[c, d], str2_total_mass)
+                  for c in (1, 2) for d in (1, 2)}
+for case in (1, 2):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        preds[f"{case}w"] = cn.predict_directional_connection(
+            P_sys, P_port, [str2_fit[case, d] for d in (1, 2)], [str2_w_weighed[case, d] for d in (1, 2)], S_bolt,
+            p_weights=cfs_w)
+    print(f"Case {case}, weighed-mass α_res {[round(str2_w_weighed[case, d].alpha_res, 6) for d in (1, 2)]}: "
+          f"unstable poles {np.round(preds[f'{case}w'].unstable_poles, 4)}, flagged {preds[f'{case}w'].flagged}")
 
 # %% [markdown]
 # ### Table 5.6 — predicted joined-system modes and their origin
@@ -396,8 +425,8 @@ show_table(th, ["case", "thesis: combined (rad/s)", "thesis: origin"], caption="
 
 # %%
 H_pred = {case: cn.prediction_frf(preds[case], w_exp, exp_inputs, exp_outputs, hold_fs=sample_rate_hz)
-          for case in (1, 2)}
-metric = {case: cn.log_magnitude_rms_error(w_exp, H_pred[case], H_exp, band=metric_band) for case in (1, 2)}
+          for case in (1, 2, "1w", "2w")}
+metric = {case: cn.log_magnitude_rms_error(w_exp, H_pred[case], H_exp, band=metric_band) for case in H_pred}
 H_cfs_alone = idf.sampled_frd(cfs, w_exp, sample_rate_hz)
 fig, axes = plt.subplots(1, 2, figsize=(12, 4))
 for k, case in enumerate((1, 2)):
@@ -420,6 +449,12 @@ for case in (1, 2):
                   note=f"nearest predicted mode vs the joined truth mode {ref[i]:.4g} rad/s (relative); "
                        "informational bound 50 %")
     rows.append([f"Case {case}", metric[case], rows_fmt(om[om < 45]), rows_fmt(err)])
+for case in (1, 2):
+    om, _, err = cn.predicted_mode_errors(preds[f"{case}w"], ref, band=(0.3, 150))
+    res.claim(f"sec_5_7.case{case}_weighed.log_rms_error", metric[f"{case}w"], tol=1.0,
+              note="the same with the weighed-mass quasi-static term (weighed_mass_residual); bound 1 decade = "
+                   "informational")
+    rows.append([f"Case {case}, weighed-mass α_res", metric[f"{case}w"], rows_fmt(om[om < 45]), rows_fmt(err)])
 show_table(rows, ["prediction", "log-RMS error (decades)", "predicted modes < 45 rad/s", "rel. freq. error per truth mode"],
            caption=f"Prediction quality; truth joined modes (reference): {rows_fmt(truth_modes)}")
 
@@ -452,7 +487,11 @@ plt.tight_layout(); plt.show()
 # predicted unstable poles"; see the Sec. 5.7 table below) and a Str2 that
 # is rigid and massless at the bolt, which clamps the bottom plate.  That is
 # why, in this simulation, Case 2 is *worse* than Case 1, the reverse of the
-# thesis's ranking.
+# thesis's ranking.  With the weighed-mass safeguard (the "weighed" rows of
+# the prediction-quality table) the clamp and the unstable poles are gone
+# and Case 2 improves greatly, but Case 1 improves as well (its fitted
+# $\alpha^{(r)}$ was not identified either), and stays the better of the
+# two here.
 #
 # ## Figs. 5.14–5.15 — a posteriori improvement of Case 2 (5.6.3)
 #
@@ -462,14 +501,14 @@ plt.tight_layout(); plt.show()
 # same kind of parameters are optimised (`connection.a_posteriori_improvement`,
 # bounded least squares on the log-magnitude error of all 60 channels): the
 # static port inertance $\alpha^{(r)} (c_x^{(r)})^2$ of each direction (the
-# quasi-static component, started from the nearest passive value 0), the
-# frequency of the direction-1 mode and a factor on its output
-# participation factors.  (The start differs from Case 2 itself by the
-# clipping of the negative $\alpha^{(r)}$ to 0, so the "identified" error in
-# the table is that of the clipped start.)
+# quasi-static component), the frequency of the direction-1 mode and a
+# factor on its output participation factors.  The search starts from the
+# safeguarded Case 2 (the weighed-mass quasi-static term: a passive,
+# physical point; the fitted one clamps the plate, and a local search from
+# there stalls), so the "start" column of the table is that prediction.
 
 # %%
-fits2, weights2 = [str2_fit[2, d] for d in (1, 2)], [str2_w[2, d] for d in (1, 2)]
+fits2, weights2 = [str2_fit[2, d] for d in (1, 2)], [str2_w_weighed[2, d] for d in (1, 2)]
 
 
 def predict_variant(x):
@@ -480,7 +519,7 @@ def predict_variant(x):
                                                  S_bolt, check_weights=False)
 
 
-x0 = cn.improvement_start(fits2, weights2)     # from the nearest passive point (alpha_res >= 0)
+x0 = cn.improvement_start(fits2, weights2)     # from the weighed-mass Case 2
 imp = cn.a_posteriori_improvement(
     lambda x: cn.prediction_frf(predict_variant(x), w_exp, exp_inputs, exp_outputs, hold_fs=sample_rate_hz),
     x0, w_exp, H_exp, bounds=([0.0, 0.0, 0.8 * x0[2], 0.2], [5.0, 5.0, 1.25 * x0[2], 5.0]),
@@ -494,7 +533,8 @@ show_table([["direction-1 static port inertance α_res (c_x^r)² (1/unit mass)",
             ["Str2 mode 1 (direction 1) frequency, rad/s", imp.x0[2], imp.x[2]],
             ["mode 1 output participation factor (factor)", imp.x0[3], imp.x[3]],
             ["log-RMS error (decades)", imp.cost0, imp.cost]],
-           ["parameter", "identified (Case 2)", "improved"], caption=f"5.6.3 improvement: {imp.message}")
+           ["parameter", "start (Case 2, weighed-mass α_res)", "improved"],
+           caption=f"5.6.3 improvement: {imp.message}")
 res.claim("fig_5_14.improved.log_rms_error", metric["2i"], tol=metric[2],
           note="Case 2 after the a posteriori improvement; bound: Case 2's own error")
 res.claim("fig_5_14.improved.str2_mode1", imp.x[2], thesis=t56["improved_case2"]["str2_mode1_to"], tol=0.1,
@@ -707,15 +747,25 @@ plt.tight_layout(); plt.show()
 rows = []
 for case in (1, 2):
     for d in (1, 2):
-        rows.append([f"Case {case}", d, str2_w[case, d].alpha_res, "negative: warned" if str2_w[case, d].alpha_res < 0 else "≥ 0"])
-show_table(rows, ["case", "direction", "α_res (unit 0.953 kg)", ""], caption="Residual modal weights")
-for case in (1, 2, "2i", 3):
+        wt = str2_w[case, d]
+        rows.append([f"Case {case}", d, wt.alpha_res, wt.alpha_res_std,
+                     "negative: warned" if wt.alpha_res < 0 else "≥ 0",
+                     "yes" if wt.alpha_res_identifiable else "no: prediction flagged"])
+show_table(rows, ["case", "direction", "α_res (unit 0.953 kg)", "std. error", "sign", "identifiable"],
+           caption="Residual modal weights")
+for case in (1, 2, "1w", "2w", "2i", 3):
     up = preds[case].unstable_poles
     print(f"Case {case}: {up.size} unstable poles in the full connected model" +
           (f": {np.round(up, 4)}" if up.size else ""))
-    res.claim(f"sec_5_7.case{case}.n_unstable_poles", int(up.size), tol=0,
-              note="poles with positive real part of the full connected model (Fig. 4.13); a passive "
-                   "joined structure has none")
+    negative = case in (1, 2) and any(str2_w[case, d].alpha_res < 0 for d in (1, 2))
+    if negative:     # 5.7: a negative fitted alpha_res -> warn and show the unstable poles; never silent
+        res.claim(f"sec_5_7.case{case}.negative_alpha_res_flagged", bool(preds[case].flagged), expected=True,
+                  note=f"a fitted alpha_res is negative: the prediction has {up.size} unstable poles "
+                       f"{np.round(up, 4).tolist()} and must be flagged, not returned silently")
+    else:
+        res.claim(f"sec_5_7.case{case}.n_unstable_poles", int(up.size), tol=0,
+                  note="poles with positive real part of the full connected model (Fig. 4.13); a passive "
+                       "joined structure has none")
 
 # %% [markdown]
 # ## The ordering of the prediction quality
@@ -725,21 +775,26 @@ for case in (1, 2, "2i", 3):
 # 2 better than Case 2, Case 3 best.  The claims below state what this
 # simulation gives; they are not tuned to pass.  The improved Case 2 is
 # better than Case 2 and Case 3 is the best, but **Case 1 comes out better
-# than Case 2**: the simulated rod fixture hides Str2's inertia at the bolt
-# from the partial identification (above), while the soft flexure of Case 1
-# leaves the masses' inertia in the pendulum modes, which the mass test at
-# mass #1 does weigh.  The thesis's Case 2 hardware evidently gave a usable
-# residual weight; ours, being exactly kinematic, cannot.
+# than Case 2**, with the thesis's procedure (fitted $\alpha^{(r)}$) and with
+# the weighed-mass safeguard applied to both alike: the simulated rod
+# fixture holds mass #1 kinematically, so the Case-2 test sees neither
+# Str2's inertia at the bolt nor how the flexible mode loads it, while the
+# soft flexure of Case 1 leaves the masses' inertia in the pendulum modes,
+# which the mass test at mass #1 does weigh.  The thesis's Case 2 hardware
+# evidently coupled the rod less rigidly; ours, being exactly kinematic,
+# cannot.
 
 # %%
 print({k: round(v, 4) for k, v in metric.items()})
-show_table([[f"Case {k}", metric[k]] for k in (1, 2, "2i", 3)], ["prediction", "log-RMS error (decades)"],
+show_table([[f"Case {k}", metric[k]] for k in (1, 2, "1w", "2w", "2i", 3)], ["prediction", "log-RMS error (decades)"],
            caption="Prediction-quality metric, 3-40 rad/s, all 60 channels")
 res.claim("sec_5_6.ordering.case1_worse_than_case2", bool(metric[1] > metric[2]), expected=True,
           note=f"E1 = {metric[1]:.4g}, E2 = {metric[2]:.4g}")
-res.claim("sec_5_6.ordering.improved_better_than_case2", bool(metric["2i"] < metric[2]), expected=True,
-          note=f"E2i = {metric['2i']:.4g}")
-res.claim("sec_5_7.ordering.case3_best", bool(metric[3] < min(metric[1], metric[2], metric["2i"])), expected=True,
+res.claim("sec_5_6.ordering_weighed.case1_worse_than_case2", bool(metric["1w"] > metric["2w"]), expected=True,
+          note=f"with the weighed-mass safeguard on both: E1w = {metric['1w']:.4g}, E2w = {metric['2w']:.4g}")
+res.claim("sec_5_6.ordering.improved_better_than_case2", bool(metric["2i"] < min(metric[2], metric["2w"])),
+          expected=True, note=f"E2i = {metric['2i']:.4g} below both Case-2 predictions")
+res.claim("sec_5_7.ordering.case3_best", bool(metric[3] < min(v for k, v in metric.items() if k != 3)), expected=True,
           note=f"E3 = {metric[3]:.4g}")
 res.claim("sec_5_7.case3_vs_case2.log_rms_ratio", metric[3] / metric[2], tol=1.0,
           note="how far Case 3's error falls below Case 2's (ratio)")
@@ -760,8 +815,9 @@ res.claim("sec_5_7.case3_vs_case2.log_rms_ratio", metric[3] / metric[2], tol=1.0
 # * Case 2: the thesis predicted the fundamental near 4.9 and pushed the
 #   second first-bending mode down to 3.2 rad/s; here the whole bottom plate
 #   is clamped by the massless, rigid Str2 model and the unstable pair
-#   appears instead (see above); the a posteriori improvement restores the
-#   low modes.
+#   appears instead (see above); the weighed-mass safeguard removes the
+#   clamp and the unstable pair, and the a posteriori improvement, started
+#   there, brings the low modes and the Str2 mode closer still.
 # * Case 3 (not in the thesis): with the fixture model fitted to the noise
 #   level (exact hold, suspension modes below the band, stiff local modes
 #   above it), every joined mode below 40 rad/s is predicted within 1 %, as
