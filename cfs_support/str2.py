@@ -168,6 +168,7 @@ __all__ = [
     "case_description",
     "case_modes",
     "bolted_flexible_mode",
+    "scaled_strips",
     "measure_case_frf",
     "measure_bolted_frf",
     "damped_modes",
@@ -414,6 +415,36 @@ def tune_parameters(params=None, cfs_params=None):
             raise ValueError(f"Case 2 clamp tuning failed in direction {dd}: the exciter-body "
                              f"mode jumps across {wt} rad/s")
         base["stiffness"][str(dd)] = kb
+    return p
+
+
+def scaled_strips(params=None, thickness_factor=1.0):
+    """Str2 parameters with the strip thickness scaled, for sensitivity studies.
+
+    The direction-1 bending stiffness of the strips goes as the thickness
+    cubed, so the flexible mode moves roughly as ``thickness_factor**1.5``
+    (e.g. to put the bolted mode at the thesis's 11.0 rad/s instead of the
+    tuned compromise, see ``tuning`` in :func:`default_parameters`).  The
+    fastener mass is re-closed so the total stays 1.48 kg; the strip damping
+    coefficients are kept.
+
+    Parameters
+    ----------
+    params : dict, optional
+        Tuned parameters (default: the committed ``data/str2_truth.json``).
+    thickness_factor : float
+        Positive factor on the strip thickness.
+
+    Returns
+    -------
+    dict
+        A modified deep copy.
+    """
+    if not (np.isfinite(thickness_factor) and thickness_factor > 0):
+        raise ValueError(f"thickness_factor must be a positive number, got {thickness_factor!r}")
+    p = copy.deepcopy(_resolve(params))
+    p["strips"]["thickness"] = float(p["strips"]["thickness"]) * float(thickness_factor)
+    _close_budget(p)
     return p
 
 

@@ -73,6 +73,29 @@ def test_clamped_and_bolted_flexible_mode(params):
     assert wc["zeta_dir1"][0] == pytest.approx(0.01, rel=1e-6)
 
 
+def test_scaled_strips_moves_the_flexible_mode_as_the_beam_theory_says(params):
+    """EI ~ t^3 plus a gravity (pendulum) stiffness that does not depend on t: the
+    clamped mode's omega^2 is affine in t^3 (the strips are a small part of the mass).
+    The total mass stays 1.48 kg and the input is untouched."""
+    t0 = params["strips"]["thickness"]
+    facs = (0.9, 1.0, 1.1)
+    w2 = []
+    for fac in facs:
+        p = str2.scaled_strips(params, fac)
+        assert p["strips"]["thickness"] == pytest.approx(fac * t0, rel=1e-14)
+        assert str2.mass_budget(p)["total"] == pytest.approx(1.48, rel=1e-12)
+        w2.append(str2.clamped_modes(p, damped=False)["dir1"][0] ** 2)
+    slope_lo = (w2[1] - w2[0]) / (facs[1] ** 3 - facs[0] ** 3)
+    slope_hi = (w2[2] - w2[1]) / (facs[2] ** 3 - facs[1] ** 3)
+    assert slope_hi == pytest.approx(slope_lo, rel=0.02) and slope_lo > 0
+    assert 0 < w2[1] - slope_lo < w2[1]              # a positive t-independent (gravity) part
+    assert str2.bolted_flexible_mode(str2.scaled_strips(params, 0.9), damped=False) < \
+        str2.bolted_flexible_mode(params, damped=False)
+    assert params["strips"]["thickness"] == t0
+    with pytest.raises(ValueError, match="thickness_factor"):
+        str2.scaled_strips(params, 0.0)
+
+
 def test_direction2_only_rigid_body_motion(params):
     """Direction 2 (5.5.1): no elastic mode in 5-40 rad/s, free or clamped."""
     d = str2.str2_mdk(params, gravity=False)

@@ -81,6 +81,7 @@ sim_level = 1e-3         # m, RMS scale of the proof-mass-1 displacement disturb
 disturbance_entry = "analog"   # "analog" (continuous disturbance) or "held" (through the D/A hold), see text
 fig74_disturbance_gain = 2.0   # Fig. 7.4: less performance specified ...
 fig74_uncertainty = 0.15       # ... and more (additive and multiplicative) uncertainty
+str2_strip_factors = [0.88, 0.92, 1.0, 1.04]   # Str2 strip thickness factors of the docking sensitivity study
 
 # %%
 import time
@@ -97,7 +98,7 @@ from cfs_support.uff import read_frf_uff
 from cfs_support.dk import closed_loop_frd, to_mu_structure
 from cfs_support.mu import mu_bounds, mu_upper_bound
 from cfs_support.plotting import plot_frf_magnitude, plot_frf_phase, rms_sum, show_table
-from cfs_support.results import Results
+from cfs_support.results import Results, thesis_values
 import json
 from cfs_support import connection as cn
 from cfs_support import docking as dkg
@@ -631,6 +632,37 @@ for key, (label, des) in designs.items():
 show_table(rows, ["loop", "ω (rad/s)", "ζ"], caption="Least-damped pole near the Str2 mode (bolted truth)")
 
 # %% [markdown]
+# Is that outcome an accident of the simulated Str2's tuning?  Its bolted
+# flexible mode sits at 11.8 rad/s, the thesis saw 11.0 (the two published
+# figures of 5.5.1 and 5.6 cannot both be met, see `str2.default_parameters`).
+# The same three implemented controllers on bolted truths whose strips are
+# thinner or thicker (`str2.scaled_strips`: the flexible mode moves through
+# the thesis's value), labelled truth-side evaluations:
+
+# %%
+rows, sens_modes = [], []
+for fac in str2_strip_factors:
+    p_s = str2.scaled_strips(thickness_factor=fac)                      # truth side (evaluation only)
+    w_s = str2.bolted_flexible_mode(p_s)[0]
+    sens_modes.append(w_s)
+    T_s, _ = cd.residualize_fast_modes(str2.str2_bolted_to_cfs(params=p_s), f_nyquist_keep)
+    row = [fac, w_s]
+    for key in designs:
+        lp = cd.implement_and_evaluate(designs[key][1].K, T_s, Kd=evals[key][0].Kd, **{**loop46, "omega": None}).loop
+        ap = dkg.nearest_axis_poles(lp.poles, n=60, dt=1 / fs)
+        near = np.flatnonzero(np.abs(ap.frequency - w_s) < 1.5)
+        row += [lp.stable, float(ap.damping[near].min()) if near.size else np.nan]
+    rows.append(row)
+t56_experiment_str2 = thesis_values("table_5_6")["experiment"]["str2_flexible_mode"]   # target (5.6)
+show_table(rows, ["strip thickness factor", "bolted Str2 mode (rad/s)", "(a) stable", "(a) ζ near Str2 mode",
+                  "(b) stable", "(b) ζ", "(c) stable", "(c) ζ"],
+           caption="Docked loops on bolted truths with a softer or stiffer Str2")
+res.claim("fig_7_11.docked_sensitivity.covers_thesis_mode",
+          bool(min(sens_modes) <= t56_experiment_str2 <= max(sens_modes)), expected=True,
+          note=f"the study's bolted Str2 modes {np.round(sens_modes, 3).tolist()} rad/s bracket the thesis's "
+               f"{t56_experiment_str2} rad/s")
+
+# %% [markdown]
 # ### What comes out for the docking controllers
 #
 # * **(a) does not go unstable here.**  The thesis's best nominal controller
@@ -638,8 +670,11 @@ show_table(rows, ["loop", "ω (rad/s)", "ζ"], caption="Least-damped pole near t
 #   nominal controller is stable and even adds a little damping to that mode
 #   (table above; the claims `fig_7_11.docked.stable` and
 #   `fig_7_11.docked.str2_mode_unstable` compare with the thesis's outcome
-#   and fail).  What it does lose is **performance** on the docked structure
-#   (mean reduction table), the milder form of the thesis's outcome.
+#   and fail).  It stays so, and keeps adding damping to the Str2 mode, on
+#   bolted truths whose Str2 mode ranges over the thesis's 11.0 rad/s (the
+#   sensitivity table), so the difference is not the simulated Str2's tuning.
+#   What it does lose is **performance** on the docked structure (mean
+#   reduction table), the milder form of the thesis's outcome.
 # * **(b), designed on P̂ with the docking block**, is stable on both plants
 #   and is the best of the three on the docked structure — the thesis's
 #   finding that the structural uncertainty buys a controller "robust to the
