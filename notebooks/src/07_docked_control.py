@@ -381,9 +381,9 @@ res.claim("fig_7_4.smaller_mid_bay_increase", bool(amp_13_74 < amp_13), expected
 # so that the port force is in newtons.  The port is the two in-plane
 # translations (the twist is not identifiable from a point mass).
 #
-# **Str2 (secondary, $K$).** The issue that specified this page asks for
-# the improved Case-2 model of notebook 05b.  It is not used, for two
-# reasons found there: the Case-2 fixture (threaded rod, displacement-
+# **Str2 (secondary, $K$).** The thesis's own candidate would be the
+# improved Case-2 model of Chapter 5 (notebook 05b, 5.6.3).  It is not
+# used, for two reasons found there: the Case-2 fixture (threaded rod, displacement-
 # tracking exciter at mass #1) holds mass #1 kinematically, so its data
 # cannot see Str2's inertia at the bolt (05b's Case-2 prediction clamps the
 # bottom plate and has unstable poles); and the improved model is a fit
@@ -633,8 +633,9 @@ show_table(rows, ["loop", "ω (rad/s)", "ζ"], caption="Least-damped pole near t
 
 # %% [markdown]
 # Is that outcome an accident of the simulated Str2's tuning?  Its bolted
-# flexible mode sits at 11.8 rad/s, the thesis saw 11.0 (the two published
-# figures of 5.5.1 and 5.6 cannot both be met, see `str2.default_parameters`).
+# flexible mode (the docked-modes table above) sits above the thesis's
+# 11.0 rad/s (the two published figures of 5.5.1 and 5.6 cannot both be
+# met, see `str2.default_parameters`).
 # The same three implemented controllers on bolted truths whose strips are
 # thinner or thicker (`str2.scaled_strips`: the flexible mode moves through
 # the thesis's value), labelled truth-side evaluations:
