@@ -83,6 +83,7 @@ __all__ = [
     "additive_weight",
     "multiplicative_weight",
     "disturbance_weight",
+    "band_emphasis_weight",
     "effort_weight",
     "noise_weight",
     "delay_model",
@@ -300,6 +301,25 @@ def disturbance_weight(n_integrators=0, gain=1.0, corner=1.0):
     return _ss(control.tf([gain], den.coeffs))
 
 
+def band_emphasis_weight(center, gain, width=0.3):
+    """Second-order band emphasis ``(s^2 + 2 g z w0 s + w0^2) / (s^2 + 2 z w0 s + w0^2)``.
+
+    Unity far from ``center`` (rad/s), ``gain`` (> 1) at it, with the
+    relative half-power width of the bump set by ``width`` (``z = width/2``).
+    A shape for :func:`synthesis_setup`'s ``performance_weight``: it lifts
+    a band whose modes the flat weighting leaves below the H-infinity level
+    (7.2.3: "the first five modes").
+    """
+    if not (np.isfinite(center) and center > 0):
+        raise ValueError(f"band_emphasis_weight: center must be a positive frequency, got {center!r}")
+    if not (np.isfinite(gain) and gain >= 1):
+        raise ValueError(f"band_emphasis_weight: gain must be >= 1, got {gain!r}")
+    if not (np.isfinite(width) and 0 < width < 2):
+        raise ValueError(f"band_emphasis_weight: width must be in (0, 2), got {width!r}")
+    z = width / 2
+    return _ss(control.tf([1.0, 2 * gain * z * center, center ** 2], [1.0, 2 * z * center, center ** 2]))
+
+
 def effort_weight(max_gain=10.0):
     """Controller-effort weight ``1/max_gain`` (6.4.3: gain about 10 -> 0.1)."""
     if not np.isfinite(max_gain) or max_gain <= 0:
@@ -371,6 +391,7 @@ def synthesis_setup(
     disturbance_gain=1.0,
     disturbance_corner=1.0,
     performance_gain=1.0,
+    performance_weight=None,
     noise=0.01,
     max_controller_gain=10.0,
     delay=1.5 / FS_CFS,
@@ -414,6 +435,13 @@ def synthesis_setup(
         Disturbance weight, see :func:`disturbance_weight` (Fig. 6.4).
     performance_gain : float
         Constant weight on the performance outputs.
+    performance_weight : control.StateSpace or control.TransferFunction, optional
+        SISO, stable, proper frequency shape applied (times
+        ``performance_gain``) to every performance output, e.g. a band
+        emphasis: the H-infinity design flattens the *weighted* closed loop,
+        so a mode whose weighted open-loop peak is low is hardly reduced
+        unless the weight lifts it (see :func:`band_emphasis_weight`).
+        Default: constant.
     noise : float
         Sensor-noise weight on every measured output.
     max_controller_gain : float
@@ -490,6 +518,15 @@ def synthesis_setup(
     if not np.isfinite(performance_gain) or performance_gain <= 0:
         raise ValueError(f"performance_gain must be positive, got {performance_gain!r}")
     weights["performance"] = float(performance_gain)
+    Wp = None
+    if performance_weight is not None:
+        Wp = _ss(performance_weight)
+        if Wp.ninputs != 1 or Wp.noutputs != 1:
+            raise ValueError(f"performance_weight must be SISO, got {Wp.noutputs}x{Wp.ninputs}")
+        if Wp.nstates and np.max(np.linalg.eigvals(Wp.A).real) >= 0:
+            raise ValueError("performance_weight must be stable (a weight with a pole on or right of the "
+                             "imaginary axis makes the synthesis setup unstabilisable)")
+        weights["performance_shape"] = Wp
 
     blocks = []
     # state-space pieces collected as (name, system, input signals, output signals)
@@ -612,8 +649,12 @@ def synthesis_setup(
             Dy[k, yt_in.index(s)] = 1.0
     syslist.append(control.ss([], [], [], Dy, inputs=yt_in, outputs=names("yt", nyp), name="sum_yt"))
     pos = {j: k for k, j in enumerate(reg_out)}
-    syslist.append(control.ss([], [], [], performance_gain * np.eye(ne),
-                              inputs=[f"yt[{pos[j]}]" for j in py], outputs=names("e", ne), name="We"))
+    if Wp is None:
+        We = control.ss([], [], [], performance_gain * np.eye(ne))
+    else:
+        We = control.append(*([performance_gain * Wp] * ne))
+    syslist.append(control.ss(We.A, We.B, We.C, We.D, inputs=[f"yt[{pos[j]}]" for j in py],
+                              outputs=names("e", ne), name="We"))
     syslist.append(control.ss([], [], [], wu * np.eye(nu), inputs=names("u", nu),
                               outputs=names("z_u", nu), name="Wu"))
     Dm = np.hstack([_sel([pos[j] for j in my], nyp), wn * np.eye(ny)])

@@ -108,6 +108,39 @@ def test_setup_channels_have_the_thesis_meaning(setup3):
     assert np.allclose(H[:, og["e"], ig["w_mult"]], np.sqrt(0.06) * np.eye(3))
 
 
+def test_band_emphasis_weight_shape():
+    Wb = syn.band_emphasis_weight(14.0, 5.0, 0.3)
+    mag = lambda w: float(np.abs(np.squeeze(Wb(1j * w))))   # noqa: E731
+    assert mag(14.0) == pytest.approx(5.0, rel=1e-12)
+    assert mag(1e-3) == pytest.approx(1.0, rel=1e-6) and mag(1e5) == pytest.approx(1.0, rel=1e-6)
+    # the bump's relative half-width is of the order of `width`: at +-40 % it is below half its peak
+    assert mag(14.0 * 1.4) < 0.5 * 5.0 and mag(14.0 / 1.4) < 0.5 * 5.0
+    assert mag(14.0 * 1.05) > 0.8 * 5.0
+    for bad in (dict(center=0.0, gain=2.0), dict(center=10.0, gain=0.5), dict(center=10.0, gain=2.0, width=3.0)):
+        with pytest.raises(ValueError, match="band_emphasis_weight"):
+            syn.band_emphasis_weight(**bad)
+
+
+def test_performance_weight_shapes_only_the_performance_channels(setup3):
+    """With a shaped performance weight, every e-row of P is the constant-weight e-row
+    times W(jw); every other channel is unchanged."""
+    Wb = syn.band_emphasis_weight(6.0, 4.0, 0.4)
+    S = synthesis_setup(flex_plant(), disturbance_gain=10.0, delay=1.5 / 200, performance_weight=Wb)
+    w = np.array([0.7, 6.0, 40.0])
+    H = np.moveaxis(S.P(1j * w), -1, 0)
+    H0 = np.moveaxis(setup3.P(1j * w), -1, 0)
+    og = S.output_groups
+    assert S.P.nstates == setup3.P.nstates + 3 * Wb.nstates
+    wv = np.squeeze(Wb(1j * w))
+    assert np.allclose(H[:, og["e"], :], wv[:, None, None] * H0[:, og["e"], :])
+    others = [k for k in range(S.P.noutputs) if k not in range(og["e"].start, og["e"].stop)]
+    assert np.allclose(H[:, others, :], H0[:, others, :])
+    with pytest.raises(ValueError, match="SISO"):
+        synthesis_setup(flex_plant(), performance_weight=control.append(Wb, Wb))
+    with pytest.raises(ValueError, match="stable"):
+        synthesis_setup(flex_plant(), performance_weight=control.tf([1.0], [1.0, -1.0]))
+
+
 def test_setup_structural_block_and_other_disturbance_input():
     G0 = flex_plant()
     # extra plant input 3 (force on mass 2) and output 3 (its displacement) as

@@ -82,6 +82,8 @@ disturbance_entry = "analog"   # "analog" (continuous disturbance) or "held" (th
 fig74_disturbance_gain = 2.0   # Fig. 7.4: less performance specified ...
 fig74_uncertainty = 0.15       # ... and more (additive and multiplicative) uncertainty
 str2_strip_factors = [0.88, 0.92, 1.0, 1.04]   # Str2 strip thickness factors of the docking sensitivity study
+emphasis_gains = [3.0, 8.0]    # band emphasis on the 14 rad/s pair (performance-weight shape), see 7.2.3 below
+emphasis_width = 0.3           # its relative width
 
 # %%
 import time
@@ -92,6 +94,7 @@ from matplotlib.ticker import NullFormatter
 import control
 
 from cfs_support import control_design as cd
+from cfs_support import synthesis as sp
 from cfs_support.synthesis import synthesis_setup
 from cfs_support.docking import peak_reduction, nearest_axis_poles
 from cfs_support.uff import read_frf_uff
@@ -256,6 +259,37 @@ res.claim("sec_7_2_3.shortfall_within_rigid_body_line", bool(all(headroom[m] < p
                "response below the rigid-body line")
 
 # %% [markdown]
+# Can the weights buy the 14 rad/s pair?  The H∞ design flattens the
+# *weighted* closed loop, so a mode whose weighted open-loop peak is low is
+# left alone.  A band emphasis on the performance outputs at the pair
+# (`synthesis.band_emphasis_weight`, centred between the identified modes 4
+# and 5) lifts it, with the rest of the setup unchanged:
+
+# %%
+emph_center = float(np.mean(f_id[3:5]))
+rows = [["none (the design above)", des_nom.mu_peak, *pr_nom.ratio[:n_first]]]
+emph_ratios = []
+for g_e in emphasis_gains:
+    des_e = cd.design_controller(G_nom, w_mu_grid, **design_kw,
+                                 **{**setup_kw, "performance_weight": sp.band_emphasis_weight(emph_center, g_e,
+                                                                                              emphasis_width)})
+    imp_e = cd.implement_and_evaluate(des_e.K, truth, fs=fs, hsv_threshold=hsv_threshold, **loop_kw)
+    pr_e = peak_reduction(w_eval, imp_e.loop.frd_open[:, 3:6], imp_e.loop.frd[:, 3:6], f_id)
+    emph_ratios.append(pr_e.ratio)
+    rows.append([f"×{g_e:g} at {emph_center:.2f} rad/s" + ("" if imp_e.loop.stable else " (UNSTABLE)"), des_e.mu_peak,
+                 *pr_e.ratio[:n_first]])
+show_table(rows, ["band emphasis", "μ peak", *[f"mode {m + 1}" for m in range(n_first)]],
+           caption="Peak reduction at acc 4–6 (truth, 200 Hz) with a band emphasis on the 14 rad/s pair")
+strong = emph_ratios[-1]
+res.claim("sec_7_2_3.band_emphasis_tradeoff",
+          bool(np.min(strong[3:5]) > np.min(pr_nom.ratio[3:5]) and np.max(strong[:2]) < np.min(pr_nom.ratio[:2])),
+          expected=True,
+          note=f"the strongest emphasis raises modes 4-5 to {np.round(strong[3:5], 3).tolist()} (from "
+               f"{np.round(pr_nom.ratio[3:5], 3).tolist()}) and lowers modes 1-2 to {np.round(strong[:2], 3).tolist()} "
+               f"(from {np.round(pr_nom.ratio[:2], 3).tolist()}): the 14 rad/s pair is bought with the first pair")
+
+
+# %% [markdown]
 # ### Fig. 7.2 analogue: proof mass 1 to accelerometer 6
 #
 # The thesis notes that the controller seems to remove transmission zeros
@@ -350,7 +384,9 @@ res.claim("fig_7_4.smaller_mid_bay_increase", bool(amp_13_74 < amp_13), expected
 #   14 rad/s pair (modes 4–5) is reduced only a little: with proof mass 1
 #   as the shaker these modes stand only a little above the rigid-body line
 #   (headroom table), so removing their resonance cannot give 10:1 there;
-#   the claims that encode 10:1 for them fail.  Exploratory designs
+#   the claims that encode 10:1 for them fail.  A band emphasis on the pair
+#   raises it, at the expense of the first pair (emphasis table); no
+#   setting in that study gives 10:1 on all five modes.  Exploratory designs
 #   (disturbance gains 6–200, 1–6 % uncertainty, 0.1–1 % noise, effort limits
 #   10–300, ρ bounds 0.45–0.9, one or two integrators in the disturbance
 #   weight, even the truth itself as the design model) did not change this.
