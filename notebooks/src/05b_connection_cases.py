@@ -782,7 +782,14 @@ for case in (1, 2, "1w", "2w", "2i", 3):
 # soft flexure of Case 1 leaves the masses' inertia in the pendulum modes,
 # which the mass test at mass #1 does weigh.  The thesis's Case 2 hardware
 # evidently coupled the rod less rigidly; ours, being exactly kinematic,
-# cannot.
+# cannot.  The other half of the reversal is
+# that our Case 1 is *better* than the thesis's: the thesis's Case-1 model
+# had two modes at 0.084 and 0.113 rad/s (Table 5.6), below the 0.1 Hz
+# (0.63 rad/s) start of its chirp and far below any wire pendulum, which
+# its connection turned into "LSS" modes at 0.11 and 0.79 rad/s; the
+# simulated wire's lower pendulum mode lies inside our fit band (Table 5.5
+# section above), so our Case-1 model carries no such artefact and
+# predicts the first bending pair well.
 
 # %%
 print({k: round(v, 4) for k, v in metric.items()})
