@@ -74,6 +74,7 @@ __all__ = [
     "prediction_mode_origins",
     "predicted_mode_errors",
     "static_port_inertance",
+    "metric_along",
     "weighed_mass_residual",
     "improvement_start",
     "improvement_variant",
@@ -782,7 +783,11 @@ def match_modes(predicted, reference):
 
 @dataclass
 class ImprovementResult:
-    """Outcome of :func:`a_posteriori_improvement`."""
+    """Outcome of :func:`a_posteriori_improvement`.
+
+    ``frozen``: indices of the parameters left at ``x0`` because the combined
+    data do not determine them (``freeze_below``).
+    """
 
     x: np.ndarray
     x0: np.ndarray
@@ -791,10 +796,11 @@ class ImprovementResult:
     success: bool
     message: str
     nfev: int
+    frozen: tuple = ()
 
 
 def a_posteriori_improvement(predict, x0, omega, H_exp, *, bounds=(-np.inf, np.inf), band=(3.0, 40.0),
-                             max_nfev=60, progress=True):
+                             max_nfev=60, freeze_below=None, progress=True):
     """Adjust a few model parameters against the combined data (5.6.3).
 
     Minimises the log-magnitude error of :func:`log_magnitude_rms_error`
@@ -812,6 +818,13 @@ def a_posteriori_improvement(predict, x0, omega, H_exp, *, bounds=(-np.inf, np.i
         The "experimental" combined FRF.
     bounds : pair
         Passed to ``least_squares``.
+    freeze_below : float, optional
+        Screening (decades): a parameter whose move to either bound changes
+        the metric by less than this, the others at ``x0``, is not
+        determined by the combined data and is left at its identified value
+        (a least-squares search would otherwise move it wherever round-off
+        in the numerical Jacobian sends it).  Needs finite bounds for the
+        screened parameters; costs two evaluations per parameter.
 
     Returns
     -------
@@ -825,11 +838,14 @@ def a_posteriori_improvement(predict, x0, omega, H_exp, *, bounds=(-np.inf, np.i
     x0 = np.atleast_1d(np.asarray(x0, float))
     if not np.all(np.isfinite(x0)):
         raise ValueError("x0 must be finite")
+    lo, hi = (np.broadcast_to(np.asarray(b, float), x0.shape).copy() for b in bounds)
+    if np.any(lo > x0) or np.any(hi < x0):
+        raise ValueError("x0 must lie within the bounds")
     le = np.log10(np.abs(He[sel]))
     best = {"x": x0.copy(), "c": np.inf}
     bar = tqdm(total=max_nfev, desc="a posteriori improvement", disable=not progress, leave=False)
 
-    def resid(x):
+    def resid_full(x):
         Hp = as_frd_array(predict(x), nf=w.size, name="predict(x)")
         if Hp.shape != He.shape:
             raise ValueError(f"predict(x) returned shape {Hp.shape}, the data have {He.shape}")
@@ -840,15 +856,74 @@ def a_posteriori_improvement(predict, x0, omega, H_exp, *, bounds=(-np.inf, np.i
         bar.update(1)
         return d / np.sqrt(d.size)
 
-    c0 = float(np.sqrt(np.sum(resid(x0) ** 2)))
+    c0 = float(np.sqrt(np.sum(resid_full(x0) ** 2)))
+    free = np.ones(x0.size, bool)
+    if freeze_below is not None:
+        if not (np.isfinite(freeze_below) and freeze_below >= 0):
+            raise ValueError(f"freeze_below must be a non-negative number of decades, got {freeze_below!r}")
+        for k in range(x0.size):
+            if not (np.isfinite(lo[k]) and np.isfinite(hi[k])):
+                raise ValueError(f"freeze_below needs finite bounds; parameter {k} has ({lo[k]}, {hi[k]})")
+            change = 0.0
+            for v in (lo[k], hi[k]):
+                xv = x0.copy()
+                xv[k] = v
+                change = max(change, abs(float(np.sqrt(np.sum(resid_full(xv) ** 2))) - c0))
+            free[k] = change >= freeze_below
+    frozen = tuple(int(k) for k in np.flatnonzero(~free))
+
+    def resid(xf):
+        x = x0.copy()
+        x[free] = xf
+        return resid_full(x)
+
+    ok, msg, nfev = True, "every parameter frozen: nothing to adjust", 0
     try:
-        sol = least_squares(resid, x0, bounds=bounds, max_nfev=max_nfev, x_scale="jac")
-        ok, msg, nfev = bool(sol.status > 0), sol.message, int(sol.nfev)
+        if np.any(free):
+            sol = least_squares(resid, x0[free], bounds=(lo[free], hi[free]), max_nfev=max_nfev, x_scale="jac")
+            ok, msg, nfev = bool(sol.status > 0), sol.message, int(sol.nfev)
     except KeyboardInterrupt:
         ok, msg, nfev = False, "interrupted by user (KeyboardInterrupt): best point so far", -1
     finally:
         bar.close()
-    return ImprovementResult(x=best["x"], x0=x0, cost0=c0, cost=best["c"], success=ok, message=msg, nfev=nfev)
+    return ImprovementResult(x=best["x"], x0=x0, cost0=c0, cost=best["c"], success=ok, message=msg, nfev=nfev,
+                             frozen=frozen)
+
+
+def metric_along(predict, x, index, values, omega, H_exp, *, band=(3.0, 40.0)):
+    """The prediction-quality metric along one parameter, the others fixed.
+
+    How well the combined data determine parameter ``index`` of an a
+    posteriori improvement (5.6.3): a flat curve means the data cannot say
+    where it belongs.
+
+    Parameters
+    ----------
+    predict : callable
+        As in :func:`a_posteriori_improvement`.
+    x : (p,) array
+        The point (e.g. the improved parameters).
+    index : int
+        The parameter varied.
+    values : sequence of float
+        Its values.
+    omega, H_exp, band
+        As in :func:`log_magnitude_rms_error`.
+
+    Returns
+    -------
+    ndarray
+        :func:`log_magnitude_rms_error` at each value.
+    """
+    x = np.atleast_1d(np.asarray(x, float))
+    if not 0 <= int(index) < x.size:
+        raise ValueError(f"index must name one of the {x.size} parameters, got {index}")
+    out = []
+    for v in np.atleast_1d(np.asarray(values, float)):
+        xv = x.copy()
+        xv[int(index)] = v
+        out.append(log_magnitude_rms_error(omega, predict(xv), H_exp, band=band))
+    return np.array(out)
 
 
 def sampled_inertance_basis(omega, f, zeta, hold_fs=None):

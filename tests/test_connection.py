@@ -234,6 +234,38 @@ def test_metric_ordering_case1_case2_improved_case3(primary):
     assert e3 < 1e-6
 
 
+def test_improvement_freezes_an_undetermined_parameter(primary):
+    """A second parameter the prediction ignores is screened out (frozen at x0); the
+    determined one moves as when it is the only parameter; the metric along the ignored
+    parameter is flat, along the determined one it is not."""
+    e2, base2, wt2 = case_metric(primary, 0.1, [1.1, 0.6])
+    Ht = joined_truth()
+
+    def predict_x(x):
+        b = base2.copy()
+        b.f = b.f * x[0]                     # x[1] has no effect at all
+        S_sys, S_port = cn.attachment_model(b, wt2, np.array([[1.0, 0.0]]), inputs=[])
+        return predict(primary, S_sys, S_port, [wt2])[1]
+
+    kw = dict(band=(0.2, 6.0), max_nfev=40, progress=False)
+    one = cn.a_posteriori_improvement(lambda x: predict_x([x[0], 1.2]), [1.0], W, Ht, bounds=([0.5], [1.5]), **kw)
+    two = cn.a_posteriori_improvement(predict_x, [1.0, 1.2], W, Ht, bounds=([0.5, 0.5], [1.5, 1.5]),
+                                      freeze_below=1e-6, **kw)
+    assert two.frozen == (1,) and two.x[1] == 1.2
+    assert two.x[0] == pytest.approx(one.x[0], rel=1e-6) and two.x[0] != 1.0
+    assert two.cost == pytest.approx(one.cost, rel=1e-9) and two.cost < two.cost0
+    with pytest.raises(ValueError, match="freeze_below needs finite bounds"):
+        cn.a_posteriori_improvement(predict_x, [1.0, 1.2], W, Ht, freeze_below=1e-6, **kw)
+    with pytest.raises(ValueError, match="within the bounds"):
+        cn.a_posteriori_improvement(predict_x, [2.0, 1.2], W, Ht, bounds=([0.5, 0.5], [1.5, 1.5]), **kw)
+    flat = cn.metric_along(predict_x, two.x, 1, [0.6, 1.0, 1.4], W, Ht, band=(0.2, 6.0))
+    steep = cn.metric_along(predict_x, two.x, 0, [0.6, two.x[0], 1.4], W, Ht, band=(0.2, 6.0))
+    assert np.ptp(flat) < 1e-12 and np.ptp(steep) > 0.05
+    assert steep[1] == pytest.approx(two.cost, rel=1e-9)
+    with pytest.raises(ValueError, match="index"):
+        cn.metric_along(predict_x, two.x, 2, [1.0], W, Ht)
+
+
 def test_mode_origins_from_eigenvectors(primary):
     """A very soft joint-like secondary: its flexible mode is 'Second', P's are 'LSS'."""
     S_sys, S_port = cn.port_model(modal_exact(MS, KS), [0], [0])

@@ -40,6 +40,7 @@ combined_n_avg = 3              # averages of the joined-system experiment
 combined_record = 163.84        # s, record of the joined-system experiment (as the UFF files)
 metric_band = (3.0, 40.0)       # rad/s, band of the prediction-quality metric
 improve_max_nfev = 60           # evaluations of the a posteriori improvement (5.6.3)
+improve_freeze_below = 1e-3     # decades: a parameter that moves the metric less over its range is not adjusted
 case3_n_freq = 250              # stepped-sine frequencies of the Case 3 experiment
 lss_inertia = 0.0048            # kg m^2: polar inertia of the 0.953 kg disc (0.2 m diameter) of the Case-3 CFS test
 seed = 5
@@ -506,6 +507,11 @@ plt.tight_layout(); plt.show()
 # safeguarded Case 2 (the weighed-mass quasi-static term: a passive,
 # physical point; the fitted one clamps the plate, and a local search from
 # there stalls), so the "start" column of the table is that prediction.
+# A parameter whose move to either bound changes the metric by less than
+# `improve_freeze_below` is not determined by the combined data and stays at
+# its identified value (`freeze_below`; a search would move it wherever
+# round-off sends it); the table says which, and the metric along Str2's
+# mode-1 frequency at the improved point shows it.
 
 # %%
 fits2, weights2 = [str2_fit[2, d] for d in (1, 2)], [str2_w_weighed[2, d] for d in (1, 2)]
@@ -519,11 +525,16 @@ def predict_variant(x):
                                                  S_bolt, check_weights=False)
 
 
+def predict_variant_frf(x):
+    return cn.prediction_frf(predict_variant(x), w_exp, exp_inputs, exp_outputs, hold_fs=sample_rate_hz)
+
+
 x0 = cn.improvement_start(fits2, weights2)     # from the weighed-mass Case 2
-imp = cn.a_posteriori_improvement(
-    lambda x: cn.prediction_frf(predict_variant(x), w_exp, exp_inputs, exp_outputs, hold_fs=sample_rate_hz),
-    x0, w_exp, H_exp, bounds=([0.0, 0.0, 0.8 * x0[2], 0.2], [5.0, 5.0, 1.25 * x0[2], 5.0]),
-    band=metric_band, max_nfev=improve_max_nfev, progress=False)
+f_bounds = (0.8 * x0[2], 1.25 * x0[2])
+imp = cn.a_posteriori_improvement(predict_variant_frf, x0, w_exp, H_exp,
+                                  bounds=([0.0, 0.0, f_bounds[0], 0.2], [5.0, 5.0, f_bounds[1], 5.0]),
+                                  band=metric_band, max_nfev=improve_max_nfev, freeze_below=improve_freeze_below,
+                                  progress=False)
 preds["2i"] = predict_variant(imp.x)
 H_pred["2i"] = cn.prediction_frf(preds["2i"], w_exp, exp_inputs, exp_outputs, hold_fs=sample_rate_hz)
 metric["2i"] = cn.log_magnitude_rms_error(w_exp, H_pred["2i"], H_exp, band=metric_band)
@@ -534,11 +545,18 @@ show_table([["direction-1 static port inertance α_res (c_x^r)² (1/unit mass)",
             ["mode 1 output participation factor (factor)", imp.x0[3], imp.x[3]],
             ["log-RMS error (decades)", imp.cost0, imp.cost]],
            ["parameter", "start (Case 2, weighed-mass α_res)", "improved"],
-           caption=f"5.6.3 improvement: {imp.message}")
+           caption=f"5.6.3 improvement: {imp.message}; not determined by the combined data, left at the "
+                   f"start: parameters {[k + 1 for k in imp.frozen]}")
 res.claim("fig_5_14.improved.log_rms_error", metric["2i"], tol=metric[2],
           note="Case 2 after the a posteriori improvement; bound: Case 2's own error")
+f_scan = cn.metric_along(predict_variant_frf, imp.x, 2, np.linspace(*f_bounds, 7), w_exp, H_exp, band=metric_band)
 res.claim("fig_5_14.improved.str2_mode1", imp.x[2], thesis=t56["improved_case2"]["str2_mode1_to"], tol=0.1,
-          note="optimised frequency of Str2's direction-1 mode (thesis: moved by hand from 10.63 to 11.0)")
+          note=f"improved frequency of Str2's direction-1 mode (thesis: moved by hand from 10.63 to 11.0); the "
+               f"metric changes by only {np.ptp(f_scan):.2g} decades over {f_bounds[0]:.3g}-{f_bounds[1]:.3g} rad/s, "
+               f"(frozen: {2 in imp.frozen}): the combined data do not place it")
+res.claim("fig_5_14.improved.str2_mode1_metric_range", float(np.ptp(f_scan)), tol=0.01,
+          note="range of the metric (decades) along Str2's mode-1 frequency at the improved point: below 0.01 "
+               "decade = not determined by the combined data (informative)")
 
 # %% [markdown]
 # The improved Case 2 against the combined data: the RMS sums of the 36
