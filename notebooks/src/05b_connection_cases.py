@@ -842,7 +842,9 @@ res.claim("sec_5_7.case3_vs_case2.log_rms_ratio", metric[3] / metric[2], tol=1.0
 #   is clamped by the massless, rigid Str2 model and the unstable pair
 #   appears instead (see above); the weighed-mass safeguard removes the
 #   clamp and the unstable pair, and the a posteriori improvement, started
-#   there, brings the low modes and the Str2 mode closer still.
+#   there, lowers the error further through the quasi-static terms (the
+#   Str2 mode's frequency is not determined by the combined data, see the
+#   improvement table).
 # * Case 3 (not in the thesis): with the fixture model fitted to the noise
 #   level (exact hold, suspension modes below the band, stiff local modes
 #   above it), every joined mode below 40 rad/s is predicted within 1 %, as
