@@ -286,6 +286,17 @@ class DoubleDifferentiatorFit:
     max_db: float
 
 
+def _magnitude_curve(omega, magnitude):
+    """Validated frequency grid and positive magnitude curve of the same length."""
+    w = as_frequency_grid(omega)
+    m = np.asarray(magnitude, dtype=float)
+    if m.shape != w.shape:
+        raise ValueError(f"magnitude has shape {m.shape}, expected {w.shape} (one value per frequency)")
+    if not np.all(np.isfinite(m)) or np.any(m <= 0):
+        raise ValueError("magnitude must be finite and positive")
+    return w, m
+
+
 def double_differentiator_fit(omega, magnitude, band=None):
     """How close a magnitude curve is to a double differentiator ``c omega^2``.
 
@@ -308,12 +319,7 @@ def double_differentiator_fit(omega, magnitude, band=None):
     -------
     DoubleDifferentiatorFit
     """
-    w = as_frequency_grid(omega)
-    m = np.asarray(magnitude, dtype=float)
-    if m.shape != w.shape:
-        raise ValueError(f"magnitude has shape {m.shape}, expected {w.shape} (one value per frequency)")
-    if not np.all(np.isfinite(m)) or np.any(m <= 0):
-        raise ValueError("magnitude must be finite and positive")
+    w, m = _magnitude_curve(omega, magnitude)
     sel = np.ones(w.size, bool) if band is None else (w >= band[0]) & (w <= band[1])
     if np.count_nonzero(sel) < 2:
         raise ValueError(f"band {band} contains fewer than two grid frequencies")
@@ -355,12 +361,7 @@ def rigid_body_headroom(omega, magnitude, gain, mode_freqs, halfwidth=0.1):
     ndarray
         ``max_window |H| / (c omega_peak^2)`` per mode.
     """
-    w = as_frequency_grid(omega)
-    m = np.asarray(magnitude, dtype=float)
-    if m.shape != w.shape:
-        raise ValueError(f"magnitude has shape {m.shape}, expected {w.shape} (one value per frequency)")
-    if not np.all(np.isfinite(m)) or np.any(m <= 0):
-        raise ValueError("magnitude must be finite and positive")
+    w, m = _magnitude_curve(omega, magnitude)
     if not (np.isfinite(gain) and gain > 0):
         raise ValueError(f"gain must be a positive line constant c, got {gain!r}")
     out = []
