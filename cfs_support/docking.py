@@ -136,6 +136,7 @@ __all__ = [
     "peak_reduction",
     "AxisPoles",
     "nearest_axis_poles",
+    "least_damped_near",
     "lft_docking_pair",
     "append_secondary",
     "mdk_switch_map",
@@ -761,6 +762,35 @@ def nearest_axis_poles(sys_or_poles, n=5, dt=None, pairs=True):
     with np.errstate(invalid="ignore", divide="ignore"):
         z = np.where(fr > 0, -s.real / np.where(fr > 0, fr, 1), np.nan)
     return AxisPoles(poles=p, s=s, frequency=fr, damping=z, stable=stable)
+
+
+def least_damped_near(sys_or_poles, omega, dt=None, halfwidth=1.5):
+    """Least-damped pole within ``halfwidth`` rad/s of ``omega`` (e.g. the Str2
+    mode of a docked loop, Fig. 7.11: did the controller destabilise it?).
+
+    Parameters
+    ----------
+    sys_or_poles, dt
+        As in :func:`nearest_axis_poles` (all poles are considered).
+    omega : float
+        Frequency [rad/s] of the mode looked for.
+    halfwidth : float
+        Window half-width [rad/s].
+
+    Returns
+    -------
+    (frequency, damping) : (float, float)
+        Of the least-damped pole in the window, or of the pole nearest
+        ``omega`` if the window is empty.
+    """
+    if not (np.isfinite(omega) and omega > 0 and np.isfinite(halfwidth) and halfwidth > 0):
+        raise ValueError(f"omega and halfwidth must be positive (rad/s), got {omega!r}, {halfwidth!r}")
+    n_all = (control.ss(sys_or_poles).nstates if isinstance(sys_or_poles, (control.StateSpace, control.TransferFunction))
+             else np.size(sys_or_poles))
+    ap = nearest_axis_poles(sys_or_poles, n=max(int(n_all), 1), dt=dt)
+    near = np.flatnonzero(np.abs(ap.frequency - omega) < halfwidth)
+    j = near[np.argmin(ap.damping[near])] if near.size else int(np.argmin(np.abs(ap.frequency - omega)))
+    return float(ap.frequency[j]), float(ap.damping[j])
 
 
 # ---------------------------------------------------------------------------

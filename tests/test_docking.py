@@ -269,6 +269,22 @@ def test_nearest_axis_poles_continuous_and_discrete():
         dk.nearest_axis_poles(s, n=0)
 
 
+def test_least_damped_near():
+    s = np.array([-0.05 + 5j, -0.05 - 5j, -0.3 + 11j, -0.3 - 11j, -0.02 + 11.8j, -0.02 - 11.8j, -1 + 20j, -1 - 20j])
+    f, z = dk.least_damped_near(s, 11.5)
+    assert f == pytest.approx(abs(s[4])) and z == pytest.approx(0.02 / abs(s[4]))
+    dt = 1 / 200
+    fd, zd = dk.least_damped_near(np.exp(s * dt), 11.5, dt=dt)
+    assert fd == pytest.approx(f) and zd == pytest.approx(z)
+    # an empty window falls back to the nearest pole
+    f2, _ = dk.least_damped_near(s, 30.0, halfwidth=1.0)
+    assert f2 == pytest.approx(abs(s[6]))
+    G = control.parallel(_second_order(5, 0.01), _second_order(12, 0.2))
+    assert dk.least_damped_near(G, 12.0) == pytest.approx((12.0, 0.2))
+    with pytest.raises(ValueError, match="positive"):
+        dk.least_damped_near(s, -1.0)
+
+
 # ---------------------------------------------------------------------------
 # docking simulation
 # ---------------------------------------------------------------------------

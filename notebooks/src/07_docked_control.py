@@ -658,12 +658,10 @@ res.claim("fig_7_13.docked.less_than_docking_block", bool(perf_db["c", "docked"]
 # %%
 rows = [["open loop", ol_dock_poles.frequency[i_ol], ol_dock_poles.damping[i_ol]]]
 for key, (label, des) in designs.items():
-    ap = dkg.nearest_axis_poles(evals[key][1].loop.poles, n=60, dt=1 / fs)
-    near = np.flatnonzero(np.abs(ap.frequency - f_dock_truth[i_s2_truth]) < 1.5)
-    j = near[np.argmin(ap.damping[near])] if near.size else int(np.argmin(np.abs(ap.frequency - f_dock_truth[i_s2_truth])))
-    rows.append([label, ap.frequency[j], ap.damping[j]])
-    res.claim(f"fig_{figno[key].replace('.', '_')}.docked.str2_mode_unstable", bool(ap.damping[j] < 0), expected=(key == "a"),
-              note=f"least-damped closed-loop pole near the Str2 mode: ζ = {ap.damping[j]:.4f} "
+    f_j, z_j = dkg.least_damped_near(evals[key][1].loop.poles, f_dock_truth[i_s2_truth], dt=1 / fs)
+    rows.append([label, f_j, z_j])
+    res.claim(f"fig_{figno[key].replace('.', '_')}.docked.str2_mode_unstable", bool(z_j < 0), expected=(key == "a"),
+              note=f"least-damped closed-loop pole near the Str2 mode: ζ = {z_j:.4f} "
                    f"(open loop {ol_dock_poles.damping[i_ol]:.4f})")
 show_table(rows, ["loop", "ω (rad/s)", "ζ"], caption="Least-damped pole near the Str2 mode (bolted truth)")
 
@@ -686,9 +684,7 @@ for fac in str2_strip_factors:
     row = [fac, w_s]
     for key in designs:
         lp = cd.implement_and_evaluate(designs[key][1].K, T_s, Kd=evals[key][0].Kd, **{**loop46, "omega": None}).loop
-        ap = dkg.nearest_axis_poles(lp.poles, n=60, dt=1 / fs)
-        near = np.flatnonzero(np.abs(ap.frequency - w_s) < 1.5)
-        row += [lp.stable, float(ap.damping[near].min()) if near.size else np.nan]
+        row += [lp.stable, dkg.least_damped_near(lp.poles, w_s, dt=1 / fs)[1]]
     rows.append(row)
 t56_experiment_str2 = thesis_values("table_5_6")["experiment"]["str2_flexible_mode"]   # target (5.6)
 show_table(rows, ["strip thickness factor", "bolted Str2 mode (rad/s)", "(a) stable", "(a) ζ near Str2 mode",
