@@ -62,7 +62,7 @@ import numpy as np
 import scipy.linalg as sla
 import control
 
-from ._checks import as_finite_matrix
+from ._checks import as_finite_matrix, full_information_matrices
 from .assembly import sdm_chain
 from .lft import lft_lower
 from tqdm import tqdm
@@ -316,20 +316,6 @@ def hamiltonian_riccati(H, part="stable"):
 # ---------------------------------------------------------------------------
 # Full information (i.2)
 # ---------------------------------------------------------------------------
-def _fi_mats(A, B1, B2, C1, D12):
-    A = as_finite_matrix(A, "A")
-    n = A.shape[0]
-    if A.shape != (n, n):
-        raise ValueError(f"A must be square, got shape {A.shape}")
-    B1 = as_finite_matrix(B1, "B1", shape=(n, None))
-    B2 = as_finite_matrix(B2, "B2", shape=(n, None))
-    C1 = as_finite_matrix(C1, "C1", shape=(None, n))
-    D12 = as_finite_matrix(D12, "D12", shape=(C1.shape[0], B2.shape[1]))
-    if not np.allclose(D12.T @ D12, np.eye(D12.shape[1]), atol=1e-10):
-        raise ValueError("Appendix i assumes D12^T D12 = I; normalise D12 first")
-    return A, B1, B2, C1, D12
-
-
 def _check_gamma(gamma):
     if not np.isfinite(gamma) or gamma <= 0:
         raise ValueError(f"gamma must be positive and finite, got {gamma!r}")
@@ -356,7 +342,7 @@ def fi_riccati_scipy(A, B1, B2, C1, D12, gamma=1.0):
         Bad shapes, ``D12^T D12 != I``, or scipy finds no stabilising
         solution (gamma below the full-information bound).
     """
-    A, B1, B2, C1, D12 = _fi_mats(A, B1, B2, C1, D12)
+    A, B1, B2, C1, D12 = full_information_matrices(A, B1, B2, C1, D12)
     gamma = _check_gamma(gamma)
     m1, m2 = B1.shape[1], B2.shape[1]
     B = np.hstack([B1, B2])
@@ -396,7 +382,7 @@ def fi_riccati_slicot(A, B1, B2, C1, D12, gamma=1.0):
     from slycot import sb02md
     from slycot.exceptions import SlycotError
 
-    A, B1, B2, C1, D12 = _fi_mats(A, B1, B2, C1, D12)
+    A, B1, B2, C1, D12 = full_information_matrices(A, B1, B2, C1, D12)
     gamma = _check_gamma(gamma)
     n = A.shape[0]
     At = A - B2 @ D12.T @ C1
@@ -428,7 +414,7 @@ def fi_riccati_residual(X, A, B1, B2, C1, D12, gamma=1.0):
     -------
     float
     """
-    A, B1, B2, C1, D12 = _fi_mats(A, B1, B2, C1, D12)
+    A, B1, B2, C1, D12 = full_information_matrices(A, B1, B2, C1, D12)
     gamma = _check_gamma(gamma)
     X = as_finite_matrix(X, "X", shape=A.shape)
     At = A - B2 @ D12.T @ C1
@@ -507,7 +493,7 @@ def fi_gamma_scan(A, B1, B2, C1, D12, gammas, psd_tol=1e-8):
     -------
     FIScan
     """
-    A, B1, B2, C1, D12 = _fi_mats(A, B1, B2, C1, D12)
+    A, B1, B2, C1, D12 = full_information_matrices(A, B1, B2, C1, D12)
     g = np.atleast_1d(np.asarray(gammas, float))
     if g.ndim != 1 or g.size == 0 or not np.all(np.isfinite(g)) or np.any(g <= 0):
         raise ValueError("gammas must be a non-empty 1-D array of positive finite values")
@@ -556,7 +542,7 @@ def fi_gamma_bound(A, B1, B2, C1, D12, gamma_max=1e6, rtol=1e-9, psd_tol=1e-8):
     ValueError
         Not admissible even at ``gamma_max``.
     """
-    A, B1, B2, C1, D12 = _fi_mats(A, B1, B2, C1, D12)
+    A, B1, B2, C1, D12 = full_information_matrices(A, B1, B2, C1, D12)
     return _bisect(lambda g: _fi_point(A, B1, B2, C1, D12, g, psd_tol)[4], gamma_max, rtol,
                    "the full-information problem")
 
@@ -574,7 +560,7 @@ def fi_state_feedback_norm(A, B1, B2, C1, D12, X):
     -------
     float
     """
-    A, B1, B2, C1, D12 = _fi_mats(A, B1, B2, C1, D12)
+    A, B1, B2, C1, D12 = full_information_matrices(A, B1, B2, C1, D12)
     X = as_finite_matrix(X, "X", shape=A.shape)
     K = -(D12.T @ C1 + B2.T @ X)
     Acl = A + B2 @ K
@@ -819,7 +805,7 @@ def appendix_compensator(A, B1, B2, C1, C2, D12, D21, X, H, gamma=1.0):
     -------
     control.StateSpace
     """
-    A, B1, B2, C1, D12 = _fi_mats(A, B1, B2, C1, D12)
+    A, B1, B2, C1, D12 = full_information_matrices(A, B1, B2, C1, D12)
     n = A.shape[0]
     C2 = as_finite_matrix(C2, "C2", shape=(None, n))
     D21 = as_finite_matrix(D21, "D21", shape=(C2.shape[0], B1.shape[1]))

@@ -219,13 +219,7 @@ def peak_pick(omega, H, n_peaks, zeta_max=0.2, prominence=0.35):
     idx = sorted(idx, key=lambda k: -r[k])[: int(n_peaks)]
     f, z = [], []
     for k in idx:
-        half = r[k] / np.sqrt(2)
-        lo = k
-        while lo > 0 and r[lo] > half:
-            lo -= 1
-        hi = k
-        while hi < w.size - 1 and r[hi] > half:
-            hi += 1
+        lo, hi = _half_power_band(w, r, k)
         zeta = (w[hi] - w[lo]) / (2 * w[k])
         f.append(w[k])
         z.append(float(np.clip(zeta, 1e-4, zeta_max)))

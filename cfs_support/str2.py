@@ -150,7 +150,7 @@ from scipy.optimize import brentq
 import control
 
 from . import truth
-from ._checks import as_frequency_grid
+from ._checks import as_frequency_grid, load_parameter_file, resolve_parameters
 
 __all__ = [
     "DOF_NAMES",
@@ -503,14 +503,8 @@ def load_parameters(path=None):
     if path is None and not _DATA_FILE.exists():
         return tune_parameters()
     path = Path(_DATA_FILE if path is None else path)
-    if not path.exists():
-        raise ValueError(f"Str2 parameter file {path} does not exist")
-    with open(path) as fh:
-        p = json.load(fh)
-    for key in ("blocks", "strips", "accelerometers", "fasteners", "wire", "exciter",
-                "connectors", "cases", "gravity"):
-        if key not in p:
-            raise ValueError(f"Str2 parameter file {path} lacks the '{key}' entry")
+    p = load_parameter_file(path, ("blocks", "strips", "accelerometers", "fasteners", "wire", "exciter",
+                                   "connectors", "cases", "gravity"), "Str2")
     if p["strips"].get("thickness") is None:
         raise ValueError(f"Str2 parameter file {path} is not tuned (strip thickness missing)")
     return p
@@ -520,13 +514,7 @@ _CACHE = {}
 
 
 def _resolve(params):
-    if params is None:
-        if "default" not in _CACHE:
-            _CACHE["default"] = load_parameters()
-        return _CACHE["default"]
-    if not isinstance(params, dict):
-        raise TypeError(f"params must be a Str2 parameter dict, got {type(params).__name__}")
-    return params
+    return resolve_parameters(params, _CACHE, load_parameters, "Str2")
 
 
 def _validate(p):

@@ -74,7 +74,7 @@ import scipy.linalg
 
 import control
 
-from ._checks import as_finite_matrix
+from ._checks import as_finite_matrix, full_information_matrices
 
 __all__ = [
     "DeltaBlock",
@@ -878,14 +878,7 @@ def fi_hamiltonian(A, B1, B2, C1, D12, gamma=1.0):
     ValueError
         If ``D12^T D12 != I`` (the appendix's assumption).
     """
-    A = as_finite_matrix(A, "A")
-    n = A.shape[0]
-    B1 = as_finite_matrix(B1, "B1", shape=(n, None))
-    B2 = as_finite_matrix(B2, "B2", shape=(n, None))
-    C1 = as_finite_matrix(C1, "C1", shape=(None, n))
-    D12 = as_finite_matrix(D12, "D12", shape=(C1.shape[0], B2.shape[1]))
-    if not np.allclose(D12.T @ D12, np.eye(D12.shape[1]), atol=1e-10):
-        raise ValueError("fi_hamiltonian assumes D12^T D12 = I (Appendix i); normalise D12 first")
+    A, B1, B2, C1, D12 = full_information_matrices(A, B1, B2, C1, D12)
     At = A - B2 @ D12.T @ C1
     Pp = np.eye(D12.shape[0]) - D12 @ D12.T
     return np.block([[At, B1 @ B1.T / gamma ** 2 - B2 @ B2.T],

@@ -121,7 +121,7 @@ from scipy.optimize import least_squares
 
 import control
 
-from ._checks import as_finite_matrix
+from ._checks import as_finite_matrix, load_parameter_file, resolve_parameters
 
 __all__ = [
     "TABLE_3_3_FREQUENCIES",
@@ -585,14 +585,8 @@ def load_parameters(path=None):
     if path is None and not _DATA_FILE.exists():
         return tune_parameters(default_parameters())
     path = Path(_DATA_FILE if path is None else path)
-    if not path.exists():
-        raise ValueError(f"truth parameter file {path} does not exist")
-    with open(path) as fh:
-        params = json.load(fh)
-    for key in ("components", "bays", "modal_targets", "sensors", "voice_coils",
-                "proof_masses", "proof_mass_loop", "geometry", "gravity"):
-        if key not in params:
-            raise ValueError(f"truth parameter file {path} lacks the '{key}' entry")
+    params = load_parameter_file(path, ("components", "bays", "modal_targets", "sensors", "voice_coils",
+                                        "proof_masses", "proof_mass_loop", "geometry", "gravity"), "truth")
     return params
 
 
@@ -600,13 +594,7 @@ _CACHE = {}
 
 
 def _resolve(params):
-    if params is None:
-        if "default" not in _CACHE:
-            _CACHE["default"] = load_parameters()
-        return _CACHE["default"]
-    if not isinstance(params, dict):
-        raise TypeError(f"params must be a parameter dict, got {type(params).__name__}")
-    return params
+    return resolve_parameters(params, _CACHE, load_parameters, "truth")
 
 
 # ----------------------------------------------------------------------------

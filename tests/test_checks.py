@@ -44,3 +44,40 @@ def test_finite_matrix_and_rng():
         as_rng("seed")
     with pytest.raises(TypeError, match="Generator or an int seed"):
         as_rng(True)
+
+
+def test_full_information_matrices():
+    from cfs_support._checks import full_information_matrices
+    A, B1, B2 = -np.eye(2), np.ones((2, 1)), np.array([[0.0], [1.0]])
+    C1, D12 = np.array([[1.0, 0.0], [0.0, 0.0]]), np.array([[0.0], [1.0]])
+    out = full_information_matrices(A, B1, B2, C1, D12)
+    assert all(np.array_equal(a, b) for a, b in zip(out, (A, B1, B2, C1, D12)))
+    with pytest.raises(ValueError, match="A must be square"):
+        full_information_matrices(np.ones((2, 3)), B1, B2, C1, D12)
+    with pytest.raises(ValueError, match="D12"):
+        full_information_matrices(A, B1, B2, C1, 2 * D12)
+    with pytest.raises(ValueError, match="B2"):
+        full_information_matrices(A, B1, np.ones((3, 1)), C1, D12)
+
+
+def test_parameter_file_and_resolver(tmp_path):
+    import json
+    from cfs_support._checks import load_parameter_file, resolve_parameters
+    f = tmp_path / "p.json"
+    f.write_text(json.dumps({"a": 1, "b": 2}))
+    assert load_parameter_file(f, ("a", "b"), "demo") == {"a": 1, "b": 2}
+    with pytest.raises(ValueError, match="demo parameter file .* lacks the 'c' entry"):
+        load_parameter_file(f, ("a", "c"), "demo")
+    with pytest.raises(ValueError, match="does not exist"):
+        load_parameter_file(tmp_path / "missing.json", (), "demo")
+    cache, calls = {}, []
+
+    def loader():
+        calls.append(1)
+        return {"x": 1}
+    assert resolve_parameters(None, cache, loader, "demo") is resolve_parameters(None, cache, loader, "demo")
+    assert len(calls) == 1
+    own = {"y": 2}
+    assert resolve_parameters(own, cache, loader, "demo") is own
+    with pytest.raises(TypeError, match="params must be a demo parameter dict"):
+        resolve_parameters([1], cache, loader, "demo")
