@@ -176,3 +176,16 @@ def resolve_parameters(params, cache, loader, what):
     if not isinstance(params, dict):
         raise TypeError(f"params must be a {what} parameter dict, got {type(params).__name__}")
     return params
+
+
+def save_parameter_file(params, path):
+    """Write a truth simulator's parameters as pretty, sorted JSON; returns the path."""
+    import json
+    from pathlib import Path
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w") as fh:
+        json.dump(params, fh, indent=1, sort_keys=True)
+        fh.write("\n")
+    return path

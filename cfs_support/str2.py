@@ -139,7 +139,6 @@ with a note.  SI units, frequencies in rad/s.
 from __future__ import annotations
 
 import copy
-import json
 import math
 from pathlib import Path
 
@@ -150,7 +149,7 @@ from scipy.optimize import brentq
 import control
 
 from . import truth
-from ._checks import as_frequency_grid, load_parameter_file, resolve_parameters
+from ._checks import as_frequency_grid, load_parameter_file, resolve_parameters, save_parameter_file
 
 __all__ = [
     "DOF_NAMES",
@@ -486,12 +485,7 @@ def bolted_flexible_mode(params=None, cfs_params=None, damped=True):
 
 def save_parameters(params, path=None):
     """Write the parameters as pretty JSON (default ``data/str2_truth.json``)."""
-    path = Path(_DATA_FILE if path is None else path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w") as fh:
-        json.dump(params, fh, indent=1, sort_keys=True)
-        fh.write("\n")
-    return path
+    return save_parameter_file(params, _DATA_FILE if path is None else path)
 
 
 def load_parameters(path=None):

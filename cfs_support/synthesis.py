@@ -67,7 +67,7 @@ Decisions where the thesis is not explicit (documented here once)
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional, Sequence
+from typing import Dict, List, Optional
 
 import numpy as np
 import scipy.linalg

@@ -111,7 +111,6 @@ All quantities are SI (kg, m, s, N, rad).  Frequencies are rad/s.
 from __future__ import annotations
 
 import copy
-import json
 import math
 from pathlib import Path
 
@@ -121,7 +120,7 @@ from scipy.optimize import least_squares
 
 import control
 
-from ._checks import as_finite_matrix, load_parameter_file, resolve_parameters
+from ._checks import as_finite_matrix, load_parameter_file, resolve_parameters, save_parameter_file
 
 __all__ = [
     "TABLE_3_3_FREQUENCIES",
@@ -567,12 +566,7 @@ def tune_parameters(params=None, progress=False):
 
 def save_parameters(params, path=None):
     """Write a parameter dict as pretty JSON (default ``data/cfs_truth.json``)."""
-    path = Path(_DATA_FILE if path is None else path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w") as fh:
-        json.dump(params, fh, indent=1, sort_keys=True)
-        fh.write("\n")
-    return path
+    return save_parameter_file(params, _DATA_FILE if path is None else path)
 
 
 def load_parameters(path=None):

@@ -81,3 +81,11 @@ def test_parameter_file_and_resolver(tmp_path):
     assert resolve_parameters(own, cache, loader, "demo") is own
     with pytest.raises(TypeError, match="params must be a demo parameter dict"):
         resolve_parameters([1], cache, loader, "demo")
+
+
+def test_save_parameter_file_round_trip(tmp_path):
+    from cfs_support._checks import load_parameter_file, save_parameter_file
+    p = {"b": [1.0, 2.5], "a": {"note": "x"}}
+    out = save_parameter_file(p, tmp_path / "sub" / "p.json")
+    assert out.read_text().endswith("\n") and out.read_text().index('"a"') < out.read_text().index('"b"')
+    assert load_parameter_file(out, ("a", "b"), "demo") == p
