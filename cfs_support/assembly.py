@@ -51,7 +51,7 @@ import numpy as np
 import scipy.linalg as sla
 import control
 
-from ._checks import as_finite_matrix, as_frd_array
+from .validation import as_finite_matrix, as_frd_array
 from .lft import (
     DEFAULT_COND_LIMIT,
     _as_index,
@@ -690,7 +690,7 @@ def plate_frf_eq_4_10(omega, mass, inertia, stiffness, damping, sensors, actuato
     -------
     ndarray, shape (nf, n_sensors, n_actuators)
     """
-    from ._checks import as_frequency_grid
+    from .validation import as_frequency_grid
 
     w = as_frequency_grid(omega)
     Mx, My = (float(mass), float(mass)) if np.ndim(mass) == 0 else tuple(map(float, mass))

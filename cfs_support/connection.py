@@ -40,7 +40,7 @@ from tqdm import tqdm
 
 from . import assembly as asm
 from . import identification as idf
-from ._checks import as_finite_matrix, as_frd_array, as_frequency_grid
+from .validation import as_finite_matrix, as_frd_array, as_frequency_grid
 from .experiment import exact_frf
 from .modal import ModalModel, modal_factor
 

@@ -32,7 +32,7 @@ from typing import Optional
 import numpy as np
 import control
 
-from ._checks import as_frd_array, as_frequency_grid
+from .validation import as_frd_array, as_frequency_grid
 from .dk import DKResult, dk_iteration
 from .identification import fit_modal
 from .implementation import ClosedLoopResult, ReductionResult, closed_loop_discrete, implement_controller

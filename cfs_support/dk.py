@@ -84,7 +84,7 @@ import scipy.optimize
 import control
 from tqdm import tqdm
 
-from ._checks import as_frequency_grid
+from .validation import as_frequency_grid
 from . import mu as _mu
 from .synthesis import DeltaBlock, SynthesisSetup, hinfsyn_checked
 

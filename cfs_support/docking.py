@@ -109,7 +109,7 @@ import numpy as np
 import scipy.linalg as sla
 import control
 
-from ._checks import as_finite_matrix, as_frd_array, as_frequency_grid
+from .validation import as_finite_matrix, as_frd_array, as_frequency_grid
 from .assembly import Port, _port, _partition, connect_lft
 from .lft import (
     DEFAULT_COND_LIMIT,

@@ -42,7 +42,7 @@ from scipy.signal import cont2discrete
 
 import control
 
-from ._checks import as_frequency_grid, as_frd_array, as_rng
+from .validation import as_frequency_grid, as_frd_array, as_rng
 
 __all__ = [
     "chirp",
@@ -171,7 +171,7 @@ def excitation_signal(kind="chirp", fs=200.0, duration=40.96, band=(0.2, 20.0), 
     raise ValueError(f"excitation must be 'chirp' or 'pseudo_random', got {kind!r}")
 
 
-_as_rng = as_rng  # shared validator (cfs_support._checks)
+_as_rng = as_rng  # shared validator (cfs_support.validation)
 
 
 def _check_sys(sys):

@@ -62,7 +62,7 @@ import numpy as np
 import scipy.linalg as sla
 import control
 
-from ._checks import as_finite_matrix, full_information_matrices
+from .validation import as_finite_matrix, full_information_matrices
 from .assembly import sdm_chain
 from .lft import lft_lower
 from tqdm import tqdm

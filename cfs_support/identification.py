@@ -47,7 +47,7 @@ import scipy.linalg as sla
 from scipy.optimize import least_squares
 from tqdm import tqdm
 
-from ._checks import as_finite_matrix, as_frd_array, as_frequency_grid
+from .validation import as_finite_matrix, as_frd_array, as_frequency_grid
 from .modal import FORMS, ModalModel, modal_factor
 
 __all__ = [

@@ -33,7 +33,7 @@ import numpy as np
 
 import control
 
-from ._checks import as_finite_matrix, as_frequency_grid
+from .validation import as_finite_matrix, as_frequency_grid
 
 __all__ = [
     "ReductionResult",

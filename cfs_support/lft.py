@@ -48,7 +48,7 @@ import numbers
 import numpy as np
 import control
 
-from ._checks import as_frd_array, as_finite_matrix, as_frequency_grid
+from .validation import as_frd_array, as_finite_matrix, as_frequency_grid
 
 __all__ = [
     "relative_condition",

@@ -34,7 +34,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ._checks import as_finite_matrix, as_frequency_grid
+from .validation import as_finite_matrix, as_frequency_grid
 
 __all__ = ["ModalModel", "FORMS", "modal_factor", "actuator_factor"]
 

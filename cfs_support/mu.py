@@ -134,7 +134,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from tqdm import tqdm
 
-from ._checks import as_frd_array
+from .validation import as_frd_array
 
 __all__ = [
     "BlockStructure",

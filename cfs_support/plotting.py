@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._checks import as_frd_array, as_frequency_grid
+from .validation import as_frd_array, as_frequency_grid
 
 __all__ = ["rms_sum", "plot_frf_magnitude", "plot_frf_phase", "plot_rms_sums", "markdown_table", "show_table"]
 

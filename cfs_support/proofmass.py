@@ -169,7 +169,7 @@ import scipy.linalg as sla
 import control
 from tqdm import tqdm
 
-from ._checks import as_finite_matrix, as_rng
+from .validation import as_finite_matrix, as_rng
 from . import truth as _truth
 
 __all__ = [
@@ -1002,7 +1002,7 @@ def _signal(x, n, name, ncol, default_col=0):
     return out
 
 
-_as_rng = as_rng  # shared validator (cfs_support._checks)
+_as_rng = as_rng  # shared validator (cfs_support.validation)
 
 
 def _controller(controller_d, fs, n_meas):

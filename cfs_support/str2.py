@@ -149,7 +149,7 @@ from scipy.optimize import brentq
 import control
 
 from . import truth
-from ._checks import as_frequency_grid, load_parameter_file, resolve_parameters, save_parameter_file
+from .validation import as_frequency_grid, load_parameter_file, resolve_parameters, save_parameter_file
 
 __all__ = [
     "DOF_NAMES",

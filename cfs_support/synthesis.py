@@ -74,7 +74,7 @@ import scipy.linalg
 
 import control
 
-from ._checks import as_finite_matrix, full_information_matrices
+from .validation import as_finite_matrix, full_information_matrices
 
 __all__ = [
     "DeltaBlock",

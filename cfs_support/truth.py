@@ -120,7 +120,7 @@ from scipy.optimize import least_squares
 
 import control
 
-from ._checks import as_finite_matrix, load_parameter_file, resolve_parameters, save_parameter_file
+from .validation import as_finite_matrix, load_parameter_file, resolve_parameters, save_parameter_file
 
 __all__ = [
     "TABLE_3_3_FREQUENCIES",

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._checks import as_frequency_grid, as_frd_array
+from .validation import as_frequency_grid, as_frd_array
 
 __all__ = ["write_frf_uff", "read_frf_uff"]
 

@@ -1,8 +1,8 @@
-"""Tests of cfs_support._checks: the shared input validators."""
+"""Tests of cfs_support.validation: the shared input validators."""
 import numpy as np
 import pytest
 
-from cfs_support._checks import as_finite_matrix, as_frd_array, as_frequency_grid, as_rng
+from cfs_support.validation import as_finite_matrix, as_frd_array, as_frequency_grid, as_rng
 
 
 def test_frequency_grid_errors_name_the_problem():
@@ -47,7 +47,7 @@ def test_finite_matrix_and_rng():
 
 
 def test_full_information_matrices():
-    from cfs_support._checks import full_information_matrices
+    from cfs_support.validation import full_information_matrices
     A, B1, B2 = -np.eye(2), np.ones((2, 1)), np.array([[0.0], [1.0]])
     C1, D12 = np.array([[1.0, 0.0], [0.0, 0.0]]), np.array([[0.0], [1.0]])
     out = full_information_matrices(A, B1, B2, C1, D12)
@@ -62,7 +62,7 @@ def test_full_information_matrices():
 
 def test_parameter_file_and_resolver(tmp_path):
     import json
-    from cfs_support._checks import load_parameter_file, resolve_parameters
+    from cfs_support.validation import load_parameter_file, resolve_parameters
     f = tmp_path / "p.json"
     f.write_text(json.dumps({"a": 1, "b": 2}))
     assert load_parameter_file(f, ("a", "b"), "demo") == {"a": 1, "b": 2}
@@ -84,7 +84,7 @@ def test_parameter_file_and_resolver(tmp_path):
 
 
 def test_save_parameter_file_round_trip(tmp_path):
-    from cfs_support._checks import load_parameter_file, save_parameter_file
+    from cfs_support.validation import load_parameter_file, save_parameter_file
     p = {"b": [1.0, 2.5], "a": {"note": "x"}}
     out = save_parameter_file(p, tmp_path / "sub" / "p.json")
     assert out.read_text().endswith("\n") and out.read_text().index('"a"') < out.read_text().index('"b"')
