@@ -57,6 +57,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from cfs_support import identification as idf  # noqa: E402
+from cfs_support.initial_estimation import initial_estimates  # noqa: E402
 from cfs_support.experiment import measure_frf  # noqa: E402
 from cfs_support.uff import read_frf_uff  # noqa: E402
 from cfs_support import truth  # noqa: E402  (simulation and reference values only)
@@ -88,14 +89,14 @@ def accuracy(f, z, f_true, z_true):
 
 def run_best(w, H):
     t0 = time.perf_counter()
-    est = idf.initial_estimates(w, H, N_MODES, actuator_inputs=PM_INPUTS, hold_fs=FS, allow_unstable=True)
+    est = initial_estimates(w, H, N_MODES, actuator_inputs=PM_INPUTS, hold_fs=FS, allow_unstable=True)
     r = idf.fit_modal(w, H, initial=est, fit_actuator_poles=True, hold_fs=FS, freq_bounds=0.2, progress=False)
     return r.model.f, r.model.zeta, time.perf_counter() - t0, est
 
 
 def run_thesis(w, H, iters):
     t0 = time.perf_counter()
-    est = idf.initial_estimates(w, H, N_MODES, actuator_inputs=PM_INPUTS, hold_fs=FS, allow_unstable=True)
+    est = initial_estimates(w, H, N_MODES, actuator_inputs=PM_INPUTS, hold_fs=FS, allow_unstable=True)
     r = idf.fit_staged(w, H, est, method="thesis", max_iter=iters, hold_fs=FS, progress=False)
     return r.model.f, r.model.zeta, time.perf_counter() - t0
 
@@ -200,7 +201,8 @@ def main(argv=None):
     from importlib.metadata import version
     out = {
         "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
-        "command": ".venv/bin/python benchmarks/bench_identification.py" + (" " + " ".join(argv or sys.argv[1:])).rstrip(),
+        "command": (".venv/bin/python benchmarks/bench_identification.py"
+                    + (" " + " ".join(argv or sys.argv[1:])).rstrip()),
         "setup": (f"36 channels (3 voice coils + 3 proof masses -> 6 accelerometers), {BAND[0]}-{BAND[1]} rad/s "
                   f"({w.size} frequencies); errors against the truth simulator's modal data; "
                   f"{args.seeds} noise seeds simulated with cfs_support.experiment (chirp + silence, 1 % noise); "

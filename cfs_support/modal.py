@@ -30,13 +30,25 @@ The model is unique up to one *modal weight* per mode (5.3.1):
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
+import control
 import numpy as np
+import scipy.linalg as sla
+from numpy.typing import ArrayLike
 
 from .validation import as_finite_matrix, as_frequency_grid
 
-__all__ = ["ModalModel", "FORMS", "modal_factor", "actuator_factor"]
+__all__ = [
+    "ModalModel",
+    "FORMS",
+    "modal_factor",
+    "actuator_factor",
+    "synthesised_attachment_model",
+    "real_mode_model",
+    "classical_damping_matrix",
+]
 
 FORMS = ("inertance", "mobility", "receptance")
 
@@ -52,7 +64,7 @@ def _numerator(omega, form):
     raise ValueError(f"form must be one of {FORMS}, got {form!r}")
 
 
-def modal_factor(omega, f, zeta, form="inertance"):
+def modal_factor(omega: ArrayLike, f: ArrayLike, zeta: ArrayLike, form: str = "inertance") -> np.ndarray:
     """Modal fractions ``Q(m, k)`` of Fig. 5.1 on a frequency grid.
 
     ``Q[k, m] = n(w_k) / ((f_m**2 - w_k**2) + 2j f_m zeta_m w_k)``.
@@ -76,7 +88,7 @@ def modal_factor(omega, f, zeta, form="inertance"):
     return _numerator(w, form) / den
 
 
-def actuator_factor(omega, gain, poles):
+def actuator_factor(omega: ArrayLike, gain: float, poles: ArrayLike) -> np.ndarray:
     """Actuator-dynamics factor of eq. 5.2 for one displacement-commanded input.
 
     ``gain * (-w**2) / ((j w + p1) (j w + p2))``.
@@ -139,7 +151,7 @@ class ModalModel:
     actuator_poles: np.ndarray | None = None
     info: dict = field(default_factory=dict, repr=False, compare=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         f = np.atleast_1d(np.asarray(self.f, dtype=float))
         zeta = np.atleast_1d(np.asarray(self.zeta, dtype=float))
         if f.ndim != 1 or zeta.shape != f.shape:
@@ -197,27 +209,27 @@ class ModalModel:
 
     # ------------------------------------------------------------------ sizes
     @property
-    def n_modes(self):
+    def n_modes(self) -> int:
         """Number of modes ``M``."""
         return self.f.size
 
     @property
-    def ny(self):
+    def ny(self) -> int:
         """Number of outputs."""
         return self.c.shape[0]
 
     @property
-    def nu(self):
+    def nu(self) -> int:
         """Number of inputs."""
         return self.b.shape[1]
 
     @property
-    def n_states(self):
+    def n_states(self) -> int:
         """Number of states of :meth:`to_statespace` (2 per mode, 2 per actuator)."""
         return 2 * self.n_modes + 2 * len(self.actuator_inputs)
 
     # ------------------------------------------------------------- evaluation
-    def actuator_factors(self, omega):
+    def actuator_factors(self, omega: ArrayLike) -> np.ndarray:
         """Per-input factors ``A_j(w)`` (eq. 5.2) as an ``(nf, nu)`` array (1 where none)."""
         w = as_frequency_grid(omega)
         A = np.ones((w.size, self.nu), dtype=complex)
@@ -225,7 +237,7 @@ class ModalModel:
             A[:, j] = actuator_factor(w, self.actuator_gain[k], self.actuator_poles[k])
         return A
 
-    def frd(self, omega, modes=None):
+    def frd(self, omega: ArrayLike, modes: Sequence[int] | None = None) -> np.ndarray:
         """Frequency response on a grid, eq. 3.1 (times eq. 5.2 where applicable).
 
         Parameters
@@ -251,12 +263,12 @@ class ModalModel:
 
     __call__ = frd
 
-    def mode_contributions(self, omega):
+    def mode_contributions(self, omega: ArrayLike) -> np.ndarray:
         """Each mode's response alone: ``(M, nf, ny, nu)`` (without residual)."""
         return np.stack([self.frd(omega, modes=[m]) for m in range(self.n_modes)])
 
     # --------------------------------------------------------- modal weights
-    def scale_modal_weights(self, alpha):
+    def scale_modal_weights(self, alpha: ArrayLike) -> ModalModel:
         """Rescale by modal weights ``alpha`` (5.3.1): ``c*alpha``, ``b/alpha``.
 
         The frequency response is unchanged; only the split of each mode's
@@ -278,7 +290,7 @@ class ModalModel:
             raise ValueError("modal weights alpha must be finite and non-zero")
         return replace(self, c=self.c * a[None, :], b=self.b / a[:, None], info=dict(self.info))
 
-    def normalized(self, input=None, output=None):
+    def normalized(self, input: int | None = None, output: int | None = None) -> tuple[ModalModel, np.ndarray]:
         """Fix the modal-weight gauge so ``b[m, input] = 1`` (or ``c[output, m] = 1``).
 
         This is the normalisation used in Table 3.2 (actuator 1 weights
@@ -297,19 +309,20 @@ class ModalModel:
             raise ValueError("cannot normalise: a reference weight is zero for some mode")
         return self.scale_modal_weights(alpha), alpha
 
-    def balanced(self):
+    def balanced(self) -> ModalModel:
         """Gauge with ``||c^(m)|| = ||b^(m)||`` for every mode (well conditioned)."""
         nc = np.linalg.norm(self.c, axis=0)
         nb = np.linalg.norm(self.b, axis=1)
         alpha = np.where((nc > 0) & (nb > 0), np.sqrt(np.where(nc > 0, nb / np.where(nc > 0, nc, 1), 1)), 1.0)
         return self.scale_modal_weights(alpha)
 
-    def sorted(self):
+    def sorted(self) -> ModalModel:
         """Copy with the modes sorted by increasing frequency."""
         o = np.argsort(self.f, kind="stable")
         return replace(self, f=self.f[o], zeta=self.zeta[o], c=self.c[:, o], b=self.b[o, :], info=dict(self.info))
 
-    def select(self, modes=None, outputs=None, inputs=None):
+    def select(self, modes: Sequence[int] | None = None, outputs: Sequence[int] | None = None,
+               inputs: Sequence[int] | None = None) -> ModalModel:
         """Sub-model with a subset of modes / outputs / inputs.
 
         Selecting modes keeps the residual; selecting inputs keeps the
@@ -330,7 +343,7 @@ class ModalModel:
             actuator_gain=np.array(g) if act else None, actuator_poles=np.array(p) if act else None,
         )
 
-    def copy(self):
+    def copy(self) -> ModalModel:
         """Deep copy."""
         return replace(
             self, f=self.f.copy(), zeta=self.zeta.copy(), c=self.c.copy(), b=self.b.copy(),
@@ -340,7 +353,7 @@ class ModalModel:
         )
 
     # ---------------------------------------------------------- serialising
-    def to_dict(self):
+    def to_dict(self) -> dict:
         """Plain-JSON dictionary (lists of floats); inverse of :meth:`from_dict`."""
         d = {
             "f": self.f.tolist(), "zeta": self.zeta.tolist(), "c": self.c.tolist(), "b": self.b.tolist(),
@@ -354,7 +367,7 @@ class ModalModel:
         return d
 
     @classmethod
-    def from_dict(cls, d):
+    def from_dict(cls, d: dict) -> ModalModel:
         """Model from :meth:`to_dict` output."""
         kw = {k: d[k] for k in ("f", "zeta", "c", "b", "residual", "form") if k in d}
         if d.get("actuator_inputs"):
@@ -364,7 +377,7 @@ class ModalModel:
         return cls(**kw)
 
     # ------------------------------------------------------------ state space
-    def to_statespace(self):
+    def to_statespace(self) -> control.StateSpace:
         """Exact real state-space realisation (python-control ``StateSpace``).
 
         Each mode is one 2x2 block of a block-diagonal ``A`` in the scaled
@@ -383,7 +396,6 @@ class ModalModel:
         control.StateSpace
             States ordered: 2 per mode (mode order), then 2 per actuator.
         """
-        import control
 
         M, ny, nu = self.n_modes, self.ny, self.nu
         n = 2 * M
@@ -429,7 +441,7 @@ class ModalModel:
         D = Ds @ Da
         return control.ss(A, B, C, D)
 
-    def poles(self):
+    def poles(self) -> np.ndarray:
         """Continuous-time structural poles, roots of ``s^2 + 2 zeta f s + f^2`` (2M,)."""
         disc = np.sqrt((self.zeta**2 - 1).astype(complex))
         p = self.f * (-self.zeta + disc)
@@ -437,7 +449,8 @@ class ModalModel:
         return np.concatenate([p, q])
 
 
-def synthesised_attachment_model(base, alpha, *, drive_input=0, attach_output=1, drive_residual=None):
+def synthesised_attachment_model(base: ModalModel, alpha: ArrayLike, *, drive_input: int = 0, attach_output: int = 1,
+                                 drive_residual: ArrayLike | None = None) -> ModalModel:
     """Attachment model with synthesised input weights at the connection point (5.6, Table 5.4).
 
     A structure identified with a force only at its drive point gets a
@@ -487,3 +500,78 @@ def synthesised_attachment_model(base, alpha, *, drive_input=0, attach_output=1,
             raise ValueError(f"drive_residual must hold {ny} finite values (one per output), got shape {r1.shape}")
     return ModalModel(f=base.f, zeta=base.zeta, c=base.c, b=b, residual=np.column_stack([r1, np.zeros(ny)]),
                       form=base.form)
+
+
+def _modal_mdk(M, D, K):
+    """Validated ``M, D, K``, the mass-normalised real modes and the modal damping diagonal."""
+    M = as_finite_matrix(M, name="M").astype(float)
+    n = M.shape[0]
+    if M.shape != (n, n):
+        raise ValueError(f"M must be square, got shape {M.shape}")
+    D = as_finite_matrix(D, name="D", shape=(n, n)).astype(float)
+    K = as_finite_matrix(K, name="K", shape=(n, n)).astype(float)
+    for name, X in (("M", M), ("D", D), ("K", K)):
+        if not np.allclose(X, X.T, rtol=1e-12, atol=1e-12 * max(float(np.max(np.abs(X))), 1e-300)):
+            raise ValueError(f"{name} must be symmetric")
+    try:
+        lam, phi = sla.eigh(K, M)
+    except np.linalg.LinAlgError:
+        raise ValueError("M must be positive definite (the generalised eigenproblem K phi = lam M phi "
+                         "failed)") from None
+    if np.any(lam <= 0):
+        raise ValueError(f"K must be positive definite: eigenvalue(s) {lam[lam <= 0]} give rigid-body or unstable "
+                         "modes, which a modal model of eq. 5.1 (f > 0) cannot carry")
+    return M, D, K, lam, phi, np.diag(phi.T @ D @ phi)
+
+
+def real_mode_model(M: ArrayLike, D: ArrayLike, K: ArrayLike) -> ModalModel:
+    """Real-mode (classically damped) model of ``M q'' + D q' + K q = f`` (eq. 5.1, 5.6).
+
+    The mass-normalised modes ``Phi`` of ``K phi = lambda M phi``
+    (:func:`scipy.linalg.eigh`) give ``c = Phi``, ``b = Phi^T``,
+    ``f_m = sqrt(lambda_m)`` and, from the diagonal of the modal damping
+    matrix, ``2 zeta_m f_m = (Phi^T D Phi)_mm``.  The off-diagonal terms of
+    ``Phi^T D Phi`` (non-proportional damping) are dropped: the model is that
+    of the structure with the damping matrix :func:`classical_damping_matrix`.
+    Forces in at every degree of freedom, accelerations out (inertance).
+
+    Parameters
+    ----------
+    M, D, K : (n, n) array_like
+        Symmetric mass (positive definite), damping and stiffness (positive
+        definite) matrices.
+
+    Returns
+    -------
+    ModalModel
+        ``n`` modes, ``n`` outputs, ``n`` inputs, no residual, modes in
+        increasing frequency.
+
+    Raises
+    ------
+    ValueError
+        Non-square, non-symmetric or non-finite matrices, ``M`` not positive
+        definite, or rigid-body modes.
+    """
+    _, _, _, lam, phi, Dmm = _modal_mdk(M, D, K)
+    return ModalModel(f=np.sqrt(lam), zeta=Dmm / (2 * np.sqrt(lam)), c=phi, b=phi.T)
+
+
+def classical_damping_matrix(M: ArrayLike, D: ArrayLike, K: ArrayLike) -> np.ndarray:
+    """Damping matrix ``M Phi diag(Phi^T D Phi) Phi^T M`` with the modal off-diagonal terms dropped (5.6).
+
+    The physical damping matrix whose structure :func:`real_mode_model`
+    describes exactly (its modal damping matrix is the diagonal of
+    ``Phi^T D Phi``): an independent M, D, K check of a real-mode model.
+
+    Parameters
+    ----------
+    M, D, K : (n, n) array_like
+        As :func:`real_mode_model`.
+
+    Returns
+    -------
+    (n, n) array
+    """
+    M, _, _, _, phi, Dmm = _modal_mdk(M, D, K)
+    return M @ phi @ np.diag(Dmm) @ phi.T @ M

@@ -189,3 +189,128 @@ def save_parameter_file(params, path):
         json.dump(params, fh, indent=1, sort_keys=True)
         fh.write("\n")
     return path
+
+
+# ----------------------------------------------- modal identification inputs (Chapter 3, 5.3)
+def as_frd_data(omega, H, shape=None, name="H") -> tuple[np.ndarray, np.ndarray]:
+    """Validated frequency grid and FRF data on it: ``(as_frequency_grid(omega), as_frd_array(H))``.
+
+    Parameters
+    ----------
+    omega : array_like
+        Frequencies in rad/s.
+    H : array_like
+        FRF data ``(nf, ny, nu)`` on ``omega``.
+    shape : (ny, nu), optional
+        Required channel shape.
+    name : str
+        Name of ``H`` in error messages.
+
+    Returns
+    -------
+    w : (nf,) float array
+    A : (nf, ny, nu) complex array
+    """
+    w = as_frequency_grid(omega)
+    A = as_frd_array(H, nf=w.size, name=name, shape=shape)
+    return w, A
+
+
+def as_damping_bounds(zeta_bounds) -> tuple[float, float]:
+    """Damping limits ``(low, high)`` with ``0 < low < high < 1`` (fractions of critical, 3.2.4).
+
+    Raises
+    ------
+    ValueError
+        Not a pair, or not inside (0, 1) in increasing order.
+    """
+    try:
+        lo, hi = (float(v) for v in zeta_bounds)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"zeta_bounds must be a pair (low, high), got {zeta_bounds!r}") from exc
+    if not (0.0 < lo < hi < 1.0):
+        raise ValueError(
+            f"damping bounds must satisfy 0 < low < high < 1 (fractions of critical), got ({lo}, {hi})"
+        )
+    return lo, hi
+
+
+def check_mode_count(n_modes, nf: int, n_channels: int, n_unknowns: int | None = None) -> None:
+    """Check that ``n_modes`` is a positive integer the data can support.
+
+    Parameters
+    ----------
+    n_modes : int
+        Number of modes to fit.
+    nf : int
+        Number of frequencies (``2 M + 1`` are needed at least).
+    n_channels : int
+        Number of FRF channels.
+    n_unknowns : int, optional
+        Real unknowns of the model; must not exceed the ``2 nf n_channels``
+        real data.
+
+    Raises
+    ------
+    ValueError
+        With the counts in the message.
+    """
+    if isinstance(n_modes, bool) or not isinstance(n_modes, (int, np.integer)) or n_modes < 1:
+        raise ValueError(f"n_modes must be a positive integer, got {n_modes!r}")
+    if 2 * n_modes + 1 > nf:
+        raise ValueError(
+            f"n_modes={n_modes} is more modes than the data can support: {n_modes} modes need at "
+            f"least 2*M+1={2 * n_modes + 1} frequency points, the grid has {nf}"
+        )
+    if n_unknowns is not None and n_unknowns > 2 * nf * n_channels:
+        raise ValueError(
+            f"more modes than the data can support: {n_unknowns} unknown parameters but only "
+            f"{2 * nf * n_channels} real data points (2 x {nf} frequencies x {n_channels} channels)"
+        )
+
+
+def as_frequency_bounds(freq_bounds, f0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper frequency limits per mode (3.2.4).
+
+    Parameters
+    ----------
+    freq_bounds : None, float or (M, 2) array_like
+        ``None``: ``(0, inf)``; a positive relative tolerance around ``f0``;
+        or explicit ``(low, high)`` per mode.
+    f0 : (M,) array
+        Initial frequencies.
+
+    Returns
+    -------
+    low, high : (M,) arrays
+    """
+    if freq_bounds is None:
+        return np.zeros_like(f0), np.full_like(f0, np.inf)
+    fb = np.asarray(freq_bounds, float)
+    if fb.ndim == 0:
+        if not (0 < fb):
+            raise ValueError(f"a relative frequency bound must be positive, got {float(fb)}")
+        return f0 * (1 - fb), f0 * (1 + fb)
+    if fb.shape != (f0.size, 2) or not np.all(np.isfinite(fb)) or np.any(fb[:, 0] >= fb[:, 1]):
+        raise ValueError(f"freq_bounds must be a relative tolerance or an (M, 2) array of (low, high), got shape {fb.shape}")
+    return fb[:, 0], fb[:, 1]
+
+
+def as_frequency_band(band) -> tuple[float, float]:
+    """A closed frequency band ``(lo, hi)``, finite with ``lo <= hi`` (rad/s).
+
+    Raises
+    ------
+    ValueError
+        Not a pair of finite numbers in order.
+    """
+    try:
+        lo, hi = (float(v) for v in band)
+    except (TypeError, ValueError):
+        raise ValueError(f"band must be a pair (lo, hi) of frequencies, got {band!r}") from None
+    if not (np.isfinite(lo) and np.isfinite(hi)) or lo > hi:
+        raise ValueError(f"band must be finite with lo <= hi, got {band!r}")
+    return lo, hi
+
+
+__all__ += ["as_frd_data", "as_damping_bounds", "check_mode_count", "as_frequency_bounds", "as_frequency_band"]

@@ -19,7 +19,9 @@ table_5_4:            # Structures I and II joined at their m2
   exact:     {omega: [0.5309, 1.7135, 2.0987], zeta: [1.541e-4, 3.797e-4, 7.363e-4]}
   predicted: {omega: [0.5309, 1.7120, 2.0994], zeta: [1.543e-4, 3.750e-4, 7.204e-4]}
 table_3_1:            # SISO benchmark (3.3.1): exact, initial, final estimates
-  exact:   {freq: 18.850, damping: 0.016667, gain: 1.000}
+  # exact system as the 3.3.1 text defines it: "a mode at 3.0 hz (18.8496 rad/sec) with per unit critical
+  # damping of 1.66667%", gain 1.0; the table prints the same values rounded (18.850, 1.6667 %)
+  exact:   {freq: 18.8496, damping: 0.0166667, gain: 1.000}
   initial: {freq: 18.00, damping: 0.14, gain: 0.30}
   uncorrupted: {freq: 18.850, damping: 0.01714, gain: 1.028, initial_error: 916.4,
                 final_error: 0.367, minimum_error: 0.0, time_s: 60, iterations: 150}

@@ -185,3 +185,57 @@ def test_synthesised_attachment_model_columns():
         synthesised_attachment_model(base, alpha, drive_residual=[1.0])
     with pytest.raises(TypeError, match="base must be a ModalModel"):
         synthesised_attachment_model(None, alpha)
+
+
+def _mdk_accelerance(M, D, K, w):
+    """Independent: direct inversion of -w^2 (K - w^2 M + j w D)^-1 per frequency."""
+    return np.stack([-(x ** 2) * np.linalg.inv(K - x ** 2 * M + 1j * x * D) for x in w])
+
+
+def test_real_mode_model_is_exact_for_proportional_damping():
+    """D = 0.01 M + 0.002 K: the real modes diagonalise D, so eq. 5.1 is exact (to round-off of the
+    3x3 eigenproblem, ~1e-12 of the peak)."""
+    from cfs_support.modal import classical_damping_matrix, real_mode_model
+
+    M = np.diag([1.0, 2.0, 0.5])
+    K = np.array([[5.0, -2.0, 0.0], [-2.0, 3.0, -1.0], [0.0, -1.0, 1.0]])
+    D = 0.01 * M + 0.002 * K
+    w = np.linspace(0.1, 5.0, 300)
+    m = real_mode_model(M, D, K)
+    H = _mdk_accelerance(M, D, K, w)
+    assert m.n_modes == 3 and np.all(np.diff(m.f) > 0)
+    assert np.max(np.abs(m.frd(w) - H)) < 1e-10 * np.max(np.abs(H))
+    assert np.allclose(classical_damping_matrix(M, D, K), D, atol=1e-12)
+    # mass-normalised shapes: Phi^T M Phi = I
+    assert np.allclose(m.c.T @ M @ m.c, np.eye(3), atol=1e-12)
+
+
+def test_real_mode_model_of_non_proportional_damping_is_the_classical_structure():
+    """Non-proportional D: the real-mode model equals the structure with the classical damping
+    matrix M Phi diag(Phi^T D Phi) Phi^T M (an independent M, D, K evaluation)."""
+    from cfs_support.modal import classical_damping_matrix, real_mode_model
+
+    M = np.diag([1.0, 2.0])
+    K = np.array([[4.0, -3.0], [-3.0, 3.0]])
+    D = np.array([[0.003, -0.002], [-0.002, 0.002]])
+    w = np.linspace(0.1, 4.0, 200)
+    Dc = classical_damping_matrix(M, D, K)
+    H = _mdk_accelerance(M, Dc, K, w)
+    assert np.max(np.abs(real_mode_model(M, D, K).frd(w) - H)) < 1e-10 * np.max(np.abs(H))
+    assert not np.allclose(Dc, D)                     # the off-diagonal modal terms were dropped
+
+
+def test_real_mode_model_bad_input():
+    from cfs_support.modal import real_mode_model
+
+    M, K = np.eye(2), np.array([[2.0, -1.0], [-1.0, 1.0]])
+    with pytest.raises(ValueError, match="symmetric"):
+        real_mode_model(M, np.zeros((2, 2)), np.array([[2.0, -1.0], [0.0, 1.0]]))
+    with pytest.raises(ValueError, match="rigid-body"):
+        real_mode_model(M, np.zeros((2, 2)), np.array([[1.0, -1.0], [-1.0, 1.0]]))
+    with pytest.raises(ValueError, match="positive definite"):
+        real_mode_model(np.diag([1.0, -1.0]), np.zeros((2, 2)), K)
+    with pytest.raises(ValueError, match="D has 3 rows"):
+        real_mode_model(M, np.zeros((3, 3)), K)
+    with pytest.raises(ValueError, match="NaN"):
+        real_mode_model(M, np.full((2, 2), np.nan), K)

@@ -58,6 +58,9 @@ import numpy as np
 import matplotlib.pyplot as plt
 
 from cfs_support import identification as idf
+from cfs_support import frf_model
+from cfs_support.benchmark_problems import run_benchmark
+from cfs_support.initial_estimation import initial_estimates
 from cfs_support import experiment as ex
 from cfs_support.modal import ModalModel
 from cfs_support.uff import read_frf_uff
@@ -93,7 +96,7 @@ def overlay(axes, w_data, data, w_fine, models, title):
 runs31 = {}
 for case in ("uncorrupted", "corrupted"):
     for method in ("thesis", "best"):
-        runs31[case, method] = idf.run_benchmark(f"table_3_1_{case}", method, max_iter=thesis_iter_benchmark,
+        runs31[case, method] = run_benchmark(f"table_3_1_{case}", method, max_iter=thesis_iter_benchmark,
                                                  seed=seed)
 P31 = {case: runs31[case, "thesis"]["problem"] for case in ("uncorrupted", "corrupted")}
 
@@ -189,9 +192,9 @@ plt.show()
 # the table.
 
 # %%
-runs32 = {m: idf.run_benchmark("table_3_2", m, max_iter=thesis_iter_benchmark) for m in ("thesis", "best")}
+runs32 = {m: run_benchmark("table_3_2", m, max_iter=thesis_iter_benchmark) for m in ("thesis", "best")}
 if thesis_iter_long:
-    runs32["thesis_long"] = idf.run_benchmark("table_3_2", "thesis", max_iter=thesis_iter_long)
+    runs32["thesis_long"] = run_benchmark("table_3_2", "thesis", max_iter=thesis_iter_long)
 P32 = runs32["thesis"]["problem"]
 
 
@@ -382,7 +385,7 @@ print(f"initial estimates from all {w_band.size} frequencies in {fit_band} rad/s
 # 3.2.4, the frequencies are limited to ±20 % of their estimates during the fit.
 
 # %%
-est, est_info = idf.initial_estimates(w_band, H_band, n_modes, actuator_inputs=proof_mass_inputs,
+est, est_info = initial_estimates(w_band, H_band, n_modes, actuator_inputs=proof_mass_inputs,
                                       hold_fs=sample_rate_hz, allow_unstable=True, return_info=True)
 best = idf.fit_modal(w36, H36, initial=est, fit_actuator_poles=True, hold_fs=sample_rate_hz,
                      freq_bounds=freq_bounds, progress=False)
@@ -442,7 +445,7 @@ show_table(rows, ["mode", "NASTRAN (quoted)", "ABAQUS (quoted)", "thesis exp. fr
 rows = []
 for name, mdl in ident_models.items():
     rows.append([name, np.max(np.abs(mdl.f / f_truth - 1)), np.max(np.abs(mdl.zeta / z_truth - 1)),
-                 idf.total_error(mdl, w36, H36, hold_fs=sample_rate_hz)])
+                 frf_model.total_error(mdl, w36, H36, hold_fs=sample_rate_hz)])
 show_table(rows, ["fit", "max freq rel. err", "max ζ rel. err", "error ||F||_1 (hold model)"],
            caption="All nine modes: best method, best method without the hold model, thesis staged procedure")
 
@@ -468,7 +471,7 @@ res.claim("table_3_3.identified.pair_separated", separated,
 # proof-mass actuators, which track commanded displacements.
 
 # %%
-T36 = idf.sampled_frd(model, w36, sample_rate_hz)
+T36 = frf_model.sampled_frd(model, w36, sample_rate_hz)
 wf = np.linspace(w36[0], w36[-1], 3000)
 fig, ax = plt.subplots(figsize=(9, 4))
 plot_rms_sums(ax, w36, {"data": H36, "model": T36, "error": H36 - T36},
@@ -477,7 +480,7 @@ plot_rms_sums(ax, w36, {"data": H36, "model": T36, "error": H36 - T36},
 plt.show()
 fig, axes = plt.subplots(1, 2, figsize=(13, 4))
 i_acc, j_vc = 0, 0
-overlay(axes, w36, H36[:, i_acc, j_vc], wf, {"model": idf.sampled_frd(model, wf, sample_rate_hz)[:, i_acc, j_vc]},
+overlay(axes, w36, H36[:, i_acc, j_vc], wf, {"model": frf_model.sampled_frd(model, wf, sample_rate_hz)[:, i_acc, j_vc]},
         f"Fig. 3.10 analogue: {input_names[j_vc]} to {output_names[i_acc]}")
 plt.tight_layout()
 plt.show()
@@ -503,7 +506,7 @@ hold_f = np.ones(n_modes, bool)
 hold_f[:2] = False
 wrong = idf.fit_modal(w36, H36, initial=start_wrong, free={"f": hold_f}, hold_fs=sample_rate_hz,
                       max_nfev=wrong_max_nfev, progress=False).model
-e_wrong, e_right = (idf.window_relative_errors(mdl, w36, H36, (5.0, 6.5), hold_fs=sample_rate_hz)
+e_wrong, e_right = (frf_model.window_relative_errors(mdl, w36, H36, (5.0, 6.5), hold_fs=sample_rate_hz)
                     for mdl in (wrong, model))
 rows = [[f"{output_names[i]}/{input_names[j]}", e_wrong[i, j], e_right[i, j]]
         for i in range(len(output_names)) for j in range(len(input_names))]
@@ -531,7 +534,7 @@ wf = np.linspace(4.5, 7.0, 500)
 fig, axes = plt.subplots(2, 4, figsize=(15, 6), sharex=True)
 for col, (mdl, label) in enumerate(((wrong, "Fig. 3.11 analogue (pair 5.6/6.1)"),
                                     (model, "Fig. 3.12 analogue (identified pair)"))):
-    Tm = idf.sampled_frd(mdl, wf, sample_rate_hz)
+    Tm = frf_model.sampled_frd(mdl, wf, sample_rate_hz)
     for k, (i, j) in enumerate(((i2, j2), (i3, j3))):
         overlay(axes[:, 2 * col + k], w36[view], H36[view][:, i, j], wf, {"model": Tm[:, i, j]},
                 f"{label}\n{output_names[i]}/{input_names[j]}")

@@ -238,7 +238,7 @@ res.claim("fig_5_4.exact.frf_max_rel_err", max(e1, e2), tol=machine_tol,
 # log-spaced survey, then zoom bands around every resonance peak of the
 # survey, refined until each half-power band holds at least
 # `points_per_bandwidth` samples
-# (`cfs_support.identification.refine_resonance_grid`; it only calls the
+# (`cfs_support.initial_estimation.refine_resonance_grid`; it only calls the
 # measurement).  Every experiment (original, and mass at $m_2$ or $m_1$)
 # zooms on its own peaks.  The structures are simulated here (the chain
 # models of the exact half, through `cfs_support.experiment.stepped_sine_measurement`); the
@@ -247,9 +247,10 @@ res.claim("fig_5_4.exact.frf_max_rel_err", max(e1, e2), tol=machine_tol,
 # %%
 import time
 from cfs_support.experiment import stepped_sine_measurement
-from cfs_support.identification import (attach_mass_frd, fit_modal, identify_modal_weights,
-                                        refine_resonance_grid)
-from cfs_support.modal import ModalModel, synthesised_attachment_model
+from cfs_support.identification import fit_modal
+from cfs_support.initial_estimation import refine_resonance_grid
+from cfs_support.modal import classical_damping_matrix, real_mode_model, synthesised_attachment_model
+from cfs_support.modal_weights import attach_mass_frd, identify_modal_weights
 
 rng = np.random.default_rng(noise_seed)
 w_survey = np.geomspace(w_min, w_max, n_survey)
@@ -481,10 +482,8 @@ om_p, ze_p = asm.modal_properties(joined_pred)
 real_mode, mdk_classical = {}, []
 for name, (m, d, k) in structures.items():
     M_, D_, K_ = asm.chain_mdk(m, d, k)
-    lam, phi = eigh(K_, M_)
-    Dmm = np.diag(phi.T @ D_ @ phi)           # diagonal of the modal damping matrix
-    real_mode[name] = ModalModel(f=np.sqrt(lam), zeta=Dmm / (2 * np.sqrt(lam)), c=phi, b=phi.T).to_statespace()
-    mdk_classical += [M_, M_ @ phi @ np.diag(Dmm) @ phi.T @ M_, K_]   # D with the off-diagonal terms dropped
+    real_mode[name] = real_mode_model(M_, D_, K_).to_statespace()
+    mdk_classical += [M_, classical_damping_matrix(M_, D_, K_), K_]   # D with the off-diagonal terms dropped
 om_r, ze_r = asm.modal_properties(asm.remove_dropped_modes(asm.connect(real_mode["I"], real_mode["II"], port, port), 1))
 # independent check of this reference: direct M, D, K assembly with the classical damping matrices
 Mc, Dc, Kc, _ = asm.join_mdk(*mdk_classical, dofs1=[1], dofs2=[1])

@@ -56,6 +56,10 @@ import matplotlib.pyplot as plt
 from cfs_support import assembly as asm
 from cfs_support import connection as cn
 from cfs_support import identification as idf
+from cfs_support import frf_model
+from cfs_support import modal_weights as mw
+from cfs_support import sampled_modal as sm
+from cfs_support.initial_estimation import initial_estimates
 from cfs_support import str2, truth     # the simulated hardware: measurements and labelled references only
 from cfs_support.experiment import exact_frf, measure_frf
 from cfs_support.plotting import plot_frf_magnitude, plot_rms_sums, show_table
@@ -100,12 +104,12 @@ rows_fmt = lambda x: np.round(np.asarray(x, float), 4).tolist()   # noqa: E731
 # gives the artificial sensors at the bottom-plate centre (platform 3):
 # accelerometers 4–6 are on the bottom plate, a rigid platform moving in its
 # plane, so $x$, $y$ and $\theta$ of its centre follow from their readings
-# (`connection.sensor_map_at_point`).
+# (`modal_weights.sensor_map_at_point`).
 
 # %%
 with open(cfs_geometry_file) as fh:
     sensors = json.load(fh)["sensors"]
-S_bc = cn.sensor_map_at_point(sensors, platform=3, point=(0.0, 0.0), directions=("x", "y"))
+S_bc = mw.sensor_map_at_point(sensors, platform=3, point=(0.0, 0.0), directions=("x", "y"))
 show_table([[d, *np.round(S_bc[k], 4)] for k, d in enumerate(("x", "y"))],
            ["bottom-centre motion", *[s["name"] for s in sensors]],
            caption="Artificial sensors at the bottom-plate centre from the known accelerometer geometry")
@@ -116,13 +120,13 @@ for key, path in zip(("original", "modified"), cfs_files):
     sel = np.flatnonzero((w_all >= cfs_band[0]) & (w_all <= cfs_band[1]))[::freq_stride]
     cfs_data[key] = (w_all[sel], H_all[sel])
 w_cfs = cfs_data["original"][0]
-est = idf.initial_estimates(w_cfs, cfs_data["original"][1], 9, actuator_inputs=(3, 4, 5),
+est = initial_estimates(w_cfs, cfs_data["original"][1], 9, actuator_inputs=(3, 4, 5),
                             hold_fs=sample_rate_hz, allow_unstable=True)
 cfs_fit = idf.fit_modal(w_cfs, cfs_data["original"][1], initial=est, fit_actuator_poles=True,
                         hold_fs=sample_rate_hz, max_nfev=cfs_max_nfev, progress=False)
 cfs = cfs_fit.model
 res.claim("sec_5_5.cfs_fit.converged", bool(cfs_fit.converged), note=cfs_fit.message)
-res.claim("sec_5_5.cfs_fit.rel_error", idf.total_error(cfs, w_cfs, cfs_data["original"][1], hold_fs=sample_rate_hz)
+res.claim("sec_5_5.cfs_fit.rel_error", frf_model.total_error(cfs, w_cfs, cfs_data["original"][1], hold_fs=sample_rate_hz)
           / float(np.sum(np.abs(cfs_data["original"][1]) ** 2)), tol=1e-3,
           note="36-channel fit (sampled-data model) vs the UFF data: sum|E|^2 / sum|H|^2")
 print(f"[{time.perf_counter() - t_start:.1f} s] CFS fit: {w_cfs.size} frequencies, modes (rad/s) {np.round(cfs.f, 3)}")
@@ -157,7 +161,7 @@ for case, spec in case_spec.items():
                           actuator_poles=[(-150.0, -150.0)] if act else None, fit_actuator_poles=bool(act),
                           allow_unstable=True, progress=False)
         str2_fit[case, d] = r.model
-        rel = idf.total_error(r.model, w, H) / float(np.sum(np.abs(H) ** 2))
+        rel = frf_model.total_error(r.model, w, H) / float(np.sum(np.abs(H) ** 2))
         res.claim(f"fig_5_{5 + case}.case{case}.d{d}.rel_error", rel, tol=0.1,
                   note="Str2 case fit vs its data (sum|E|^2/sum|H|^2); the data carry 1 % sensor noise, "
                        "cross-axis pick-up of the other direction and fixture modes outside the band")
@@ -196,12 +200,12 @@ plt.tight_layout(); plt.show()
 # fits include the residual modal weight $\alpha^{(r)}$ of 5.7.
 
 # %%
-est_mod = idf.initial_estimates(*cfs_data["modified"], 9, actuator_inputs=(3, 4, 5), hold_fs=sample_rate_hz,
+est_mod = initial_estimates(*cfs_data["modified"], 9, actuator_inputs=(3, 4, 5), hold_fs=sample_rate_hz,
                                 allow_unstable=True)
-f_start = cn.modified_frequency_start(cfs.f, est_mod.f)
+f_start = mw.modified_frequency_start(cfs.f, est_mod.f)
 with warnings.catch_warnings(record=True) as caught:
     warnings.simplefilter("always")
-    cfs_w = cn.identify_attachment_weights(cfs, *cfs_data["modified"], {"bottom_centre": S_bc}, "bottom_centre",
+    cfs_w = mw.identify_attachment_weights(cfs, *cfs_data["modified"], {"bottom_centre": S_bc}, "bottom_centre",
                                            1.0, mass_unit=lss_mass, hold_fs=sample_rate_hz,
                                            hold_iterations=hold_iterations, f_modified=f_start)
 res.claim("table_5_5.lss.alpha_converged", cfs_w.converged, note=cfs_w.message)
@@ -215,11 +219,11 @@ for case in (1, 2):
         w, Hm = str2_data[case, d, "modified"]
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            wt = cn.identify_attachment_weights(str2_fit[case, d], w, Hm, str2_ports[1], mod_location[case], 1.0,
+            wt = mw.identify_attachment_weights(str2_fit[case, d], w, Hm, str2_ports[1], mod_location[case], 1.0,
                                                 mass_unit=str2_mass, fit_residual=True)
         for c in caught:
             print(f"Case {case} d{d}: warning: {c.message}")
-        str2_w[case, d] = cn.mass_ratio_normalisation(wt, lss_mass)
+        str2_w[case, d] = mw.mass_ratio_normalisation(wt, lss_mass)
         res.claim(f"table_5_5.case{case}.d{d}.alpha_converged", wt.converged, note=wt.message)
 show_table([[f"Case {c}", d, rows_fmt(str2_w[c, d].alpha), str2_w[c, d].alpha_res, str2_w[c, d].alpha_res_std,
              str2_w[c, d].alpha_res_identifiable, str2_w[c, d].relative_error, str2_w[c, d].converged]
@@ -309,7 +313,7 @@ plot_rms_sums(axes[0], w, {"original data": cfs_data["original"][1], "modified d
 for k, case in enumerate((1, 2)):
     d = 1
     w, H = str2_data[case, d, "original"]
-    sysS, portS = cn.attachment_model(str2_fit[case, d], cn.mass_ratio_normalisation(str2_w[case, d], str2_mass),
+    sysS, portS = cn.attachment_model(str2_fit[case, d], mw.mass_ratio_normalisation(str2_w[case, d], str2_mass),
                                       str2_ports[1][mod_location[case]], inputs=[0])
     modS = asm.add_mass(sysS, 1.0, portS)
     plot_rms_sums(axes[k + 1], w, {"original data": H, "modified data": str2_data[case, d, "modified"][1],
@@ -373,13 +377,13 @@ for case in (1, 2):
 # flagged (`ConnectionPrediction.flagged`).  The one quasi-static fact an
 # experimenter has regardless is the structure's weight: a free body's
 # translational inertance below its modes is $1/M$
-# (`connection.weighed_mass_residual`, with `str2_total_mass`).  The same
+# (`modal_weights.weighed_mass_residual`, with `str2_total_mass`).  The same
 # safeguard is applied to **both** cases, as a second pair of predictions
 # ("weighed" below); the thesis's procedure (the fitted $\alpha^{(r)}$)
 # stays the primary one, as in Tables 5.5-5.6.
 
 # %%
-str2_w_weighed = {(c, d): cn.weighed_mass_residual(str2_fit[c, d], str2_w[c, d], str2_total_mass)
+str2_w_weighed = {(c, d): mw.weighed_mass_residual(str2_fit[c, d], str2_w[c, d], str2_total_mass)
                   for c in (1, 2) for d in (1, 2)}
 for case in (1, 2):
     with warnings.catch_warnings(record=True) as caught:
@@ -428,7 +432,7 @@ show_table(th, ["case", "thesis: combined (rad/s)", "thesis: origin"], caption="
 H_pred = {case: cn.prediction_frf(preds[case], w_exp, exp_inputs, exp_outputs, hold_fs=sample_rate_hz)
           for case in (1, 2, "1w", "2w")}
 metric = {case: cn.log_magnitude_rms_error(w_exp, H_pred[case], H_exp, band=metric_band) for case in H_pred}
-H_cfs_alone = idf.sampled_frd(cfs, w_exp, sample_rate_hz)
+H_cfs_alone = frf_model.sampled_frd(cfs, w_exp, sample_rate_hz)
 fig, axes = plt.subplots(1, 2, figsize=(12, 4))
 for k, case in enumerate((1, 2)):
     plot_rms_sums(axes[k], w_exp, {"original LSS (model)": H_cfs_alone, "experimental combined": H_exp[:, :6],
@@ -613,8 +617,8 @@ plt.tight_layout(); plt.show()
 #   in band, and the rotational port channels are, at low frequency, small
 #   differences of large residues (the small local inertia at the bolt):
 #   there a first-order hold error is a large error of the channel.
-#   `cn.fit_sampled_modal` therefore uses the exact zero-order-hold
-#   discretisation of every mode (`cn.sampled_inertance_basis`), and it
+#   `sm.fit_sampled_modal` therefore uses the exact zero-order-hold
+#   discretisation of every mode (`frf_model.sampled_inertance_basis`), and it
 #   weighs each point by the inverse of the data's magnitude, so that the
 #   relative sensor noise counts alike in every channel and at every
 #   frequency (the small low-frequency rotational values included).
@@ -631,7 +635,7 @@ plt.tight_layout(); plt.show()
 # the offset accelerometers see the other groups) are fitted with one mode
 # below the band, the modes in the band (started at the peaks, and where
 # the fit misses most for modes without a peak) and, in direction 2, two
-# modes above the band (`cn.fit_sampled_modal_groups`); every mode is rank
+# modes above the band (`sm.fit_sampled_modal_groups`); every mode is rank
 # one (eq. 5.1).
 
 # %%
@@ -647,7 +651,7 @@ ii = {n: k for k, n in enumerate(lab3["inputs"])}
 case3_groups = {"direction 1": (["force_d1_m1", "torque_r2_m1"], 3, 1, 0),
                 "direction 2": (["force_d2_m1", "torque_r1_m1"], 1, 1, 2),
                 "twist": (["torque_z_m1"], 0, 1, 0)}
-case3 = cn.fit_sampled_modal_groups(w3, H3, [([ii[i] for i in ins], n_in, n_lo, n_hi)
+case3 = sm.fit_sampled_modal_groups(w3, H3, [([ii[i] for i in ins], n_in, n_lo, n_hi)
                                              for ins, n_in, n_lo, n_hi in case3_groups.values()],
                                     hold_fs=sample_rate_hz)
 noise_level3 = noise ** 2 / str2_n_avg                       # expected relative error power of the noise
@@ -688,14 +692,14 @@ cfs_inertia_test = truth.cfs_truth(mass_at_bottom_centre=lss_mass, inertia_at_bo
 w_j, H_j = measure_frf(cfs_inertia_test, rng=rng, **exp_settings)
 sel = np.flatnonzero((w_j >= cfs_band[0]) & (w_j <= cfs_band[1]))[::freq_stride]
 w_j, H_j = w_j[sel], H_j[sel]
-S_xyt = cn.sensor_map_at_point(sensors, platform=3, point=(0.0, 0.0), directions=("x", "y", "theta"))
-est_j = idf.initial_estimates(w_j, H_j, 9, actuator_inputs=(3, 4, 5), hold_fs=sample_rate_hz, allow_unstable=True)
+S_xyt = mw.sensor_map_at_point(sensors, platform=3, point=(0.0, 0.0), directions=("x", "y", "theta"))
+est_j = initial_estimates(w_j, H_j, 9, actuator_inputs=(3, 4, 5), hold_fs=sample_rate_hz, allow_unstable=True)
 with warnings.catch_warnings(record=True):
     warnings.simplefilter("always")
-    cfs_wj = cn.identify_attachment_weights(cfs, w_j, H_j, {"bottom_centre_xyt": S_xyt}, "bottom_centre_xyt",
+    cfs_wj = mw.identify_attachment_weights(cfs, w_j, H_j, {"bottom_centre_xyt": S_xyt}, "bottom_centre_xyt",
                                             [1.0, 1.0, lss_inertia / lss_mass], mass_unit=lss_mass,
                                             hold_fs=sample_rate_hz, hold_iterations=hold_iterations,
-                                            f_modified=cn.modified_frequency_start(cfs.f, est_j.f))
+                                            f_modified=mw.modified_frequency_start(cfs.f, est_j.f))
 res.claim("sec_5_7.case3.cfs_inertia_test.alpha_converged", cfs_wj.converged, note=cfs_wj.message)
 print("CFS modal weights from the mass + inertia test (unit 0.953 kg):", np.round(cfs_wj.alpha, 5))
 
@@ -709,7 +713,7 @@ print("CFS modal weights from the mass + inertia test (unit 0.953 kg):", np.roun
 # joined truth mode below 40 rad/s with the nearest predicted mode.
 
 # %%
-cfs_w_kg = cn.mass_ratio_normalisation(cfs_wj, 1.0)        # Str2's port is calibrated in N and kg
+cfs_w_kg = mw.mass_ratio_normalisation(cfs_wj, 1.0)        # Str2's port is calibrated in N and kg
 P3, P3_port = cn.attachment_model(cfs, cfs_w_kg, S_xyt, n_ground=2)
 with warnings.catch_warnings(record=True) as caught:
     warnings.simplefilter("always")

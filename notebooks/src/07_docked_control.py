@@ -104,6 +104,7 @@ from cfs_support.plotting import plot_frf_magnitude, plot_frf_phase, rms_sum, sh
 from cfs_support.results import Results, thesis_values
 import json
 from cfs_support import connection as cn
+from cfs_support import modal_weights as mw
 from cfs_support import docking as dkg
 from cfs_support.assembly import Port, connect_lft, modal_properties, add_mass
 from cfs_support.identification import fit_modal
@@ -409,7 +410,7 @@ res.claim("fig_7_4.smaller_mid_bay_increase", bool(amp_13_74 < amp_13), expected
 # **CFS (primary, $P$).** The bottom-plate centre has no actuator and no
 # sensor.  As in Chapter 5 (notebook 05b), accelerometers 4–6 sit on the
 # rigid bottom plate, so the plate-centre translations follow from their
-# readings and the known geometry (`connection.sensor_map_at_point`), and the
+# readings and the known geometry (`modal_weights.sensor_map_at_point`), and the
 # modal weights $\alpha^{(m)}$ of the synthesised attachment forces,
 # $b_{\rm attach} = \alpha^{(m)} c_{\rm attach}$, are identified from the
 # measured mass-modified set (`data/cfs_frf_massmod_0953.uff`, 0.953 kg at
@@ -440,15 +441,15 @@ res.claim("fig_7_4.smaller_mid_bay_increase", bool(amp_13_74 < amp_13), expected
 # %%
 with open(cfs_geometry_file) as fh:
     sensors = json.load(fh)["sensors"]
-S_bc = cn.sensor_map_at_point(sensors, platform=3, point=(0.0, 0.0), directions=("x", "y"))
+S_bc = mw.sensor_map_at_point(sensors, platform=3, point=(0.0, 0.0), directions=("x", "y"))
 w_m, H_m, _, _ = read_frf_uff(mass_mod_file)
 sel_m = np.flatnonzero((w_m >= alpha_band[0]) & (w_m <= alpha_band[1]))[::alpha_stride]
 t0 = time.perf_counter()
 with warnings.catch_warnings(record=True) as caught:
     warnings.simplefilter("always")
-    cfs_w = cn.identify_attachment_weights(model, w_m[sel_m], H_m[sel_m][:, :, VC + [PM1]],
+    cfs_w = mw.identify_attachment_weights(model, w_m[sel_m], H_m[sel_m][:, :, VC + [PM1]],
                                            {"bottom_centre": S_bc}, "bottom_centre", 1.0, mass_unit=lss_mass)
-cfs_w1 = cn.mass_ratio_normalisation(cfs_w, 1.0)          # port force in N
+cfs_w1 = mw.mass_ratio_normalisation(cfs_w, 1.0)          # port force in N
 P_att, port_att = cn.attachment_model(model, cfs_w1, S_bc)  # inputs vc1-3, pm1, Fx, Fy; outputs acc1-6, ax, ay
 print(f"CFS modal weights at the bottom centre: {time.perf_counter() - t0:.1f} s, converged {cfs_w.converged}, "
       f"relative error {cfs_w.relative_error:.3g}")
