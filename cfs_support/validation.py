@@ -14,11 +14,12 @@ Conventions used throughout the package
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = ["as_frequency_grid", "as_frd_array", "as_finite_matrix", "as_rng"]
 
 
-def as_frequency_grid(omega, name="omega"):
+def as_frequency_grid(omega: ArrayLike, name: str = "omega") -> np.ndarray:
     """Return ``omega`` as a 1-D float array, checking it is a valid grid.
 
     Parameters
@@ -56,7 +57,8 @@ def as_frequency_grid(omega, name="omega"):
     return w
 
 
-def as_frd_array(H, nf=None, name="H", shape=None):
+def as_frd_array(H: ArrayLike, nf: int | None = None, name: str = "H",
+                 shape: tuple[int | None, int | None] | None = None) -> np.ndarray:
     """Return frequency-response data as a complex ``(nf, ny, nu)`` array.
 
     A 1-D array of length ``nf`` is read as a SISO response ``(nf, 1, 1)``.
@@ -100,7 +102,8 @@ def as_frd_array(H, nf=None, name="H", shape=None):
     return A
 
 
-def as_finite_matrix(X, name="X", shape=None):
+def as_finite_matrix(X: ArrayLike, name: str = "X",
+                     shape: tuple[int | None, int | None] | None = None) -> np.ndarray:
     """Return ``X`` as a finite 2-D array, optionally checking its shape."""
     A = np.atleast_2d(np.asarray(X))
     if A.ndim != 2:
@@ -114,7 +117,7 @@ def as_finite_matrix(X, name="X", shape=None):
     return A
 
 
-def as_rng(rng):
+def as_rng(rng: np.random.Generator | int | None) -> np.random.Generator:
     """Return a :class:`numpy.random.Generator` from ``rng``.
 
     ``None`` gives the fixed seed 0 (every simulated experiment is
