@@ -32,13 +32,13 @@ browser:
 	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; }
 
 book: $(STAMP)
-	$(PY) -m cfs_support.pipeline book --profile full --publish
+	$(PY) -m cfs_book.pipeline book --profile full --publish
 
 test: $(STAMP) browser
 	$(PY) -m pytest -q
 
 chapter: $(STAMP)
-	$(PY) -m cfs_support.pipeline chapter $(NB) --profile $(PROFILE)
+	$(PY) -m cfs_book.pipeline chapter $(NB) --profile $(PROFILE)
 
 clean:
 	rm -rf build book/_build artifacts results/*.json

@@ -1,5 +1,5 @@
 # The papermill parameter sets of every chapter notebook.
-# `profile` and `results_dir` are injected by cfs_support.pipeline as well.
+# `profile` and `results_dir` are injected by cfs_book.pipeline as well.
 04_lft_modification:
   quick: {n_freq: 300}
   full: {n_freq: 2000}

@@ -15,11 +15,10 @@ import http.server
 import json
 import shutil
 import threading
-from pathlib import Path
 
 import pytest
 
-from cfs_support import pipeline
+from cfs_book import pipeline
 
 pytestmark = pytest.mark.pipeline
 

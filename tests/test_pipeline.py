@@ -1,10 +1,10 @@
-"""Tests of cfs_support.pipeline: profiles, notebook sources, toc."""
+"""Tests of cfs_book.pipeline: profiles, notebook sources, toc."""
 import json
 
 import pytest
 import yaml
 
-from cfs_support import pipeline
+from cfs_book import pipeline
 
 
 def test_every_notebook_is_a_clean_source_with_parameters_cell():

@@ -2,9 +2,9 @@
 
 Command line (what ``make`` calls)::
 
-    python -m cfs_support.pipeline chapter 05a_sdm_coupling --profile quick
-    python -m cfs_support.pipeline book --profile full
-    python -m cfs_support.pipeline book --profile quick --build-dir build/quick
+    python -m cfs_book.pipeline chapter 05a_sdm_coupling --profile quick
+    python -m cfs_book.pipeline book --profile full
+    python -m cfs_book.pipeline book --profile quick --build-dir build/quick
 
 Layout
 ------
@@ -25,17 +25,18 @@ the papermill-executed copies, with warnings as errors.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import shutil
 import subprocess
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import yaml
 
-from .results import load_results, scorecard_markdown
+from cfs_support.results import load_results, scorecard_markdown
 
 ROOT = Path(__file__).resolve().parent.parent
 NOTEBOOKS = ROOT / "notebooks"
@@ -55,13 +56,19 @@ CHAPTER_ORDER = (
 )
 
 __all__ = [
+    "ROOT", "NOTEBOOKS", "BOOK_SRC", "PROFILES_FILE", "PROFILES", "CHAPTER_ORDER",
     "available_notebooks", "load_profiles", "notebook_parameters",
-    "execute_notebook", "build_book", "write_toc",
+    "execute_notebook", "build_book", "write_toc", "main",
 ]
 
 
-def available_notebooks():
+def available_notebooks() -> list[str]:
     """Stems of the chapter notebooks present, in book order.
+
+    Returns
+    -------
+    list of str
+        The stems of ``notebooks/*.ipynb``, ordered as :data:`CHAPTER_ORDER`.
 
     Raises
     ------
@@ -75,8 +82,24 @@ def available_notebooks():
     return [s for s in CHAPTER_ORDER if s in present]
 
 
-def load_profiles(path=PROFILES_FILE):
-    """Read ``profiles.yaml``: ``{stem: {"quick": {...}, "full": {...}}}``."""
+def load_profiles(path: str | os.PathLike = PROFILES_FILE) -> dict[str, dict[str, dict[str, Any]]]:
+    """Read ``profiles.yaml``.
+
+    Parameters
+    ----------
+    path : path-like
+        The profiles file; default ``notebooks/profiles.yaml``.
+
+    Returns
+    -------
+    dict
+        ``{stem: {"quick": {...}, "full": {...}}}``.
+
+    Raises
+    ------
+    ValueError
+        If a notebook's entry lacks one of :data:`PROFILES`.
+    """
     data = yaml.safe_load(Path(path).read_text()) or {}
     for stem, prof in data.items():
         missing = [p for p in PROFILES if p not in (prof or {})]
@@ -85,8 +108,29 @@ def load_profiles(path=PROFILES_FILE):
     return data
 
 
-def notebook_parameters(stem, profile, results_dir):
-    """The parameters papermill injects into ``stem`` for ``profile``."""
+def notebook_parameters(stem: str, profile: str, results_dir: str | os.PathLike) -> dict[str, Any]:
+    """The parameters papermill injects into ``stem`` for ``profile``.
+
+    Parameters
+    ----------
+    stem : str
+        Notebook stem, e.g. ``"05a_sdm_coupling"``.
+    profile : {"quick", "full"}
+        Parameter set from ``profiles.yaml``.
+    results_dir : path-like
+        Where the notebook writes its results JSON; injected relative to
+        ``notebooks/`` (papermill's working directory).
+
+    Returns
+    -------
+    dict
+        The profile's parameters plus ``profile`` and ``results_dir``.
+
+    Raises
+    ------
+    ValueError
+        For an unknown profile or a notebook without a profiles entry.
+    """
     if profile not in PROFILES:
         raise ValueError(f"profile must be one of {PROFILES}, got {profile!r}")
     profiles = load_profiles()
@@ -99,12 +143,34 @@ def notebook_parameters(stem, profile, results_dir):
     return params
 
 
-def execute_notebook(stem, profile, out_dir, results_dir, log=True):
+def execute_notebook(stem: str, profile: str, out_dir: str | os.PathLike, results_dir: str | os.PathLike,
+                     log: bool = True) -> Path:
     """Execute ``notebooks/<stem>.ipynb`` with papermill.
 
-    Writes the executed copy to ``out_dir/<stem>.ipynb``; the notebook itself
-    writes ``results_dir/<stem>.json``.  A cell error raises
-    ``papermill.PapermillExecutionError``.
+    Parameters
+    ----------
+    stem : str
+        Notebook stem.
+    profile : {"quick", "full"}
+        Parameter set injected from ``profiles.yaml``.
+    out_dir : path-like
+        Directory of the executed copy ``out_dir/<stem>.ipynb``.
+    results_dir : path-like
+        Where the notebook itself writes ``<stem>.json``.
+    log : bool
+        Print the wall time when done.
+
+    Returns
+    -------
+    Path
+        The executed copy.
+
+    Raises
+    ------
+    ValueError
+        If the notebook does not exist.
+    papermill.PapermillExecutionError
+        If a cell raises.
     """
     import papermill as pm
 
@@ -126,8 +192,16 @@ def execute_notebook(stem, profile, out_dir, results_dir, log=True):
     return out_dir / f"{stem}.ipynb"
 
 
-def write_toc(book_dir, stems):
-    """Write ``_toc.yml``: landing page, the chapters present, scorecard, rerun."""
+def write_toc(book_dir: str | os.PathLike, stems: Sequence[str]) -> None:
+    """Write ``_toc.yml``: landing page, the chapters present, scorecard, rerun.
+
+    Parameters
+    ----------
+    book_dir : path-like
+        The staging directory of the book sources.
+    stems : sequence of str
+        The chapter notebooks, in book order.
+    """
     toc = {
         "format": "jb-book",
         "root": "intro",
@@ -139,7 +213,9 @@ def write_toc(book_dir, stems):
     (Path(book_dir) / "_toc.yml").write_text(yaml.safe_dump(toc, sort_keys=False))
 
 
-def build_book(profile="full", build_dir=None, results_dir=None, stems=None, execute=True):
+def build_book(profile: str = "full", build_dir: str | os.PathLike | None = None,
+               results_dir: str | os.PathLike | None = None, stems: Sequence[str] | None = None,
+               execute: bool = True) -> Path:
     """Execute the notebooks and build the static HTML book.
 
     Parameters
@@ -159,6 +235,11 @@ def build_book(profile="full", build_dir=None, results_dir=None, stems=None, exe
     -------
     Path
         The built ``index.html``.
+
+    Raises
+    ------
+    RuntimeError
+        If the Jupyter Book build fails (warnings are errors).
     """
     build_dir = Path(build_dir or ROOT / "build" / profile)
     if results_dir is None:
@@ -196,8 +277,20 @@ def build_book(profile="full", build_dir=None, results_dir=None, stems=None, exe
     return index
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m cfs_support.pipeline", description=__doc__.split("\n")[0])
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command line: ``chapter <stem>`` or ``book`` (see the module docstring).
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Arguments; default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
+    ap = argparse.ArgumentParser(prog="python -m cfs_book.pipeline", description=__doc__.split("\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
     c = sub.add_parser("chapter", help="execute one notebook")
     c.add_argument("stem")

@@ -1,0 +1,6 @@
+"""``python -m cfs_book``: the book pipeline's command line (see :mod:`cfs_book.pipeline`)."""
+import sys
+
+from cfs_book.pipeline import main
+
+sys.exit(main())
