@@ -195,7 +195,8 @@ def save_parameter_file(params, path):
 
 
 # ----------------------------------------------- modal identification inputs (Chapter 3, 5.3)
-def as_frd_data(omega, H, shape=None, name="H") -> tuple[np.ndarray, np.ndarray]:
+def as_frd_data(omega: ArrayLike, H: ArrayLike, shape: tuple[int, int] | None = None,
+                name: str = "H") -> tuple[np.ndarray, np.ndarray]:
     """Validated frequency grid and FRF data on it: ``(as_frequency_grid(omega), as_frd_array(H))``.
 
     Parameters
@@ -219,7 +220,7 @@ def as_frd_data(omega, H, shape=None, name="H") -> tuple[np.ndarray, np.ndarray]
     return w, A
 
 
-def as_damping_bounds(zeta_bounds) -> tuple[float, float]:
+def as_damping_bounds(zeta_bounds: tuple[float, float]) -> tuple[float, float]:
     """Damping limits ``(low, high)`` with ``0 < low < high < 1`` (fractions of critical, 3.2.4).
 
     Raises
@@ -238,7 +239,7 @@ def as_damping_bounds(zeta_bounds) -> tuple[float, float]:
     return lo, hi
 
 
-def check_mode_count(n_modes, nf: int, n_channels: int, n_unknowns: int | None = None) -> None:
+def check_mode_count(n_modes: int, nf: int, n_channels: int, n_unknowns: int | None = None) -> None:
     """Check that ``n_modes`` is a positive integer the data can support.
 
     Parameters
@@ -272,7 +273,7 @@ def check_mode_count(n_modes, nf: int, n_channels: int, n_unknowns: int | None =
         )
 
 
-def as_frequency_bounds(freq_bounds, f0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def as_frequency_bounds(freq_bounds: float | ArrayLike | None, f0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Lower and upper frequency limits per mode (3.2.4).
 
     Parameters
@@ -295,11 +296,12 @@ def as_frequency_bounds(freq_bounds, f0: np.ndarray) -> tuple[np.ndarray, np.nda
             raise ValueError(f"a relative frequency bound must be positive, got {float(fb)}")
         return f0 * (1 - fb), f0 * (1 + fb)
     if fb.shape != (f0.size, 2) or not np.all(np.isfinite(fb)) or np.any(fb[:, 0] >= fb[:, 1]):
-        raise ValueError(f"freq_bounds must be a relative tolerance or an (M, 2) array of (low, high), got shape {fb.shape}")
+        raise ValueError("freq_bounds must be a relative tolerance or an (M, 2) array of (low, high), "
+                         f"got shape {fb.shape}")
     return fb[:, 0], fb[:, 1]
 
 
-def as_frequency_band(band) -> tuple[float, float]:
+def as_frequency_band(band: tuple[float, float]) -> tuple[float, float]:
     """A closed frequency band ``(lo, hi)``, finite with ``lo <= hi`` (rad/s).
 
     Raises
