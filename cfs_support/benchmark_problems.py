@@ -7,18 +7,20 @@ The thesis's numbers (exact, initial and final columns) are read from
 :func:`benchmark_problem` synthesises the data of each problem and
 :func:`run_benchmark` runs :func:`cfs_support.identification.fit_thesis` or
 :func:`cfs_support.identification.fit_modal` from the thesis's initial
-estimates.
+estimates; :func:`run_benchmark_ensemble` runs the thesis's algorithm from
+an ensemble of round-off-perturbed initial estimates, because its
+150-iteration Table 3.2 result is chaotic in the last bits.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from .frf_model import total_error
-from .identification import fit_modal, fit_thesis
+from .identification import FitEnsemble, fit_modal, fit_thesis, fit_thesis_ensemble
 from .modal import ModalModel
 from .results import thesis_values
 
-__all__ = ["thesis_benchmarks", "benchmark_problem", "run_benchmark"]
+__all__ = ["thesis_benchmarks", "benchmark_problem", "run_benchmark", "run_benchmark_ensemble"]
 
 
 def thesis_benchmarks() -> dict:
@@ -176,3 +178,42 @@ def run_benchmark(name: str, method: str = "thesis", max_iter: int = 150, seed: 
     return {"result": res, "model": model, "initial_error": res.initial_error, "final_error": res.final_error,
             "noise_floor": total_error(P["exact"], w, H), "iterations": res.n_iter, "wall_time": res.wall_time,
             "problem": P}
+
+
+def run_benchmark_ensemble(name: str, n_starts: int = 9, max_iter: int = 150, *, perturbation: float = 1e-12,
+                           seed: int = 0, damping_reading: str = "fraction", n_jobs: int = 1,
+                           progress: bool = False) -> dict:
+    """The thesis's algorithm on a 3.3 benchmark from an ensemble of perturbed initial estimates.
+
+    :func:`cfs_support.identification.fit_thesis_ensemble` from the
+    thesis's initial estimates (member 0 unperturbed, the others perturbed
+    by ``perturbation`` relative, seeded), the models normalised to
+    actuator-1 weights of 1 as in Table 3.2.  On Table 3.2 after 150
+    iterations the members spread (measured: ``f_1`` 18.80-18.84 rad/s,
+    ``b_2^(2)`` -15.9 to -17.3) while the ensemble median moves by far less:
+    the numbers to compare with the thesis's final column.
+
+    Parameters
+    ----------
+    name : str
+        See :func:`benchmark_problem`.
+    n_starts : int
+        Ensemble members.
+    max_iter : int
+        Iterations per member (the thesis: 150).
+    perturbation, seed, n_jobs, progress
+        As :func:`cfs_support.identification.fit_thesis_ensemble`.
+    damping_reading : str
+        As :func:`benchmark_problem`.
+
+    Returns
+    -------
+    dict
+        ``ensemble`` (:class:`cfs_support.identification.FitEnsemble`),
+        ``noise_floor`` (error of the exact model) and ``problem``.
+    """
+    P = benchmark_problem(name, damping_reading=damping_reading)
+    ens: FitEnsemble = fit_thesis_ensemble(P["omega"], P["H"], P["initial"], n_starts=n_starts,
+                                           perturbation=perturbation, seed=seed, normalize_input=0,
+                                           n_jobs=n_jobs, progress=progress, residual="none", max_iter=max_iter)
+    return {"ensemble": ens, "noise_floor": total_error(P["exact"], P["omega"], P["H"]), "problem": P}

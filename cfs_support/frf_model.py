@@ -541,6 +541,7 @@ class ModalParameterLayout:
     def __init__(self, M: int, ny: int, nu: int, form: str, residual: str, actuator_inputs: Sequence[int],
                  hold_T: float | None = None) -> None:
         self.hold_T = hold_T
+        self._paths = {}
         if residual not in ("rank1", "full", "none"):
             raise ValueError(f"residual must be 'rank1', 'full' or 'none', got {residual!r}")
         if form != "inertance" and residual != "none":
@@ -638,7 +639,12 @@ class ModalParameterLayout:
             Aj, A1, dA1, dA0 = actuator_terms(w, x[self.sl["gain"]][k], x[self.sl["a1"]][k], x[self.sl["a0"]][k])
             A[:, j] = Aj
             act_terms.append((j, A1, dA1, dA0))
-        Tb = np.einsum("km,im,mj->kij", Q, c, b, optimize=True) + R[None]
+        # the contraction order of optimize=True (greedy), found once per shape: the same arithmetic,
+        # without the path search on every call (40 % of a thesis fit)
+        key = (Q.shape, c.shape, b.shape)
+        if key not in self._paths:
+            self._paths[key] = np.einsum_path("km,im,mj->kij", Q, c, b, optimize="greedy")[0]
+        Tb = np.einsum("km,im,mj->kij", Q, c, b, optimize=self._paths[key]) + R[None]
         T = Tb * A[:, None, :]
         if self.hold_T is not None:
             Z, K, zoh_terms = self._hold_terms(x, w, A)

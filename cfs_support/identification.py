@@ -12,7 +12,11 @@ Two fitting engines share one API and one result object
   steepest-descent step; frequencies outside their bounds are reset to the
   initial estimate and dampings are clipped to their limits (3.2.4).
   :func:`fit_staged` runs the staged procedure of 3.5.2 (SIMO, restricted
-  MIMO, full MIMO) with either engine.
+  MIMO, full MIMO) with either engine.  Its 150-iteration result on
+  Table 3.2 is chaotic in the last bits (it depends on the CPU's BLAS
+  kernels); :func:`fit_thesis_ensemble` runs it from an ensemble of starts
+  perturbed at the 1e-12 level and reports robust statistics
+  (:class:`FitEnsemble`, :func:`ensemble_statistics`).
 * :func:`fit_modal` -- our recommended method: variable projection on the
   poles (frequencies and dampings; weights and residual eliminated by linear
   least squares), then a Levenberg-Marquardt polish of all parameters of
@@ -67,6 +71,9 @@ __all__ = [
     "IdentificationResult",
     "assemble_simo",
     "fit_thesis",
+    "FitEnsemble",
+    "ensemble_statistics",
+    "fit_thesis_ensemble",
     "fit_modal",
     "fit_staged",
 ]
@@ -432,6 +439,228 @@ def _line_minimise(point, phi, phi0, n_bisect):
             else:
                 lo = p
     return mid, cache[mid][1], cache[mid][0]
+
+
+# ================================================ ensembles of perturbed starts
+def ensemble_statistics(samples: ArrayLike) -> dict[str, np.ndarray]:
+    """Robust statistics over the first axis of an ensemble of results.
+
+    Parameters
+    ----------
+    samples : (n, ...) array_like
+        One result per ensemble member (finite values; NaN members are
+        ignored).
+
+    Returns
+    -------
+    dict
+        ``median``, ``q25``, ``q75`` (quartiles, linear interpolation),
+        ``iqr`` (``q75 - q25``), ``min``, ``max`` and ``range``
+        (``max - min``), each of the shape of one sample, and ``n`` (members
+        counted).
+
+    Raises
+    ------
+    ValueError
+        An empty ensemble.
+    """
+    a = np.asarray(samples, dtype=float)
+    if a.ndim == 0 or a.shape[0] == 0:
+        raise ValueError("ensemble_statistics needs at least one sample (an array of shape (n, ...))")
+    q25, med, q75 = np.nanpercentile(a, [25.0, 50.0, 75.0], axis=0)
+    lo, hi = np.nanmin(a, axis=0), np.nanmax(a, axis=0)
+    return {"median": med, "q25": q25, "q75": q75, "iqr": q75 - q25, "min": lo, "max": hi, "range": hi - lo,
+            "n": int(np.sum(np.all(np.isfinite(a.reshape(a.shape[0], -1)), axis=1)))}
+
+
+@dataclass
+class FitEnsemble:
+    """Outcome of :func:`fit_thesis_ensemble`: one fit per perturbed start and their robust statistics.
+
+    Attributes
+    ----------
+    results : list of IdentificationResult
+        One per member, in start order (member 0 is the unperturbed start
+        when ``include_unperturbed``).
+    models : list of ModalModel
+        The members' models (normalised to unit weights of input
+        ``normalize_input`` if it was given, as in Table 3.2).
+    samples : dict
+        Quantity name -> ``(n_members, ...)`` array: ``f``, ``zeta``, ``c``,
+        ``b``, ``final_error``, ``n_iter``.
+    statistics : dict
+        Quantity name -> :func:`ensemble_statistics` of its samples.
+    perturbation : float
+        Relative size of the perturbation of the starts.
+    seed : int
+    interrupted : bool
+        A KeyboardInterrupt stopped the ensemble; ``results`` holds the
+        members finished so far.
+    """
+
+    results: list
+    models: list
+    samples: dict
+    statistics: dict
+    perturbation: float
+    seed: int
+    interrupted: bool = False
+
+    @property
+    def n_members(self) -> int:
+        """Number of finished members."""
+        return len(self.results)
+
+    def spread_rows(self, entries: Sequence[tuple[str, str, tuple]]) -> list[list]:
+        """Rows ``[label, median, q25, q75, min, max, member 0]`` for a table of the spread.
+
+        Parameters
+        ----------
+        entries : sequence of (label, quantity, index)
+            ``quantity`` a key of :attr:`samples`, ``index`` the entry of one
+            sample (``()`` for a scalar), e.g. ``("c11", "c", (0, 0))``.
+
+        Returns
+        -------
+        list of list
+        """
+        rows = []
+        for label, name, idx in entries:
+            if name not in self.samples:
+                raise ValueError(f"unknown quantity {name!r}; the ensemble has {sorted(self.samples)}")
+            st = self.statistics[name]
+            rows.append([label] + [st[k][tuple(idx)] for k in ("median", "q25", "q75", "min", "max")]
+                        + [self.samples[name][0][tuple(idx)]])
+        return rows
+
+    def relative_spread(self, name: str) -> np.ndarray:
+        """``range / |median|`` of quantity ``name`` (the spread the chaos leaves, per entry)."""
+        st = self.statistics[name]
+        return st["range"] / np.maximum(np.abs(st["median"]), np.finfo(float).tiny)
+
+
+def _perturbed(model: ModalModel, rng: np.random.Generator, eps: float) -> ModalModel:
+    """``model`` with ``f, zeta, c, b, residual`` (and actuator gains) multiplied by ``1 + eps N(0, 1)``."""
+    def p(a):
+        a = np.asarray(a, float)
+        return a * (1.0 + eps * rng.standard_normal(a.shape))
+
+    kw = {}
+    if model.actuator_inputs:
+        kw = dict(actuator_inputs=model.actuator_inputs, actuator_gain=p(model.actuator_gain),
+                  actuator_poles=model.actuator_poles)
+    return ModalModel(f=p(model.f), zeta=p(model.zeta), c=p(model.c), b=p(model.b), residual=p(model.residual),
+                      form=model.form, info=dict(model.info), **kw)
+
+
+def fit_thesis_ensemble(
+    omega: ArrayLike,
+    H: ArrayLike,
+    initial: ModalModel,
+    *,
+    n_starts: int = 8,
+    perturbation: float = 1e-12,
+    seed: int = 0,
+    include_unperturbed: bool = True,
+    normalize_input: int | None = None,
+    n_jobs: int = 1,
+    progress: bool = True,
+    **kwargs,
+) -> FitEnsemble:
+    """The thesis's algorithm (:func:`fit_thesis`) from an ensemble of starts perturbed at round-off level.
+
+    A long run of :func:`fit_thesis` on a flat valley (Table 3.2 after 150
+    iterations) is chaotic: a change of the starting values, or of the BLAS
+    kernels' summation order, in the last bits ends at visibly different
+    parameters (Table 3.2's ``f_1`` = 18.8035 / 18.8487 / 18.8453 under
+    OpenBLAS Haswell / Sandybridge / Nehalem kernels).  A single run is then
+    a draw from a distribution, not a result.  This runs the algorithm from
+    ``n_starts`` starts, each ``initial`` with every parameter multiplied
+    by ``1 + perturbation * N(0, 1)`` (seeded), and reports the distribution
+    by robust statistics (median, quartiles, range, :func:`ensemble_statistics`),
+    which do not depend on the machine beyond their own sampling spread.
+
+    Parameters
+    ----------
+    omega, H, initial
+        As :func:`fit_thesis`.
+    n_starts : int
+        Ensemble members (including the unperturbed start if
+        ``include_unperturbed``).  Odd sizes make the median a member's value.
+    perturbation : float
+        Relative size of the perturbations (default 1e-12: far below any
+        physical meaning, far above the 1e-16 of round-off).
+    seed : int
+        Seed of the perturbations (the same seed gives the same starts for any
+        ``n_jobs``).
+    include_unperturbed : bool
+        Member 0 is ``initial`` itself.
+    normalize_input : int, optional
+        Normalise each member's model to unit weights of this input
+        (:meth:`ModalModel.normalized`, Table 3.2 uses input 0) before the
+        statistics.
+    n_jobs : int
+        Parallel members (:class:`joblib.Parallel`); 1 runs them in turn.
+    progress : bool
+        tqdm progress bar over the members.
+    **kwargs
+        Passed to :func:`fit_thesis` (e.g. ``max_iter``, ``residual``).
+
+    Returns
+    -------
+    FitEnsemble
+
+    Raises
+    ------
+    ValueError
+        Bad ``n_starts``, ``perturbation`` or ``n_jobs``.
+    """
+    if not isinstance(initial, ModalModel):
+        raise TypeError("initial must be a ModalModel")
+    if isinstance(n_starts, bool) or not isinstance(n_starts, (int, np.integer)) or n_starts < 1:
+        raise ValueError(f"n_starts must be a positive integer, got {n_starts!r}")
+    if not (np.isscalar(perturbation) and np.isfinite(perturbation) and 0 <= perturbation < 1e-3):
+        raise ValueError(f"perturbation must be a small non-negative relative size (< 1e-3), got {perturbation!r}")
+    if isinstance(n_jobs, bool) or not isinstance(n_jobs, (int, np.integer)) or n_jobs == 0:
+        raise ValueError(f"n_jobs must be a non-zero integer (joblib convention), got {n_jobs!r}")
+    w, A = as_frd_data(omega, H, shape=(initial.ny, initial.nu))
+    rng = np.random.default_rng(seed)
+    starts = [initial.copy() if (k == 0 and include_unperturbed) else _perturbed(initial, rng, float(perturbation))
+              for k in range(int(n_starts))]
+    results, interrupted = [], False
+    bar = tqdm(total=len(starts), desc="thesis-fit ensemble", disable=not progress, leave=False)
+    try:
+        if n_jobs == 1:
+            for m0 in starts:
+                r = fit_thesis(w, A, m0, progress=False, **kwargs)
+                results.append(r)
+                bar.update(1)
+                if r.message.startswith("interrupted"):
+                    interrupted = True
+                    break
+        else:
+            from joblib import Parallel, delayed
+
+            gen = Parallel(n_jobs=int(n_jobs), return_as="generator")(
+                delayed(fit_thesis)(w, A, m0, progress=False, **kwargs) for m0 in starts)
+            for r in gen:
+                results.append(r)
+                bar.update(1)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        bar.close()
+    if not results:
+        raise KeyboardInterrupt("fit_thesis_ensemble interrupted before its first member finished")
+    models = [r.model if normalize_input is None else r.model.normalized(input=int(normalize_input))[0]
+              for r in results]
+    samples = {"f": np.array([m.f for m in models]), "zeta": np.array([m.zeta for m in models]),
+               "c": np.array([m.c for m in models]), "b": np.array([m.b for m in models]),
+               "final_error": np.array([r.final_error for r in results]),
+               "n_iter": np.array([r.n_iter for r in results], float)}
+    return FitEnsemble(results=results, models=models, samples=samples,
+                       statistics={k: ensemble_statistics(v) for k, v in samples.items()},
+                       perturbation=float(perturbation), seed=int(seed), interrupted=interrupted)
 
 
 # ============================================================ best method

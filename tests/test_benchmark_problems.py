@@ -6,7 +6,7 @@ parentheses).
 import numpy as np
 import pytest
 
-from cfs_support.benchmark_problems import benchmark_problem, run_benchmark, thesis_benchmarks
+from cfs_support.benchmark_problems import benchmark_problem, run_benchmark, run_benchmark_ensemble, thesis_benchmarks
 from cfs_support.frf_model import total_error
 from cfs_support.identification import fit_modal, fit_thesis
 from cfs_support.results import thesis_values
@@ -76,20 +76,46 @@ def test_table_3_2_best_method_recovers_exact(reading):
 
 
 def test_table_3_2_thesis_algorithm():
-    """150 iterations: error 6.47e5 -> 3.8e3, f = 18.840 / 37.7025 (mode 2 weights within 15 %).
+    """150 iterations: error 6.47e5 -> 1.3e3..4.4e3.  The end point is chaotic in the last bits
+    (f_1 = 18.8035 / 18.8487 / 18.8453 under OpenBLAS Haswell / Sandybridge / Nehalem), so the
+    bounds are those of every member of 27 measured runs (9 starts perturbed at 1e-12 under each
+    of the three kernels): f within 2.5e-3 of exact (bound 5e-3), mode 2's weights within 6.3 %
+    (c) and 15.4 % (b) (bounds 0.15 and 0.2), error below 0.7 % of the start (bound 1 %).
     The thesis reports near-exact values after 150 iterations; here that takes ~600
     (then c = 0.90, 0.10, -0.24, -1.00; b2 = 0.51, -15.08; zeta = 1.13 %, 1.00 %, compare
     Table 3.2's final 0.853, 0.099, -0.206, -0.998; 0.484, -15.02; 0.011, 0.010)."""
     P = benchmark_problem("table_3_2")
     res = fit_thesis(P["omega"], P["H"], P["initial"], residual="none", max_iter=150, progress=False)
     assert res.final_error < 0.01 * res.initial_error
+    assert np.all(np.diff(res.history) <= 1e-9 * res.history[0])  # line minimisation never increases
     m, _ = res.model.normalized(input=0)
-    assert _relerr(m.f, P["exact"].f) < 1e-3
-    assert abs(m.b[1, 1] / -15.0 - 1) < 0.15 and abs(m.c[1, 1] / -1.0 - 1) < 0.15
+    assert _relerr(m.f, P["exact"].f) < 5e-3
+    assert abs(m.b[1, 1] / -15.0 - 1) < 0.2 and abs(m.c[1, 1] / -1.0 - 1) < 0.15
     # the wrong initial sign of sensor 2 was corrected
     assert m.c[1, 0] < 0 and m.c[1, 1] < 0
 
 
+def test_table_3_2_thesis_algorithm_ensemble_median():
+    """The ensemble median is what does not depend on the kernel: over 9 starts (1 unperturbed,
+    8 perturbed at 1e-12) the median f_1 is 18.8396..18.8400 under the three kernels (0.55e-3
+    below exact, the members 18.80..18.85), the median b_2^(2) -17.11..-17.18.  Asserted with 5
+    members (2 s each): median f within 1e-3 of exact (measured 5.4e-4; the median of 5 moves
+    by the members' IQR, 2e-5 relative), every member within the single-run bounds, the spread
+    reported and the members' starts distinct."""
+    out = run_benchmark_ensemble("table_3_2", n_starts=5)
+    ens, P = out["ensemble"], out["problem"]
+    assert ens.n_members == 5 and not ens.interrupted
+    st = ens.statistics
+    assert _relerr(st["f"]["median"], P["exact"].f) < 1e-3
+    assert np.all(np.abs(ens.samples["f"] / P["exact"].f - 1) < 5e-3)
+    assert np.all(ens.samples["c"][:, 1, :] < 0)                 # sign of sensor 2 corrected in every member
+    assert np.all(ens.samples["final_error"] < 0.01 * ens.results[0].initial_error)
+    assert np.all(st["f"]["min"] <= st["f"]["median"]) and np.all(st["f"]["median"] <= st["f"]["max"])
+    assert np.all(ens.relative_spread("f") > 0)                     # the members differ: a spread, not a copy
+    # member 0 is the unperturbed start: the same as run_benchmark's single run
+    single = run_benchmark("table_3_2", "thesis")
+    assert np.array_equal(ens.results[0].history, single["result"].history)
+    assert out["noise_floor"] == 0.0
 def test_run_benchmark():
     out = run_benchmark("table_3_1_uncorrupted", method="best")
     assert out["final_error"] < 1e-12 and np.isclose(out["model"].c[0, 0], 1.0)

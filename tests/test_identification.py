@@ -9,7 +9,14 @@ import pytest
 from cfs_support import frf_model
 from cfs_support.benchmark_problems import benchmark_problem
 from cfs_support.frf_model import total_error
-from cfs_support.identification import assemble_simo, fit_modal, fit_staged, fit_thesis
+from cfs_support.identification import (
+    assemble_simo,
+    ensemble_statistics,
+    fit_modal,
+    fit_staged,
+    fit_thesis,
+    fit_thesis_ensemble,
+)
 from cfs_support.initial_estimation import initial_estimates
 from cfs_support.modal import ModalModel
 
@@ -216,3 +223,57 @@ def test_fit_modal_frequency_bounds():
     assert f[0] >= 5.06 - 1e-12
     with pytest.raises(ValueError, match="freq_bounds must be a relative tolerance"):
         fit_modal(w, H, initial=start, freq_bounds=np.ones((2, 2)), progress=False)
+
+
+# ------------------------------------------------ ensembles of perturbed starts
+def test_ensemble_statistics_values():
+    st = ensemble_statistics([[1.0, 10.0], [2.0, 20.0], [3.0, 30.0], [4.0, 40.0], [5.0, 50.0]])
+    assert np.allclose(st["median"], [3, 30]) and np.allclose(st["q25"], [2, 20]) and np.allclose(st["q75"], [4, 40])
+    assert np.allclose(st["iqr"], [2, 20]) and np.allclose(st["range"], [4, 40]) and st["n"] == 5
+    assert ensemble_statistics([7.0])["median"] == 7.0
+    with pytest.raises(ValueError, match="at least one sample"):
+        ensemble_statistics(np.zeros((0, 2)))
+
+
+def test_fit_thesis_ensemble_is_seeded_and_starts_from_the_thesis_start():
+    """Table 3.1 (a well-conditioned problem, 10 iterations): member 0 is the plain run; the same
+    seed gives the same ensemble; the perturbed members end within 1e-6 of it (no chaos here),
+    with or without joblib workers."""
+    P = benchmark_problem("table_3_1_uncorrupted")
+    args = (P["omega"], P["H"], P["initial"])
+    kw = dict(residual="none", max_iter=10)
+    e1 = fit_thesis_ensemble(*args, n_starts=3, seed=4, progress=True, **kw)
+    e2 = fit_thesis_ensemble(*args, n_starts=3, seed=4, progress=False, n_jobs=2, **kw)
+    single = fit_thesis(*args, progress=False, **kw)
+    assert np.array_equal(e1.results[0].history, single.history)
+    for k in e1.samples:
+        assert np.array_equal(e1.samples[k], e2.samples[k]), k
+    assert e1.samples["f"].shape == (3, 1) and e1.samples["c"].shape == (3, 1, 1)
+    assert np.all(e1.relative_spread("f") < 1e-6)
+    e3 = fit_thesis_ensemble(*args, n_starts=2, seed=4, include_unperturbed=False, progress=False, **kw)
+    assert not np.array_equal(e3.results[0].history, single.history)
+    rows = e1.spread_rows([("f", "f", (0,)), ("error", "final_error", ())])
+    assert rows[0][0] == "f" and rows[0][1] == e1.statistics["f"]["median"][0] and len(rows[1]) == 7
+
+
+def test_fit_thesis_ensemble_bad_input_and_interrupt(monkeypatch):
+    w, H, ini = _data()
+    for kw, match in ((dict(n_starts=0), "n_starts"), (dict(perturbation=-1e-12), "perturbation"),
+                      (dict(perturbation=0.1), "perturbation"), (dict(n_jobs=0), "n_jobs")):
+        with pytest.raises(ValueError, match=match):
+            fit_thesis_ensemble(w, H, ini, progress=False, **kw)
+    with pytest.raises(TypeError, match="ModalModel"):
+        fit_thesis_ensemble(w, H, "model", progress=False)
+    # Ctrl-C in a member stops the ensemble after that member, flagged
+    orig = frf_model.ModalParameterLayout.evaluate
+    calls = {"n": 0}
+
+    def flaky(self, x, w, jac=False):
+        calls["n"] += 1
+        if calls["n"] == 40:
+            raise KeyboardInterrupt
+        return orig(self, x, w, jac)
+
+    monkeypatch.setattr(frf_model.ModalParameterLayout, "evaluate", flaky)
+    e = fit_thesis_ensemble(w, H, ini, n_starts=4, residual="none", max_iter=20, progress=False)
+    assert e.interrupted and e.n_members == 1 and not e.results[0].converged

@@ -40,6 +40,8 @@ fit_band = (3.0, 45.0)                  # rad/s, the band of the nine modes
 freq_stride = 1                         # use every n-th frequency of the file in the 36-channel fits
 thesis_iter_benchmark = 150             # Tables 3.1 / 3.2: 150 iterations, as in the thesis
 thesis_iter_long = 600                  # Table 3.2: a longer run of the faithful algorithm (0: skip)
+thesis_ensemble_size = 9                # Table 3.2: starts perturbed at 1e-12 (the 150-iteration result is chaotic)
+thesis_ensemble_jobs = 1                # joblib workers for the ensemble
 compare_no_hold = True                  # also fit the 36 channels without the hold model
 wrong_max_nfev = 200                    # evaluations of the fit with the pair held at 5.6 / 6.1
 thesis_iter_staged = (100, 50, 100)     # staged 3.5.2 procedure: SIMO, restricted MIMO, full MIMO
@@ -59,7 +61,7 @@ import matplotlib.pyplot as plt
 
 from cfs_support import identification as idf
 from cfs_support import frf_model
-from cfs_support.benchmark_problems import run_benchmark
+from cfs_support.benchmark_problems import run_benchmark, run_benchmark_ensemble
 from cfs_support.initial_estimation import initial_estimates
 from cfs_support import experiment as ex
 from cfs_support.modal import ModalModel
@@ -196,6 +198,8 @@ runs32 = {m: run_benchmark("table_3_2", m, max_iter=thesis_iter_benchmark) for m
 if thesis_iter_long:
     runs32["thesis_long"] = run_benchmark("table_3_2", "thesis", max_iter=thesis_iter_long)
 P32 = runs32["thesis"]["problem"]
+ens32 = run_benchmark_ensemble("table_3_2", thesis_ensemble_size, thesis_iter_benchmark, seed=seed,
+                               n_jobs=thesis_ensemble_jobs)["ensemble"]
 
 
 def table32_values(model):
@@ -223,16 +227,39 @@ show_table([[m, runs32[m]["initial_error"], runs32[m]["final_error"], runs32[m][
            caption="Table 3.2 runs (thesis: 150 iterations, about 150 s on a SPARCstation 1)")
 
 # %% [markdown]
+# **The faithful algorithm's 150-iteration result is chaotic.**  Its end point
+# after 150 iterations depends on the last bits of the arithmetic: started from
+# the thesis's estimates perturbed by one part in $10^{12}$, or run with another
+# CPU's BLAS kernels, it ends at visibly different weights (the single run in
+# the table above is one such draw).  So the thesis's algorithm is run from an
+# ensemble of such starts (`run_benchmark_ensemble`; member 1 is the
+# unperturbed start), and the "final" claims below score the ensemble
+# **median** against the thesis's final column; the table shows the spread.
+
+# %%
+final32 = t32["final"]
+names32 = [("sensor 1, mode 1", "c", (0, 0), final32["sensor1"][0]), ("sensor 2, mode 1", "c", (1, 0), final32["sensor2"][0]),
+           ("sensor 2, mode 2", "c", (1, 1), final32["sensor2"][1]), ("actuator 2, mode 1", "b", (0, 1), final32["actuator2"][0]),
+           ("actuator 2, mode 2", "b", (1, 1), final32["actuator2"][1]), ("frequency 1 (rad/s)", "f", (0,), final32["freq"][0]),
+           ("frequency 2 (rad/s)", "f", (1,), final32["freq"][1]), ("damping 1", "zeta", (0,), final32["damping_percent"][0]),
+           ("final error", "final_error", (), "")]
+rows = ens32.spread_rows([e[:3] for e in names32])
+show_table([[r[0], e[3]] + r[1:] for r, e in zip(rows, names32)],
+           ["quantity", "thesis final", "median", "q25", "q75", "min", "max", "unperturbed start"],
+           caption=f"Table 3.2, faithful algorithm after {thesis_iter_benchmark} iterations: spread over "
+                   f"{ens32.n_members} starts perturbed at {ens32.perturbation:g} (relative)")
+
+# %% [markdown]
 # The best method recovers every parameter of Table 3.2 to rounding error from
 # the thesis's start; the wrong signs and tiny weights do not matter, because
 # variable projection eliminates the weights and iterates on the poles only.
 # The faithful algorithm, after the thesis's 150 iterations, has both
 # frequencies and mode 2's weights, but mode 1's weights and damping are still
 # far from the thesis's final column (claim `table_3_2.final.sensor1_mode1`
-# does not pass); the longer run of the full profile moves them closer.  The
-# thesis does not state its frequency grid or the details of its line search,
-# which set how fast this algorithm moves, so we cannot tell why the thesis got
-# there in 150 iterations.
+# does not pass, on the median and on every member); the longer run of the
+# full profile moves them closer.  The thesis does not state its frequency
+# grid or the details of its line search, which set how fast this algorithm
+# moves, so we cannot tell why the thesis got there in 150 iterations.
 
 # %%
 ex_model = P32["exact"]
@@ -245,16 +272,18 @@ res.claim("table_3_2.best.max_rel_err", max(rel), tol=1e-3,
                "over all weights, frequencies and dampings (thesis final: 6.6 % on sensor 1 mode 1)")
 res.claim("table_3_2.best.sensor1_mode1", best32.c[0, 0], thesis=t32["exact"]["sensor1"][0], tol=1e-3,
           note="best method against the EXACT value printed in Table 3.2")
-th32 = runs32["thesis"]["model"]
-res.claim("table_3_2.final.sensor1_mode1", th32.c[0, 0], thesis=t32["final"]["sensor1"][0], tol=0.1,
-          note="faithful thesis algorithm after 150 iterations against the thesis's final value")
-res.claim("table_3_2.final.actuator2_mode2", th32.b[1, 1], thesis=t32["final"]["actuator2"][1], tol=0.15,
-          note="faithful thesis algorithm after 150 iterations against the thesis's final value")
+th32 = runs32["thesis"]["model"]                      # the unperturbed run (one draw), for the figures
+med32 = {q: ens32.statistics[q]["median"] for q in ("c", "b", "f")}
+ens_note = f"median over {ens32.n_members} starts perturbed at 1e-12 (the single run is chaotic), 150 iterations"
+res.claim("table_3_2.final.sensor1_mode1", med32["c"][0, 0], thesis=t32["final"]["sensor1"][0], tol=0.1,
+          note="faithful thesis algorithm against the thesis's final value; " + ens_note)
+res.claim("table_3_2.final.actuator2_mode2", med32["b"][1, 1], thesis=t32["final"]["actuator2"][1], tol=0.15,
+          note="faithful thesis algorithm against the thesis's final value; " + ens_note)
 for m in range(2):
-    res.claim(f"table_3_2.final.freq_{m + 1}", th32.f[m], thesis=t32["final"]["freq"][m], tol=1e-3,
-              note="faithful thesis algorithm after 150 iterations")
-res.claim("table_3_2.final.sensor2_sign_corrected", bool(th32.c[1, 0] < 0 and th32.c[1, 1] < 0),
-          note="the faithful algorithm corrected the wrong initial sign of sensor 2")
+    res.claim(f"table_3_2.final.freq_{m + 1}", med32["f"][m], thesis=t32["final"]["freq"][m], tol=1e-3,
+              note="faithful thesis algorithm; " + ens_note)
+res.claim("table_3_2.final.sensor2_sign_corrected", bool(np.all(ens32.samples["c"][:, 1, :] < 0)),
+          note="the faithful algorithm corrected the wrong initial sign of sensor 2, in every ensemble member")
 
 # %% [markdown]
 # Figures 3.3–3.6: the four channels (channel 1 = sensor 1 / actuator 1,
