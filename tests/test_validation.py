@@ -59,33 +59,3 @@ def test_full_information_matrices():
     with pytest.raises(ValueError, match="B2"):
         full_information_matrices(A, B1, np.ones((3, 1)), C1, D12)
 
-
-def test_parameter_file_and_resolver(tmp_path):
-    import json
-    from cfs_support.validation import load_parameter_file, resolve_parameters
-    f = tmp_path / "p.json"
-    f.write_text(json.dumps({"a": 1, "b": 2}))
-    assert load_parameter_file(f, ("a", "b"), "demo") == {"a": 1, "b": 2}
-    with pytest.raises(ValueError, match="demo parameter file .* lacks the 'c' entry"):
-        load_parameter_file(f, ("a", "c"), "demo")
-    with pytest.raises(ValueError, match="does not exist"):
-        load_parameter_file(tmp_path / "missing.json", (), "demo")
-    cache, calls = {}, []
-
-    def loader():
-        calls.append(1)
-        return {"x": 1}
-    assert resolve_parameters(None, cache, loader, "demo") is resolve_parameters(None, cache, loader, "demo")
-    assert len(calls) == 1
-    own = {"y": 2}
-    assert resolve_parameters(own, cache, loader, "demo") is own
-    with pytest.raises(TypeError, match="params must be a demo parameter dict"):
-        resolve_parameters([1], cache, loader, "demo")
-
-
-def test_save_parameter_file_round_trip(tmp_path):
-    from cfs_support.validation import load_parameter_file, save_parameter_file
-    p = {"b": [1.0, 2.5], "a": {"note": "x"}}
-    out = save_parameter_file(p, tmp_path / "sub" / "p.json")
-    assert out.read_text().endswith("\n") and out.read_text().index('"a"') < out.read_text().index('"b"')
-    assert load_parameter_file(out, ("a", "b"), "demo") == p

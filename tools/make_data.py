@@ -26,7 +26,7 @@ averaged, FFT division.  The record is the chirp followed by silence up to
 (see :func:`cfs_support.experiment.record_length_bias`) - and the FRF is
 kept on the thesis's 40.96 s grid (811 bins from 0.22 to 20 Hz).  Seeds are
 fixed (``SEED_FULL``, ``SEED_MASSMOD``), so the files are reproducible;
-``tests/test_truth.py`` regenerates them and compares numerically.
+``tests/test_truth_cfs.py`` regenerates them and compares numerically.
 
 This script is the only place (with the notebooks) where the truth and the
 experiment are combined.

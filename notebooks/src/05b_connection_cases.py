@@ -56,7 +56,8 @@ import matplotlib.pyplot as plt
 from cfs_support import assembly as asm
 from cfs_support import connection as cn
 from cfs_support import identification as idf
-from cfs_support import str2, truth     # the simulated hardware: measurements and labelled references only
+from cfs_support import truth     # the simulated hardware: measurements and labelled references only
+from cfs_support.truth import str2
 from cfs_support.experiment import exact_frf, measure_frf
 from cfs_support.plotting import plot_frf_magnitude, plot_rms_sums, show_table
 from cfs_support.results import Results, thesis_values

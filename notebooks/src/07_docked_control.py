@@ -453,7 +453,7 @@ P_att, port_att = cn.attachment_model(model, cfs_w1, S_bc)  # inputs vc1-3, pm1,
 print(f"CFS modal weights at the bottom centre: {time.perf_counter() - t0:.1f} s, converged {cfs_w.converged}, "
       f"relative error {cfs_w.relative_error:.3g}")
 
-from cfs_support import str2   # truth side: only to simulate the Str2 fixture measurement (labelled)
+from cfs_support.truth import str2   # truth side: only to simulate the Str2 fixture measurement (labelled)
 from cfs_support.experiment import exact_frf
 
 w_s2 = np.linspace(str2_band[0], str2_band[1], str2_n_freq)
@@ -813,7 +813,7 @@ print(f"proof-mass controller: μ {des_pm.mu_peak:.3f}, {imp_pm.n_states_before}
       f"linear truth loop stable = {imp_pm.loop.stable}")
 res.claim("fig_7_5.linear.stable", bool(imp_pm.loop.stable), note="proof-mass controller on the linear truth, 200 Hz")
 
-from cfs_support import proofmass as pmod    # truth side: the nonlinear actuators (evaluation only)
+from cfs_support.truth import proofmass as pmod    # truth side: the nonlinear actuators (evaluation only)
 
 pm_model = pmod.proof_mass_model()
 t0 = time.perf_counter()

@@ -4,7 +4,7 @@ import pytest
 import control
 from hypothesis import given, settings, strategies as st
 
-from cfs_support import proofmass as pm
+from cfs_support.truth import proofmass as pm
 from cfs_support import truth
 from cfs_support.implementation import closed_loop_discrete, discretize
 

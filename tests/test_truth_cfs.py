@@ -371,3 +371,34 @@ def test_bolted_bad_inputs(params):
         truth.bolted_assembly(np.diag([1.0, 1.0, 0.0, 1.0]), D2, K2, T2, params)
     with pytest.raises(ValueError, match="B2 has 3 rows"):
         truth.cfs_truth_with_structure(M2, D2, K2, T2, B2=np.ones((3, 1)), params=params)
+
+
+# --- the subpackage's public face ---------------------------------------------
+def test_subpackage_reexports_the_cfs_truth():
+    """``cfs_support.truth`` re-exports exactly the public names of ``truth.cfs``."""
+    from cfs_support.truth import cfs
+    assert sorted(truth.__all__) == sorted(cfs.__all__)
+    for name in cfs.__all__:
+        assert getattr(truth, name) is getattr(cfs, name), name
+    assert all(not n.startswith("_") for n in cfs.__all__)
+
+
+def test_parameters_or_default_caches_the_committed_file(params):
+    a = truth.parameters_or_default()
+    assert a is truth.parameters_or_default(None)        # loaded once
+    assert a == params
+    own = {"x": 1}
+    assert truth.parameters_or_default(own) is own
+    with pytest.raises(TypeError, match="truth parameter dict"):
+        truth.parameters_or_default("cfs_truth.json")
+
+
+def test_butterworth_bank_is_the_antialias_filter():
+    """Unit DC gain, -3 dB at the cut-off, block diagonal over the channels."""
+    import control
+    A, B, C, D = truth.butterworth_bank(2, cutoff_hz=100.0, order=4)
+    assert A.shape == (8, 8) and B.shape == (8, 2) and C.shape == (2, 8)
+    f = control.ss(A, B, C, D)
+    assert np.allclose(f(0.0), np.eye(2), atol=1e-9)
+    g = f(1j * 2 * np.pi * 100.0)
+    assert abs(g[0, 0]) == pytest.approx(1 / np.sqrt(2), rel=1e-9) and abs(g[0, 1]) < 1e-12

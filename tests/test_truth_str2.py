@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from cfs_support import str2, truth
+from cfs_support import truth
+from cfs_support.truth import str2
 
 TOTAL_MASS_5_5_1 = 1.48        # kg
 LENGTH_5_5_1 = 0.38            # m
@@ -187,7 +188,7 @@ def test_bolted_equals_direct_dof_substitution(params):
     sys = str2.str2_bolted_to_cfs(params, proof_mass_input="force")
     w = np.array([3.0, 4.6, 8.0, 11.0, 11.8, 20.0])
     H = str2.frequency_response(sys, w)
-    C2 = np.vstack([str2._sensor_rows(params, 1), str2._sensor_rows(params, 2)])
+    C2 = np.vstack([str2.sensor_rows(params, 1), str2.sensor_rows(params, 2)])
     Cs = np.hstack([np.zeros((4, 9)), C2]) @ T
     Bs = T.T @ np.vstack([cfs["B_vc"], np.zeros((9, 3))])
     for i, wi in enumerate(w):
@@ -204,7 +205,7 @@ def test_cross_axis_shows_direction1_mode_in_direction2(params):
     without = str2.str2_bolted_to_cfs(params, direction=2, cross_axis=False)
     # vc1 -> accelerometer 2 sensing direction 2
     assert _peak(with_ca, 7, 0, band) > 2.0 * _peak(without, 7, 0, band)
-    rows = str2._sensor_rows(params, 1)
+    rows = str2.sensor_rows(params, 1)
     assert rows[1, 6] == pytest.approx(params["accelerometers"][1]["cross_axis"])
     assert rows[1, 4] == pytest.approx(1.0)
 
@@ -390,7 +391,7 @@ def test_bolted_options(params):
     assert H[0, 7, 8].real == pytest.approx(1.0 / m2, rel=0.1)
     # truth.bolted_assembly's hanging-mass estimate would take only mass #1's share
     a = str2.str2_bolted_mdk(params)
-    T2 = str2._top_face_map(a["str2"]["c1"])[:, a["keep"]]
+    T2 = str2.top_face_map(a["str2"]["c1"])[:, a["keep"]]
     t = np.linalg.lstsq(T2, np.array([1.0, 0.0, 0.0]), rcond=None)[0]
     M2 = a["str2"]["M"][np.ix_(a["keep"], a["keep"])]
     assert t @ M2 @ t < 0.6 * str2.mass_budget(params)["total"]
@@ -458,3 +459,24 @@ def test_ideal_case3_joined_to_cfs_ports_reproduces_the_truth(params, attachment
     Ht = str2.frequency_response(joined, w)
     for k in range(len(w)):
         assert np.max(np.abs(H[k] - Ht[k])) < 2e-3 * np.max(np.abs(Ht[k])), w[k]
+
+
+def test_public_kinematic_maps(params):
+    """top_face_map / sensor_rows: the bolt point and the accelerometer rows (public helpers)."""
+    d = str2.str2_mdk(params)
+    T = str2.top_face_map(d["c1"])
+    assert T.shape == (3, 9)
+    # a pure translation of Str2 in direction 1 moves the bolt point by the same amount
+    q = np.zeros(9)
+    q[[0, 4]] = 1.0
+    assert np.allclose(T @ q, [1.0, 0.0, 0.0])
+    # a rotation phi1 of mass #1 moves the top face by c1 along direction 1
+    q = np.zeros(9)
+    q[1] = 1.0
+    assert T @ q == pytest.approx([d["c1"], 0.0, 0.0])
+    rows = str2.sensor_rows(params, 2, cross_axis=False)
+    assert rows.shape == (2, 9) and rows[0, 2] == 1.0 and rows[1, 6] == 1.0
+    with pytest.raises(ValueError, match="direction must be 1 or 2"):
+        str2.sensor_rows(params, 3)
+    with pytest.raises(ValueError, match="c1 must be a finite height"):
+        str2.top_face_map(float("nan"))

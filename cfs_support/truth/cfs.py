@@ -5,7 +5,10 @@ a physical, lumped model of the three-bay hanging truss of Figure 3.7, with
 the actuators of 3.4.1-3.4.2 and the sensors of 3.4.3.  Everything else in the
 book only sees *simulated measurements* of it (see
 :mod:`cfs_support.experiment`); estimation, identification, modification and
-control code must never import this module (the "hard wall").
+control code must never import this module or anything else in
+:mod:`cfs_support.truth` (the "hard wall").  Its public names are re-exported
+by :mod:`cfs_support.truth` itself (``from cfs_support import truth;
+truth.cfs_truth()``).
 
 Physical model
 --------------
@@ -112,15 +115,19 @@ from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 import scipy.linalg as sla
 from scipy.optimize import least_squares
 
 import control
 
-from .validation import as_finite_matrix, load_parameter_file, resolve_parameters, save_parameter_file
+from ..validation import as_finite_matrix
+from .parameters import DATA_DIR, load_parameter_file, resolve_parameters, save_parameter_file
 
 __all__ = [
     "TABLE_3_3_FREQUENCIES",
@@ -130,12 +137,14 @@ __all__ = [
     "tune_parameters",
     "load_parameters",
     "save_parameters",
+    "parameters_or_default",
     "mass_budget",
     "build_mdk",
     "modal_properties",
     "bottom_centre_map",
     "bolted_assembly",
     "proof_mass_loop",
+    "butterworth_bank",
     "cfs_truth",
     "cfs_truth_with_structure",
     "cfs_truth_matrices",
@@ -158,7 +167,7 @@ OUTPUT_NAMES = ("acc1", "acc2", "acc3", "acc4", "acc5", "acc6")
 PORT_INPUT_NAMES = ("Fx_bc", "Fy_bc", "Mz_bc")
 PORT_OUTPUT_NAMES = ("ax_bc", "ay_bc", "ath_bc")
 
-_DATA_FILE = Path(__file__).resolve().parents[1] / "data" / "cfs_truth.json"
+_DATA_FILE = DATA_DIR / "cfs_truth.json"
 _NDOF = 9
 
 
@@ -204,7 +213,7 @@ def _dof_vector(platform, row):
 # ----------------------------------------------------------------------------
 # parameters
 # ----------------------------------------------------------------------------
-def default_parameters():
+def default_parameters() -> dict[str, Any]:
     """Physical parameters of the CFS before stiffness tuning.
 
     Returns a JSON-serialisable dict.  Every number carries a note in
@@ -343,7 +352,8 @@ def default_parameters():
             "Bays are shear springs (principal axes at psi from x) plus gravity pendulum stiffness T/L, T R^2/L.",
             "Elastic bay stiffnesses k_u, k_v, k_theta are tuned to Table 3.3 frequencies (most uniform branch).",
             "Damping is classical modal damping set exactly to Table 3.3 from the nominal mass-normalised shapes.",
-            "Masses lumped at platforms: half of each member to each end; the top half of bay 1 is on the fixed ceiling.",
+            "Masses lumped at platforms: half of each member to each end; "
+            "the top half of bay 1 is on the fixed ceiling.",
             "Truss tubes 0.12 kg/m, brackets 0.08 kg, voice coils 0.40 kg, proof-mass actuators 0.45 kg, "
             "accelerometers 0.04 kg (engineering estimates); cabling closes the total to 7.78 kg (5.5.1).",
             "Voice coils: bay-1 diagonals; only the horizontal force component (a/L_diag) on platform 1 is modelled.",
@@ -360,8 +370,13 @@ def default_parameters():
     return params
 
 
-def mass_budget(params=None):
-    """Mass bookkeeping of the parameter set.
+def mass_budget(params: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Mass bookkeeping of the parameter set (3.4, 5.5.1: 7.78 kg in total).
+
+    Parameters
+    ----------
+    params : dict, optional
+        Truth parameters (default ``data/cfs_truth.json``).
 
     Returns
     -------
@@ -370,7 +385,7 @@ def mass_budget(params=None):
         ``moving`` (platforms 1-3), ``fixed`` and ``platform`` (list of the
         three lumped platform masses), in kg.
     """
-    params = _resolve(params)
+    params = parameters_or_default(params)
     comps = params["components"]
     plat = [sum(c["mass"] for c in comps if c["platform"] == p) for p in (1, 2, 3)]
     fixed = sum(c["mass"] for c in comps if c["platform"] == 0)
@@ -484,7 +499,7 @@ def _chain_branches(masses, geo, targets, n_starts=60):
     return sols
 
 
-def tune_parameters(params=None, progress=False):
+def tune_parameters(params: dict[str, Any] | None = None, progress: bool = False) -> dict[str, Any]:
     """Tune the nine elastic bay stiffnesses to Table 3.3's frequencies.
 
     Step 1 solves the decoupled u-, v- and torsion-chain inverse eigenvalue
@@ -564,17 +579,44 @@ def tune_parameters(params=None, progress=False):
     return params
 
 
-def save_parameters(params, path=None):
-    """Write a parameter dict as pretty JSON (default ``data/cfs_truth.json``)."""
+def save_parameters(params: dict[str, Any], path: str | Path | None = None) -> Path:
+    """Write a CFS truth parameter dict as pretty JSON.
+
+    Parameters
+    ----------
+    params : dict
+        Parameters (e.g. from :func:`tune_parameters`).
+    path : str or pathlib.Path, optional
+        Target file (default ``data/cfs_truth.json``).
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+    """
     return save_parameter_file(params, _DATA_FILE if path is None else path)
 
 
-def load_parameters(path=None):
-    """Read the truth parameters (default ``data/cfs_truth.json``).
+def load_parameters(path: str | Path | None = None) -> dict[str, Any]:
+    """Read the CFS truth parameters.
 
     If the default file is absent, the parameters are rebuilt with
     ``tune_parameters(default_parameters())`` (identical to what
     ``tools/make_data.py`` writes).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path, optional
+        Parameter file (default ``data/cfs_truth.json``).
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    ValueError
+        If the file does not exist or lacks a required entry.
     """
     if path is None and not _DATA_FILE.exists():
         return tune_parameters(default_parameters())
@@ -587,14 +629,34 @@ def load_parameters(path=None):
 _CACHE = {}
 
 
-def _resolve(params):
+def parameters_or_default(params: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The given CFS parameters, or the committed default ones (loaded once).
+
+    Every function of the CFS truth (and of the simulators built on it,
+    :mod:`cfs_support.truth.str2`, :mod:`cfs_support.truth.proofmass`)
+    resolves its ``params`` argument through this function.
+
+    Parameters
+    ----------
+    params : dict, optional
+        Explicit parameters (returned as is, not copied).
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    TypeError
+        If ``params`` is neither None nor a dict.
+    """
     return resolve_parameters(params, _CACHE, load_parameters, "truth")
 
 
 # ----------------------------------------------------------------------------
 # structural matrices
 # ----------------------------------------------------------------------------
-def bottom_centre_map(params=None):
+def bottom_centre_map(params: dict[str, Any] | None = None) -> np.ndarray:
     """3x9 map from the DOFs to (x, y, theta) of the bottom-plate centre.
 
     Its transpose maps a force/force/torque at the bottom-plate centre to the
@@ -602,8 +664,18 @@ def bottom_centre_map(params=None):
     that structure's interface DOFs ``q2_i = T q``, assemble
     ``M_tot = blkdiag(M, M2)`` etc. under the constraint (or add the 3x3
     interface impedance through ``T.T @ Z @ T``).
+
+    Parameters
+    ----------
+    params : dict, optional
+        Truth parameters (default ``data/cfs_truth.json``).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (3, 9); rows x (m), y (m), theta (rad).
     """
-    params = _resolve(params)
+    params = parameters_or_default(params)
     bc = params.get("bottom_centre", {"platform": 3, "position": [0.0, 0.0]})
     p = int(bc["platform"])
     x, y = bc["position"]
@@ -613,8 +685,9 @@ def bottom_centre_map(params=None):
     return np.array(rows)
 
 
-def build_mdk(params=None, mass_at_bottom_centre=0.0, inertia_at_bottom_centre=0.0,
-              gravity_stiffening=False):
+def build_mdk(params: dict[str, Any] | None = None, mass_at_bottom_centre: float = 0.0,
+              inertia_at_bottom_centre: float = 0.0,
+              gravity_stiffening: bool = False) -> dict[str, np.ndarray]:
     """Build M, D, K and the input/output maps of the CFS from a parameter dict.
 
     Parameters
@@ -645,7 +718,7 @@ def build_mdk(params=None, mass_at_bottom_centre=0.0, inertia_at_bottom_centre=0
         ``C_bc`` (3x9: bottom-centre x, y, theta), ``omega``, ``zeta``,
         ``Phi`` of the *nominal* structure (damping is built from these).
     """
-    params = _resolve(params)
+    params = parameters_or_default(params)
     for val, name in ((mass_at_bottom_centre, "mass_at_bottom_centre"),
                       (inertia_at_bottom_centre, "inertia_at_bottom_centre")):
         if not np.isscalar(val) or not np.isfinite(val) or val < 0:
@@ -677,9 +750,21 @@ def build_mdk(params=None, mass_at_bottom_centre=0.0, inertia_at_bottom_centre=0
             "C_acc": C_acc, "C_bc": T_bc, "omega": w, "zeta": zeta, "Phi": Phi}
 
 
-def cfs_truth_matrices(params=None, mass_at_bottom_centre=0.0, inertia_at_bottom_centre=0.0,
-                       gravity_stiffening=False):
-    """Return ``(M, D, K)`` of the truth (9x9, SI), optionally with added mass."""
+def cfs_truth_matrices(params: dict[str, Any] | None = None, mass_at_bottom_centre: float = 0.0,
+                       inertia_at_bottom_centre: float = 0.0,
+                       gravity_stiffening: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mass, damping and stiffness matrices of the truth, optionally with added mass.
+
+    Parameters
+    ----------
+    params, mass_at_bottom_centre, inertia_at_bottom_centre, gravity_stiffening
+        See :func:`build_mdk`.
+
+    Returns
+    -------
+    M, D, K : numpy.ndarray
+        9x9 each, SI (kg, kg m^2; N s/m; N/m).
+    """
     d = build_mdk(params, mass_at_bottom_centre, inertia_at_bottom_centre, gravity_stiffening)
     return d["M"], d["D"], d["K"]
 
@@ -695,8 +780,9 @@ def _damped_modes(M, D, K):
     return w, -lam.real / w
 
 
-def modal_properties(params=None, mass_at_bottom_centre=0.0, inertia_at_bottom_centre=0.0,
-                     gravity_stiffening=False):
+def modal_properties(params: dict[str, Any] | None = None, mass_at_bottom_centre: float = 0.0,
+                     inertia_at_bottom_centre: float = 0.0,
+                     gravity_stiffening: bool = False) -> dict[str, Any]:
     """Natural frequencies, dampings, mass-normalised shapes and participations.
 
     For the nominal structure the frequencies and dampings are Table 3.3's;
@@ -736,8 +822,10 @@ def modal_properties(params=None, mass_at_bottom_centre=0.0, inertia_at_bottom_c
 _PORT_AXES = {"x": 0, "y": 1, "theta": 2}
 
 
-def bolted_assembly(M2, D2, K2, interface, params=None, constrain=("x", "y", "theta"),
-                    gravity_stiffening=False):
+def bolted_assembly(M2: ArrayLike, D2: ArrayLike, K2: ArrayLike, interface: ArrayLike,
+                    params: dict[str, Any] | None = None,
+                    constrain: Sequence[str] = ("x", "y", "theta"),
+                    gravity_stiffening: bool = False) -> dict[str, Any]:
     """Bolt a secondary M-D-K structure to the bottom-plate centre (5.5-5.6).
 
     The secondary structure (e.g. Str2) has ``n2`` DOFs; ``interface`` (3 x
@@ -797,7 +885,7 @@ def bolted_assembly(M2, D2, K2, interface, params=None, constrain=("x", "y", "th
     K = d["K"]
     if gravity_stiffening:
         t = np.linalg.lstsq(T2, np.array([1.0, 0.0, 0.0]), rcond=None)[0]
-        K = _stiffness_matrix(_resolve(params), extra_hanging_mass=float(t @ M2 @ t))
+        K = _stiffness_matrix(parameters_or_default(params), extra_hanging_mass=float(t @ M2 @ t))
     G = np.hstack([d["C_bc"][rows], -T2[rows]])
     L = sla.null_space(G)
     M_all = sla.block_diag(d["M"], M2)
@@ -815,14 +903,30 @@ def bolted_assembly(M2, D2, K2, interface, params=None, constrain=("x", "y", "th
     return out
 
 
-def proof_mass_loop(params=None):
+def proof_mass_loop(params: dict[str, Any] | None = None) -> control.StateSpace:
     """State space of the three proof-mass local loops (eq. 3.14 / 5.2).
 
     Input: displacement commands ``d`` (m); output: reaction forces on the
     structure (N) along the actuator directions,
     ``F_j = m_p s^2 p1 p2 / ((s+p1)(s+p2)) d_j`` (diagonal, 6 states).
+
+    Parameters
+    ----------
+    params : dict, optional
+        Truth parameters (default ``data/cfs_truth.json``); uses
+        ``params["proof_mass_loop"]``.
+
+    Returns
+    -------
+    control.StateSpace
+        3 inputs ``pm*_cmd``, 3 outputs ``pm*_force``, 6 states.
+
+    Raises
+    ------
+    ValueError
+        If ``moving_mass``, ``p1`` or ``p2`` is not positive.
     """
-    params = _resolve(params)
+    params = parameters_or_default(params)
     pl = params["proof_mass_loop"]
     mp, p1, p2 = float(pl["moving_mass"]), float(pl["p1"]), float(pl["p2"])
     if not (mp > 0 and p1 > 0 and p2 > 0):
@@ -842,8 +946,27 @@ def proof_mass_loop(params=None):
                       outputs=[f"{nm}_force" for nm in names], name="proof_mass_loops")
 
 
-def _butterworth_bank(n_channels, cutoff_hz=100.0, order=4):
-    """Block-diagonal bank of analog Butterworth low-passes (3.4.3)."""
+def butterworth_bank(n_channels: int, cutoff_hz: float = 100.0,
+                     order: int = 4) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Block-diagonal bank of analog Butterworth low-passes (3.4.3).
+
+    The anti-alias filter of the CFS accelerometer channels (4-pole, 100 Hz),
+    in a balanced state-space form (unit DC gain per channel).
+
+    Parameters
+    ----------
+    n_channels : int
+        Number of identical channels.
+    cutoff_hz : float
+        Cut-off frequency, Hz.
+    order : int
+        Filter order.
+
+    Returns
+    -------
+    A, B, C, D : numpy.ndarray
+        Block-diagonal state-space matrices of the bank.
+    """
     from scipy.signal import butter, zpk2ss
     a, b, c, d = zpk2ss(*butter(order, 2 * np.pi * cutoff_hz, analog=True, output="zpk"))
     # balance the companion form (coefficients up to wc^4 ~ 1e11)
@@ -887,7 +1010,7 @@ def _mdk_state_space(M, D, K, Bq, C_out, i_pm, params, proof_mass_input, antiali
         Dm = D_s.copy()
         Dm[:, i_pm] = Ds_pm @ pml.D
     if antialias:
-        Af, Bf, Cf, Df = _butterworth_bank(n_acc)
+        Af, Bf, Cf, Df = butterworth_bank(n_acc)
         nx, nfil = A.shape[0], Af.shape[0]
         A = np.block([[A, np.zeros((nx, nfil))], [Bf @ C[:n_acc], Af]])
         B = np.vstack([B, Bf @ Dm[:n_acc]])
@@ -902,9 +1025,10 @@ def _mdk_state_space(M, D, K, Bq, C_out, i_pm, params, proof_mass_input, antiali
     return control.ss(A, B, C, Dm, inputs=inputs, outputs=outputs, name=name)
 
 
-def cfs_truth(params=None, mass_at_bottom_centre=0.0, extra_ports=False,
-              inertia_at_bottom_centre=0.0, proof_mass_input="displacement",
-              antialias=False, gravity_stiffening=False):
+def cfs_truth(params: dict[str, Any] | None = None, mass_at_bottom_centre: float = 0.0,
+              extra_ports: bool = False, inertia_at_bottom_centre: float = 0.0,
+              proof_mass_input: str = "displacement", antialias: bool = False,
+              gravity_stiffening: bool = False) -> control.StateSpace:
     """StateSpace of the CFS truth.
 
     Parameters
@@ -940,7 +1064,7 @@ def cfs_truth(params=None, mass_at_bottom_centre=0.0, extra_ports=False,
     """
     if proof_mass_input not in ("displacement", "force"):
         raise ValueError(f"proof_mass_input must be 'displacement' or 'force', got {proof_mass_input!r}")
-    params = _resolve(params)
+    params = parameters_or_default(params)
     d = build_mdk(params, mass_at_bottom_centre, inertia_at_bottom_centre, gravity_stiffening)
     B_in = [d["B_vc"], d["B_pm"]] + ([d["B_bc"]] if extra_ports else [])
     C_out = np.vstack([d["C_acc"], d["C_bc"]]) if extra_ports else d["C_acc"]
@@ -951,10 +1075,14 @@ def cfs_truth(params=None, mass_at_bottom_centre=0.0, extra_ports=False,
                             "cfs_truth")
 
 
-def cfs_truth_with_structure(M2, D2, K2, interface, B2=None, C2=None, params=None,
-                             constrain=("x", "y", "theta"), proof_mass_input="displacement",
-                             antialias=False, gravity_stiffening=False, input_names2=None,
-                             output_names2=None):
+def cfs_truth_with_structure(M2: ArrayLike, D2: ArrayLike, K2: ArrayLike, interface: ArrayLike,
+                             B2: ArrayLike | None = None, C2: ArrayLike | None = None,
+                             params: dict[str, Any] | None = None,
+                             constrain: Sequence[str] = ("x", "y", "theta"),
+                             proof_mass_input: str = "displacement", antialias: bool = False,
+                             gravity_stiffening: bool = False,
+                             input_names2: Sequence[str] | None = None,
+                             output_names2: Sequence[str] | None = None) -> control.StateSpace:
     """StateSpace of the CFS with a secondary structure bolted on (5.5-5.6).
 
     Parameters
@@ -976,7 +1104,7 @@ def cfs_truth_with_structure(M2, D2, K2, interface, B2=None, C2=None, params=Non
     """
     if proof_mass_input not in ("displacement", "force"):
         raise ValueError(f"proof_mass_input must be 'displacement' or 'force', got {proof_mass_input!r}")
-    params = _resolve(params)
+    params = parameters_or_default(params)
     a = bolted_assembly(M2, D2, K2, interface, params, constrain, gravity_stiffening)
     n2, L = a["n2"], a["L"]
     B_in = [a["B_vc"], a["B_pm"]]

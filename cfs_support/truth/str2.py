@@ -140,16 +140,20 @@ from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 import scipy.linalg as sla
 from scipy.optimize import brentq
 
 import control
 
-from . import truth
-from .validation import as_frequency_grid, load_parameter_file, resolve_parameters, save_parameter_file
+from ..validation import as_frequency_grid
+from . import cfs
+from .parameters import DATA_DIR, load_parameter_file, resolve_parameters, save_parameter_file
 
 __all__ = [
     "DOF_NAMES",
@@ -167,6 +171,8 @@ __all__ = [
     "case_description",
     "case_modes",
     "bolted_flexible_mode",
+    "top_face_map",
+    "sensor_rows",
     "scaled_strips",
     "measure_case_frf",
     "measure_bolted_frf",
@@ -183,14 +189,14 @@ _TH = 8
 #: Known fixture cases (1, 2: thesis 5.5.2-5.5.3; 3: ideal fixture after 5.7).
 CASES = (1, 2, 3)
 
-_DATA_FILE = Path(__file__).resolve().parents[1] / "data" / "str2_truth.json"
+_DATA_FILE = DATA_DIR / "str2_truth.json"
 _TARGET_ZETA = 0.010        # assumption (no Str2 damping in the thesis)
 
 
 # ----------------------------------------------------------------------------
 # parameters
 # ----------------------------------------------------------------------------
-def default_parameters():
+def default_parameters() -> dict[str, Any]:
     """Physical parameters of Str2 and its fixtures, before tuning.
 
     Returns a JSON-serialisable dict; every entry has a ``note``.  The strip
@@ -359,7 +365,7 @@ def _close_budget(p, check=True):
     p["fasteners"]["mass"] = fm
 
 
-def tune_parameters(params=None, cfs_params=None):
+def tune_parameters(params: dict[str, Any] | None = None, cfs_params: dict[str, Any] | None = None) -> dict[str, Any]:
     """Tune the strip thickness, the strip damping and Case 2's clamp stiffnesses.
 
     1. Strip thickness (:func:`scipy.optimize.brentq`): the direction-1
@@ -409,7 +415,7 @@ def tune_parameters(params=None, cfs_params=None):
         d0 = str2_mdk(p)
         m_str = sum(d0["masses"]) if dd == 2 else d0["masses"][0]
         k0 = wt ** 2 * (base["mass"] + p["exciter"]["moving_mass"] + m_str)
-        kb = brentq(lambda k: _base_mode(p, dd, k) - wt, 0.2 * k0, 3.0 * k0, xtol=1e-6)
+        kb = brentq(lambda k, dd=dd, wt=wt: _base_mode(p, dd, k) - wt, 0.2 * k0, 3.0 * k0, xtol=1e-6)
         if abs(_base_mode(p, dd, kb) / wt - 1.0) > 1e-4:
             raise ValueError(f"Case 2 clamp tuning failed in direction {dd}: the exciter-body "
                              f"mode jumps across {wt} rad/s")
@@ -417,7 +423,7 @@ def tune_parameters(params=None, cfs_params=None):
     return p
 
 
-def scaled_strips(params=None, thickness_factor=1.0):
+def scaled_strips(params: dict[str, Any] | None = None, thickness_factor: float = 1.0) -> dict[str, Any]:
     """Str2 parameters with the strip thickness scaled, for sensitivity studies.
 
     The direction-1 bending stiffness of the strips goes as the thickness
@@ -447,13 +453,29 @@ def scaled_strips(params=None, thickness_factor=1.0):
     return p
 
 
-def bolted_flexible_mode(params=None, cfs_params=None, damped=True):
+def bolted_flexible_mode(params: dict[str, Any] | None = None, cfs_params: dict[str, Any] | None = None,
+                         damped: bool = True) -> tuple[float, float] | float:
     """Str2's direction-1 flexible mode with Str2 bolted to the CFS.
 
     The mode below 60 rad/s of the bolted assembly (:func:`str2_bolted_mdk`)
     with the largest fraction of its kinetic energy in mass #2's direction-1
-    translation.  Returns its undamped frequency (``damped=False``), or
-    ``(omega, zeta)`` from the damped eigenvalues.
+    translation.
+
+    Parameters
+    ----------
+    params : dict, optional
+        Str2 parameters (default ``data/str2_truth.json``).
+    cfs_params : dict, optional
+        CFS truth parameters (default ``data/cfs_truth.json``).
+    damped : bool
+        Return ``(omega, zeta)`` from the damped eigenvalues (default) or the
+        undamped frequency only.
+
+    Returns
+    -------
+    (float, float) or float
+        ``(omega, zeta)`` (rad/s, fraction of critical) if ``damped``, else
+        the undamped ``omega`` (rad/s).
     """
     p = _resolve(params)
     a = str2_bolted_mdk(p, cfs_params)
@@ -483,16 +505,43 @@ def bolted_flexible_mode(params=None, cfs_params=None, damped=True):
     return float(abs(lam[k])), float(-lam[k].real / abs(lam[k]))
 
 
-def save_parameters(params, path=None):
-    """Write the parameters as pretty JSON (default ``data/str2_truth.json``)."""
+def save_parameters(params: dict[str, Any], path: str | Path | None = None) -> Path:
+    """Write the Str2 parameters as pretty JSON.
+
+    Parameters
+    ----------
+    params : dict
+        Parameters (e.g. from :func:`tune_parameters`).
+    path : str or pathlib.Path, optional
+        Target file (default ``data/str2_truth.json``).
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+    """
     return save_parameter_file(params, _DATA_FILE if path is None else path)
 
 
-def load_parameters(path=None):
+def load_parameters(path: str | Path | None = None) -> dict[str, Any]:
     """Read the Str2 parameters (default ``data/str2_truth.json``).
 
     If the default file is absent the parameters are rebuilt with
     ``tune_parameters()``.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path, optional
+        Parameter file (default ``data/str2_truth.json``).
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    ValueError
+        If the file does not exist, lacks an entry or is not tuned.
     """
     if path is None and not _DATA_FILE.exists():
         return tune_parameters()
@@ -535,8 +584,21 @@ def _validate(p):
         raise ValueError(f"case 2 exciter body mass must be a positive mass in kg, got {base['mass']!r}")
 
 
-def mass_budget(params=None):
-    """Mass bookkeeping (kg): blocks, strips, accelerometers, fasteners, total."""
+def mass_budget(params: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Mass bookkeeping of Str2 (5.5.1: 1.48 kg in total).
+
+    Parameters
+    ----------
+    params : dict, optional
+        Str2 parameters (default ``data/str2_truth.json``).
+
+    Returns
+    -------
+    dict
+        ``blocks`` (list), ``strips``, ``accelerometers`` (list),
+        ``fasteners``, ``mass1``, ``mass2`` (the lumped masses #1 and #2) and
+        ``total``, in kg.
+    """
     p = _resolve(params)
     blocks = [b["mass"] for b in p["blocks"]]
     strips = _strip_mass(p)
@@ -578,8 +640,8 @@ def _beam_matrices(EI, rhoA, L):
     return k, m, g
 
 
-def str2_mdk(params=None, modification_mass=0.0, modification_at=1, modification_gravity=True,
-             gravity=True):
+def str2_mdk(params: dict[str, Any] | None = None, modification_mass: float = 0.0, modification_at: int = 1,
+             modification_gravity: bool = True, gravity: bool = True) -> dict[str, Any]:
     """Mass, damping and stiffness matrices of Str2 (9 DOFs, see module doc).
 
     Parameters
@@ -674,8 +736,26 @@ def str2_mdk(params=None, modification_mass=0.0, modification_at=1, modification
             "masses": (m1, m2), "strip_mass": m_strip}
 
 
-def _top_face_map(c1):
-    """3x9 map: (x, y, theta) of the top-face centre of mass #1 (the bolt point)."""
+def top_face_map(c1: float) -> np.ndarray:
+    """Kinematic map of Str2's attachment point (the bolt of 5.5.4).
+
+    The top-face centre of mass #1 is where Str2 hangs from its wire or is
+    bolted to the CFS bottom plate; its horizontal translations are those of
+    mass #1's c.g. plus ``c1`` times the rotations (small angles).
+
+    Parameters
+    ----------
+    c1 : float
+        Height of the top face above mass #1's c.g., m (``str2_mdk()["c1"]``).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (3, 9): rows x (direction 1), y (direction 2), theta (twist)
+        of the point in terms of the nine Str2 DOFs (:data:`DOF_NAMES`).
+    """
+    if isinstance(c1, bool) or not np.isscalar(c1) or not np.isfinite(c1):
+        raise ValueError(f"c1 must be a finite height in m, got {c1!r}")
     T = np.zeros((3, _N))
     T[0, _T[1, 1]] = 1.0
     T[0, _R[1, 1]] = c1
@@ -685,8 +765,31 @@ def _top_face_map(c1):
     return T
 
 
-def _sensor_rows(p, direction, cross_axis=True):
-    """Accelerometer rows (2 x 9) for sensing along ``direction`` (1 or 2)."""
+def sensor_rows(p: dict[str, Any], direction: int, cross_axis: bool = True) -> np.ndarray:
+    """Output rows of Str2's two accelerometers (5.5.2, 5.6.2).
+
+    Each accelerometer (one per mass, at the offsets in ``p``) senses the
+    acceleration of its mounting point along ``direction``, plus, with
+    ``cross_axis``, its cross-axis sensitivity times the acceleration along
+    the other direction (5.6.2).
+
+    Parameters
+    ----------
+    p : dict
+        Str2 parameters (e.g. :func:`load_parameters`).
+    direction : {1, 2}
+        Sensing direction.
+    cross_axis : bool
+        Include the cross-axis sensitivity (default True).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (2, 9): one row per accelerometer, acting on the DOF
+        accelerations (:data:`DOF_NAMES`).
+    """
+    if isinstance(direction, bool) or direction not in (1, 2):
+        raise ValueError(f"direction must be 1 or 2, got {direction!r}")
     rows = []
     for acc in p["accelerometers"]:
         k = int(acc["on_mass"])
@@ -717,7 +820,8 @@ def _eig_freqs(K, M):
     return np.sqrt(np.abs(w2)) * np.sign(w2)
 
 
-def clamped_modes(params=None, damped=True, modification_mass=0.0, modification_at=2):
+def clamped_modes(params: dict[str, Any] | None = None, damped: bool = True, modification_mass: float = 0.0,
+                  modification_at: int = 2) -> dict[str, Any]:
     """Modes of Str2 hanging with mass #1 clamped (5.5.1's 12 rad/s test).
 
     Mass #1 (all its DOFs) and the twist are held; the remaining DOFs are
@@ -750,7 +854,8 @@ def _mdk_modes(M, D, K):
     return damped_modes(A)
 
 
-def damped_modes(sys_or_A, band=None):
+def damped_modes(sys_or_A: control.StateSpace | ArrayLike,
+                 band: tuple[float, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Natural frequencies and damping ratios from a state matrix.
 
     Parameters
@@ -777,8 +882,26 @@ def damped_modes(sys_or_A, band=None):
     return w, z
 
 
-def frequency_response(sys, omega):
-    """Exact continuous-time FRF ``C (j w I - A)^-1 B + D`` as ``(nf, ny, nu)``."""
+def frequency_response(sys: control.StateSpace, omega: ArrayLike) -> np.ndarray:
+    """Exact continuous-time frequency response ``C (j w I - A)^-1 B + D``.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        Continuous-time system.
+    omega : array_like
+        Frequencies, rad/s (1-D, strictly increasing).
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, shape ``(nf, ny, nu)``.
+
+    Raises
+    ------
+    TypeError
+        If ``sys`` is not a StateSpace.
+    """
     w = as_frequency_grid(omega)
     if not isinstance(sys, control.StateSpace):
         raise TypeError(f"sys must be a control.StateSpace, got {type(sys).__name__}")
@@ -810,7 +933,7 @@ def _str2_reduced(p, attachment, modification_mass=0.0, modification_at=1):
     if attachment == "bolt":
         keep = [i for i in keep if i not in (_R[1, 1], _R[1, 2])]
     ix = np.ix_(keep, keep)
-    T = _top_face_map(d["c1"])[:, keep]
+    T = top_face_map(d["c1"])[:, keep]
     return d["M"][ix], d["D"][ix], d["K"][ix], T, keep, d
 
 
@@ -822,7 +945,8 @@ def _check_no_gravity_stiffening(flag):
             "translation), not the 1.48 kg that hangs from the plate")
 
 
-def str2_bolted_mdk(params=None, cfs_params=None, attachment="bolt", gravity_stiffening=False):
+def str2_bolted_mdk(params: dict[str, Any] | None = None, cfs_params: dict[str, Any] | None = None,
+                    attachment: str = "bolt", gravity_stiffening: bool = False) -> dict[str, Any]:
     """Reduced M, D, K of the CFS with Str2 attached at the bottom-plate centre.
 
     Parameters
@@ -860,26 +984,28 @@ def str2_bolted_mdk(params=None, cfs_params=None, attachment="bolt", gravity_sti
     p = _resolve(params)
     _check_no_gravity_stiffening(gravity_stiffening)
     M2, D2, K2, T, keep, d = _str2_reduced(p, attachment)
-    a = truth.bolted_assembly(M2, D2, K2, T, cfs_params, constrain=("x", "y", "theta"),
+    a = cfs.bolted_assembly(M2, D2, K2, T, cfs_params, constrain=("x", "y", "theta"),
                               gravity_stiffening=gravity_stiffening)
     L = a["L"]
     n_cfs = L.shape[0] - len(keep)
     E2 = np.vstack([np.zeros((n_cfs, len(keep))), np.eye(len(keep))])
     for dd in (1, 2):
-        a[f"C2_dir{dd}"] = _sensor_rows(p, dd)[:, keep] @ E2.T @ L
+        a[f"C2_dir{dd}"] = sensor_rows(p, dd)[:, keep] @ E2.T @ L
     B2 = np.zeros((_N, 4))
     for j, (k, dd) in enumerate(((1, 1), (1, 2), (2, 1), (2, 2))):
         B2[_T[k, dd], j] = 1.0
     a["B2"] = L.T @ E2 @ B2[keep]
     a["keep"] = keep
     a["str2"] = d
-    a["M_full"] = sla.block_diag(truth.build_mdk(cfs_params)["M"], M2)
+    a["M_full"] = sla.block_diag(cfs.build_mdk(cfs_params)["M"], M2)
     return a
 
 
-def str2_bolted_to_cfs(params=None, cfs_params=None, attachment="bolt", direction="both",
-                       str2_inputs=False, proof_mass_input="displacement",
-                       gravity_stiffening=False, cross_axis=True, antialias=False):
+def str2_bolted_to_cfs(params: dict[str, Any] | None = None, cfs_params: dict[str, Any] | None = None,
+                       attachment: str = "bolt", direction: int | str = "both",
+                       str2_inputs: bool = False, proof_mass_input: str = "displacement",
+                       gravity_stiffening: bool = False, cross_axis: bool = True,
+                       antialias: bool = False) -> control.StateSpace:
     """StateSpace of the CFS truth with Str2 bolted on (the 5.5.4 experiment).
 
     Built with :func:`cfs_support.truth.cfs_truth_with_structure` (exact
@@ -915,7 +1041,7 @@ def str2_bolted_to_cfs(params=None, cfs_params=None, attachment="bolt", directio
     _check_no_gravity_stiffening(gravity_stiffening)
     dirs = _directions(direction)
     M2, D2, K2, T, keep, _ = _str2_reduced(p, attachment)
-    C2 = np.vstack([_sensor_rows(p, dd, cross_axis)[:, keep] for dd in dirs])
+    C2 = np.vstack([sensor_rows(p, dd, cross_axis)[:, keep] for dd in dirs])
     out_names = [f"str2_acc{k}_d{dd}" for dd in dirs for k in (1, 2)]
     B2 = in_names = None
     if str2_inputs:
@@ -924,7 +1050,7 @@ def str2_bolted_to_cfs(params=None, cfs_params=None, attachment="bolt", directio
             B2[_T[k, dd], j] = 1.0
         B2 = B2[keep]
         in_names = ["F1_m1", "F2_m1", "F1_m2", "F2_m2"]
-    sys = truth.cfs_truth_with_structure(
+    sys = cfs.cfs_truth_with_structure(
         M2, D2, K2, T, B2=B2, C2=C2, params=cfs_params, constrain=("x", "y", "theta"),
         proof_mass_input=proof_mass_input, gravity_stiffening=gravity_stiffening,
         input_names2=in_names, output_names2=out_names)
@@ -946,12 +1072,23 @@ def _check_case(case):
     return int(case)
 
 
-def case_description(case, params=None):
+def case_description(case: int, params: dict[str, Any] | None = None) -> dict[str, Any]:
     """The fixture of a case as a dict (for tables in the notebooks).
 
     Keys: ``case``, ``exciter_at``, ``connector``, ``modification_at``,
     ``wire_length`` (m or None), ``base`` (compliant exciter mount or None),
     ``inputs``, ``note``.
+
+    Parameters
+    ----------
+    case : {1, 2, 3}
+        Fixture case.
+    params : dict, optional
+        Str2 parameters (default ``data/str2_truth.json``).
+
+    Returns
+    -------
+    dict
     """
     case = _check_case(case)
     p = _resolve(params)
@@ -997,7 +1134,7 @@ def _fixture_plant(p, case, dd, dm, modification_gravity, cross_axis, base_stiff
     other = 2 if dd == 1 else 1
     at = int(cs["modification_at"]) if modification_at is None else modification_at
     d = str2_mdk(p, dm, at, modification_gravity)
-    Ttop = _top_face_map(d["c1"])
+    Ttop = top_face_map(d["c1"])
     ex = p["exciter"]
     has_base = cs["base"] is not None
     n = _N + 1 + (1 if has_base else 0)
@@ -1053,7 +1190,7 @@ def _fixture_plant(p, case, dd, dm, modification_gravity, cross_axis, base_stiff
     if has_base:
         B[ib, 0] = -1.0
         C_lvdt[0, ib] = -1.0
-    C_acc = np.hstack([_sensor_rows(p, dd, cross_axis), np.zeros((2, n - _N))])
+    C_acc = np.hstack([sensor_rows(p, dd, cross_axis), np.zeros((2, n - _N))])
     return {"M": M, "D": 0.5 * (D + D.T), "K": 0.5 * (K + K.T), "B": B, "C_lvdt": C_lvdt,
             "C_acc": C_acc, "rod": ir, "body": ib, "n": n}
 
@@ -1141,7 +1278,8 @@ def _base_mode(p, dd, kb):
     return w[int(np.argmax(e[:, f["body"]]))]
 
 
-def case_modes(case, modification_mass=0.0, direction=1, params=None, band=(0.05, 500.0)):
+def case_modes(case: int, modification_mass: float = 0.0, direction: int = 1, params: dict[str, Any] | None = None,
+               band: tuple[float, float] = (0.05, 500.0)) -> list[dict[str, Any]]:
     """Modes of a fixture case with their kinetic-energy distribution.
 
     Returns
@@ -1189,7 +1327,7 @@ def _case3_mdk(p, dm, modification_at=None, modification_gravity=True):
     at = int(cs["modification_at"]) if modification_at is None else modification_at
     d = str2_mdk(p, dm, at, modification_gravity)
     M, D, K = d["M"].copy(), d["D"].copy(), d["K"].copy()
-    Ttop = _top_face_map(d["c1"])
+    Ttop = top_face_map(d["c1"])
     ks, cd = float(cs["suspension_rate"]), float(cs["suspension_damping"])
     for r in (0, 1):
         K += ks * np.outer(Ttop[r], Ttop[r])
@@ -1199,9 +1337,11 @@ def _case3_mdk(p, dm, modification_at=None, modification_gravity=True):
     return M, D, K
 
 
-def str2_case_truth(case, modification_mass=0.0, direction=1, params=None, lvdt_output=True,
-                    modification_gravity=True, cross_axis=True, modification_at=None,
-                    antialias=None, command_filter=True, twist_port=False):
+def str2_case_truth(case: int, modification_mass: float = 0.0, direction: int | str = 1,
+                    params: dict[str, Any] | None = None, lvdt_output: bool = True,
+                    modification_gravity: bool = True, cross_axis: bool = True,
+                    modification_at: int | None = None, antialias: bool | None = None,
+                    command_filter: bool = True, twist_port: bool = False) -> control.StateSpace:
     """StateSpace of Str2 mounted in the test fixture of a case (5.5.2-5.5.3, 5.7).
 
     Parameters
@@ -1297,7 +1437,7 @@ def str2_case_truth(case, modification_mass=0.0, direction=1, params=None, lvdt_
         antialias = case in (1, 2)
     if case == 3:
         M, D, K = _case3_mdk(p, dm, modification_at, modification_gravity)
-        Ttop = _top_face_map(str2_mdk(p)["c1"])
+        Ttop = top_face_map(str2_mdk(p)["c1"])
         B, Cacc, in_names, out_names = [], [], [], []
         for dd in dirs:
             other = 2 if dd == 1 else 1
@@ -1305,7 +1445,7 @@ def str2_case_truth(case, modification_mass=0.0, direction=1, params=None, lvdt_
             rot[_R[1, dd]] = 1.0
             B += [Ttop[dd - 1], rot]
             in_names += [f"force_d{dd}_m1", f"torque_r{other}_m1"]
-            Cacc += list(_sensor_rows(p, dd, cross_axis)) + [Ttop[dd - 1], rot]
+            Cacc += list(sensor_rows(p, dd, cross_axis)) + [Ttop[dd - 1], rot]
             out_names += [f"str2_acc1_d{dd}", f"str2_acc2_d{dd}", f"acc_d{dd}_m1",
                           f"rotacc_r{other}_m1"]
         if twist_port:
@@ -1333,9 +1473,12 @@ def str2_case_truth(case, modification_mass=0.0, direction=1, params=None, lvdt_
 # ----------------------------------------------------------------------------
 # simulated experiments (convenience for the notebooks)
 # ----------------------------------------------------------------------------
-def measure_case_frf(case, direction=1, modification_mass=0.0, rng=None, noise=0.01, n_avg=3,
-                     record=40.96, band=(0.1, 15.0), divide_lvdt=True, params=None,
-                     twist_port=False, **kwargs):
+def measure_case_frf(case: int, direction: int | str = 1, modification_mass: float = 0.0,
+                     rng: np.random.Generator | int | None = None, noise: float = 0.01,
+                     n_avg: int = 3, record: float = 40.96,
+                     band: tuple[float, float] = (0.1, 15.0), divide_lvdt: bool = True,
+                     params: dict[str, Any] | None = None, twist_port: bool = False,
+                     **kwargs: Any) -> tuple[np.ndarray, np.ndarray, dict[str, list[str]]]:
     """Simulated Str2 identification experiment of 5.5.2 on a fixture case.
 
     Runs :func:`cfs_support.experiment.measure_frf` (time-domain chirp at
@@ -1366,7 +1509,7 @@ def measure_case_frf(case, direction=1, modification_mass=0.0, rng=None, noise=0
     labels : dict
         ``inputs`` and ``outputs`` names of the returned channels.
     """
-    from .experiment import measure_frf
+    from ..experiment import measure_frf
     sys = str2_case_truth(case, modification_mass, direction, params, twist_port=twist_port)
     omega, H = measure_frf(sys, rng=rng, noise=noise, n_avg=n_avg, record=record, band=band,
                            **kwargs)
@@ -1377,16 +1520,43 @@ def measure_case_frf(case, direction=1, modification_mass=0.0, rng=None, noise=0
     return omega, H, {"inputs": inputs, "outputs": outputs}
 
 
-def measure_bolted_frf(rng=None, noise=0.01, n_avg=3, params=None, cfs_params=None,
-                       attachment="bolt", direction="both", inputs=None, **kwargs):
+def measure_bolted_frf(rng: np.random.Generator | int | None = None, noise: float = 0.01,
+                       n_avg: int = 3, params: dict[str, Any] | None = None, cfs_params: dict[str, Any] | None = None,
+                       attachment: str = "bolt", direction: int | str = "both",
+                       inputs: Sequence[int | str] | int | str | None = None,
+                       **kwargs: Any) -> tuple[np.ndarray, np.ndarray, dict[str, list[str]]]:
     """Simulated "experimental" FRFs of the joined CFS + Str2 (5.5.4).
 
     :func:`cfs_support.experiment.measure_frf` on :func:`str2_bolted_to_cfs`
     (default: all six CFS inputs; outputs the six CFS and the Str2
-    accelerometers).  Returns ``(omega, H, labels)`` as
-    :func:`measure_case_frf`.
+    accelerometers).
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator or int, optional
+        Noise source (default seed 0).
+    noise, n_avg
+        Relative sensor noise and number of averages, as in
+        :func:`cfs_support.experiment.measure_frf`.
+    params, cfs_params : dict, optional
+        Str2 and CFS parameters (defaults: the committed files).
+    attachment, direction
+        See :func:`str2_bolted_to_cfs`.
+    inputs : int, str or sequence of them, optional
+        Inputs excited (default all six CFS inputs).
+    **kwargs
+        Passed to :func:`cfs_support.experiment.measure_frf`.
+
+    Returns
+    -------
+    omega : numpy.ndarray
+        Frequencies, rad/s.
+    H : numpy.ndarray
+        FRF, ``(nf, ny, nu)``.
+    labels : dict
+        ``inputs`` and ``outputs`` channel names.
     """
-    from .experiment import measure_frf
+    from ..experiment import measure_frf
     sys = str2_bolted_to_cfs(params, cfs_params, attachment=attachment, direction=direction)
     omega, H = measure_frf(sys, inputs=inputs, rng=rng, noise=noise, n_avg=n_avg, **kwargs)
     ins = list(sys.input_labels) if inputs is None else \

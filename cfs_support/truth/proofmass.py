@@ -55,7 +55,7 @@ unsaturated loop is exactly ``s = G(s) d`` on a fixed base.  ``c = 1``
 (``platform_feedback=True``, default) is the physical system: the platform's
 acceleration ``u''`` disturbs the local loop.  ``c = 0`` drops that term -
 the truth's assumption ("the feedback of the platform's own acceleration
-into the local loop is neglected", truth.py) - and then the friction-free
+into the local loop is neglected", truth/cfs.py) - and then the friction-free
 model *is* :func:`truth.cfs_truth` (tested).  With ``c = 1`` the mass matrix
 is symmetric positive definite (the kinetic energy
 ``1/2 q'^T M_s q' + 1/2 m_p sum (u_j' - s_j')^2``), so the mechanical energy
@@ -126,7 +126,7 @@ API
 
 Typical use (Chapter 7 notebook)::
 
-    from cfs_support import proofmass as pm
+    from cfs_support.truth import proofmass as pm
     model = pm.proof_mass_model()                  # build once, reuse (caches)
     # Fig. 7.5: controller Kd (3 accelerometers 4-6 -> 3 proof-mass commands, dt = 1/200)
     r = pm.disturbance_frf(Kd, amplitude=2.0, model=model)     # vc1 chirp, 2 N peak
@@ -160,17 +160,19 @@ import it.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field, fields
-from typing import Optional
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 import scipy.linalg as sla
 
 import control
 from tqdm import tqdm
 
-from .validation import as_finite_matrix, as_rng
-from . import truth as _truth
+from ..validation import as_finite_matrix, as_rng
+from . import cfs
 
 __all__ = [
     "FORCE_RANGE",
@@ -250,11 +252,11 @@ class BearingFriction:
                 f"(breakaway) force ({self.static})")
 
     @property
-    def active(self):
+    def active(self) -> bool:
         """True if there is any dry (Coulomb/stiction) friction."""
         return self.static > 0
 
-    def sliding_force(self, v):
+    def sliding_force(self, v: ArrayLike) -> np.ndarray:
         """Dry part of the sliding friction, ``sign(v) (F_c + (F_s-F_c) exp(-(v/v_s)^2))``."""
         v = np.asarray(v, float)
         return np.sign(v) * (self.coulomb + (self.static - self.coulomb)
@@ -401,10 +403,11 @@ class ProofMassModel:
     _disc: dict = field(default_factory=dict, repr=False)
 
     @property
-    def nstates(self):
+    def nstates(self) -> int:
+        """Number of states of the linear part."""
         return self.A.shape[0]
 
-    def linear_system(self):
+    def linear_system(self) -> control.StateSpace:
         """Friction-free small-signal model as a :class:`control.StateSpace`.
 
         Inputs ``vc1..vc3`` (N), ``pm1..pm3`` (displacement commands, m);
@@ -414,10 +417,10 @@ class ProofMassModel:
         """
         Bm = np.hstack([self.B[:, 3:6], self.B[:, 0:3]])
         Dm = np.hstack([self.D_acc[:, 3:6], self.D_acc[:, 0:3]])
-        return control.ss(self.A, Bm, self.C_acc, Dm, inputs=list(_truth.INPUT_NAMES),
-                          outputs=list(_truth.OUTPUT_NAMES), name="cfs_proof_mass_linear")
+        return control.ss(self.A, Bm, self.C_acc, Dm, inputs=list(cfs.INPUT_NAMES),
+                          outputs=list(cfs.OUTPUT_NAMES), name="cfs_proof_mass_linear")
 
-    def energy(self, x):
+    def energy(self, x: ArrayLike) -> np.ndarray:
         """Mechanical energy ``1/2 z'^T M z' + 1/2 z^T K z`` of states ``x`` (..., nstates).
 
         ``K`` includes the local loop's stiffness ``k_p`` (the energy of the
@@ -434,7 +437,7 @@ class ProofMassModel:
         return 0.5 * np.einsum("...i,ij,...j->...", zd, self.M, zd) + \
             0.5 * np.einsum("...i,ij,...j->...", z, self.K, z)
 
-    def discretized(self, h):
+    def discretized(self, h: float) -> tuple[np.ndarray, np.ndarray]:
         """Exact ZOH transition ``(Phi, Gamma)`` for step ``h`` (cached)."""
         key = float(h)
         if key not in self._disc:
@@ -447,7 +450,8 @@ class ProofMassModel:
         return self._disc[key]
 
 
-def proof_mass_model(params=None, platform_feedback=True, antialias=False):
+def proof_mass_model(params: dict[str, Any] | None = None, platform_feedback: bool = True,
+                     antialias: bool = False) -> ProofMassModel:
     """Build the coupled structure/proof-mass model (module docstring, eq. 3.14).
 
     Parameters
@@ -468,12 +472,12 @@ def proof_mass_model(params=None, platform_feedback=True, antialias=False):
     -------
     ProofMassModel
     """
-    params = _truth._resolve(params)
+    params = cfs.parameters_or_default(params)
     pl = params["proof_mass_loop"]
     m_p, p1, p2 = float(pl["moving_mass"]), float(pl["p1"]), float(pl["p2"])
     if not (m_p > 0 and p1 > 0 and p2 > 0):
         raise ValueError("proof_mass_loop needs positive moving_mass, p1 and p2")
-    d = _truth.build_mdk(params)
+    d = cfs.build_mdk(params)
     M9, D9, K9 = d["M"], d["D"], d["K"]
     Bpm, Bvc, Cacc = d["B_pm"], d["B_vc"], d["C_acc"]
     Ms = M9 - m_p * Bpm @ Bpm.T
@@ -499,7 +503,7 @@ def proof_mass_model(params=None, platform_feedback=True, antialias=False):
     D_force = np.hstack([k_p * I3, Z3, I3])
     n_mech = 24
     if antialias:
-        Af, Bf, Cf, Df = _truth._butterworth_bank(6)
+        Af, Bf, Cf, Df = cfs.butterworth_bank(6)
         nf = Af.shape[0]
         A = np.block([[A, np.zeros((n_mech, nf))], [Bf @ C_acc, Af]])
         B = np.vstack([B, Bf @ D_acc])
@@ -957,7 +961,7 @@ class ProofMassSimulation:
     force_fine: np.ndarray
     bearing_fine: np.ndarray
     motor_fine: np.ndarray
-    x_fine: Optional[np.ndarray]
+    x_fine: np.ndarray | None
     model: ProofMassModel
     friction: BearingFriction
     fs: float
@@ -966,11 +970,11 @@ class ProofMassSimulation:
     slow_periods: int = 0
 
     @property
-    def stuck_fraction(self):
+    def stuck_fraction(self) -> np.ndarray:
         """Fraction of internal steps each proof mass was stuck, shape (3,)."""
         return np.mean(self.stuck_fine, axis=0)
 
-    def friction_work(self):
+    def friction_work(self) -> np.ndarray:
         """Energy dissipated by each bearing (``int phi s' dt``, trapezoid), J, shape (3,).
 
         Non-negative for a passive friction law (the dry force opposes the
@@ -1026,7 +1030,7 @@ def _controller(controller_d, fs, n_meas):
 
 
 def _disturbance_signal(disturbance, amplitude, n, fs, rng, disturbance_input, band):
-    from .experiment import excitation_signal
+    from ..experiment import excitation_signal
     if isinstance(disturbance, str):
         dur = n / fs
         _, u = excitation_signal(disturbance, fs, dur, band, rng=rng)
@@ -1035,14 +1039,22 @@ def _disturbance_signal(disturbance, amplitude, n, fs, rng, disturbance_input, b
     return amplitude * w
 
 
-def simulate_proof_mass_loop(controller_d=None, t_end=40.96, disturbance=None, amplitude=1.0, *,
-                             command=None, friction="default", bearing_noise=DEFAULT_BEARING_NOISE,
-                             sensor_noise=0.0, force_limit=FORCE_RANGE, rng=None, fs=200.0,
-                             substeps=10, measured_outputs=(3, 4, 5), sign=1,
-                             disturbance_input=0, band=(0.2, 20.0), computation_delay=True,
-                             platform_feedback=True, antialias=False, params=None,
-                             initial_offset=None, return_states=False, model=None,
-                             integrator="auto", stiction_compensation=None, stroke=None):
+def simulate_proof_mass_loop(controller_d: control.StateSpace | None = None, t_end: float = 40.96,
+                             disturbance: str | ArrayLike | None = None, amplitude: float = 1.0, *,
+                             command: ArrayLike | None = None,
+                             friction: str | dict[str, Any] | BearingFriction | None = "default",
+                             bearing_noise: float | ArrayLike = DEFAULT_BEARING_NOISE,
+                             sensor_noise: float = 0.0, force_limit: float | None = FORCE_RANGE,
+                             rng: np.random.Generator | int | None = None, fs: float = 200.0,
+                             substeps: int = 10, measured_outputs: Sequence[int] = (3, 4, 5),
+                             sign: int = 1, disturbance_input: int = 0,
+                             band: tuple[float, float] = (0.2, 20.0),
+                             computation_delay: bool = True, platform_feedback: bool = True,
+                             antialias: bool = False, params: dict[str, Any] | None = None,
+                             initial_offset: ArrayLike | None = None, return_states: bool = False,
+                             model: ProofMassModel | None = None, integrator: str = "auto",
+                             stiction_compensation: bool | dict[str, Any] | StictionCompensation | None = None,
+                             stroke: float | None = None) -> ProofMassSimulation:
     """Time-domain CFS truth with three nonlinear proof-mass actuators and a 200 Hz controller.
 
     Thesis 7.2.2/7.2.4: the proof masses (local displacement loops, stiction,
@@ -1322,7 +1334,7 @@ class ProofMassFRF:
     stuck_fraction: np.ndarray
     amplitude: float
     actuator: int
-    simulation: Optional[ProofMassSimulation] = None
+    simulation: ProofMassSimulation | None = None
 
 
 def _frf_records(sim, actuator, sel, ss):
@@ -1334,13 +1346,18 @@ def _frf_records(sim, actuator, sel, ss):
     return Y[:, :, None], S, F, Dd
 
 
-def measure_proof_mass_frf(amplitude, actuator=0, *, excitation="chirp", duration=40.96,
-                           record=None, band=(0.2, 20.0), friction="default",
-                           bearing_noise=DEFAULT_BEARING_NOISE,
-                           sensor_noise=0.0, force_limit=FORCE_RANGE, rng=None, fs=200.0,
-                           substeps=10, platform_feedback=True, params=None, model=None,
-                           stiction_compensation=None, n_avg=1, reference=None,
-                           keep_simulation=False):
+def measure_proof_mass_frf(amplitude: float, actuator: int = 0, *, excitation: str = "chirp",
+                           duration: float = 40.96, record: float | None = None,
+                           band: tuple[float, float] = (0.2, 20.0),
+                           friction: str | dict[str, Any] | BearingFriction | None = "default",
+                           bearing_noise: float | ArrayLike = DEFAULT_BEARING_NOISE,
+                           sensor_noise: float = 0.0, force_limit: float | None = FORCE_RANGE,
+                           rng: np.random.Generator | int | None = None, fs: float = 200.0,
+                           substeps: int = 10, platform_feedback: bool = True,
+                           params: dict[str, Any] | None = None, model: ProofMassModel | None = None,
+                           stiction_compensation: bool | dict[str, Any] | StictionCompensation | None = None,
+                           n_avg: int = 1, reference: ProofMassFRF | None = None,
+                           keep_simulation: bool = False) -> ProofMassFRF:
     """FRF from one proof-mass command to the accelerometers at a given amplitude.
 
     The proof-mass-excited experiments of 3.5.1 (eq. 3.13 chirp on one
@@ -1363,7 +1380,9 @@ def measure_proof_mass_frf(amplitude, actuator=0, *, excitation="chirp", duratio
         ``duration``.
     band : (float, float)
         Excitation band, Hz.
-    friction, bearing_noise, sensor_noise, force_limit, rng, fs, substeps, platform_feedback, params, model, stiction_compensation
+    friction, bearing_noise, sensor_noise, force_limit, rng, fs, substeps
+        See :func:`simulate_proof_mass_loop`.
+    platform_feedback, params, model, stiction_compensation
         See :func:`simulate_proof_mass_loop`.
     n_avg : int
         Repetitions (each from rest, new noise) averaged in the frequency
@@ -1378,7 +1397,7 @@ def measure_proof_mass_frf(amplitude, actuator=0, *, excitation="chirp", duratio
     -------
     ProofMassFRF
     """
-    from .experiment import excitation_signal
+    from ..experiment import excitation_signal
     amplitude = float(amplitude)
     if not np.isfinite(amplitude) or amplitude <= 0:
         raise ValueError(f"amplitude must be a positive peak displacement in m, got {amplitude!r}")
@@ -1431,7 +1450,8 @@ def measure_proof_mass_frf(amplitude, actuator=0, *, excitation="chirp", duratio
                         simulation=sim if keep_simulation else None)
 
 
-def effective_gain_vs_amplitude(amplitudes, actuator=0, progress=True, **kwargs):
+def effective_gain_vs_amplitude(amplitudes: ArrayLike, actuator: int = 0, progress: bool = True,
+                                **kwargs: Any) -> dict[str, np.ndarray]:
     """Effective actuator gain (describing function) versus command amplitude.
 
     Runs :func:`measure_proof_mass_frf` at each amplitude (the friction-free
@@ -1471,10 +1491,15 @@ def effective_gain_vs_amplitude(amplitudes, actuator=0, progress=True, **kwargs)
             "stuck_fraction": np.array([r.stuck_fraction for r in out]), "frf": out}
 
 
-def sine_describing_function(amplitudes, omega, actuator=0, *, n_periods=20, friction="default",
-                             bearing_noise=0.0, rng=None, force_limit=FORCE_RANGE, fs=200.0,
-                             substeps=10, model=None, params=None, platform_feedback=True,
-                             stiction_compensation=None, progress=False):
+def sine_describing_function(amplitudes: ArrayLike, omega: float, actuator: int = 0, *,
+                             n_periods: int = 20,
+                             friction: str | dict[str, Any] | BearingFriction | None = "default",
+                             bearing_noise: float | ArrayLike = 0.0, rng: np.random.Generator | int | None = None,
+                             force_limit: float | None = FORCE_RANGE, fs: float = 200.0,
+                             substeps: int = 10, model: ProofMassModel | None = None,
+                             params: dict[str, Any] | None = None, platform_feedback: bool = True,
+                             stiction_compensation: bool | dict[str, Any] | StictionCompensation | None = None,
+                             progress: bool = False) -> dict[str, np.ndarray]:
     """Sinusoidal-input describing function of a proof-mass local loop on the CFS.
 
     Commands ``d_j = A sin(omega t)`` (open loop), and over the second half
@@ -1543,7 +1568,8 @@ def sine_describing_function(amplitudes, omega, actuator=0, *, n_periods=20, fri
             "stuck_fraction": np.array(st)}
 
 
-def noise_floor(sim, nperseg=1024, start=0.0):
+def noise_floor(sim: ProofMassSimulation, nperseg: int = 1024,
+                start: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Welch PSD of the sampled accelerometers of a simulation ((m/s^2)^2/Hz).
 
     Parameters
@@ -1608,23 +1634,27 @@ class DisturbanceFRF:
 
     omega: np.ndarray
     H_closed: np.ndarray
-    H_open: Optional[np.ndarray]
+    H_open: np.ndarray | None
     rms_closed: np.ndarray
-    rms_open: Optional[np.ndarray]
+    rms_open: np.ndarray | None
     sensors: list
     diverged: bool
     stuck_fraction: np.ndarray
     saturation_fraction: np.ndarray
     peak_command: np.ndarray
     amplitude: float
-    closed: Optional[ProofMassSimulation] = None
-    open: Optional[ProofMassSimulation] = None
+    closed: ProofMassSimulation | None = None
+    open: ProofMassSimulation | None = None
 
 
-def disturbance_frf(controller_d, amplitude, *, disturbance_input=0, excitation="chirp",
-                    duration=40.96, record=None, band=(0.2, 20.0), sensors=(0, 1, 2, 3, 4, 5),
-                    open_loop=True, keep_simulation=False, rng=None, fs=200.0, model=None,
-                    params=None, platform_feedback=True, **kwargs):
+def disturbance_frf(controller_d: control.StateSpace, amplitude: float, *,
+                    disturbance_input: int = 0, excitation: str = "chirp",
+                    duration: float = 40.96, record: float | None = None,
+                    band: tuple[float, float] = (0.2, 20.0),
+                    sensors: Sequence[int] = (0, 1, 2, 3, 4, 5), open_loop: bool = True,
+                    keep_simulation: bool = False, rng: np.random.Generator | int | None = None, fs: float = 200.0,
+                    model: ProofMassModel | None = None, params: dict[str, Any] | None = None,
+                    platform_feedback: bool = True, **kwargs: Any) -> DisturbanceFRF:
     """Disturbance-to-accelerometer FRFs with the proof-mass controller on and off (Fig. 7.5).
 
     The 7.2.1 performance measure: a chirp (eq. 3.13) of peak ``amplitude``
@@ -1665,7 +1695,7 @@ def disturbance_frf(controller_d, amplitude, *, disturbance_input=0, excitation=
     -------
     DisturbanceFRF
     """
-    from .experiment import excitation_signal
+    from ..experiment import excitation_signal
     amplitude = float(amplitude)
     if not np.isfinite(amplitude) or amplitude <= 0:
         raise ValueError(f"amplitude must be a positive peak force in N, got {amplitude!r}")
