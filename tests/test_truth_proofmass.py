@@ -1,6 +1,7 @@
-"""Tests for cfs_support.proofmass (nonlinear proof-mass actuators, thesis 3.4.2, 7.2.4, Figs. 7.5-7.6)."""
+"""Tests for cfs_support.truth.proofmass (nonlinear proof-mass actuators, thesis 3.4.2, 7.2.4, Figs. 7.5-7.6)."""
 import numpy as np
 import pytest
+import scipy.linalg as sla
 import control
 from hypothesis import given, settings, strategies as st
 
@@ -36,16 +37,75 @@ def _controller():
 # ----------------------------------------------------------------------------
 # linear limit = the truth
 # ----------------------------------------------------------------------------
+def _frd_error_bound(sys, w):
+    """First-order bound on the rounding error of ``_frd(sys, w)`` at each frequency.
+
+    python-control evaluates ``C (jwI - A)^-1 B + D`` by a Hessenberg reduction of
+    ``A`` and a solve (slycot ``tb05ad``): norm-wise backward stable, i.e. the result
+    is exact for some ``A + dA`` with ``||dA|| <= n eps ||A||``.  To first order the
+    error is then at most ``n eps ||A|| ||C (jwI-A)^-1|| ||(jwI-A)^-1 B||`` (2-norms).
+    This bound depends on the *realisation* (through ``||A||``), not only on the
+    transfer function: a badly scaled realisation evaluates badly on every machine,
+    by a different amount on every BLAS kernel.
+    """
+    A, B, C = (np.asarray(X) for X in (sys.A, sys.B, sys.C))
+    n = A.shape[0]
+    scale = n * np.finfo(float).eps * np.linalg.norm(A, 2)
+    out = np.empty(w.size)
+    for k, wk in enumerate(w):
+        M = 1j * wk * np.eye(n) - A
+        out[k] = scale * np.linalg.norm(np.linalg.solve(M.T, C.T).T, 2) * np.linalg.norm(np.linalg.solve(M, B), 2)
+    return out
+
+
+def _balanced(sys):
+    """The same system after diagonal balancing of ``A`` (LAPACK gebal).
+
+    The scaling factors are powers of 2, so the similarity is exact in floating
+    point: the balanced realisation has *exactly* the computed transfer function,
+    and its ``||A||`` (hence :func:`_frd_error_bound`) is as small as a diagonal
+    scaling makes it.
+    """
+    A, B, C, D = (np.asarray(X, float) for X in (sys.A, sys.B, sys.C, sys.D))
+    _, (sc, _) = sla.matrix_balance(A, permute=False, separate=True)
+    return control.ss(A * (1.0 / sc)[:, None] * sc[None, :], B / sc[:, None], C * sc[None, :], D)
+
+
 def test_frictionless_model_is_the_truth(model_truth):
+    """With the truth's approximation (no platform feedback) and no friction the
+    proof-mass model has the truth's transfer function, with and without the 3.4.3
+    anti-alias filter.
+
+    The two are different realisations (built through different mass-matrix
+    inverses), so their FRFs agree to the rounding of their evaluations: at each
+    frequency the difference must lie within the sum of the two first-order error
+    bounds (:func:`_frd_error_bound`), evaluated on exactly balanced realisations
+    (:func:`_balanced`).  A fixed tolerance on the raw realisations did not hold:
+    with the filter, the truth's companion-form local loops (output row
+    ``m_p (p1 p2)^2 ~ 4e6``) gave ``||A|| ~ 1e8``, a bound of 7e-2 of the peak,
+    and actual errors of 7e-6 (Haswell), 4e-6 (Nehalem) and 3e-5 (Sandybridge,
+    failing 1e-5).  The truth now puts the loops in physical coordinates when the
+    filter is on, so even its raw realisation is as well conditioned as the
+    model's; that is asserted too.
+    """
     w = np.logspace(-1, 2.7, 400)
-    H = _frd(model_truth.linear_system(), w)
-    Ht = _frd(truth.cfs_truth(), w)
-    assert np.max(np.abs(H - Ht)) <= 1e-9 * np.max(np.abs(Ht))
-    # with the 3.4.3 anti-alias filter too
-    Ha = _frd(pm.proof_mass_model(platform_feedback=False, antialias=True).linear_system(), w)
-    Hta = _frd(truth.cfs_truth(antialias=True), w)
-    # (the 100 Hz filter's wc^4 ~ 1e11 costs digits in the frequency evaluation)
-    assert np.max(np.abs(Ha - Hta)) <= 1e-5 * np.max(np.abs(Hta))
+    for antialias in (False, True):
+        s_model = model_truth.linear_system() if not antialias else \
+            pm.proof_mass_model(platform_feedback=False, antialias=True).linear_system()
+        s_truth_raw = truth.cfs_truth(antialias=antialias)
+        s_model, s_truth = _balanced(s_model), _balanced(s_truth_raw)
+        H, Ht = _frd(s_model, w), _frd(s_truth, w)
+        diff = np.max(np.abs(H - Ht), axis=(1, 2))
+        bound = _frd_error_bound(s_model, w) + _frd_error_bound(s_truth, w)
+        worst = int(np.argmax(diff / bound))
+        assert np.all(diff <= bound), (
+            f"antialias={antialias}: FRFs differ by {diff[worst]:.3g} at {w[worst]:.3g} rad/s, "
+            f"beyond the rounding bound {bound[worst]:.3g}")
+        if antialias:
+            # the filtered truth is as well conditioned as the model (within 10x)
+            raw_model = pm.proof_mass_model(platform_feedback=False, antialias=True).linear_system()
+            assert np.max(_frd_error_bound(s_truth_raw, w)) <= 10 * np.max(_frd_error_bound(raw_model, w))
+            assert np.max(bound) <= 1e-5 * np.max(np.abs(Ht))   # the former fixed tolerance, now implied
 
 
 def test_local_loop_gains_reproduce_G(model):

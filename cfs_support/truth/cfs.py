@@ -1001,14 +1001,26 @@ def _mdk_state_space(M, D, K, Bq, C_out, i_pm, params, proof_mass_input, antiali
     if proof_mass_input == "displacement":
         pml = proof_mass_loop(params)
         nf = pml.nstates
+        pl_A, pl_B, pl_C, pl_D = (np.asarray(X) for X in (pml.A, pml.B, pml.C, pml.D))
+        if antialias:
+            # Physical coordinates of the local loops: the companion-form states of
+            # proof_mass_loop are x = s / (p1 p2) (s = proof-mass displacement), so its
+            # output row carries m_p (p1 p2)^2 ~ 4e6.  Fed through the anti-alias filter,
+            # that coefficient makes ||A|| ~ 1e8 and every norm-wise stable evaluation
+            # (Hessenberg FRF, expm) loses ~5 digits, differently on every BLAS kernel.
+            # Scaling the states by p1 p2 (an exact similarity, the transfer function is
+            # unchanged) gives ||A|| ~ 6e4, as the proof-mass model has.  Without the
+            # filter the realisation is kept as it is (the committed data use it).
+            a0 = float(params["proof_mass_loop"]["p1"]) * float(params["proof_mass_loop"]["p2"])
+            pl_B, pl_C = pl_B * a0, pl_C / a0
         Bs_pm, Ds_pm = B_s[:, i_pm], D_s[:, i_pm]
-        A = np.block([[A_s, Bs_pm @ pml.C], [np.zeros((nf, 2 * n)), pml.A]])
+        A = np.block([[A_s, Bs_pm @ pl_C], [np.zeros((nf, 2 * n)), pl_A]])
         B = np.vstack([B_s.copy(), np.zeros((nf, B_s.shape[1]))])
-        B[:2 * n, i_pm] = Bs_pm @ pml.D
-        B[2 * n:, i_pm] = pml.B
-        C = np.hstack([C_s, Ds_pm @ pml.C])
+        B[:2 * n, i_pm] = Bs_pm @ pl_D
+        B[2 * n:, i_pm] = pl_B
+        C = np.hstack([C_s, Ds_pm @ pl_C])
         Dm = D_s.copy()
-        Dm[:, i_pm] = Ds_pm @ pml.D
+        Dm[:, i_pm] = Ds_pm @ pl_D
     if antialias:
         Af, Bf, Cf, Df = butterworth_bank(n_acc)
         nx, nfil = A.shape[0], Af.shape[0]
@@ -1059,8 +1071,10 @@ def cfs_truth(params: dict[str, Any] | None = None, mass_at_bottom_centre: float
         Inputs ``vc1..vc3`` (N, along the bay-1 diagonals), ``pm1..pm3`` (m or
         N), [``Fx_bc, Fy_bc, Mz_bc``]; outputs ``acc1..acc6`` (m/s^2),
         [``ax_bc, ay_bc, ath_bc``].  States: 9 displacements, 9 velocities,
-        then 6 proof-mass-loop states (if displacement input), then 24
-        filter states (if antialias).
+        then 6 proof-mass-loop states (if displacement input; with
+        ``antialias`` they are the proof-mass displacements ``s_j = G d_j``
+        of eq. 3.14 and their rates, without it the same divided by
+        ``p1 p2``), then 24 filter states (if antialias).
     """
     if proof_mass_input not in ("displacement", "force"):
         raise ValueError(f"proof_mass_input must be 'displacement' or 'force', got {proof_mass_input!r}")
