@@ -402,3 +402,65 @@ def test_butterworth_bank_is_the_antialias_filter():
     assert np.allclose(f(0.0), np.eye(2), atol=1e-9)
     g = f(1j * 2 * np.pi * 100.0)
     assert abs(g[0, 0]) == pytest.approx(1 / np.sqrt(2), rel=1e-9) and abs(g[0, 1]) < 1e-12
+
+
+# --- gravity (geometric) stiffness of the hanging truss -----------------------------
+def _hanging_chain(params, masses, inertia_ratio=2.0):
+    """The truth's parameters with no elastic stiffness and point-like platforms:
+    what is left is the hanging chain (each bay a pendulum link of length L)."""
+    import copy
+    p = copy.deepcopy(params)
+    R = p["geometry"]["longeron_radius"]
+    p["components"] = [{"name": f"m{k + 1}", "platform": k + 1, "mass": float(m), "position": [0.0, 0.0],
+                        "inertia": float(inertia_ratio * m * R ** 2), "note": "test"}
+                       for k, m in enumerate(masses)]
+    for b in p["bays"]:
+        b["k_u"] = b["k_v"] = b["k_theta"] = 0.0
+    return p
+
+
+def test_gravity_stiffness_is_the_hanging_chain(params):
+    """Three equal masses on three equal links: omega^2 = (g/L) x_k with x_k the zeros of
+    the Laguerre polynomial L_3 (-x^3 + 9x^2 - 18x + 6 = 0), the classical triple pendulum;
+    the twist of each bay (three longerons at radius R carrying T/3 each, a trifilar
+    suspension) gives the same chain with T R^2/L on the polar inertia."""
+    p = _hanging_chain(params, [1.0, 1.0, 1.0], inertia_ratio=2.0)
+    g, L = p["gravity"], p["geometry"]["bay_height"]
+    x = np.sort(np.roots([-1.0, 9.0, -18.0, 6.0]).real)
+    lateral = np.sqrt(g / L * x)
+    torsion = np.sqrt(g / L * x / 2.0)          # J = 2 m R^2
+    want = np.sort(np.concatenate([lateral, lateral, torsion]))
+    got = truth.modal_properties(p)["undamped_omega"]
+    assert np.allclose(got, want, rtol=1e-12)
+
+
+def test_gravity_stiffening_heavy_bottom_mass_is_a_pendulum(params):
+    """A mass M >> the chain's at the bottom: with its weight in the tensions the lowest
+    mode tends to the simple pendulum of the whole height, sqrt(g / H), whatever M; as a
+    pure mass (no weight) it tends to zero like 1/sqrt(M)."""
+    p = _hanging_chain(params, [1.0, 1.0, 1.0])
+    g, H = p["gravity"], p["geometry"]["height"]
+    w_pend = np.sqrt(g / H)
+    for M in (1e3, 1e4):
+        grav = truth.modal_properties(p, mass_at_bottom_centre=M, gravity_stiffening=True)["undamped_omega"][0]
+        pure = truth.modal_properties(p, mass_at_bottom_centre=M)["undamped_omega"][0]
+        # first-order correction of the chain's own masses: O(m / M)
+        assert grav == pytest.approx(w_pend, rel=10.0 / M)
+        assert pure < 5 * w_pend / np.sqrt(M)
+
+
+def test_gravity_stiffening_on_table_5_5(params):
+    """What the added mass's weight does to Table 5.5's mass-modified frequencies (0.953 kg).
+
+    A pure mass lowers or keeps every mode; with its weight in the bay tensions the
+    first pair falls less and the torsion modes (3, 6, 9; a point mass adds no polar
+    inertia) rise.  The measured values are in the calibration report; here only the
+    physics is asserted."""
+    m = MASS_5_5_3
+    w0 = truth.modal_properties(params)["undamped_omega"]
+    pure = truth.modal_properties(params, mass_at_bottom_centre=m)["undamped_omega"] / w0
+    grav = truth.modal_properties(params, mass_at_bottom_centre=m, gravity_stiffening=True)["undamped_omega"] / w0
+    assert np.all(pure <= 1 + 1e-12)
+    assert np.all(grav > pure)
+    assert set(np.flatnonzero(grav > 1)) == {2, 5, 8}
+    assert 1 - grav[0] < 1 - pure[0]

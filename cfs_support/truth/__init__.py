@@ -28,6 +28,11 @@ Modules
 :mod:`cfs_support.truth.parameters`
     JSON I/O of the simulators' parameter files (``data/cfs_truth.json``,
     ``data/str2_truth.json``).
+:mod:`cfs_support.truth.calibration`
+    The declared calibration targets (``data/calibration_targets.yaml``: every
+    independent physical fact of the thesis about the hardware, and the
+    outcomes that must never be targets), the truth's residual on each, and a
+    least-squares fit of declared truth parameters to them (issue 14).
 """
 from __future__ import annotations
 

@@ -1,0 +1,190 @@
+"""Tests of cfs_support.truth.calibration: declared targets, evaluation, fit (issue 14)."""
+import copy
+import re
+
+import numpy as np
+import pytest
+import yaml
+
+from cfs_support import truth
+from cfs_support.truth import calibration as cal
+from cfs_support.truth import str2
+
+
+@pytest.fixture(scope="module")
+def targets():
+    return cal.load_targets()
+
+
+@pytest.fixture(scope="module")
+def params():
+    return truth.load_parameters()
+
+
+# --- no outcome is a target -----------------------------------------------------
+#: Outcomes of 5.6 and 7.3 named in issue 14 (claim ids of the book): predictions.
+OUTCOME_CLAIMS = [
+    "sec_5_6.ordering.case1_worse_than_case2", "sec_5_6.ordering.improved_better_than_case2",
+    "table_5_6.case2.mode_1_freq_err", "table_5_6.case1.mode_3_freq_err",
+    "fig_7_11.docked.stable", "fig_7_11.docked.str2_mode_unstable", "fig_7_12.docked.stable",
+    "sec_7_3_2.docking_sim.nominal_str2_grows", "fig_7_1.peak_reduction.mode_4", "fig_7_1.peak_reduction.min_first5",
+    "fig_7_12.mu_peak", "sec_6_3_4.iter_1.mu_peak",
+]
+
+
+def test_no_outcome_is_a_target(targets):
+    """5.6's Case ordering, Table 5.6, 7.3's docked stability, the 10:1 reductions and
+    the mu levels are declared outcomes, and no target is scored by one or cites one."""
+    assert {o.id for o in targets.outcomes} >= {"sec_5_6.case_ordering", "table_5_6.errors",
+                                                "sec_7_3.docked_stability", "fig_7_1.reductions", "mu_levels"}
+    for c in OUTCOME_CLAIMS:
+        assert any(o.matches_claim(c) for o in targets.outcomes), f"claim {c} is not covered by an outcome"
+    assert cal.outcome_conflicts(targets.targets, targets.outcomes) == []
+    for t in targets.targets:
+        for c in t.scored_by:
+            assert not any(o.matches_claim(c) for o in targets.outcomes), (t.id, c)
+        assert str(t.source.get("table")) != "5.6", t.id
+        figs = t.source.get("figure", [])
+        figs = figs if isinstance(figs, list) else [figs]
+        assert not set(map(str, figs)) & {"7.10", "7.11", "7.12", "7.13", "5.10", "5.11", "5.14"}, t.id
+
+
+def _write_with(tmp_path, mutate):
+    data = yaml.safe_load(cal.TARGETS_FILE.read_text())
+    mutate(data)
+    p = tmp_path / "targets.yaml"
+    p.write_text(yaml.safe_dump(data))
+    return p
+
+
+@pytest.mark.parametrize("mutate,match", [
+    (lambda d: d["targets"][0].update(scored_by=["fig_7_11.docked.stable"]), "outcomes may not be calibration targets"),
+    (lambda d: d["targets"][0].update(source={"table": "5.6", "page": 101}), "cites Table 5.6"),
+    (lambda d: d["targets"][0].update(source={"figure": "7.11"}), "cites Fig. 7.11"),
+    (lambda d: d["targets"].append(dict(d["targets"][0])), "ids repeat"),
+    (lambda d: d["targets"][0].update(tolerance={"rel": -1}), "tolerance must be"),
+    (lambda d: d["targets"][0].update(evaluator={"name": "cfs.nonsense"}), "unknown evaluator"),
+    (lambda d: d["targets"][0].pop("unit"), "lacks"),
+    (lambda d: d["targets"][0].update(kind="vector"), "kind must be one of"),
+])
+def test_load_targets_refuses_bad_declarations(tmp_path, mutate, match):
+    with pytest.raises(ValueError, match=match):
+        cal.load_targets(_write_with(tmp_path, mutate))
+
+
+def test_load_targets_missing_file(tmp_path):
+    with pytest.raises(ValueError, match="does not exist"):
+        cal.load_targets(tmp_path / "none.yaml")
+
+
+def test_every_declared_target_has_a_thesis_source(targets):
+    for t in targets.targets:
+        assert t.source.get("page") is not None, t.id
+        assert {"section", "table", "figure"} & set(t.source), t.id
+        assert t.kind in cal.KINDS and t.evaluator["name"] in cal.EVALUATORS
+
+
+# --- evaluation reproduces the truth's own numbers -----------------------------------
+def test_evaluation_reproduces_the_truth(targets, params):
+    res = {r.target.id: r for r in cal.evaluate(targets)}
+    assert len(res) == len(targets)
+    mp = truth.modal_properties(params)
+    for i in range(9):
+        assert res[f"cfs.table_3_3.freq_{i + 1}"].truth == mp["omega"][i]
+        assert res[f"cfs.table_3_3.zeta_{i + 1}"].truth == mp["zeta"][i]
+        assert res[f"cfs.table_3_3.shape_{i + 1}"].truth == mp["shape"][i]
+    for grav in (False, True):
+        mm = truth.modal_properties(params, mass_at_bottom_centre=0.953, gravity_stiffening=grav)
+        rg = {r.target.id: r for r in cal.evaluate(targets, gravity_stiffening=grav,
+                                                   ids=[f"cfs.table_5_5.ratio_{i + 1}" for i in range(9)])}
+        for i in range(9):
+            assert rg[f"cfs.table_5_5.ratio_{i + 1}"].truth == pytest.approx(
+                mm["undamped_omega"][i] / mp["undamped_omega"][i], rel=1e-14)
+    assert res["cfs.total_mass"].truth == truth.mass_budget(params)["total"]
+    assert res["str2.total_mass"].truth == str2.mass_budget()["total"]
+    assert res["str2.bolted.flexible_mode"].truth == str2.bolted_flexible_mode()[0]
+    # the plate geometry inverted from the truth's masses and inertias is the 3.4 geometry it was built from
+    for i, v in ((1, 0.00953), (2, 0.0064), (3, 0.0064)):
+        assert res[f"cfs.plate{i}_thickness"].truth == pytest.approx(v, rel=1e-12)
+    assert res["cfs.plate2_cutout"].truth == pytest.approx(0.3556, rel=1e-12)
+    # residuals are in tolerances and 'within' follows them
+    for r in res.values():
+        if r.target.kind in ("value", "ratio") and r.target.scale > 0:
+            assert r.residual == pytest.approx((r.truth - r.target.target) / r.target.scale)
+            assert r.within == (abs(r.residual) <= 1)
+    # Table 5.5: a pure mass can raise no mode, so today's truth misses every rising mode
+    rising = [i for i in range(9) if targets[f"cfs.table_5_5.ratio_{i + 1}"].target > 1]
+    assert len(rising) == 6
+    assert all(res[f"cfs.table_5_5.ratio_{i + 1}"].truth <= 1 + 1e-12 for i in rising)
+
+
+def test_label_and_interval_targets(targets):
+    t = targets["cfs.pm_pole_between_modes_8_9"]
+    assert cal.target_residual(t, 31.0) == (0.0, True)
+    r, ok = cal.target_residual(t, 40.0 + 0.1511)
+    assert not ok and r == pytest.approx(0.1611 / (39.99 - 24.88))
+    s = targets["cfs.table_3_3.shape_3"]
+    assert cal.target_residual(s, "torsion") == (0.0, True)
+    assert cal.target_residual(s, "bending")[1] is False
+
+
+def test_report(targets):
+    res = cal.evaluate(targets)
+    rows = cal.report_table(res)
+    assert [r["id"] for r in rows] == targets.ids
+    md = cal.report_markdown(res)
+    assert all(t in md for t in targets.ids)
+    assert f"of {len(targets)} targets within tolerance" in md
+    assert "Table 5.5" in rows[targets.ids.index("cfs.table_5_5.ratio_1")]["source"]
+
+
+# --- the fit recovers known parameters -------------------------------------------
+FIT_PARAMETERS = ["cfs:bays.1.k_u", "cfs:bays.2.k_theta", "cfs:components.cable_clamp_p3.mass"]
+
+
+def test_fit_recovers_known_parameters(targets, params):
+    """Targets made from a perturbed truth; the fit from the committed truth recovers
+    the perturbation (Table 3.3 frequencies, Table 5.5 ratios, the total mass)."""
+    truth_true = copy.deepcopy(params)
+    factors = [1.05, 0.97, 1.2]
+    for name, f in zip(FIT_PARAMETERS, factors):
+        path = name.split(":", 1)[1]
+        cal.set_parameter(truth_true, path, cal.get_parameter(truth_true, path) * f)
+    ids = [i for i in targets.ids if i.startswith(("cfs.table_3_3.freq", "cfs.table_5_5"))] + ["cfs.total_mass"]
+    synthetic = targets.with_values({r.target.id: r.truth for r in cal.evaluate(targets, truth_true, ids=ids)})
+    start = cal.evaluate(synthetic, params, ids=ids)
+    assert max(abs(r.residual) for r in start) > 1.0          # the start is visibly off
+    f = cal.fit(FIT_PARAMETERS, synthetic, ids=ids, cfs_params=params)
+    assert f.converged, f.message
+    assert f.cost < 1e-16
+    want = np.array([cal.get_parameter(truth_true, n.split(":", 1)[1]) for n in FIT_PARAMETERS])
+    assert np.allclose(f.values, want, rtol=1e-6)
+    assert np.allclose(f.initial / want, 1 / np.array(factors))
+    # the input parameters are not modified; the fitted ones are returned
+    assert cal.get_parameter(params, "bays.1.k_u") == f.initial[0]
+    assert cal.get_parameter(f.cfs_params, "bays.1.k_u") == pytest.approx(want[0], rel=1e-6)
+
+
+def test_fit_bad_inputs(targets, params):
+    with pytest.raises(ValueError, match="'cfs:<path>' or 'str2:<path>'"):
+        cal.fit(["bays.1.k_u"], targets, cfs_params=params)
+    with pytest.raises(ValueError, match="no entry 'k_w'"):
+        cal.fit(["cfs:bays.1.k_w"], targets, cfs_params=params)
+    with pytest.raises(ValueError, match="no list entry named 'plate9'"):
+        cal.fit(["cfs:components.plate9.mass"], targets, cfs_params=params)
+    with pytest.raises(ValueError, match="finite positive number"):
+        cal.fit(["cfs:bays.1.psi_deg"], targets, cfs_params={**params, "bays": [dict(b, psi_deg=0.0)
+                                                                                  for b in params["bays"]]})
+    with pytest.raises(ValueError, match="no numeric target"):
+        cal.fit(["cfs:bays.1.k_u"], targets, ids=["cfs.n_bays"], cfs_params=params)
+    with pytest.raises(KeyError, match="unknown calibration target"):
+        cal.fit(["cfs:bays.1.k_u"], targets, ids=["cfs.nothing"], cfs_params=params)
+    with pytest.raises(ValueError, match="at least one parameter"):
+        cal.fit([], targets)
+
+
+def test_fit_does_not_claim_convergence_it_did_not_reach(targets, params):
+    f = cal.fit(FIT_PARAMETERS, targets, ids=[i for i in targets.ids if i.startswith("cfs.table_5_5")],
+                cfs_params=params, max_nfev=2)
+    assert not f.converged
+    assert re.search("maximum number of function evaluations", f.message)
