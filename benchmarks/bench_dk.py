@@ -112,8 +112,8 @@ def main(argv):
     w = np.logspace(-1, 3, 40)
     t, r = run_ours(S, w, 3, 1)
     out["small"] = {
-        "problem": "3-mode chain, %d states, M %dx%d, %d frequencies, 3 K-steps, order-1 fits"
-                   % (S.P.nstates, S.n_z, S.n_w, w.size),
+        "problem": f"3-mode chain, {S.P.nstates} states, M {S.n_z}x{S.n_w}, {w.size} frequencies, "
+                   "3 K-steps, order-1 fits",
         "ours": {"seconds": t, "mu_peak_best": r.mu_peak, "best_iteration": r.best,
                  "per_iteration": [{k: v for k, v in row.items() if k != "d_avg"} for row in r.table()]},
     }
@@ -139,8 +139,8 @@ def main(argv):
     t, r = run_ours(S, w, 4, 1)
     out["cfs_voice_coil"] = {
         "problem": "9 modes (Table 3.3), 3 voice coils -> accelerometers 4-6, proof-mass-1 "
-                   "disturbance with double integration; %d states, M %dx%d, %d frequencies, "
-                   "4 K-steps, order-1 fits" % (S.P.nstates, S.n_z, S.n_w, w.size),
+                   f"disturbance with double integration; {S.P.nstates} states, M {S.n_z}x{S.n_w}, "
+                   f"{w.size} frequencies, 4 K-steps, order-1 fits",
         "ours": {"seconds": t, "mu_peak_best": r.mu_peak, "best_iteration": r.best,
                  "per_iteration": [{k: v for k, v in row.items() if k != "d_avg"} for row in r.table()]},
         "target_seconds": 60.0,
@@ -148,8 +148,9 @@ def main(argv):
     print(f"[cfs] ours: {t:.2f} s (target < 60 s), best mu peak {r.mu_peak:.4f} "
           f"(iteration {r.best}); per iteration:")
     for row in r.table():
-        print("   it %(iteration)d  gamma %(gamma).4f  mu %(mu_peak).4f  rho %(rho).3f  "
-              "states P %(n_states_plant)d  K %(n_states_K)d  %(seconds).2f s" % row)
+        print(f"   it {row['iteration']}  gamma {row['gamma']:.4f}  mu {row['mu_peak']:.4f}  "
+              f"rho {row['rho']:.3f}  states P {row['n_states_plant']}  K {row['n_states_K']}  "
+              f"{row['seconds']:.2f} s")
     (HERE / "results_dk.json").write_text(json.dumps(out, indent=2, default=float))
     print(f"wrote {HERE / 'results_dk.json'}")
 

@@ -74,19 +74,21 @@ finished).
 """
 from __future__ import annotations
 
+import itertools
 import time
-from dataclasses import dataclass, field
-from typing import List, Optional
-
-import numpy as np
-import scipy.optimize
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 import control
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+from numpy.typing import ArrayLike
 from tqdm import tqdm
 
-from .validation import as_frequency_grid
-from . import mu as _mu
+from .mu import BlockStructure, mu_bounds
 from .synthesis import DeltaBlock, SynthesisSetup, hinfsyn_checked
+from .validation import as_frequency_grid
 
 __all__ = [
     "DScaleFit",
@@ -138,14 +140,14 @@ class DScaleFit:
     data: np.ndarray
     log_rms: float
 
-    def magnitude(self, omega=None):
-        """``|D(jw)|`` on ``omega`` (default: the fitted grid)."""
+    def magnitude(self, omega: ArrayLike | None = None) -> np.ndarray:
+        """``|D(jw)|`` on ``omega`` [rad/s] (default: the fitted grid)."""
         w = self.omega if omega is None else as_frequency_grid(omega)
         s = 1j * w
         return np.abs(np.polyval(self.num, s) / np.polyval(self.den, s))
 
     @property
-    def inverse(self):
+    def inverse(self) -> control.StateSpace:
         """``D(s)^-1`` as a StateSpace (stable because D is minimum phase)."""
         return _ss_tf(self.den, self.num)
 
@@ -205,7 +207,6 @@ def _initial_thetas(w, logd, order):
     numerator corners shifted up/down against the denominator's, damping 0.7
     or 0.2, and (odd orders >= 3) the first-order factor placed below or above
     the second-order ones, independently for numerator and denominator."""
-    import itertools
 
     nq, nl = _factor_layout(order)
     nfac = nq + nl
@@ -230,7 +231,8 @@ def _initial_thetas(w, logd, order):
     return starts
 
 
-def fit_dscale(omega, d, order, *, weights=None, axis_margin=1e-9, corner_range=None):
+def fit_dscale(omega: ArrayLike, d: ArrayLike, order: int, *, weights: ArrayLike | None = None,
+               axis_margin: float = 1e-9, corner_range: float | None = None) -> DScaleFit:
     """Fit a stable, minimum-phase ``D(s)`` of given order to ``|d(jw)|`` (6.3.3).
 
     Parameters
@@ -349,7 +351,7 @@ def _unpack(s):
     return s.A, s.B, s.C, s.D
 
 
-def dscale_system(fits, structure, left=True):
+def dscale_system(fits: Sequence, structure: BlockStructure, left: bool = True) -> control.StateSpace:
     """Assemble ``D_L(s)`` (left) or ``D_R(s)^-1`` (right) from per-block fits.
 
     Parameters
@@ -386,13 +388,13 @@ def dscale_system(fits, structure, left=True):
 # ---------------------------------------------------------------------------
 # D-K iteration
 # ---------------------------------------------------------------------------
-def to_mu_structure(blocks):
+def to_mu_structure(blocks: Sequence | BlockStructure) -> BlockStructure:
     """Convert a list of :class:`~cfs_support.synthesis.DeltaBlock` to a mu BlockStructure.
 
     A :class:`cfs_support.mu.BlockStructure` or any specification it accepts
     is passed through.
     """
-    if isinstance(blocks, _mu.BlockStructure):
+    if isinstance(blocks, BlockStructure):
         return blocks
     blocks = list(blocks)
     if blocks and all(isinstance(b, DeltaBlock) for b in blocks):
@@ -404,19 +406,29 @@ def to_mu_structure(blocks):
                 spec.append((b.n_in, b.n_in, "real"))
             else:
                 spec.append((b.n_in, b.n_in, "scalar"))
-        return _mu.BlockStructure(spec)
-    return _mu.BlockStructure(blocks)
+        return BlockStructure(spec)
+    return BlockStructure(blocks)
 
 
-def closed_loop_frd(M, omega):
+def closed_loop_frd(M: control.StateSpace, omega: ArrayLike) -> np.ndarray:
     """Frequency response of a continuous StateSpace, shape ``(nf, ny, nu)``.
 
     Hessenberg reduction once, then one triangular-ish solve per frequency
     (:func:`scipy.linalg.solve` on the Hessenberg form): cheaper than
     repeated dense solves for the 50-100 state closed loops of D-K.
-    """
-    import scipy.linalg
 
+    Parameters
+    ----------
+    M : control.StateSpace
+        Continuous-time system (e.g. the closed loop ``F_l(P, K)``).
+    omega : array_like
+        Frequencies [rad/s], strictly increasing.
+
+    Returns
+    -------
+    ndarray, shape (nf, ny, nu)
+        ``C (jw I - A)^-1 B + D`` at every frequency.
+    """
     w = as_frequency_grid(omega)
     A, B, C, D = (np.asarray(X, float) for X in (M.A, M.B, M.C, M.D))
     n = A.shape[0]
@@ -465,19 +477,19 @@ class DKIteration:
     iteration: int
     K: control.StateSpace
     gamma: float
-    gamma_opt: Optional[float]
+    gamma_opt: float | None
     rho: float
     mu_upper: np.ndarray
     mu_lower: np.ndarray
     mu_peak: float
     mu_peak_omega: float
     d_data: list
-    d_fits_used: Optional[list]
+    d_fits_used: list | None
     n_states_plant: int
     n_states_K: int
     seconds: float
 
-    def d_magnitude(self, block):
+    def d_magnitude(self, block: int) -> float | None:
         """Average magnitude over the grid of a block's D-scale data (6.5.5)."""
         d = self.d_data[block]
         return None if d is None else float(np.exp(np.mean(np.log(np.abs(d)))))
@@ -510,19 +522,19 @@ class DKResult:
     K: control.StateSpace
     best: int
     mu_peak: float
-    iterations: List[DKIteration]
+    iterations: list[DKIteration]
     omega: np.ndarray
-    structure: object
+    structure: BlockStructure
     interrupted: bool = False
     seconds: float = 0.0
     stopped_reason: str = ""
 
-    def fits_from(self, i):
+    def fits_from(self, i: int) -> list | None:
         """D-scale fits made from iteration ``i``'s mu data (used by the K-step
         of iteration ``i+1``); None for the last iteration."""
         return self.iterations[i + 1].d_fits_used if i + 1 < len(self.iterations) else None
 
-    def table(self):
+    def table(self) -> list[dict]:
         """Per-iteration summary rows (dicts) for printing/JSON."""
         rows = []
         for it in self.iterations:
@@ -562,9 +574,11 @@ def _scaled_plant(P, DL, DRi, nmeas, ncon):
     return control.StateSpace(S.A, S.B, S.C, S.D)
 
 
-def dk_iteration(setup, omega, *, n_iter=4, order=1, nmeas=None, ncon=None, blocks=None,
-                 hinf_options=None, mu_options=None, fit_weighting="mu", fit_options=None,
-                 progress=True):
+def dk_iteration(setup: SynthesisSetup | control.StateSpace, omega: ArrayLike, *, n_iter: int = 4,
+                 order: int | Sequence[int] = 1, nmeas: int | None = None, ncon: int | None = None,
+                 blocks: Sequence | BlockStructure | None = None, hinf_options: dict | None = None,
+                 mu_options: dict | None = None, fit_weighting: str = "mu", fit_options: dict | None = None,
+                 progress: bool = True) -> DKResult:
     """mu-synthesis by D-K iteration (6.3.4).
 
     Parameters
@@ -635,7 +649,7 @@ def dk_iteration(setup, omega, *, n_iter=4, order=1, nmeas=None, ncon=None, bloc
     mopt.setdefault("progress", False)
 
     t_start = time.perf_counter()
-    records: List[DKIteration] = []
+    records: list[DKIteration] = []
     best = None
     interrupted = False
     stopped = ""
@@ -659,7 +673,7 @@ def dk_iteration(setup, omega, *, n_iter=4, order=1, nmeas=None, ncon=None, bloc
             K = res.K
             M = P.lft(K, ny=nmeas, nu=ncon)
             Mf = closed_loop_frd(M, w)
-            mres = _mu.mu_bounds(Mf, structure, **mopt)
+            mres = mu_bounds(Mf, structure, **mopt)
             up = np.asarray(mres.upper, float)
             lo = np.asarray(mres.lower, float)
             kpk = int(np.argmax(up))

@@ -51,90 +51,31 @@ uncertainty sets are symmetric) is bounded as in eq. 6.5::
 
     max_{Q in Q} rho(Q M) <= mu_Delta(M) <= inf_{D in D} sigma_max(D M D^-1).
 
-Upper bound (right side of eq. 6.5).  The thesis (following the mu-Tools
-[Bmu]) starts from a generalisation of Osborne's balancing.  Here:
+The two bounds live in their own modules:
 
-1. Osborne balancing of the matrix of squared block Frobenius norms gives the
-   exact minimiser of ``||D M D^-1||_F`` over one scalar per block: the start.
-2. ``sigma_max(D M D^-1)^2 = lambda_max(N)``, ``N = A^* A`` with
-   ``A = D_L M D_R^-1``, is minimised by a damped Newton method on the smooth
-   log-sum-exp approximation ``g_tau = lambda_1 + log(sum_i exp(tau (lambda_i
-   - lambda_1))) / tau`` (``lambda_max <= g_tau <= lambda_max + log(n)/tau``),
-   with per-frequency continuation ``tau = t / lambda_max``,
-   ``t = 30, 1e3, 3e4, 1e6, 3e7`` (a frequency moves on when its Newton
-   decrement is below 1 % of the smoothing error).  The exact gradient and
-   Hessian come from one decomposition per iteration (Daleckii-Krein formula
-   for the second derivative of ``tr F(N)``; for full blocks only, directly
-   in the singular-vector basis of ``A`` with block Gram matrices, O(n^2) per
-   pair of blocks), batched over the frequencies with numpy; a per-direction
-   trust region and ``|eigenvalue|`` of the Hessian keep the steps sane where
-   the problem is flat or only quasi-convex.  The variables are
-   multiplicative updates ``D <- expm(E) D`` with ``E`` block-diagonal
-   Hermitian in the structure (a real scalar per full block, a Hermitian
-   matrix per repeated-scalar block); in these coordinates the full-block
-   problem is convex (log of a diagonal scaling).
-3. Warm start across frequencies: every 4th frequency is solved first
-   (recursively), the others start from the interpolated log-D of their
-   neighbours at a sharper smoothing level (about half the work).
+* :mod:`cfs_support.mu_upper` -- the right side of eq. 6.5: Osborne start,
+  smoothed Newton over the D (and, with real blocks, D-G) scalings, warm
+  starts across the frequency grid;
+* :mod:`cfs_support.mu_lower` -- the left side: Packard-Doyle power iteration
+  and, with real blocks, a search over the real parameters;
+* :mod:`cfs_support.mu_structure` -- the block structure both share.
 
-   This is written here (rather than calling SLICOT AB13MD per frequency)
-   because it is vectorised over the frequency grid (>10x faster than an
-   AB13MD loop on CFS-sized problems, see ``benchmarks/bench_mu.py``),
-   supports non-square full blocks and repeated complex scalars, which AB13MD
-   does not, and returns the D-scales directly.  Any D gives a valid upper
-   bound; the reported value is ``sigma_max`` at the best D found, so the
-   optimiser's accuracy affects tightness only (agreement with AB13MD is
-   ~1e-9 relative on the tests and the benchmark).
-4. With real repeated-scalar blocks (the docking block of Section 7.3, which
-   the thesis replaced by a full complex block for lack of software) the
-   bound is the D-G bound of Fan, Tits & Doyle (1991)::
-
-       mu <= beta  if  M^* X_L M + j(G M - M^* G) - beta^2 X_R <= 0,
-
-   minimised in the same way over ``(D, G~)`` with ``N = A^* A + j(G~ A -
-   A^* G~)``, ``G = D^* G~ D`` (``lambda_max(N)`` is quasi-convex in the
-   original ``(X, G)``).  Starting from the complex-only optimum, the mixed
-   bound is never above the complex bound.  With complex blocks present it
-   matches or beats AB13MD (real 1x1 blocks); for purely real structures of
-   several blocks the optimiser can stop up to ~0.2 % above AB13MD (long
-   curved valleys with ``|G| -> infinity``) -- still a valid, certified bound.
-
-Lower bound (left side of eq. 6.5): the power iteration of Packard & Doyle
-(1993) for complex blocks, started from the top singular vectors of the
-scaled matrix of the upper bound plus seeded random restarts.  Every candidate
-``Q`` is evaluated exactly (``rho(M Q)`` by an eigenvalue decomposition), so
-the reported lower bound is always valid.  With real blocks only real
-eigenvalues of ``M Delta`` count (``Delta / lambda`` must stay in the real
-structure).  The real parameters are then scanned (each real block alone,
-the sign pattern of the power iteration and the sign vertices, magnitudes on
-a grid relative to the complex-mu lower bound) and refined by a seeded random
-hill climb; for each value the real loop is closed and the complex blocks of
-the resulting LFT are handled by the power iteration, which gives an explicit
-destabilising ``Delta``.  Without complex blocks the vertices
-``delta_i = +-1`` are tried (exact for a single real block:
-``mu = max |real eigenvalue|``).  This mixed lower bound is a heuristic: on
-random problems it is within 0-8 % of the upper bound (a brute-force grid
-over the real parameters does not do better by more than ~5 %), and for
-several purely real blocks facing a complex ``M`` it is usually 0 (finding
-``delta`` with ``det(I - M Delta) = 0`` then needs a root search in the real
-parameters, not implemented).
-
-References
-----------
-Packard, A. and Doyle, J. C. (1993), "The complex structured singular value",
-Automatica 29(1), 71-109.
-Fan, M. K. H., Tits, A. L. and Doyle, J. C. (1991), "Robustness in the
-presence of mixed parametric uncertainty and unmodeled dynamics", IEEE TAC 36,
-25-38.
+This module is the public API (:func:`mu_bounds`, :func:`mu_upper_bound`,
+:func:`mu_lower_bound`, :class:`MuResult`, :func:`scaled_matrix`) and
+re-exports :class:`BlockStructure`.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 from tqdm import tqdm
 
-from .validation import as_frd_array
+from .mu_lower import lower_bound_search
+from .mu_structure import BlockStructure, as_mu_matrix, as_structure, block_diag_scales, frequency_chunks
+from .mu_upper import dscale_upper_bound
 
 __all__ = [
     "BlockStructure",
@@ -145,160 +86,7 @@ __all__ = [
     "scaled_matrix",
 ]
 
-_KINDS = {"full": "full", "complex": "full", "scalar": "scalar", "repeated": "scalar",
-          "real": "real"}
 
-
-# --------------------------------------------------------------------------
-# block structure
-# --------------------------------------------------------------------------
-class BlockStructure:
-    """Block-diagonal uncertainty structure ``Delta = diag(Delta_k)``.
-
-    Parameters
-    ----------
-    blocks : sequence
-        One entry per block, in the order of the channels of ``M``:
-
-        * ``n`` (int): ``n x n`` complex full block;
-        * ``(p, q)`` or ``(p, q, "full")``: complex full block
-          ``Delta_k`` of size ``p x q`` (non-square allowed);
-        * ``(n, n, "scalar")``: complex repeated scalar ``delta I_n``;
-        * ``(n, n, "real")``: real repeated scalar ``delta I_n``,
-          ``delta in [-1, 1]`` (e.g. the docking block of Section 7.3).
-
-    Notes
-    -----
-    ``M`` maps ``w`` (outputs of ``Delta``) to ``z`` (inputs of ``Delta``):
-    block ``k`` owns ``q_k`` rows and ``p_k`` columns of ``M``, so ``M`` is
-    ``sum(q) x sum(p)``.
-    """
-
-    def __init__(self, blocks):
-        if isinstance(blocks, BlockStructure):
-            blocks = blocks.blocks
-        try:
-            blocks = list(blocks)
-        except TypeError as exc:
-            raise TypeError("blocks must be a sequence of block descriptions") from exc
-        if not blocks:
-            raise ValueError("block structure is empty: at least one block is needed")
-        parsed = []
-        for i, b in enumerate(blocks):
-            if isinstance(b, (int, np.integer)):
-                p, q, kind = int(b), int(b), "full"
-            else:
-                b = tuple(b)
-                if len(b) == 2:
-                    (p, q), kind = b, "full"
-                elif len(b) == 3:
-                    p, q, kind = b
-                else:
-                    raise ValueError(f"block {i}: expected n, (p, q) or (p, q, kind), got {b!r}")
-                if not isinstance(kind, str) or kind.lower() not in _KINDS:
-                    raise ValueError(f"block {i}: unknown kind {kind!r}; use 'full', 'scalar' or 'real'")
-                kind = _KINDS[kind.lower()]
-                if not (isinstance(p, (int, np.integer)) and isinstance(q, (int, np.integer))):
-                    raise ValueError(f"block {i}: sizes must be integers, got {b!r}")
-                p, q = int(p), int(q)
-            if p < 1 or q < 1:
-                raise ValueError(f"block {i}: sizes must be positive, got {p} x {q}")
-            if kind != "full" and p != q:
-                raise ValueError(f"block {i}: a repeated scalar block ({kind}) must be square, got {p} x {q}")
-            parsed.append((p, q, kind))
-        self.blocks = parsed
-        self.p = np.array([b[0] for b in parsed])
-        self.q = np.array([b[1] for b in parsed])
-        self.kinds = [b[2] for b in parsed]
-        self.n_rows = int(self.q.sum())   # rows of M (Delta inputs z)
-        self.n_cols = int(self.p.sum())   # columns of M (Delta outputs w)
-        qoff = np.concatenate([[0], np.cumsum(self.q)])
-        poff = np.concatenate([[0], np.cumsum(self.p)])
-        self.rows = [slice(int(qoff[k]), int(qoff[k + 1])) for k in range(len(parsed))]
-        self.cols = [slice(int(poff[k]), int(poff[k + 1])) for k in range(len(parsed))]
-        # block index of every row / column
-        self.row_block = np.repeat(np.arange(len(parsed)), self.q)
-        self.col_block = np.repeat(np.arange(len(parsed)), self.p)
-
-    @classmethod
-    def from_ab13md(cls, nblock, itype):
-        """Structure from SLICOT AB13MD's ``nblock`` (sizes) and ``itype`` (1 real, 2 complex)."""
-        nblock = np.atleast_1d(nblock)
-        itype = np.atleast_1d(itype)
-        if nblock.shape != itype.shape:
-            raise ValueError(f"nblock has {nblock.size} entries but itype has {itype.size}")
-        out = []
-        for n, t in zip(nblock, itype):
-            if t == 2:
-                out.append((int(n), int(n), "full"))
-            elif t == 1:
-                out.append((int(n), int(n), "real"))
-            else:
-                raise ValueError(f"itype entries must be 1 (real) or 2 (complex), got {t}")
-        return cls(out)
-
-    def to_ab13md(self):
-        """``(nblock, itype)`` for SLICOT AB13MD (square full blocks, 1x1 real blocks only)."""
-        nblock, itype = [], []
-        for p, q, kind in self.blocks:
-            if kind == "full" and p == q:
-                nblock.append(p)
-                itype.append(2)
-            elif kind == "real" and p == 1:
-                nblock.append(1)
-                itype.append(1)
-            else:
-                raise ValueError(
-                    f"AB13MD handles only square full blocks and 1x1 real blocks, not {p} x {q} {kind}")
-        return np.array(nblock), np.array(itype)
-
-    @property
-    def has_real(self):
-        return "real" in self.kinds
-
-    def __len__(self):
-        return len(self.blocks)
-
-    def __repr__(self):
-        return f"BlockStructure({self.blocks!r})"
-
-    def check_matrix_shape(self, shape, name="M"):
-        """Raise ValueError unless ``shape[-2:]`` is ``(sum q, sum p)``."""
-        r, c = shape[-2:]
-        if (r, c) != (self.n_rows, self.n_cols):
-            sizes = ", ".join(f"{p}x{q}" for p, q, _ in self.blocks)
-            msg = (f"{name} is {r} x {c} but the block sizes ({sizes}) imply "
-                   f"{self.n_rows} x {self.n_cols} (rows = sum of block columns q = {self.n_rows}, "
-                   f"columns = sum of block rows p = {self.n_cols})")
-            if self.n_rows == self.n_cols and r != c:
-                msg += f"; the blocks imply a square M but {name} is not square"
-            raise ValueError(msg)
-
-
-def _as_structure(structure):
-    if isinstance(structure, BlockStructure):
-        return structure
-    return BlockStructure(structure)
-
-
-def _as_M(M, structure, name="M"):
-    A = np.asarray(M)
-    if not (np.issubdtype(A.dtype, np.number) or A.dtype == bool):
-        raise TypeError(f"{name} must be a numeric (complex) array, got dtype {A.dtype}")
-    if A.ndim == 2:
-        A = A[None]
-    elif A.ndim != 3:
-        raise ValueError(f"{name} must be a matrix (n, m) or FRD array (nf, n, m), got shape {A.shape}")
-    if A.ndim == 3 and A.shape[0] == 0:
-        raise ValueError(f"{name} has no frequencies")
-    A = as_frd_array(A, name=name)
-    structure.check_matrix_shape(A.shape, name)
-    return A
-
-
-# --------------------------------------------------------------------------
-# result
-# --------------------------------------------------------------------------
 @dataclass
 class MuResult:
     """Bounds of eq. 6.5 at each frequency.
@@ -331,17 +119,17 @@ class MuResult:
     info: dict = field(default_factory=dict)
 
     @property
-    def D_left(self):
+    def D_left(self) -> np.ndarray:
         """Block-diagonal ``D_L`` (nf, sum q, sum q) acting on the rows of M."""
-        return _block_diag_D(self.d_scales, self.structure, left=True)
+        return block_diag_scales(self.d_scales, self.structure, left=True)
 
     @property
-    def D_right(self):
+    def D_right(self) -> np.ndarray:
         """Block-diagonal ``D_R`` (nf, sum p, sum p) acting on the columns of M."""
-        return _block_diag_D(self.d_scales, self.structure, left=False)
+        return block_diag_scales(self.d_scales, self.structure, left=False)
 
     @property
-    def G(self):
+    def G(self) -> np.ndarray:
         """Block-diagonal ``G`` (nf, sum p, sum q) of the D-G bound (zero for complex blocks)."""
         s = self.structure
         nf = self.upper.shape[0]
@@ -352,954 +140,28 @@ class MuResult:
         return G
 
 
-def _block_diag_D(d_scales, s, left):
-    nf = np.shape(d_scales[0])[0]
-    n = s.n_rows if left else s.n_cols
-    D = np.zeros((nf, n, n), complex)
-    for k, d in enumerate(d_scales):
-        sl = s.rows[k] if left else s.cols[k]
-        if s.kinds[k] == "full":
-            size = sl.stop - sl.start
-            D[:, sl, sl] = np.asarray(d)[:, None, None] * np.eye(size)
-        else:
-            D[:, sl, sl] = d
-    return D
-
-
-def scaled_matrix(M, result):
+def scaled_matrix(M: ArrayLike, result: MuResult) -> np.ndarray:
     """Return ``D_L M D_R^-1`` for the D-scales of ``result`` (eq. 6.5).
 
-    ``sigma_max`` of the returned matrices equals ``result.upper`` for
-    complex structures.
+    Parameters
+    ----------
+    M : array_like, shape (nf, nz, nw) or (nz, nw)
+        The data ``result`` was computed for.
+    result : MuResult
+
+    Returns
+    -------
+    ndarray, shape (nf, nz, nw)
+        ``sigma_max`` of these matrices equals ``result.upper`` for complex
+        structures.
     """
     s = result.structure
-    M = _as_M(M, s)
+    M = as_mu_matrix(M, s)
     return result.D_left @ M @ np.linalg.inv(result.D_right)
 
 
-# --------------------------------------------------------------------------
-# upper bound machinery
-# --------------------------------------------------------------------------
-def _herm_basis(n):
-    """Real basis of n x n Hermitian matrices (orthonormal in <X,Y> = Re tr XY)."""
-    out = []
-    for i in range(n):
-        B = np.zeros((n, n), complex)
-        B[i, i] = 1
-        out.append(B)
-    r = 1 / np.sqrt(2)
-    for i in range(n):
-        for j in range(i + 1, n):
-            B = np.zeros((n, n), complex)
-            B[i, j] = B[j, i] = r
-            out.append(B)
-            B = np.zeros((n, n), complex)
-            B[i, j] = -1j * r
-            B[j, i] = 1j * r
-            out.append(B)
-    return out
-
-
-class _Generators:
-    """Directions of the local (multiplicative) D update and additive G~ update."""
-
-    def __init__(self, s, use_g):
-        gens = []  # (type, block, B) ; B None -> scalar identity (full block)
-        nb = len(s)
-        for k in range(nb):
-            kind = s.kinds[k]
-            last = k == nb - 1
-            if kind == "full":
-                if not last:
-                    gens.append(("D", k, None))
-            else:
-                basis = _herm_basis(s.p[k])
-                if last:
-                    basis = basis[:s.p[k] - 1] + basis[s.p[k]:]   # drop E_nn (gauge)
-                gens += [("D", k, B) for B in basis]
-        if use_g:
-            for k in range(nb):
-                if s.kinds[k] == "real":
-                    gens += [("G", k, B) for B in _herm_basis(s.p[k])]
-        self.gens = gens
-        self.n = len(gens)
-        # groups of generators per block with stacked basis matrices (for the
-        # vectorised Hessian): (block, generator indices, B_L stack, B_R stack)
-        self.dgroups, self.ggroups = [], []
-        for k in range(nb):
-            idx = np.array([j for j, g in enumerate(gens) if g[0] == "D" and g[1] == k], int)
-            if idx.size:
-                if s.kinds[k] == "full":
-                    BL = np.eye(s.q[k])[None].astype(complex)
-                    BR = np.eye(s.p[k])[None].astype(complex)
-                else:
-                    BL = BR = np.stack([gens[j][2] for j in idx])
-                self.dgroups.append((k, idx, BL, BR))
-            idx = np.array([j for j, g in enumerate(gens) if g[0] == "G" and g[1] == k], int)
-            if idx.size:
-                self.ggroups.append((k, idx, np.stack([gens[j][2] for j in idx])))
-        self.nd = sum(g[1].size for g in self.dgroups)
-
-
-class _State:
-    """Per-frequency D (and G~) scaling state."""
-
-    def __init__(self, s, nf):
-        self.s = s
-        self.logd = np.zeros((nf, len(s)))        # full blocks (and scalar start)
-        self.Dk = {}                                # scalar/real blocks: (nf, n, n) D_k
-        self.Dki = {}
-        self.Gt = {}                                # real blocks: G~_k (nf, n, n)
-        for k, kind in enumerate(s.kinds):
-            if kind != "full":
-                n = s.p[k]
-                self.Dk[k] = np.broadcast_to(np.eye(n, dtype=complex), (nf, n, n)).copy()
-                self.Dki[k] = self.Dk[k].copy()
-            if kind == "real":
-                n = s.p[k]
-                self.Gt[k] = np.zeros((nf, n, n), complex)
-
-    def take(self, idx):
-        new = _State.__new__(_State)
-        new.s = self.s
-        new.logd = self.logd[idx].copy()
-        new.Dk = {k: v[idx].copy() for k, v in self.Dk.items()}
-        new.Dki = {k: v[idx].copy() for k, v in self.Dki.items()}
-        new.Gt = {k: v[idx].copy() for k, v in self.Gt.items()}
-        return new
-
-    def put(self, idx, other):
-        self.logd[idx] = other.logd
-        for k in self.Dk:
-            self.Dk[k][idx] = other.Dk[k]
-            self.Dki[k][idx] = other.Dki[k]
-        for k in self.Gt:
-            self.Gt[k][idx] = other.Gt[k]
-
-    def scaled(self, M):
-        """A = D_L M D_R^-1 (full-block scalars use logd; matrix blocks use D_k)."""
-        s = self.s
-        ld = self.logd
-        # scalar blocks: the logd entry is folded into D_k at init (kept 0 afterwards)
-        rs = np.exp(ld[:, s.row_block])
-        cs = np.exp(-ld[:, s.col_block])
-        A = M * rs[:, :, None] * cs[:, None, :]
-        for k in self.Dk:
-            r, c = s.rows[k], s.cols[k]
-            A[:, r, :] = self.Dk[k] @ A[:, r, :]
-            A[:, :, c] = A[:, :, c] @ self.Dki[k]
-        return A
-
-    def N(self, A):
-        N = np.conj(np.swapaxes(A, 1, 2)) @ A
-        if self.Gt:
-            X = self._GA(A)
-            N = N + 1j * (X - np.conj(np.swapaxes(X, 1, 2)))
-        return N
-
-    def _GA(self, A, Gt=None):
-        s = self.s
-        Gt = self.Gt if Gt is None else Gt
-        X = np.zeros((A.shape[0], s.n_cols, s.n_cols), complex)
-        for k, g in Gt.items():
-            X[:, s.cols[k], :] = g @ A[:, s.rows[k], :]
-        return X
-
-    def fold_scalars(self):
-        """Move logd of matrix blocks into D_k (after the Osborne start)."""
-        for k in self.Dk:
-            f = np.exp(self.logd[:, k])[:, None, None]
-            self.Dk[k] = self.Dk[k] * f
-            self.Dki[k] = self.Dki[k] / f
-            self.logd[:, k] = 0.0
-
-    def step(self, gens, x):
-        """Return a new state after the update with coefficients x (nf, ngen)."""
-        new = self.take(slice(None))
-        s = self.s
-        E = {}
-        for j, (typ, k, B) in enumerate(gens.gens):
-            if typ == "D":
-                if B is None:
-                    new.logd[:, k] += x[:, j]
-                else:
-                    E[k] = E.get(k, 0) + x[:, j, None, None] * B
-            else:
-                new.Gt[k] = new.Gt[k] + x[:, j, None, None] * B
-        for k, Ek in E.items():
-            w, V = np.linalg.eigh(Ek)
-            ex = (V * np.exp(w)[:, None, :]) @ np.conj(np.swapaxes(V, 1, 2))
-            exi = (V * np.exp(-w)[:, None, :]) @ np.conj(np.swapaxes(V, 1, 2))
-            new.Dk[k] = ex @ new.Dk[k]
-            new.Dki[k] = new.Dki[k] @ exi
-        return new
-
-
-def _osborne(M, s, sweeps=30):
-    """Osborne balancing of block Frobenius norms: minimises ||D M D^-1||_F.
-
-    Returns log-scales (nf, nblocks) with the last block at 0.
-    """
-    nf = M.shape[0]
-    nb = len(s)
-    B = np.zeros((nf, nb, nb))
-    a2 = np.abs(M) ** 2
-    for k in range(nb):
-        for l in range(nb):
-            B[:, k, l] = a2[:, s.rows[k], s.cols[l]].sum(axis=(1, 2))
-    x = np.zeros((nf, nb))
-    if nb == 1:
-        return x
-    tiny = 1e-300
-    off = ~np.eye(nb, dtype=bool)
-    for _ in range(sweeps):
-        for k in range(nb):
-            m = off[k]
-            num = (np.exp(2 * x[:, m]) * B[:, m, k]).sum(axis=1)
-            den = (np.exp(-2 * x[:, m]) * B[:, k, m]).sum(axis=1)
-            x[:, k] = np.where((num > tiny) & (den > tiny),
-                               0.25 * np.log(np.maximum(num, tiny) / np.maximum(den, tiny)), x[:, k])
-        x = np.clip(x - x[:, -1:], -300, 300)
-    return x
-
-
-def _smooth_derivs(A, N, st, gens, tau, need_hess=True, pre=None):
-    """Value, gradient and Hessian of g_tau at the current point (per frequency).
-
-    General path (any block kinds, D and G~ generators).  ``pre`` is the
-    tau-independent part (the eigendecomposition of N) of a previous call at
-    the same point.  Returns ``(g, grad, hess, lambda_max, pre)``.
-    """
-    s = st.s
-    nf, nz, nw = A.shape
-    if pre is None:
-        pre = np.linalg.eigh(N)
-    lam, W = pre
-    l1 = lam[:, -1]
-    F = np.exp(tau[:, None] * (lam - l1[:, None]))          # <= 1
-    Phi = F.sum(axis=1)
-    g = l1 + np.log(Phi) / tau
-    Fp = tau[:, None] * F                                     # F'(lambda)
-    Wh = np.conj(np.swapaxes(W, 1, 2))
-    AH = np.conj(np.swapaxes(A, 1, 2))
-    ng = gens.n
-    K = np.empty((nf, ng, nw, nw), complex)
-    avec = {}
-    for j, (typ, k, B) in enumerate(gens.gens):
-        r, c = s.rows[k], s.cols[k]
-        if typ == "D":
-            a = np.zeros_like(A)
-            if B is None:
-                a[:, r, :] += A[:, r, :]
-                a[:, :, c] -= A[:, :, c]
-            else:
-                a[:, r, :] += B @ A[:, r, :]
-                a[:, :, c] -= A[:, :, c] @ B
-            avec[j] = a
-            dN = np.conj(np.swapaxes(a, 1, 2)) @ A
-            dN = dN + np.conj(np.swapaxes(dN, 1, 2))
-            if st.Gt:
-                X = st._GA(a)
-                dN = dN + 1j * (X - np.conj(np.swapaxes(X, 1, 2)))
-        else:
-            X = np.zeros((nf, nw, nw), complex)
-            X[:, c, :] = B @ A[:, r, :]
-            dN = 1j * (X - np.conj(np.swapaxes(X, 1, 2)))
-        K[:, j] = Wh @ dN @ W
-    Kd = np.real(np.einsum("fjii->fji", K))                  # (nf, ng, nw)
-    dPhi = np.einsum("fi,fji->fj", Fp, Kd)
-    grad = dPhi / (tau[:, None] * Phi[:, None])
-    if not need_hess:
-        return g, grad, None, l1, pre
-    # divided differences of F' : tau (F_i - F_k)/(lam_i - lam_k)
-    dl = lam[:, :, None] - lam[:, None, :]
-    Fmax = np.maximum(F[:, :, None], F[:, None, :])
-    DD = tau[:, None, None] ** 2 * Fmax * _exprel(-tau[:, None, None] * np.abs(dl))
-    Ks = (K * np.sqrt(DD)[:, None]).reshape(nf, ng, -1)      # DD >= 0
-    H1 = np.real(Ks @ np.conj(np.swapaxes(Ks, 1, 2)))
-    Psi = (W * Fp[:, None, :]) @ Wh                          # W F'(L) W^*
-    H2 = np.zeros((nf, ng, ng))
-    # C~ = Psi (A^* + j G^)  (nw x nz)
-    Ghat = np.zeros((nf, nw, nz), complex)
-    for k, gk in st.Gt.items():
-        Ghat[:, s.cols[k], s.rows[k]] = gk
-    Ct = Psi @ (AH + 1j * Ghat)
-    Y = A @ Ct            # (nz, nz): tr(C~ S_L A) = tr(Y S_L)
-    Z = Ct @ A            # (nw, nw): tr(C~ A S_R) = tr(Z S_R)
-    nd = gens.nd
-    if nd:
-        a_all = np.stack([avec[j] for j in range(nd)], axis=1)          # (nf, nd, nz, nw)
-        aP = (a_all @ Psi[:, None]).reshape(nf, nd, -1)
-        # 2 Re tr(Psi a_j^* a_l)
-        DDp = 2 * np.real(np.conj(a_all.reshape(nf, nd, -1)) @ np.swapaxes(aP, 1, 2))
-        # b_jl part: 2 Re [delta_blocks (tr(Y S_L) + tr(Z S_R)) - cross(j,l) - cross(l,j)]
-        tb = np.zeros((nf, nd, nd), complex)
-        cross = np.zeros((nf, nd, nd), complex)
-        for kj, ij, BLj, BRj in gens.dgroups:
-            rj, cj = s.rows[kj], s.cols[kj]
-            E = np.einsum("fab,jbc,lca->fjl", Y[:, rj, rj], BLj, BLj)
-            E = E + np.einsum("fab,jbc,lca->fjl", Z[:, cj, cj], BRj, BRj)
-            tb[:, ij[:, None], ij[None, :]] += 0.5 * (E + np.swapaxes(E, 1, 2))
-            for kl, il, BLl, BRl in gens.dgroups:
-                cl = s.cols[kl]
-                # cross(j, l) = tr(B^R_l C~[c_l, r_j] B^L_j A[r_j, c_l])
-                X = np.einsum("lab,fbc,jcd,fda->fjl", BRl, Ct[:, cl, rj], BLj, A[:, rj, cl])
-                cross[:, ij[:, None], il[None, :]] = X
-        H2[:, :nd, :nd] = DDp + 2 * np.real(tb - cross - np.swapaxes(cross, 1, 2))
-        # D-G pairs: -2 Im tr(Psi HG_l a_j)
-        for kl, il, BG in gens.ggroups:
-            r, c = s.rows[kl], s.cols[kl]
-            V = -2 * np.imag(np.einsum("fab,lbc,fjca->fjl", Psi[:, :, c], BG, a_all[:, :, r, :]))
-            H2[:, :nd, il] = V
-            H2[:, il, :nd] = np.swapaxes(V, 1, 2)
-    d2Phi = H1 + H2
-    hess = (d2Phi / Phi[:, None, None] - dPhi[:, :, None] * dPhi[:, None, :] / Phi[:, None, None] ** 2) / tau[:, None, None]
-    return g, grad, hess, l1, pre
-
-
-def _exprel(x):
-    """(exp(x) - 1) / x, elementwise (faster than scipy.special.exprel)."""
-    small = np.abs(x) < 1e-6
-    xs = np.where(small, 1.0, x)
-    return np.where(small, 1.0 + 0.5 * x, np.expm1(xs) / xs)
-
-
-def _fit(X, r, c):
-    """Crop / zero-pad the last two axes of X to (r, c)."""
-    R, C = X.shape[-2:]
-    if (R, C) == (r, c):
-        return X
-    out = np.zeros(X.shape[:-2] + (r, c), X.dtype)
-    rr, cc = min(r, R), min(c, C)
-    out[..., :rr, :cc] = X[..., :rr, :cc]
-    return out
-
-
-def _smooth_derivs_full(A, st, gens, tau, need_hess=True, pre=None):
-    """Fast path of :func:`_smooth_derivs` for complex full blocks only.
-
-    Works in the singular-vector basis ``A = U S V^*``: the generator of
-    block j gives ``U^* a_j V = P_j S - S Q_j`` with the block Gram matrices
-    ``P_j = U_j^* U_j``, ``Q_j = V_j^* V_j``, so that the derivative of
-    ``N = A^* A`` in its eigenbasis is ``K_j = S^T X_j + X_j^* S`` and all
-    Hessian terms are elementwise (O(n^2) per pair of blocks).  ``pre`` holds
-    the tau-independent part of a previous call at the same point.
-    """
-    s_ = st.s
-    nf, nq, npp = A.shape
-    ng = gens.n
-    if pre is None:
-        U, sv, Vh = np.linalg.svd(A)
-        k = sv.shape[1]
-        sq = np.zeros((nf, nq))
-        sq[:, :k] = sv
-        sp = np.zeros((nf, npp))
-        sp[:, :k] = sv
-        X = np.empty((nf, ng, nq, npp), complex)
-        P = np.empty((nf, ng, nq, nq), complex)
-        Q = np.empty((nf, ng, npp, npp), complex)
-        for j, (_, kb, _) in enumerate(gens.gens):
-            Uj = U[:, s_.rows[kb], :]
-            Vj = np.swapaxes(np.conj(Vh[:, :, s_.cols[kb]]), 1, 2)   # rows c_j of V
-            P[:, j] = np.conj(np.swapaxes(Uj, 1, 2)) @ Uj
-            Q[:, j] = np.conj(np.swapaxes(Vj, 1, 2)) @ Vj
-            X[:, j] = _fit(P[:, j], nq, npp) * sp[:, None, :] - sq[:, :, None] * _fit(Q[:, j], nq, npp)
-        SX = _fit(X, npp, npp) * sp[:, None, :, None]
-        K = SX + np.conj(np.swapaxes(SX, 2, 3))
-        Kd = np.real(np.einsum("fjii->fji", K))
-        lam = sp ** 2
-        pre = dict(sv=sv, k=k, P=P, Q=Q, X=X, K=K, Kd=Kd, lam=lam)
-    sv, k, P, Q, X, K, Kd, lam = (pre[n] for n in ("sv", "k", "P", "Q", "X", "K", "Kd", "lam"))
-    l1 = lam[:, 0]
-    F = np.exp(tau[:, None] * (lam - l1[:, None]))
-    Phi = F.sum(axis=1)
-    g = l1 + np.log(Phi) / tau
-    Fp = tau[:, None] * F
-    dPhi = np.einsum("fi,fji->fj", Fp, Kd)
-    grad = dPhi / (tau[:, None] * Phi[:, None])
-    if not need_hess:
-        return g, grad, None, l1, pre
-    dl = lam[:, :, None] - lam[:, None, :]
-    Fmax = np.maximum(F[:, :, None], F[:, None, :])
-    DD = tau[:, None, None] ** 2 * Fmax * _exprel(-tau[:, None, None] * np.abs(dl))
-    Ks = (K * np.sqrt(DD)[:, None]).reshape(nf, ng, -1)
-    H1 = np.real(Ks @ np.conj(np.swapaxes(Ks, 1, 2)))
-    # 2 Re sum_i F'_i sum_m conj(X_j[m,i]) X_l[m,i]
-    Xw = X * np.sqrt(Fp)[:, None, None, :]
-    Xw = Xw.reshape(nf, ng, -1)
-    Ta = 2 * np.real(np.conj(Xw) @ np.swapaxes(Xw, 1, 2))
-    # b-term: 2 Re[ delta_jl sum_i w_i (P_j,ii + Q_j,ii) s_i - sum_i w_i (P_j S Q_l + P_l S Q_j)_ii ]
-    wgt = Fp[:, :k] * sv                                         # F'_i s_i, i < k
-    Pk = P[:, :, :k, :k]
-    Qk = Q[:, :, :k, :k]
-    Pt = Pk * wgt[:, None, :, None] * sv[:, None, None, :]      # w_i P_j[i,m] s_m
-    T = np.einsum("fjim,flmi->fjl", Pt, Qk)                     # sum_i w_i (P_j S Q_l)_ii
-    diagPQ = np.real(np.einsum("fjii->fji", Pk) + np.einsum("fjii->fji", Qk))
-    Tb = -2 * np.real(T + np.swapaxes(T, 1, 2))
-    Tb += np.einsum("fjl,fj->fjl", np.broadcast_to(np.eye(ng), (nf, ng, ng)),
-                    2 * np.einsum("fi,fji->fj", wgt * sv, diagPQ))
-    d2Phi = H1 + Ta + Tb
-    hess = (d2Phi / Phi[:, None, None]
-            - dPhi[:, :, None] * dPhi[:, None, :] / Phi[:, None, None] ** 2) / tau[:, None, None]
-    return g, grad, hess, l1, pre
-
-
-def _smooth_derivs_sq(A, st, gens, tau, need_hess=True, pre=None, cut=40.0):
-    """:func:`_smooth_derivs_full` for square A, restricted to the active spectrum.
-
-    Only the ``r`` largest singular values with ``tau (lambda_1 - lambda_i) <
-    cut`` carry weight (``exp(-40) ~ 4e-18``), so only rows ``i < r`` of the
-    block Gram matrices ``P_j = U_j^* U_j``, ``Q_j = V_j^* V_j`` are formed;
-    with ``K_j[i, k] = 2 s_i s_k P_j[i, k] - (s_i^2 + s_k^2) Q_j[i, k]`` the
-    Daleckii-Krein term counts the pairs (active, inactive) twice.  At the
-    sharp smoothing levels ``r`` is 1-3, which makes an iteration cost little
-    more than its SVD.  ``pre`` is valid for any larger ``tau`` (``r`` only
-    shrinks as ``tau`` grows).
-    """
-    s_ = st.s
-    nf, n, _ = A.shape
-    ng = gens.n
-    if pre is None:
-        U, sv, Vh = np.linalg.svd(A)
-        lam = sv ** 2
-        gapt = tau[:, None] * (lam[:, :1] - lam)
-        r = int(max(1, (gapt < cut).sum(axis=1).max()))
-        Ur = np.conj(np.swapaxes(U[:, :, :r], 1, 2))          # (nf, r, n) = U[:, :, :r]^*
-        Vr = Vh[:, :r, :]                                      # rows of V^* = conj(V[:, :r])^T
-        P = np.empty((nf, ng, r, n), complex)
-        Q = np.empty((nf, ng, r, n), complex)
-        for j, (_, kb, _) in enumerate(gens.gens):
-            rows, cols = s_.rows[kb], s_.cols[kb]
-            P[:, j] = Ur[:, :, rows] @ U[:, rows, :]
-            # Q_j = V_j^* V_j with V_j = V[cols, :]: rows i < r are Vh[i, cols] @ V[cols, :]
-            Q[:, j] = Vr[:, :, cols] @ np.conj(np.swapaxes(Vh[:, :, cols], 1, 2))
-        sr = sv[:, :r]
-        K = (2 * (sr[:, None, :, None] * sv[:, None, None, :]) * P
-             - (sr[:, None, :, None] ** 2 + sv[:, None, None, :] ** 2) * Q)
-        Kd = np.real(np.einsum("fjii->fji", K[:, :, :, :r]))
-        pre = dict(sv=sv, r=r, P=P, Q=Q, K=K, Kd=Kd, lam=lam)
-    sv, r, P, Q, K, Kd, lam = (pre[n_] for n_ in ("sv", "r", "P", "Q", "K", "Kd", "lam"))
-    l1 = lam[:, 0]
-    F = np.exp(tau[:, None] * (lam - l1[:, None]))
-    Phi = F.sum(axis=1)
-    g = l1 + np.log(Phi) / tau
-    Fp = tau[:, None] * F
-    dPhi = np.einsum("fi,fji->fj", Fp[:, :r], Kd)
-    grad = dPhi / (tau[:, None] * Phi[:, None])
-    if not need_hess:
-        return g, grad, None, l1, pre
-    dl = lam[:, :r, None] - lam[:, None, :]
-    Fmax = np.maximum(F[:, :r, None], F[:, None, :])
-    DD = tau[:, None, None] ** 2 * Fmax * _exprel(-tau[:, None, None] * np.abs(dl))
-    DD[:, :, r:] *= 2.0                       # (i active, k inactive) and its mirror
-    Ks = (K * np.sqrt(DD)[:, None]).reshape(nf, ng, -1)
-    H1 = np.real(Ks @ np.conj(np.swapaxes(Ks, 1, 2)))
-    # Ta = 2 Re sum_i F'_i sum_m conj(X_j[m,i]) X_l[m,i], X[m, i] = conj(P[i, m]) s_i - s_m conj(Q[i, m])
-    Xc = np.conj(P) * sv[:, None, :r, None] - sv[:, None, None, :] * np.conj(Q)   # (nf, ng, r, n)
-    Xw = (Xc * np.sqrt(Fp[:, :r])[:, None, :, None]).reshape(nf, ng, -1)
-    Ta = 2 * np.real(np.conj(Xw) @ np.swapaxes(Xw, 1, 2))
-    # Tb: 2 Re[delta_jl sum_i w_i s_i (P_j,ii + Q_j,ii) - sum_i w_i (P_j S Q_l + P_l S Q_j)_ii]
-    wgt = Fp[:, :r] * sv[:, :r]
-    Pt = P * (wgt[:, None, :, None] * sv[:, None, None, :])
-    T = np.einsum("fjim,flim->fjl", Pt, np.conj(Q))          # (P_j S Q_l)_ii, Q_l[m,i] = conj(Q_l[i,m])
-    diagPQ = np.real(np.einsum("fjii->fji", P[:, :, :, :r]) + np.einsum("fjii->fji", Q[:, :, :, :r]))
-    Tb = -2 * np.real(T + np.swapaxes(T, 1, 2))
-    Tb[:, np.arange(ng), np.arange(ng)] += 2 * np.einsum("fi,fji->fj", wgt * sv[:, :r], diagPQ)
-    d2Phi = H1 + Ta + Tb
-    hess = (d2Phi / Phi[:, None, None]
-            - dPhi[:, :, None] * dPhi[:, None, :] / Phi[:, None, None] ** 2) / tau[:, None, None]
-    return g, grad, hess, l1, pre
-
-
-def _g_value(st, M, tau, fast=False):
-    """Smooth value g_tau and lambda_max at a state (for the line search)."""
-    A = st.scaled(M)
-    if fast:
-        sv = np.linalg.svd(A, compute_uv=False)
-        lam = np.zeros((A.shape[0], A.shape[2]))
-        lam[:, :sv.shape[1]] = sv ** 2
-    else:
-        lam = np.linalg.eigvalsh(st.N(A))
-    l1 = lam.max(axis=1)
-    g = l1 + np.log(np.exp(tau[:, None] * (lam - l1[:, None])).sum(axis=1)) / tau
-    return g, l1
-
-
-def _gen_scales(st, gens):
-    """Variable scaling per generator: 1 for D, max(1, ||G~_k||_2) for G~ of block k."""
-    nf = st.logd.shape[0]
-    sc = np.ones((nf, gens.n))
-    if st.Gt:
-        norms = {k: np.maximum(1.0, np.linalg.norm(g, 2, axis=(1, 2))) for k, g in st.Gt.items()}
-        for j, (typ, k, _) in enumerate(gens.gens):
-            if typ == "G":
-                sc[:, j] = norms[k]
-    return sc
-
-
-def _take_pre(pre, idx):
-    if isinstance(pre, dict):
-        return {k: (v if k in ("k", "r") else v[idx]) for k, v in pre.items()}
-    return tuple(v[idx] for v in pre)
-
-
-def _newton(M, st, gens, t_levels, best, stats, max_iter=80, ctol=1e-2, max_per_level=12,
-            max_halvings=12, max_step=1.0):
-    """Damped Newton on g_tau with per-frequency continuation in tau.
-
-    Each frequency starts at smoothing level ``t_levels[0]`` (``tau = t /
-    lambda_max``); once its Newton decrement is below ``ctol * lambda / t``
-    (the optimum of g_tau is then found to a small fraction of its smoothing
-    error ``log(n) lambda / t``) it moves to the next level, reusing the same
-    decomposition.  Frequencies converged at the last level leave the active
-    set.  A level is also left after ``max_per_level`` Newton steps or a line
-    search failing after ``max_halvings`` halvings (slowly converging valleys
-    when the bound is attained only in the limit; the value is then already
-    converged to far better than the smoothing error).  ``st`` and ``best`` are
-    updated in place.
-    """
-    nf = M.shape[0]
-    fast = not st.Gt and all(k == "full" for k in st.s.kinds)
-    levels = np.asarray(t_levels, float)
-    lev = np.zeros(nf, int)
-    lev_it = np.zeros(nf, int)        # Newton iterations at the current level
-    # lambda_max can reach <= 0 with G-scales (mu = 0, e.g. a real block facing
-    # a complex M); stop a frequency once lambda_max < floor
-    floor = np.maximum(1e-14 * np.abs(best["l1"]), 1e-250)
-    tau = levels[0] / np.maximum(best["l1"], floor)
-    active = np.nonzero(best["l1"] > floor)[0]        # M = 0: nothing to do
-    for _ in range(max_iter):
-        if active.size == 0:
-            break
-        sub = st.take(active)
-        Ms = M[active]
-        A = sub.scaled(Ms)
-        N = None if fast else sub.N(A)
-        pre = None
-        ta = tau[active]
-        todo = np.arange(active.size)        # positions (in active) needing derivatives
-        g = np.empty(active.size)
-        grad = np.empty((active.size, gens.n))
-        hess = np.empty((active.size, gens.n, gens.n))
-        l1 = np.empty(active.size)
-        finished = np.zeros(active.size, bool)
-        while todo.size:
-            pt = None if pre is None else _take_pre(pre, todo)
-            if fast:
-                fn = _smooth_derivs_sq if A.shape[1] == A.shape[2] else _smooth_derivs_full
-                out = fn(A[todo], sub, gens, ta[todo], pre=pt)
-            else:
-                subt = sub if todo.size == active.size else sub.take(todo)
-                out = _smooth_derivs(A[todo], N[todo], subt, gens, ta[todo], pre=pt)
-            if pre is None:
-                pre = out[4]
-                _update_best(best, active, out[3], sub)
-                stats["decompositions"] = stats.get("decompositions", 0) + active.size
-            g[todo], grad[todo], hess[todo], l1[todo] = out[:4]
-            stats["iterations"] += 1
-            stats["work"] += todo.size
-            bad = ~(np.isfinite(hess[todo]).all(axis=(1, 2)) & np.isfinite(grad[todo]).all(axis=1))
-            bad |= l1[todo] <= floor[active[todo]]
-            if np.any(bad):
-                finished[todo[bad]] = True
-                hess[todo[bad]] = np.eye(gens.n)
-                grad[todo[bad]] = 0.0
-                todo = todo[~bad]
-                if not todo.size:
-                    break
-            # regularised Newton decrement
-            w, V = np.linalg.eigh(hess[todo])
-            wmax = np.maximum(np.abs(w).max(axis=1, keepdims=True), 1e-300)
-            w = np.maximum(np.abs(w), 1e-10 * wmax + 1e-14 * np.abs(l1[todo])[:, None])
-            gV = np.einsum("fij,fi->fj", V, grad[todo])
-            dec = np.einsum("fj,fj->f", gV, gV / w)
-            lv = lev[active[todo]]
-            conv = dec <= ctol * np.abs(l1[todo]) / levels[lv]
-            conv |= lev_it[active[todo]] >= max_per_level
-            up = conv & (lv < levels.size - 1)
-            finished[todo[conv & ~up]] = True
-            if not np.any(up):
-                break
-            ii = active[todo[up]]
-            lev[ii] += 1
-            lev_it[ii] = 0
-            tau[ii] = levels[lev[ii]] / np.maximum(best["l1"][ii], floor[ii])
-            ta = tau[active]
-            todo = todo[up]
-        # Newton step for the unfinished
-        run = np.nonzero(~finished)[0]
-        lev_it[active[run]] += 1
-        if run.size:
-            # G~ directions are scaled by the current size of G~ (the D-G
-            # optimum may lie far out, |G~| -> infinity when mu -> 0)
-            sc = _gen_scales(sub.take(run), gens)
-            hs = hess[run] * sc[:, :, None] * sc[:, None, :]
-            w, V = np.linalg.eigh(hs)
-            wmax = np.maximum(np.abs(w).max(axis=1, keepdims=True), 1e-300)
-            # |w| on directions of negative curvature (the D-G problem is only
-            # quasi-convex), floored
-            w = np.maximum(np.abs(w), 1e-10 * wmax + 1e-14 * np.abs(l1[run])[:, None])
-            gV = np.einsum("fij,fi->fj", V, grad[run] * sc)
-            # per-direction trust region: at most `max_step` along flat eigen-directions
-            w = np.maximum(w, np.abs(gV) / max_step)
-            dx = -np.einsum("fij,fj->fi", V, gV / w)
-            nrm = np.abs(dx).max(axis=1)
-            dx = dx * np.minimum(1.0, 3.0 / np.maximum(nrm, 1e-300))[:, None] * sc
-            slope = np.einsum("fi,fi->f", grad[run], dx)
-            alpha = np.ones(run.size)
-            newsub = sub.take(slice(None))
-            pend = np.arange(run.size)
-            for _ls in range(max_halvings):
-                if pend.size == 0:
-                    break
-                rp = run[pend]
-                trial = sub.take(rp).step(gens, alpha[pend, None] * dx[pend])
-                gt, l1t = _g_value(trial, Ms[rp], ta[rp], fast)
-                stats["line_search"] = stats.get("line_search", 0) + rp.size
-                ok = np.isfinite(gt) & (gt <= g[rp] + 1e-4 * alpha[pend] * slope[pend])
-                if np.any(ok):
-                    okk = np.nonzero(ok)[0]
-                    tk = trial.take(okk)
-                    newsub.put(rp[okk], tk)
-                    _update_best(best, active[rp[okk]], l1t[okk], tk)
-                pend = pend[~ok]
-                alpha[pend] *= 0.5
-            # line-search failure: the level is solved to rounding precision
-            fail = np.zeros(active.size, bool)
-            fail[run[pend]] = True
-            ii = active[fail]
-            last = lev[ii] >= levels.size - 1
-            finished[fail] = last
-            lev[ii[~last]] += 1
-            lev_it[ii[~last]] = 0
-            tau[ii[~last]] = levels[lev[ii[~last]]] / np.maximum(best["l1"][ii[~last]], floor[ii[~last]])
-            st.put(active, newsub)
-        active = active[~finished]
-    return st
-
-
-def _update_best(best, idx, l1, sub):
-    improve = l1 < best["l1"][idx]
-    if np.any(improve):
-        ii = idx[improve]
-        best["l1"][ii] = l1[improve]
-        best["state"].put(ii, sub.take(np.nonzero(improve)[0]))
-
-
-def _optimise_upper(M, s, use_g, state0=None, t_levels=(30, 1e3, 3e4, 1e6, 3e7)):
-    """Minimise lambda_max(N) over the scalings; returns the best state per frequency."""
-    nf = M.shape[0]
-    if state0 is None:
-        st = _State(s, nf)
-        st.logd = _osborne(M, s)
-        st.fold_scalars()
-    else:
-        st = state0
-    gens = _Generators(s, use_g)
-    A = st.scaled(M)
-    l1 = np.linalg.eigvalsh(st.N(A))[:, -1]
-    best = {"l1": l1.copy(), "state": st.take(slice(None)),
-            "stats": {"iterations": 0, "work": 0}}
-    if gens.n == 0:
-        return best
-    # the D-G problem has long curved valleys (|G| large): allow more steps per level
-    _newton(M, st, gens, t_levels, best, best["stats"], max_per_level=50 if use_g else 12,
-            max_iter=300 if use_g else 80)
-    return best
-
-
-def _export_scales(st, s):
-    """Normalised per-block D-scales from a state (last block scale 1)."""
-    nf = st.logd.shape[0]
-    d = []
-    for k, kind in enumerate(s.kinds):
-        if kind == "full":
-            d.append(np.exp(st.logd[:, k]))
-        else:
-            X = np.conj(np.swapaxes(st.Dk[k], 1, 2)) @ st.Dk[k]       # D^* D
-            w, V = np.linalg.eigh(X)
-            P = (V * np.sqrt(np.maximum(w, 0))[:, None, :]) @ np.conj(np.swapaxes(V, 1, 2))
-            d.append(P * np.exp(st.logd[:, k])[:, None, None])
-    last = len(s) - 1
-    if s.kinds[last] == "full":
-        c = d[last].copy()
-    else:
-        n = s.p[last]
-        c = np.abs(np.linalg.det(d[last])) ** (1.0 / n)
-    out = []
-    for k, kind in enumerate(s.kinds):
-        if kind == "full":
-            out.append(d[k] / c)
-        else:
-            out.append(d[k] / c[:, None, None])
-    # G = D^* G~ D for real blocks, for the normalised D (G scales like D^2)
-    g = []
-    for k, kind in enumerate(s.kinds):
-        if kind == "real" and k in st.Gt:
-            Dn = st.Dk[k] * (np.exp(st.logd[:, k]) / c)[:, None, None]
-            g.append(np.conj(np.swapaxes(Dn, 1, 2)) @ st.Gt[k] @ Dn)
-        else:
-            g.append(np.zeros((nf, s.p[k], s.p[k]), complex) if kind == "real" else None)
-    return out, g
-
-
-# --------------------------------------------------------------------------
-# lower bound
-# --------------------------------------------------------------------------
-def _q_from_vectors(b, w, s, real_as_complex=False):
-    """Structured Q (nf, sum p, sum q) aligning b (Delta input) to w (Delta output)."""
-    nf = b.shape[0]
-    Q = np.zeros((nf, s.n_cols, s.n_rows), complex)
-    for k, kind in enumerate(s.kinds):
-        r, c = s.rows[k], s.cols[k]
-        bk, wk = b[:, r], w[:, c]
-        if kind == "full":
-            nb_ = np.linalg.norm(bk, axis=1)
-            nw_ = np.linalg.norm(wk, axis=1)
-            den = np.maximum(nb_ * nw_, 1e-300)
-            Q[:, c, r] = wk[:, :, None] * np.conj(bk)[:, None, :] / den[:, None, None]
-            bad = (nb_ * nw_) < 1e-300
-            if np.any(bad):
-                Q[bad, c, r] = 0.0
-        else:
-            ip = np.einsum("fi,fi->f", np.conj(bk), wk)
-            ph = np.where(np.abs(ip) > 1e-300, ip / np.maximum(np.abs(ip), 1e-300), 1.0)
-            if kind == "real" and not real_as_complex:
-                ph = np.sign(ph.real) + (ph.real == 0)
-            n = s.p[k]
-            Q[:, c, r] = ph[:, None, None] * np.eye(n)
-    return Q
-
-
-def _rho(M, Q, real):
-    lam = np.linalg.eigvals(M @ Q)
-    if not real:
-        return np.abs(lam).max(axis=1)
-    isreal = np.abs(lam.imag) <= 1e-9 * np.maximum(np.abs(lam), 1e-300)
-    return np.where(isreal, np.abs(lam.real), 0.0).max(axis=1)
-
-
-def _power_iteration(M, s, a, z, iters):
-    """Packard-Doyle power iteration for complex mu (real blocks treated as complex)."""
-    MH = np.conj(np.swapaxes(M, 1, 2))
-    w = np.einsum("fij,fj->fi", MH, z)
-    b = None
-    for _ in range(iters):
-        b = np.einsum("fij,fj->fi", M, a)
-        b /= np.maximum(np.linalg.norm(b, axis=1), 1e-300)[:, None]
-        z = np.empty_like(b)
-        for k, kind in enumerate(s.kinds):
-            r, c = s.rows[k], s.cols[k]
-            if kind == "full":
-                f = np.linalg.norm(w[:, c], axis=1) / np.maximum(np.linalg.norm(b[:, r], axis=1), 1e-300)
-                z[:, r] = f[:, None] * b[:, r]
-            else:
-                ip = np.einsum("fi,fi->f", np.conj(b[:, r]), w[:, c])
-                q = ip / np.maximum(np.abs(ip), 1e-300)
-                z[:, r] = np.conj(q)[:, None] * w[:, c]
-        w = np.einsum("fij,fj->fi", MH, z)
-        w /= np.maximum(np.linalg.norm(w, axis=1), 1e-300)[:, None]
-        a = np.empty_like(w)
-        for k, kind in enumerate(s.kinds):
-            r, c = s.rows[k], s.cols[k]
-            if kind == "full":
-                f = np.linalg.norm(b[:, r], axis=1) / np.maximum(np.linalg.norm(w[:, c], axis=1), 1e-300)
-                a[:, c] = f[:, None] * w[:, c]
-            else:
-                ip = np.einsum("fi,fi->f", np.conj(b[:, r]), w[:, c])
-                q = ip / np.maximum(np.abs(ip), 1e-300)
-                a[:, c] = q[:, None] * b[:, r]
-    return b, w, z
-
-
-def _lower(M, s, starts, iters, rng, n_random, upper=None, gap=1e-6):
-    """Best valid lower bound over power-iteration runs.
-
-    The given ``starts`` are run at every frequency; the ``n_random`` seeded
-    random restarts (and, with real blocks, the real-parameter scan) only
-    where the lower bound is still below ``upper * (1 - gap)``.
-    """
-    nf = M.shape[0]
-    real = s.has_real
-    best = np.zeros(nf)
-    bestQ = np.zeros((nf, s.n_cols, s.n_rows), complex)
-    cplx_best = np.zeros(nf)       # complex mu lower bound (real blocks as complex)
-    signs = []
-
-    def run(idx, a, z):
-        Mi = M[idx]
-        b, w, _ = _power_iteration(Mi, s, a, z, iters)
-        Q = _q_from_vectors(b, w, s)
-        r = _rho(Mi, Q, real)
-        imp = r > best[idx]
-        best[idx[imp]] = r[imp]
-        bestQ[idx[imp]] = Q[imp]
-        if real:
-            cplx_best[idx] = np.maximum(
-                cplx_best[idx], _rho(Mi, _q_from_vectors(b, w, s, real_as_complex=True), False))
-            sg = np.ones((nf, sum(k == "real" for k in s.kinds)))
-            sg[idx] = np.stack([Q[:, s.cols[k], s.rows[k]][:, 0, 0].real
-                                for k, kind in enumerate(s.kinds) if kind == "real"], axis=1)
-            signs.append(sg)
-
-    allf = np.arange(nf)
-    for a, z in starts:
-        run(allf, a, z)
-    need = allf if upper is None else np.nonzero(best < upper * (1 - gap))[0]
-    if need.size == 0:
-        return best, bestQ
-    for _ in range(n_random):
-        a = rng.standard_normal((need.size, s.n_cols)) + 1j * rng.standard_normal((need.size, s.n_cols))
-        z = rng.standard_normal((need.size, s.n_rows)) + 1j * rng.standard_normal((need.size, s.n_rows))
-        run(need, a, z)
-    if real:
-        lb, Q = _mixed_lower(M[need], s, cplx_best[need], [sg[need] for sg in signs], rng, iters,
-                             upper=None if upper is None else upper[need])
-        imp = lb > best[need]
-        best[need[imp]] = lb[imp]
-        bestQ[need[imp]] = Q[imp]
-    return best, bestQ
-
-
-def _mixed_lower(M, s, scale, signs, rng, iters,
-                 multipliers=(0.8, 0.9, 1.0, 1.1, 1.25, 1.5, 2.0, 3.0, 5.0, 10.0), n_climb=40,
-                 upper=None, start=None, climb_steps=0, inner_iters=10):
-    """Lower bound with real blocks: scan the real parameters, complex mu of the rest.
-
-    For real values ``delta_R`` (``max |delta_i| = rho``) the loop through the
-    real blocks is closed, ``T = M_CC + M_CR D_R (I - M_RR D_R)^-1 M_RC``, and
-    a complex-block perturbation ``Q_C / beta`` with ``det(I - T Q_C/beta) = 0``
-    is found by power iteration on ``T``.  ``Delta = diag(D_R, Q_C / beta)``
-    then makes ``I - M Delta`` singular, so ``mu >= 1 / max(rho, 1/beta)``.
-    ``rho`` is scanned on a grid relative to ``1 / scale`` (``scale`` = complex
-    mu lower bound, an upper estimate of the mixed mu), along each real
-    block alone and along the sign pattern of the complex power iteration.
-    Without complex blocks the vertices ``delta_i = +-1`` (all of them for at
-    most 6 real blocks) and the same one-block scans are used, scored by the
-    largest real eigenvalue of ``M Delta``.
-    """
-    nf = M.shape[0]
-    real_k = [k for k, kind in enumerate(s.kinds) if kind == "real"]
-    cplx_k = [k for k, kind in enumerate(s.kinds) if kind != "real"]
-    best = np.zeros(nf)
-    bestQ = np.zeros((nf, s.n_cols, s.n_rows), complex)
-    nr = len(real_k)
-    # directions of the real parameter vector
-    dirs = [np.eye(nr)[i] for i in range(nr)]
-    dirs += [-d for d in dirs]
-    if nr > 1:
-        seen = []
-        for sg in signs:
-            sg = np.where(sg >= 0, 1.0, -1.0)     # per-frequency (nf, nr)
-            sg = sg * sg[:, :1]                   # sign of the first block +1 (pairs +-)
-            if not any(np.array_equal(sg, o) for o in seen):
-                seen.append(sg)
-                dirs += [sg, -sg]
-    if not cplx_k:
-        if nr <= 6:
-            import itertools
-            dirs += [np.array(v, float) for v in itertools.product((-1.0, 1.0), repeat=nr)]
-        for d in dirs:
-            d = np.broadcast_to(d, (nf, nr))
-            Q = np.zeros((nf, s.n_cols, s.n_rows), complex)
-            for i, k in enumerate(real_k):
-                Q[:, s.cols[k], s.rows[k]] = d[:, i, None, None] * np.eye(s.p[k])
-            # scale so that the real block of largest |delta| is +-1
-            m = np.maximum(np.abs(d).max(axis=1), 1e-300)
-            Q /= m[:, None, None]
-            r = _rho(M, Q, True)
-            imp = r > best
-            best[imp] = r[imp]
-            bestQ[imp] = Q[imp]
-        return best, bestQ
-    rR = np.concatenate([np.arange(s.rows[k].start, s.rows[k].stop) for k in real_k])
-    cR = np.concatenate([np.arange(s.cols[k].start, s.cols[k].stop) for k in real_k])
-    rC = np.concatenate([np.arange(s.rows[k].start, s.rows[k].stop) for k in cplx_k])
-    cC = np.concatenate([np.arange(s.cols[k].start, s.cols[k].stop) for k in cplx_k])
-    sC = BlockStructure([s.blocks[k] for k in cplx_k])
-    M_RR = M[:, rR][:, :, cR]
-    M_RC = M[:, rR][:, :, cC]
-    M_CR = M[:, rC][:, :, cR]
-    M_CC = M[:, rC][:, :, cC]
-    nR = rR.size
-    rep = np.concatenate([np.full(s.p[k], i) for i, k in enumerate(real_k)])
-    state = {"a": rng.standard_normal((nf, sC.n_cols)) + 1j * rng.standard_normal((nf, sC.n_cols)),
-             "z": rng.standard_normal((nf, sC.n_rows)) + 1j * rng.standard_normal((nf, sC.n_rows))}
-    best_d = np.zeros((nf, nr))
-
-    def evaluate(dv):
-        """Candidate for real values dv (nf, nr); updates best / bestQ / best_d."""
-        rho = np.maximum(np.abs(dv).max(axis=1), 1e-300)
-        dR = dv[:, rep]                                       # (nf, nR) diagonal of D_R
-        Iz = np.eye(nR) - M_RR * dR[:, None, :]
-        try:
-            X = np.linalg.solve(Iz, M_RC)
-        except np.linalg.LinAlgError:
-            return
-        T = M_CC + (M_CR * dR[:, None, :]) @ X
-        b, w, zz = _power_iteration(T, sC, state["a"], state["z"], inner_iters)
-        QC = _q_from_vectors(b, w, sC)
-        lam = np.linalg.eigvals(T @ QC)
-        l1 = lam[np.arange(nf), np.argmax(np.abs(lam), axis=1)]
-        beta = np.abs(l1)
-        ok = beta > 1e-300
-        ph = np.where(ok, np.conj(l1) / np.maximum(beta, 1e-300), 1.0)
-        sig = np.maximum(rho, 1.0 / np.maximum(beta, 1e-300))     # sigma_max(Delta)
-        Q = np.zeros((nf, s.n_cols, s.n_rows), complex)
-        for i, k in enumerate(real_k):
-            Q[:, s.cols[k], s.rows[k]] = (dv[:, i] / sig)[:, None, None] * np.eye(s.p[k])
-        # Q_C e^{-i arg l1} / beta, normalised by sig
-        QCn = QC * (ph / (np.maximum(beta, 1e-300) * sig))[:, None, None]
-        for j, k in enumerate(cplx_k):
-            Q[:, s.cols[k], s.rows[k]] = QCn[:, sC.cols[j], sC.rows[j]]
-        # I - M Q / (1/sig) is singular by construction: value 1/sig; verify the
-        # improving candidates exactly (largest real eigenvalue of M Q)
-        cand = np.where(ok, 1.0 / sig, 0.0)
-        ii = np.nonzero(cand > best * (1 + 1e-12))[0]
-        if ii.size:
-            r = _rho(M[ii], Q[ii], True)
-            imp = r > best[ii]
-            jj = ii[imp]
-            best[jj] = r[imp]
-            bestQ[jj] = Q[jj]
-            best_d[jj] = dv[jj]
-        state["a"] = np.einsum("fij,fj->fi", QC, b)       # warm start the next run
-        state["z"] = zz
-
-    if start is not None:                      # hill-climb only (recursive call)
-        best[:], bestQ[:], best_d[:] = start
-        for it in range(climb_steps):
-            step = 0.3 * 0.9 ** it * np.abs(best_d).max(axis=1, keepdims=True)
-            evaluate(best_d + step * rng.standard_normal((nf, nr)))
-        return best, bestQ
-    if nr <= 4:
-        import itertools
-        dirs += [np.array(v, float) for v in itertools.product((-1.0, 1.0), repeat=nr)][1:-1]
-    inv_scale = 1.0 / np.maximum(scale, 1e-300)
-    for d in dirs:
-        d = np.broadcast_to(d, (nf, nr))
-        for mult in multipliers:
-            evaluate(d * (mult * inv_scale)[:, None])
-    # random hill climb in the real parameters around the best point, where
-    # the bound is not yet within 1e-4 of the upper bound
-    climb = np.ones(nf, bool) if upper is None else best < upper * (1 - 1e-4)
-    sel = np.nonzero(climb)[0]
-    if sel.size and n_climb:
-        sub = _mixed_lower(M[sel], s, scale[sel], [], rng, iters, multipliers=(), n_climb=0,
-                           start=(best[sel], bestQ[sel], best_d[sel]), climb_steps=n_climb,
-                           inner_iters=inner_iters)
-        best[sel], bestQ[sel] = sub
-    return best, bestQ
-
-
-# --------------------------------------------------------------------------
-# public functions
-# --------------------------------------------------------------------------
-def _chunks(nf, chunk):
-    return [slice(i, min(i + chunk, nf)) for i in range(0, nf, chunk)]
-
-
-def mu_upper_bound(M, structure, *, progress=True, chunk=2000, mixed=True):
+def mu_upper_bound(M: ArrayLike, structure: BlockStructure | Sequence, *, progress: bool = True,
+                   chunk: int = 2000, mixed: bool = True) -> MuResult:
     """Upper bound ``inf_D sigma_max(D M D^-1)`` of eq. 6.5 at every frequency.
 
     Parameters
@@ -1335,95 +197,24 @@ def mu_upper_bound(M, structure, *, progress=True, chunk=2000, mixed=True):
     partial result).  The method is described in the module docstring
     (Osborne start, smoothed Newton with continuation, eq. 6.5).
     """
-    s = _as_structure(structure)
-    M = _as_M(M, s)
-    res, _ = _upper_impl(M, s, progress, chunk, mixed)
-    return res
+    s = as_structure(structure)
+    M = as_mu_matrix(M, s)
+    return _upper_result(M, s, progress, chunk, mixed)[0]
 
 
-_WARM_LEVELS = (1e3, 3e4, 1e6, 3e7)
-
-
-def _solve_subset(M, s, mixed, warm=None):
-    """Complex (then, with real blocks, D-G) upper-bound optimisation of a set of M's."""
-    if warm is None:
-        best = _optimise_upper(M, s, use_g=False)
-    else:
-        best = _optimise_upper(M, s, use_g=False, state0=warm, t_levels=_WARM_LEVELS)
-    if mixed and s.has_real:
-        # start at the complex optimum with G~ = 0: the mixed bound never exceeds it
-        best = _optimise_upper(M, s, use_g=True, state0=best["state"].take(slice(None)))
-    return best["state"]
-
-
-def _interp_state(stc, coarse, rest, s):
-    """Warm start at indices ``rest`` from the solution at ``coarse`` (sorted) indices.
-
-    Log-scales of full blocks are interpolated linearly in the index (the grid
-    is ordered in frequency); matrix D-blocks are copied from the nearest
-    coarse frequency; G~ starts at zero.
-    """
-    st = _State(s, rest.size)
-    for k in range(len(s)):
-        st.logd[:, k] = np.interp(rest, coarse, stc.logd[:, k])
-    if stc.Dk:
-        pos = np.clip(np.searchsorted(coarse, rest), 1, coarse.size - 1)
-        left = coarse[pos - 1]
-        near = np.where(rest - left <= coarse[pos] - rest, pos - 1, pos)
-        for k in stc.Dk:
-            st.Dk[k] = stc.Dk[k][near].copy()
-            st.Dki[k] = stc.Dki[k][near].copy()
-    return st
-
-
-def _multilevel(M, s, mixed, bar, stride=4, min_size=48):
-    """Coarse-to-fine solution over the (ordered) frequency grid.
-
-    Every ``stride``-th frequency is solved first (recursively), the others
-    start from the interpolated coarse D-scales at a sharper smoothing level,
-    which roughly halves the work compared with an Osborne start everywhere.
-    """
+def _upper_result(M, s, progress, chunk, mixed):
+    """MuResult of the upper bound (lower bound NaN) and the scaled matrices."""
     nf = M.shape[0]
-    if nf <= min_size:
-        st = _solve_subset(M, s, mixed)
-        bar.update(nf)
-        return st
-    coarse = np.unique(np.r_[np.arange(0, nf, stride), nf - 1])
-    rest = np.setdiff1d(np.arange(nf), coarse)
-    stc = _multilevel(M[coarse], s, mixed, bar, stride, min_size)
-    warm = _interp_state(stc, coarse, rest, s)
-    str_ = _solve_subset(M[rest], s, mixed, warm)
-    bar.update(rest.size)
-    st = _State(s, nf)
-    st.put(coarse, stc)
-    st.put(rest, str_)
-    return st
+    sol = dscale_upper_bound(M, s, progress=progress, chunk=chunk, mixed=mixed)
+    res = MuResult(upper=sol.upper, lower=np.full(nf, np.nan), d_scales=sol.d_scales,
+                   g_scales=sol.g_scales, delta=np.full((nf, s.n_cols, s.n_rows), np.nan + 0j),
+                   structure=s)
+    return res, sol.scaled
 
 
-def _upper_impl(M, s, progress, chunk, mixed):
-    nf = M.shape[0]
-    upper = np.empty(nf)
-    full_state = _State(s, nf)
-    with tqdm(total=nf, desc="mu upper bound", disable=not progress, unit="freq") as bar:
-        for sl in _chunks(nf, chunk):
-            st = _multilevel(M[sl], s, mixed, bar)
-            full_state.put(np.arange(sl.start, sl.stop), st)
-    d, g = _export_scales(full_state, s)
-    A = full_state.scaled(M)
-    if mixed and s.has_real:
-        l1 = np.linalg.eigvalsh(full_state.N(A))[:, -1]
-        upper[:] = np.sqrt(np.maximum(l1, 0.0))
-    else:
-        upper[:] = np.linalg.svd(A, compute_uv=False)[:, 0]
-        g = [np.zeros((nf, s.p[k], s.p[k]), complex) if kind == "real" else None
-             for k, kind in enumerate(s.kinds)]
-    res = MuResult(upper=upper, lower=np.full(nf, np.nan), d_scales=d, g_scales=g,
-                   delta=np.full((nf, s.n_cols, s.n_rows), np.nan + 0j), structure=s)
-    return res, (full_state, A)
-
-
-def mu_lower_bound(M, structure, *, progress=True, n_restarts=3, iters=30, seed=0, chunk=2000,
-                   _starts=None, _upper=None):
+def mu_lower_bound(M: ArrayLike, structure: BlockStructure | Sequence, *, progress: bool = True,
+                   n_restarts: int = 3, iters: int = 30, seed: int = 0, chunk: int = 2000,
+                   _starts: list | None = None, _upper: np.ndarray | None = None) -> MuResult:
     """Lower bound ``max_Q rho(Q M)`` of eq. 6.5 by power iteration.
 
     Parameters
@@ -1444,18 +235,18 @@ def mu_lower_bound(M, structure, *, progress=True, n_restarts=3, iters=30, seed=
     MuResult
         ``upper`` is NaN.
     """
-    s = _as_structure(structure)
-    M = _as_M(M, s)
+    s = as_structure(structure)
+    M = as_mu_matrix(M, s)
     nf = M.shape[0]
     rng = np.random.default_rng(seed)
     lower = np.zeros(nf)
     delta = np.zeros((nf, s.n_cols, s.n_rows), complex)
     with tqdm(total=nf, desc="mu lower bound", disable=not progress, unit="freq") as bar:
-        for sl in _chunks(nf, chunk):
+        for sl in frequency_chunks(nf, chunk):
             starts = []
             if _starts is not None:
                 starts = [(a[sl], z[sl]) for a, z in _starts]
-            lb, Q = _lower(M[sl], s, starts, iters, rng, n_restarts,
+            lb, Q = lower_bound_search(M[sl], s, starts, iters, rng, n_restarts,
                            upper=None if _upper is None else _upper[sl])
             lower[sl] = lb
             delta[sl] = Q
@@ -1466,8 +257,9 @@ def mu_lower_bound(M, structure, *, progress=True, n_restarts=3, iters=30, seed=
                     g_scales=[None] * len(s), delta=delta, structure=s)
 
 
-def mu_bounds(M, structure, *, progress=True, n_restarts=3, iters=30, seed=0, chunk=2000,
-              mixed=True):
+def mu_bounds(M: ArrayLike, structure: BlockStructure | Sequence, *, progress: bool = True,
+              n_restarts: int = 3, iters: int = 30, seed: int = 0, chunk: int = 2000,
+              mixed: bool = True) -> MuResult:
     """Upper and lower bounds of mu (eq. 6.5) and the D-scales at every frequency.
 
     Parameters
@@ -1509,9 +301,9 @@ def mu_bounds(M, structure, *, progress=True, n_restarts=3, iters=30, seed=0, ch
     >>> bool(abs(res.upper[0] - 0.5) < 1e-6), bool(abs(res.lower[0] - 0.5) < 1e-8)
     (True, True)
     """
-    s = _as_structure(structure)
-    M = _as_M(M, s)
-    res, (st, A) = _upper_impl(M, s, progress, chunk, mixed)
+    s = as_structure(structure)
+    M = as_mu_matrix(M, s)
+    res, A = _upper_result(M, s, progress, chunk, mixed)
     # start the power iteration from the top singular vectors of D M D^-1
     U, S, Vh = np.linalg.svd(A)
     u = U[:, :, 0]

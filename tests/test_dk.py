@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 import control
+import scipy.optimize
 from hypothesis import given, settings, strategies as st
 
 from cfs_support import dk
@@ -46,7 +47,8 @@ def test_dfit_order0_is_weighted_log_mean():
     f = fit_dscale(W, d, 0)
     assert f.sys.nstates == 0
     assert np.isclose(f.gain, np.exp(np.mean(np.log(d))))
-    wts = np.zeros(W.size); wts[10] = 1.0
+    wts = np.zeros(W.size)
+    wts[10] = 1.0
     assert np.isclose(fit_dscale(W, d, 0, weights=wts).gain, d[10])
 
 
@@ -94,7 +96,7 @@ def test_dfit_rejects_unstable_result(monkeypatch):
         r.cost = 0.0
         return r
 
-    monkeypatch.setattr(dk.scipy.optimize, "least_squares", fake)
+    monkeypatch.setattr(scipy.optimize, "least_squares", fake)
     with pytest.raises(ValueError, match="imaginary-axis poles"):
         fit_dscale(W, np.ones(W.size), 1)
 
@@ -170,7 +172,7 @@ def test_dk_interrupt_returns_best_so_far(setup3, monkeypatch):
             raise KeyboardInterrupt
         return real(*a, **k)
 
-    monkeypatch.setattr(dk._mu, "mu_bounds", flaky)
+    monkeypatch.setattr(dk, "mu_bounds", flaky)
     r = dk_iteration(setup3, W[::4], n_iter=3, order=0, progress=False)
     assert r.interrupted and len(r.iterations) == 1 and r.best == 0
     calls["n"] = 1  # next call (the first) raises -> nothing to return

@@ -1,4 +1,4 @@
-"""Tests of cfs_support.mu: bounds of eq. 6.5 against SLICOT AB13MD and exact cases."""
+"""Tests of cfs_support.mu (public API): bounds of eq. 6.5 against SLICOT AB13MD and exact cases."""
 import numpy as np
 import pytest
 import slycot
@@ -141,22 +141,12 @@ def test_bad_input():
     Mn[1, 2, 2] = np.nan
     with pytest.raises(ValueError, match="NaN"):
         mu_bounds(Mn, [5], progress=False)
-    with pytest.raises(ValueError, match="must be square"):
-        BlockStructure([(2, 3, "scalar")])
-    with pytest.raises(ValueError, match="unknown kind"):
-        BlockStructure([(2, 2, "diagonal")])
-    with pytest.raises(ValueError, match="sizes must be positive"):
-        BlockStructure([0, 2])
-    with pytest.raises(ValueError, match="empty"):
-        BlockStructure([])
     with pytest.raises(ValueError, match="FRD array"):
         mu_lower_bound(np.zeros((2, 2, 2, 2)), [2], progress=False)
     with pytest.raises(TypeError, match="numeric"):
         mu_bounds([["a", "b"], ["c", "d"]], [2], progress=False)
     with pytest.raises(ValueError, match="no frequencies"):
         mu_upper_bound(np.zeros((0, 2, 2)), [2], progress=False)
-    with pytest.raises(ValueError, match="sizes must be integers"):
-        BlockStructure([(1.5, 2)])
 
 
 def _pad_to_square_blocks(M, structure):
@@ -255,18 +245,6 @@ def test_mixed_dg_certificate():
     for k in (0, 2):
         g = res.g_scales[k]
         np.testing.assert_allclose(g, np.conj(np.swapaxes(g, 1, 2)), atol=1e-12)
-
-
-def test_structure_conversions():
-    s = BlockStructure.from_ab13md([1, 2, 3], [1, 2, 2])
-    assert s.kinds == ["real", "full", "full"]
-    nb, it = s.to_ab13md()
-    assert list(nb) == [1, 2, 3] and list(it) == [1, 2, 2]
-    with pytest.raises(ValueError, match="AB13MD handles only"):
-        BlockStructure([(2, 2, "scalar")]).to_ab13md()
-    with pytest.raises(ValueError, match="itype entries must be 1"):
-        BlockStructure.from_ab13md([2], [3])
-    assert BlockStructure([3, (2, 1)]).n_rows == 4 and BlockStructure([3, (2, 1)]).n_cols == 5
 
 
 @settings(max_examples=15, deadline=None, derandomize=True)

@@ -1,0 +1,37 @@
+"""Tests of cfs_support.mu_upper: the D / D-G scaling upper bound of eq. 6.5 (Section 6.3.3)."""
+import numpy as np
+import slycot
+
+from cfs_support.mu_structure import BlockStructure, as_mu_matrix, block_diag_scales
+from cfs_support.mu_upper import dscale_upper_bound
+
+
+def _crandn(rng, *shape):
+    return rng.standard_normal(shape) + 1j * rng.standard_normal(shape)
+
+
+def test_returned_scales_achieve_the_bound_and_match_ab13md():
+    rng = np.random.default_rng(30)
+    s = BlockStructure([2, 1, 3])
+    M = as_mu_matrix(_crandn(rng, 5, 6, 6) * np.exp(rng.standard_normal((5, 6, 1))), s)
+    sol = dscale_upper_bound(M, s, progress=False)
+    DL = block_diag_scales(sol.d_scales, s, left=True)
+    DR = block_diag_scales(sol.d_scales, s, left=False)
+    A = DL @ M @ np.linalg.inv(DR)
+    np.testing.assert_allclose(sol.scaled, A, rtol=1e-12, atol=1e-14 * np.abs(A).max())
+    np.testing.assert_allclose(np.linalg.svd(A, compute_uv=False)[:, 0], sol.upper, rtol=1e-12)
+    nb, it = s.to_ab13md()
+    ab = np.array([slycot.ab13md(m, nb, it)[0] for m in M])
+    np.testing.assert_allclose(sol.upper, ab, rtol=1e-4)
+    assert sol.g_scales == [None, None, None]
+
+
+def test_complex_treatment_of_real_blocks_is_not_below_dg():
+    rng = np.random.default_rng(31)
+    s = BlockStructure([(1, 1, "real"), 2])
+    M = as_mu_matrix(_crandn(rng, 4, 3, 3), s)
+    dg = dscale_upper_bound(M, s, progress=False, mixed=True)
+    cx = dscale_upper_bound(M, s, progress=False, mixed=False)
+    # the D-G bound starts at the complex optimum: never above it
+    assert np.all(dg.upper <= cx.upper * (1 + 1e-12))
+    np.testing.assert_array_equal(cx.g_scales[0], 0.0)
