@@ -2,7 +2,7 @@
 
 Computational helpers for the notebook ``A_full_information``; they take the
 appendix's equations literally and compare them with the complete solution
-of Doyle, Glover, Khargonekar & Francis [DGK] (:mod:`cfs_support.synthesis`,
+of Doyle, Glover, Khargonekar & Francis [DGK] (:mod:`cfs_support.hinf`,
 SLICOT SB10AD).
 
 Contents, in the order of the appendix:
@@ -11,7 +11,10 @@ Contents, in the order of the appendix:
   (eq. i.1) that meets the appendix's assumptions ``D11 = D22 = 0``,
   ``D12^T D12 = I``, ``D21 D21^T = I``; :func:`appendix_partition` checks
   those assumptions on any plant.
-* Full information (i.2, Fig. i.1, eq. i.11): :func:`fi_riccati_scipy`
+* Full information (i.2, Fig. i.1, eq. i.11): :func:`full_information_matrices`
+  (the appendix's assumptions), :func:`fi_hamiltonian` (the Hamiltonian of
+  Fig. i.1, solved by the package's one Riccati kernel
+  :func:`cfs_support.riccati.riccati_from_hamiltonian`), :func:`fi_riccati_scipy`
   (independent solution of (i.11) by scipy's extended-pencil solver),
   :func:`fi_riccati_residual`, :func:`fi_gamma_scan` and
   :func:`fi_gamma_bound` (how ``X_inf`` behaves as gamma decreases).
@@ -30,8 +33,8 @@ The appendix works at ``gamma = 1`` (cost ``||z||^2 - ||w||^2``, eq. i.2).
 A level ``gamma`` is reduced to that case by ``C1 -> C1/gamma`` and
 ``u -> gamma u`` (so ``B2 -> gamma B2`` and ``D12`` stays orthonormal); in
 that scaling the appendix's ``X_inf`` is ``X/gamma^2``, where ``X`` is the
-[DGK] ``X_inf`` (what :func:`cfs_support.synthesis.fi_hamiltonian` and
-:func:`cfs_support.synthesis.hinf_riccati` return), while ``Y`` is unchanged.
+[DGK] ``X_inf`` (what :func:`fi_hamiltonian` and
+:func:`cfs_support.hinf.hinf_riccati` give), while ``Y`` is unchanged.
 Functions here take the [DGK] ``X`` and ``gamma`` and apply the scaling
 internally; the docstrings say where.
 
@@ -56,23 +59,28 @@ Fig. i.2).  With this identification the observer gain (i.18),
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 import scipy.linalg as sla
 import control
 
-from .validation import as_finite_matrix, full_information_matrices
-from .assembly import sdm_chain
-from .lft import lft_lower
 from tqdm import tqdm
+
+from .assembly import sdm_chain
+from .hinf import check_gamma, hinf_riccati
+from .lft import lft_lower
+from .riccati import GRAPH_COND, invariant_subspace, psd_test, subspace_graph
+from .validation import as_finite_matrix
 
 __all__ = [
     "AppendixPlant",
     "appendix_plant",
     "appendix_partition",
-    "invariant_subspace",
-    "hamiltonian_riccati",
+    "full_information_matrices",
+    "fi_hamiltonian",
     "fi_riccati_scipy",
     "fi_riccati_slicot",
     "fi_riccati_residual",
@@ -122,8 +130,10 @@ class AppendixPlant:
     D21: np.ndarray
 
 
-def appendix_plant(m, d, k, disturbance_mass=0, actuator_mass=-1, performance_mass=-1,
-                   sensor_mass=-1, disturbance_gain=1.0, noise_level=1.0, performance_gain=1.0):
+def appendix_plant(m: Sequence[float], d: Sequence[float], k: Sequence[float], disturbance_mass: int = 0,
+                   actuator_mass: int = -1, performance_mass: int = -1, sensor_mass: int = -1,
+                   disturbance_gain: float = 1.0, noise_level: float = 1.0,
+                   performance_gain: float = 1.0) -> AppendixPlant:
     """Spring-damper-mass generalized plant meeting the assumptions of Appendix i.
 
     The structure is the grounded chain :func:`cfs_support.assembly.sdm_chain`
@@ -185,7 +195,7 @@ def appendix_plant(m, d, k, disturbance_mass=0, actuator_mass=-1, performance_ma
     return AppendixPlant(P=P, A=A, B1=B1, B2=B2, C1=C1, C2=C2, D12=D12, D21=D21)
 
 
-def appendix_partition(P, nmeas, ncon, atol=1e-10):
+def appendix_partition(P: control.StateSpace, nmeas: int, ncon: int, atol: float = 1e-10) -> tuple[np.ndarray, ...]:
     """Partition ``P`` as in eq. (i.1) and check the appendix's assumptions.
 
     Parameters
@@ -236,93 +246,82 @@ def appendix_partition(P, nmeas, ncon, atol=1e-10):
 
 
 # ---------------------------------------------------------------------------
-# Invariant subspaces
+# Full information (i.2)
 # ---------------------------------------------------------------------------
-def invariant_subspace(H, part="stable"):
-    """Basis ``[U1; U2]`` of the stable or anti-stable invariant subspace of ``H``.
-
-    Ordered real Schur form (:func:`scipy.linalg.schur` with
-    ``sort="lhp"``/``"rhp"``).  Unlike
-    :func:`cfs_support.synthesis.riccati_from_hamiltonian` it does not form
-    ``U2 U1^-1``, so callers can look at the conditioning of ``U1`` (the
-    "stable subspace is not a graph" failure) and use either graph form
-    ``[I; X]`` or ``[Y; I]`` (Fig. i.2).
+def full_information_matrices(A: npt.ArrayLike, B1: npt.ArrayLike, B2: npt.ArrayLike, C1: npt.ArrayLike,
+                              D12: npt.ArrayLike) -> tuple[np.ndarray, ...]:
+    """Validated ``A, B1, B2, C1, D12`` of the full-information problem (i.2, eq. i.1).
 
     Parameters
     ----------
-    H : array_like, shape (2n, 2n)
-    part : {"stable", "antistable"}
+    A, B1, B2, C1, D12 : array_like
+        Plant matrices of eq. (i.1).
 
     Returns
     -------
-    U1, U2 : ndarray, shape (n, n)
-        Orthonormal basis split in halves.
-    eigvals : ndarray
-        All eigenvalues of ``H``.
+    A, B1, B2, C1, D12 : ndarray
+        Finite 2-D arrays of consistent shapes.
 
     Raises
     ------
     ValueError
-        ``H`` not square of even size, unknown ``part``, or the subspace
-        does not have dimension ``n`` (eigenvalues on the imaginary axis).
+        NaN/inf, inconsistent shapes, or ``D12^T D12 != I`` (the appendix's
+        assumption, used in eq. i.7).
     """
-    H = as_finite_matrix(H, "H")
-    if H.shape[0] != H.shape[1] or H.shape[0] % 2:
-        raise ValueError(f"H must be square of even size, got {H.shape}")
-    if part not in ("stable", "antistable"):
-        raise ValueError(f"part must be 'stable' or 'antistable', got {part!r}")
-    n = H.shape[0] // 2
-    ev = np.linalg.eigvals(H)
-    scale = max(1.0, float(np.abs(ev).max()))
-    if np.min(np.abs(ev.real)) <= 1e-9 * scale:
-        raise ValueError("Hamiltonian has eigenvalues on the imaginary axis: no stable/anti-stable "
-                         "subspace of dimension n")
-    _, Z, sdim = sla.schur(H, output="real", sort="lhp" if part == "stable" else "rhp")
-    if sdim != n:
-        raise ValueError(f"Hamiltonian has {sdim} {part} eigenvalues, expected {n}")
-    return Z[:n, :n], Z[n:, :n], ev
+    A = as_finite_matrix(A, "A")
+    n = A.shape[0]
+    if A.shape != (n, n):
+        raise ValueError(f"A must be square, got shape {A.shape}")
+    B1 = as_finite_matrix(B1, "B1", shape=(n, None))
+    B2 = as_finite_matrix(B2, "B2", shape=(n, None))
+    C1 = as_finite_matrix(C1, "C1", shape=(None, n))
+    D12 = as_finite_matrix(D12, "D12", shape=(C1.shape[0], B2.shape[1]))
+    if not np.allclose(D12.T @ D12, np.eye(D12.shape[1]), atol=1e-10):
+        raise ValueError("Appendix i assumes D12^T D12 = I; normalise D12 first")
+    return A, B1, B2, C1, D12
 
 
-def _graph(U_top, U_bot, what):
-    if np.linalg.cond(U_top) > 1e12:
-        raise ValueError(f"{what}: the invariant subspace is not a graph (singular basis block)")
-    X = np.linalg.solve(U_top.T, U_bot.T).T
-    return 0.5 * (X + X.T)
+def fi_hamiltonian(A: npt.ArrayLike, B1: npt.ArrayLike, B2: npt.ArrayLike, C1: npt.ArrayLike,
+                   D12: npt.ArrayLike, gamma: float = 1.0) -> np.ndarray:
+    """Full-information Hamiltonian of Appendix i, Fig. i.1 (``D11 = 0``, ``D12^T D12 = I``).
 
+    ::
 
-def hamiltonian_riccati(H, part="stable"):
-    """Riccati solution ``X = U2 U1^-1`` from the stable or the anti-stable subspace of ``H``.
+        [ A - B2 D12^T C1                    B1 B1^T / gamma^2 - B2 B2^T ]
+        [ -C1^T (I - D12 D12^T)^T (I - D12 D12^T) C1   -(A - B2 D12^T C1)^T ]
 
-    ``part="stable"`` gives the stabilising solution (the ``X_inf`` the
-    appendix uses "for stability", as
-    :func:`cfs_support.synthesis.riccati_from_hamiltonian`);
-    ``part="antistable"`` the anti-stabilising one -- the appendix's "other"
-    solution (after eq. i.11).
+    (the appendix has ``gamma = 1``: cost ``||z||^2 - ||w||^2``, eq. i.2).  Its
+    stable invariant subspace ``[I; X_inf]`` gives the Riccati equation
+    (i.11) (:func:`cfs_support.riccati.riccati_from_hamiltonian`); in this
+    normalised case it equals ``H_X`` of
+    :func:`cfs_support.hinf.hinf_hamiltonians`.
+
+    Parameters
+    ----------
+    A, B1, B2, C1, D12 : array_like
+        Plant matrices of eq. (i.1).
+    gamma : float
+        Level.
 
     Returns
     -------
-    ndarray, shape (n, n)
-        Symmetrised solution.
+    ndarray, shape (2n, 2n)
 
     Raises
     ------
     ValueError
-        See :func:`invariant_subspace`, or the subspace is not a graph.
+        Bad shapes, or ``D12^T D12 != I`` (the appendix's assumption).
     """
-    U1, U2, _ = invariant_subspace(H, part)
-    return _graph(U1, U2, f"Riccati solution ({part} subspace)")
+    A, B1, B2, C1, D12 = full_information_matrices(A, B1, B2, C1, D12)
+    gamma = check_gamma(gamma)
+    At = A - B2 @ D12.T @ C1
+    Pp = np.eye(D12.shape[0]) - D12 @ D12.T
+    return np.block([[At, B1 @ B1.T / gamma ** 2 - B2 @ B2.T],
+                     [-C1.T @ Pp.T @ Pp @ C1, -At.T]])
 
 
-# ---------------------------------------------------------------------------
-# Full information (i.2)
-# ---------------------------------------------------------------------------
-def _check_gamma(gamma):
-    if not np.isfinite(gamma) or gamma <= 0:
-        raise ValueError(f"gamma must be positive and finite, got {gamma!r}")
-    return float(gamma)
-
-
-def fi_riccati_scipy(A, B1, B2, C1, D12, gamma=1.0):
+def fi_riccati_scipy(A: npt.ArrayLike, B1: npt.ArrayLike, B2: npt.ArrayLike, C1: npt.ArrayLike, D12: npt.ArrayLike,
+                     gamma: float = 1.0) -> np.ndarray:
     """``X_inf`` of eq. (i.11) from :func:`scipy.linalg.solve_continuous_are` (independent).
 
     Eq. (i.11) (with ``B1 B1^T / gamma^2``) is the "LQ" Riccati equation of
@@ -343,7 +342,7 @@ def fi_riccati_scipy(A, B1, B2, C1, D12, gamma=1.0):
         solution (gamma below the full-information bound).
     """
     A, B1, B2, C1, D12 = full_information_matrices(A, B1, B2, C1, D12)
-    gamma = _check_gamma(gamma)
+    gamma = check_gamma(gamma)
     m1, m2 = B1.shape[1], B2.shape[1]
     B = np.hstack([B1, B2])
     R = sla.block_diag(-gamma ** 2 * np.eye(m1), np.eye(m2))
@@ -356,7 +355,8 @@ def fi_riccati_scipy(A, B1, B2, C1, D12, gamma=1.0):
     return 0.5 * (X + X.T)
 
 
-def fi_riccati_slicot(A, B1, B2, C1, D12, gamma=1.0):
+def fi_riccati_slicot(A: npt.ArrayLike, B1: npt.ArrayLike, B2: npt.ArrayLike, C1: npt.ArrayLike, D12: npt.ArrayLike,
+                      gamma: float = 1.0) -> np.ndarray:
     """``X_inf`` of eq. (i.11) from SLICOT's Riccati solver SB02MD (via slycot).
 
     SB02MD solves ``Q + At^T X + X At - X G X = 0`` by the Schur vectors of
@@ -364,7 +364,7 @@ def fi_riccati_slicot(A, B1, B2, C1, D12, gamma=1.0):
     Fig. i.1: ``At = A - B2 D12^T C1``, ``G = B2 B2^T - B1 B1^T/gamma^2``
     (indefinite) and ``Q = C1^T P^T P C1``, ``P = I - D12 D12^T``.  It is the
     Fortran implementation of the same method as
-    :func:`cfs_support.synthesis.riccati_from_hamiltonian`, and of the
+    :func:`cfs_support.riccati.riccati_from_hamiltonian`, and of the
     Riccati step SLICOT's H-infinity routines use.
 
     Returns
@@ -383,7 +383,7 @@ def fi_riccati_slicot(A, B1, B2, C1, D12, gamma=1.0):
     from slycot.exceptions import SlycotError
 
     A, B1, B2, C1, D12 = full_information_matrices(A, B1, B2, C1, D12)
-    gamma = _check_gamma(gamma)
+    gamma = check_gamma(gamma)
     n = A.shape[0]
     At = A - B2 @ D12.T @ C1
     Pp = np.eye(D12.shape[0]) - D12 @ D12.T
@@ -403,7 +403,8 @@ def fi_riccati_slicot(A, B1, B2, C1, D12, gamma=1.0):
     return 0.5 * (X + X.T)
 
 
-def fi_riccati_residual(X, A, B1, B2, C1, D12, gamma=1.0):
+def fi_riccati_residual(X: npt.ArrayLike, A: npt.ArrayLike, B1: npt.ArrayLike, B2: npt.ArrayLike, C1: npt.ArrayLike,
+                        D12: npt.ArrayLike, gamma: float = 1.0) -> float:
     """Relative residual of the full-information Riccati equation (i.11).
 
     ``X At + At^T X + C1^T P^T P C1 + X (B1 B1^T/gamma^2 - B2 B2^T) X`` with
@@ -415,18 +416,12 @@ def fi_riccati_residual(X, A, B1, B2, C1, D12, gamma=1.0):
     float
     """
     A, B1, B2, C1, D12 = full_information_matrices(A, B1, B2, C1, D12)
-    gamma = _check_gamma(gamma)
+    gamma = check_gamma(gamma)
     X = as_finite_matrix(X, "X", shape=A.shape)
     At = A - B2 @ D12.T @ C1
     Pp = np.eye(D12.shape[0]) - D12 @ D12.T
     terms = [X @ At, At.T @ X, C1.T @ Pp.T @ Pp @ C1, X @ (B1 @ B1.T / gamma ** 2 - B2 @ B2.T) @ X]
     return float(np.linalg.norm(sum(terms)) / max(sum(np.linalg.norm(t) for t in terms), 1e-300))
-
-
-def _fi_ham(A, B1, B2, C1, D12, gamma):
-    At = A - B2 @ D12.T @ C1
-    Pp = np.eye(D12.shape[0]) - D12 @ D12.T
-    return np.block([[At, B1 @ B1.T / gamma ** 2 - B2 @ B2.T], [-C1.T @ Pp.T @ Pp @ C1, -At.T]])
 
 
 @dataclass
@@ -461,7 +456,7 @@ class FIScan:
 
 
 def _fi_point(A, B1, B2, C1, D12, gamma, psd_tol):
-    H = _fi_ham(A, B1, B2, C1, D12, gamma)
+    H = fi_hamiltonian(A, B1, B2, C1, D12, gamma)
     ev = np.linalg.eigvals(H)
     dist = float(np.min(np.abs(ev.real)))
     try:
@@ -469,15 +464,15 @@ def _fi_point(A, B1, B2, C1, D12, gamma, psd_tol):
     except ValueError:
         return dist, np.inf, np.nan, np.nan, False
     cond = float(np.linalg.cond(U1))
-    if cond > 1e12:
+    if cond > GRAPH_COND:
         return dist, cond, np.nan, np.nan, False
-    X = _graph(U1, U2, "X_inf")
-    ex = np.linalg.eigvalsh(X)
-    ok = bool(ex.min() >= -psd_tol * max(1.0, np.abs(ex).max()))
-    return dist, cond, float(np.linalg.norm(X, 2)), float(ex.min()), ok
+    X = subspace_graph(U1, U2, "X_inf")
+    ok, min_eig = psd_test(X, psd_tol)
+    return dist, cond, float(np.linalg.norm(X, 2)), min_eig, ok
 
 
-def fi_gamma_scan(A, B1, B2, C1, D12, gammas, psd_tol=1e-8):
+def fi_gamma_scan(A: npt.ArrayLike, B1: npt.ArrayLike, B2: npt.ArrayLike, C1: npt.ArrayLike, D12: npt.ArrayLike,
+                  gammas: npt.ArrayLike, psd_tol: float = 1e-8) -> FIScan:
     """Scan the Fig. i.1 Hamiltonian and its ``X_inf`` over a set of gamma values.
 
     Parameters
@@ -523,7 +518,9 @@ def _bisect(ok, gamma_max, rtol, what):
     return float(hi)
 
 
-def fi_gamma_bound(A, B1, B2, C1, D12, gamma_max=1e6, rtol=1e-9, psd_tol=1e-8):
+def fi_gamma_bound(A: npt.ArrayLike, B1: npt.ArrayLike, B2: npt.ArrayLike, C1: npt.ArrayLike, D12: npt.ArrayLike,
+                   gamma_max: float = 1e6, rtol: float = 1e-9,
+                   psd_tol: float = 1e-8) -> float:
     """Smallest gamma at which the full-information problem (Fig. i.1) is solvable.
 
     Bisection on "the Hamiltonian has no imaginary-axis eigenvalues, its
@@ -547,7 +544,8 @@ def fi_gamma_bound(A, B1, B2, C1, D12, gamma_max=1e6, rtol=1e-9, psd_tol=1e-8):
                    "the full-information problem")
 
 
-def fi_state_feedback_norm(A, B1, B2, C1, D12, X):
+def fi_state_feedback_norm(A: npt.ArrayLike, B1: npt.ArrayLike, B2: npt.ArrayLike, C1: npt.ArrayLike,
+                           D12: npt.ArrayLike, X: npt.ArrayLike) -> float:
     """Closed-loop H-infinity norm of the full-information feedback of eq. (i.12).
 
     ``u = K_FI x``, ``K_FI = -(D12^T C1 + B2^T X)``: the norm of
@@ -590,7 +588,9 @@ def _oe_mats(A, B1, C1, C2, D21):
     return A, B1, C1, C2, D21, F, R
 
 
-def oe_hamiltonian(A, B1, C1, C2, D21, gamma=1.0, as_printed=False):
+def oe_hamiltonian(A: npt.ArrayLike, B1: npt.ArrayLike, C1: npt.ArrayLike, C2: npt.ArrayLike, D21: npt.ArrayLike,
+                   gamma: float = 1.0,
+                   as_printed: bool = False) -> np.ndarray:
     """Hamiltonian of the output-estimation Riccati equation, Fig. i.3.
 
     ::
@@ -610,7 +610,7 @@ def oe_hamiltonian(A, B1, C1, C2, D21, gamma=1.0, as_printed=False):
     ndarray, shape (2n, 2n)
     """
     A, B1, C1, C2, D21, F, R = _oe_mats(A, B1, C1, C2, D21)
-    gamma = _check_gamma(gamma)
+    gamma = check_gamma(gamma)
     Q = C1.T @ C1 / gamma ** 2 - C2.T @ C2
     s = 1.0 if as_printed else -1.0
     return np.block([[F, R], [s * Q, -F.T]])
@@ -637,7 +637,8 @@ class OEResult:
     H: np.ndarray
 
 
-def oe_riccati(A, B1, C1, C2, D21, gamma=1.0):
+def oe_riccati(A: npt.ArrayLike, B1: npt.ArrayLike, C1: npt.ArrayLike, C2: npt.ArrayLike, D21: npt.ArrayLike,
+               gamma: float = 1.0) -> OEResult:
     """Solve the output-estimation problem from the Fig. i.3 Hamiltonian.
 
     Takes the anti-stable invariant subspace ``[U1; U2]`` of
@@ -656,7 +657,7 @@ def oe_riccati(A, B1, C1, C2, D21, gamma=1.0):
     """
     H = oe_hamiltonian(A, B1, C1, C2, D21, gamma)
     U1, U2, _ = invariant_subspace(H, "antistable")
-    Y = _graph(U2, U1, "Y_inf (Fig. i.3)")
+    Y = subspace_graph(U2, U1, "Y_inf (Fig. i.3)")
     W = None
     if np.linalg.cond(Y) < 1e12:
         W = np.linalg.inv(Y)
@@ -664,7 +665,9 @@ def oe_riccati(A, B1, C1, C2, D21, gamma=1.0):
     return OEResult(Y=Y, W=W, H=H)
 
 
-def oe_gamma_bound(A, B1, C1, C2, D21, gamma_max=1e6, rtol=1e-9, psd_tol=1e-8):
+def oe_gamma_bound(A: npt.ArrayLike, B1: npt.ArrayLike, C1: npt.ArrayLike, C2: npt.ArrayLike, D21: npt.ArrayLike,
+                   gamma_max: float = 1e6, rtol: float = 1e-9,
+                   psd_tol: float = 1e-8) -> float:
     """Smallest gamma at which the output-estimation Riccati equation has ``Y_inf >= 0``.
 
     Bisection as in :func:`fi_gamma_bound`, on :func:`oe_riccati`.
@@ -680,18 +683,18 @@ def oe_gamma_bound(A, B1, C1, C2, D21, gamma_max=1e6, rtol=1e-9, psd_tol=1e-8):
             Y = oe_riccati(A, B1, C1, C2, D21, g).Y
         except ValueError:
             return False
-        ey = np.linalg.eigvalsh(Y)
-        return bool(ey.min() >= -psd_tol * max(1.0, np.abs(ey).max()))
+        return psd_test(Y, psd_tol)[0]
 
     return _bisect(ok, gamma_max, rtol, "the output-estimation problem")
 
 
 def _x_thesis(X, n, gamma):
     X = as_finite_matrix(X, "X", shape=(n, n))
-    return X / _check_gamma(gamma) ** 2
+    return X / check_gamma(gamma) ** 2
 
 
-def i21_residual(W, X, A, B1, C1, C2, D21, gamma=1.0):
+def i21_residual(W: npt.ArrayLike, X: npt.ArrayLike, A: npt.ArrayLike, B1: npt.ArrayLike, C1: npt.ArrayLike,
+                 C2: npt.ArrayLike, D21: npt.ArrayLike, gamma: float = 1.0) -> np.ndarray:
     """Right-hand side of eq. (i.21) as derived (without the missing term).
 
     ``C1^T C1/gamma^2 - C2^T C2 + W F + F^T W + W B1 P B1^T X/gamma^2`` with
@@ -710,7 +713,8 @@ def i21_residual(W, X, A, B1, C1, C2, D21, gamma=1.0):
     return C1.T @ C1 / gamma ** 2 - C2.T @ C2 + W @ F + F.T @ W + W @ R @ Xt
 
 
-def i21_missing_term(W, X, A, B1, C1, C2, D21, gamma=1.0):
+def i21_missing_term(W: npt.ArrayLike, X: npt.ArrayLike, A: npt.ArrayLike, B1: npt.ArrayLike, C1: npt.ArrayLike,
+                     C2: npt.ArrayLike, D21: npt.ArrayLike, gamma: float = 1.0) -> np.ndarray:
     """The term the variational derivation misses, ``(X + Y_tmp) B1 P B1^T Y_tmp``.
 
     With ``X + Y_tmp = W`` and ``Y_tmp = W - X/gamma^2`` (end of i.3).  Adding
@@ -727,7 +731,8 @@ def i21_missing_term(W, X, A, B1, C1, C2, D21, gamma=1.0):
     return W @ R @ (W - Xt)
 
 
-def i21_variational_solution(X, A, B1, C1, C2, D21, gamma=1.0):
+def i21_variational_solution(X: npt.ArrayLike, A: npt.ArrayLike, B1: npt.ArrayLike, C1: npt.ArrayLike,
+                             C2: npt.ArrayLike, D21: npt.ArrayLike, gamma: float = 1.0) -> np.ndarray:
     """Solve eq. (i.21) exactly as the variational argument derives it.
 
     Without the missing term, (i.21) is *linear* in ``W = X + Y_tmp``: the
@@ -757,7 +762,8 @@ def i21_variational_solution(X, A, B1, C1, C2, D21, gamma=1.0):
     return sla.solve_sylvester(F.T, M, -Q)
 
 
-def observer_gain_i18(W, X, B1, C2, D21, gamma=1.0):
+def observer_gain_i18(W: npt.ArrayLike, X: npt.ArrayLike, B1: npt.ArrayLike, C2: npt.ArrayLike, D21: npt.ArrayLike,
+                      gamma: float = 1.0) -> np.ndarray:
     """Observer gain ``H`` of eq. (i.18).
 
     ``H = -Y_tmp^-1 [C2^T + W B1 D21^T]`` with ``Y_tmp = W - X/gamma^2``,
@@ -788,7 +794,9 @@ def observer_gain_i18(W, X, B1, C2, D21, gamma=1.0):
 # ---------------------------------------------------------------------------
 # The compensator (i.12-i.13, i.4)
 # ---------------------------------------------------------------------------
-def appendix_compensator(A, B1, B2, C1, C2, D12, D21, X, H, gamma=1.0):
+def appendix_compensator(A: npt.ArrayLike, B1: npt.ArrayLike, B2: npt.ArrayLike, C1: npt.ArrayLike, C2: npt.ArrayLike,
+                         D12: npt.ArrayLike, D21: npt.ArrayLike, X: npt.ArrayLike, H: npt.ArrayLike,
+                         gamma: float = 1.0) -> control.StateSpace:
     """Compensator assembled from the FI gain and an observer gain ``H`` (eqs. i.12-i.13).
 
     ``u = F x_hat``, ``F = -(D12^T C1 + B2^T X)`` (i.12);
@@ -817,7 +825,9 @@ def appendix_compensator(A, B1, B2, C1, C2, D12, D21, X, H, gamma=1.0):
     return control.StateSpace(Ak, -H, F, np.zeros((F.shape[0], C2.shape[0])))
 
 
-def central_controller(A, B1, B2, C1, C2, D12, D21, X, Y, gamma, coupling=True):
+def central_controller(A: npt.ArrayLike, B1: npt.ArrayLike, B2: npt.ArrayLike, C1: npt.ArrayLike, C2: npt.ArrayLike,
+                       D12: npt.ArrayLike, D21: npt.ArrayLike, X: npt.ArrayLike, Y: npt.ArrayLike, gamma: float,
+                       coupling: bool = True) -> control.StateSpace:
     """[DGK] central controller, optionally without the coupling matrix ``Z_inf``.
 
     Observer gain ``H = Z L``, ``L = -(Y C2^T + B1 D21^T)``,
@@ -838,7 +848,7 @@ def central_controller(A, B1, B2, C1, C2, D12, D21, X, Y, gamma, coupling=True):
     n = A.shape[0]
     X = as_finite_matrix(X, "X", shape=(n, n))
     Y = as_finite_matrix(Y, "Y", shape=(n, n))
-    gamma = _check_gamma(gamma)
+    gamma = check_gamma(gamma)
     B1 = as_finite_matrix(B1, "B1", shape=(n, None))
     C2 = as_finite_matrix(C2, "C2", shape=(None, n))
     D21 = as_finite_matrix(D21, "D21", shape=(C2.shape[0], B1.shape[1]))
@@ -853,7 +863,7 @@ def central_controller(A, B1, B2, C1, C2, D12, D21, X, Y, gamma, coupling=True):
     return appendix_compensator(A, B1, B2, C1, C2, D12, D21, X, H, gamma)
 
 
-def closed_loop_norm(P, K):
+def closed_loop_norm(P: control.StateSpace, K: control.StateSpace) -> tuple[float, float]:
     """H-infinity norm of ``F_l(P, K)``, or ``inf`` if the closed loop is unstable.
 
     Closed loop by :func:`cfs_support.lft.lft_lower`; norm by
@@ -902,10 +912,11 @@ class CompensatorSweep:
     variational: np.ndarray
 
 
-def compensator_sweep(P, nmeas, ncon, gammas, progress=True, psd_tol=1e-8):
+def compensator_sweep(P: control.StateSpace, nmeas: int, ncon: int, gammas: npt.ArrayLike, progress: bool = True,
+                      psd_tol: float = 1e-8) -> CompensatorSweep:
     """Compare the complete and the incomplete compensators over a set of gammas.
 
-    At each gamma: ``X_inf``, ``Y_inf`` by :func:`cfs_support.synthesis.hinf_riccati`,
+    At each gamma: ``X_inf``, ``Y_inf`` by :func:`cfs_support.hinf.hinf_riccati`,
     then the three compensators of :class:`CompensatorSweep` and their
     closed-loop norms (:func:`closed_loop_norm`).  Interrupting (Ctrl-C)
     returns the gammas done so far.
@@ -924,8 +935,6 @@ def compensator_sweep(P, nmeas, ncon, gammas, progress=True, psd_tol=1e-8):
     -------
     CompensatorSweep
     """
-    from .synthesis import hinf_riccati
-
     A, B1, B2, C1, C2, D12, D21 = appendix_partition(P, nmeas, ncon)
     g = np.atleast_1d(np.asarray(gammas, float))
     if g.ndim != 1 or g.size == 0 or not np.all(np.isfinite(g)) or np.any(g <= 0):
@@ -946,11 +955,12 @@ def compensator_sweep(P, nmeas, ncon, gammas, progress=True, psd_tol=1e-8):
             row = dict(gamma=gi, rho=ric.rho if X is not None and Y is not None else np.nan,
                        riccati_ok=bool(ok), central=np.nan, separated=np.nan, variational=np.nan)
             if X is not None and Y is not None:
-                row["central"] = norm_of(lambda: central_controller(A, B1, B2, C1, C2, D12, D21, X, Y, gi))
-                row["separated"] = norm_of(lambda: central_controller(A, B1, B2, C1, C2, D12, D21, X, Y, gi,
-                                                                      coupling=False))
+                row["central"] = norm_of(lambda X=X, Y=Y, gi=gi: central_controller(A, B1, B2, C1, C2, D12, D21,
+                                                                                    X, Y, gi))
+                row["separated"] = norm_of(lambda X=X, Y=Y, gi=gi: central_controller(A, B1, B2, C1, C2, D12, D21,
+                                                                                      X, Y, gi, coupling=False))
 
-                def variational():
+                def variational(X=X, gi=gi):
                     Wv = i21_variational_solution(X, A, B1, C1, C2, D21, gi)
                     H = observer_gain_i18(Wv, X, B1, C2, D21, gi)
                     return appendix_compensator(A, B1, B2, C1, C2, D12, D21, X, H, gi)

@@ -1,24 +1,25 @@
-"""H-infinity synthesis setup of thesis Chapter 6 (Sections 6.4-6.5, Figs. 6.9-6.10).
+"""Synthesis setup of thesis Chapter 6 (Sections 6.4-6.5, Figs. 6.4-6.10): weights and generalized plant.
 
-Two things live here:
+:func:`synthesis_setup` assembles the *generalized plant* ``P`` of
+eq. (6.1)/(6.2) from named pieces -- nominal model, additive uncertainty
+(eqs. 6.7-6.8), 6 % multiplicative output uncertainty, disturbances at the
+plant inputs (single/double integration for proof-mass disturbances,
+Fig. 6.4), sensor noise, controller effort weight 0.1, second-order Pade
+model of the 200 Hz computer delay (6.5.1), and optionally a
+structural/docking uncertainty block (Chapter 7).  It returns ``P`` together
+with its Delta block structure, built from the same channel bookkeeping, so
+the two cannot disagree.  The weights are public (:func:`additive_weight`,
+:func:`multiplicative_weight`, :func:`disturbance_weight`,
+:func:`band_emphasis_weight`, :func:`effort_weight`, :func:`noise_weight`,
+:func:`delay_model`), and :func:`sensing_comparison_example` is the two-mode
+system of Fig. 6.2.
 
-* :func:`synthesis_setup` assembles the *generalized plant* ``P`` of
-  eq. (6.1)/(6.2) from named pieces -- nominal model, additive uncertainty
-  (eqs. 6.7-6.8), 6 % multiplicative output uncertainty, disturbances at the
-  plant inputs (single/double integration for proof-mass disturbances,
-  Fig. 6.4), sensor noise, controller effort weight 0.1, second-order Pade
-  model of the 200 Hz computer delay (6.5.1), and optionally a
-  structural/docking uncertainty block (Chapter 7).  It returns ``P`` together
-  with its Delta block structure, built from the same channel bookkeeping, so
-  the two cannot disagree.
-* :func:`hinfsyn_checked` is a guarded front end to SLICOT ``SB10AD``
-  (through slycot, the routine behind :func:`control.hinfsyn`): it checks the
-  standard assumptions (A1)-(A4) *before* calling Fortran (a rank-deficient
-  ``D12``/``D21`` has been seen to make SB10AD spin silently), solves the two
-  H-infinity Riccati equations from their Hamiltonians itself
-  (:func:`hinf_riccati`), and reports the optimality indicator
-  ``rho(X_inf Y_inf)/gamma^2`` of Section 6.5.3, optionally backing gamma away
-  from the optimum until the thesis's rule of thumb ``rho <= 0.45`` holds.
+The H-infinity solver the setup feeds (6.3.1, 6.5.3) lives in
+:mod:`cfs_support.hinf`; its public names (:func:`hinfsyn_checked`,
+:class:`HinfResult`, :func:`check_hinf_assumptions`,
+:func:`hinf_hamiltonians`, :func:`hinf_riccati`, :class:`RiccatiResult`,
+:func:`hinf_gamma_opt`) are re-exported here, so
+``from cfs_support.synthesis import hinfsyn_checked`` keeps working.
 
 Channel ordering (Fig. 6.10)
 ----------------------------
@@ -58,28 +59,23 @@ Decisions where the thesis is not explicit (documented here once)
   (ZOH-discretised truth plant plus a one-sample computation delay).
 * Sensor noise weight default 0.01 (not given in the thesis; it must be
   nonzero so that ``D21`` has full row rank).
-* The optimality indicator reported as ``rho`` is the *normalised*
-  ``rho(X_inf Y_inf)/gamma^2``, the quantity the MUSYN toolbox printed as
-  ``nrho_xy``; it is < 1 for every admissible gamma and tends to 1 at the
-  optimum, matching 6.5.3 ("just slightly smaller than 1.0 ... values greater
-  than 1.0 mean failure").
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional
+from collections.abc import Sequence
 
 import numpy as np
-import scipy.linalg
 
 import control
 
-from .validation import as_finite_matrix, full_information_matrices
+from .hinf import (HinfResult, RiccatiResult, check_hinf_assumptions, hinf_gamma_opt, hinf_hamiltonians,
+                   hinf_riccati, hinfsyn_checked)
 
 __all__ = [
+    "FS_CFS",
     "DeltaBlock",
     "SynthesisSetup",
-    "HinfResult",
     "additive_weight",
     "multiplicative_weight",
     "disturbance_weight",
@@ -88,13 +84,14 @@ __all__ = [
     "noise_weight",
     "delay_model",
     "synthesis_setup",
+    "sensing_comparison_example",
+    # re-exported from cfs_support.hinf (backward compatible)
+    "HinfResult",
+    "RiccatiResult",
     "check_hinf_assumptions",
     "hinf_hamiltonians",
     "hinf_riccati",
     "hinf_gamma_opt",
-    "fi_hamiltonian",
-    "riccati_from_hamiltonian",
-    "sensing_comparison_example",
     "hinfsyn_checked",
 ]
 
@@ -129,7 +126,7 @@ class DeltaBlock:
     n_out: int
     kind: str = "full"
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.kind not in ("full", "repeated_real", "repeated_complex"):
             raise ValueError(
                 f"block {self.name!r}: kind must be 'full', 'repeated_real' or "
@@ -144,7 +141,7 @@ class DeltaBlock:
             )
 
     @property
-    def mussv(self):
+    def mussv(self) -> list[int]:
         """MATLAB ``mussv``-style row ``[rows, cols]`` of this Delta block.
 
         ``[n_out, n_in]`` for a full block, ``[-r, 0]`` for a repeated real
@@ -181,24 +178,24 @@ class SynthesisSetup:
     P: control.StateSpace
     nmeas: int
     ncon: int
-    blocks: List[DeltaBlock]
-    input_names: List[str]
-    output_names: List[str]
-    input_groups: Dict[str, slice]
-    output_groups: Dict[str, slice]
-    weights: Dict[str, object] = field(default_factory=dict)
+    blocks: list[DeltaBlock]
+    input_names: list[str]
+    output_names: list[str]
+    input_groups: dict[str, slice]
+    output_groups: dict[str, slice]
+    weights: dict[str, object] = field(default_factory=dict)
 
     @property
-    def n_w(self):
+    def n_w(self) -> int:
         """Number of exogenous inputs ``w`` (= sum of block ``n_out``)."""
         return self.P.ninputs - self.ncon
 
     @property
-    def n_z(self):
+    def n_z(self) -> int:
         """Number of error outputs ``z`` (= sum of block ``n_in``)."""
         return self.P.noutputs - self.nmeas
 
-    def mu_spec(self):
+    def mu_spec(self) -> list[tuple]:
         """Block list for :class:`cfs_support.mu.BlockStructure`: ``(p, q)`` per
         full block, ``(n, n, "real")`` / ``(n, n, "scalar")`` per repeated one."""
         out = []
@@ -209,7 +206,7 @@ class SynthesisSetup:
                 out.append((b.n_in, b.n_in, "real" if b.kind == "repeated_real" else "scalar"))
         return out
 
-    def block_slices(self):
+    def block_slices(self) -> list[tuple[slice, slice]]:
         """Return ``[(z_slice, w_slice), ...]`` of each block, in order."""
         out, iz, iw = [], 0, 0
         for b in self.blocks:
@@ -237,7 +234,8 @@ def _diag_copies(siso, n):
 # ---------------------------------------------------------------------------
 # Weights (Figs. 6.4, 6.6; eqs. 6.7-6.8)
 # ---------------------------------------------------------------------------
-def additive_weight(level=0.06, zero=50.0, pole=250.0, split=True):
+def additive_weight(level: float = 0.06, zero: float = 50.0, pole: float = 250.0,
+                    split: bool = True) -> control.StateSpace:
     """Additive uncertainty weight, eq. (6.7) (split) or eq. (6.8) (total).
 
     Parameters
@@ -262,17 +260,27 @@ def additive_weight(level=0.06, zero=50.0, pole=250.0, split=True):
     return _ss(w if split else w * w)
 
 
-def multiplicative_weight(level=0.06, split=True):
-    """Constant multiplicative output-uncertainty weight (6.4.4: 6 % on the CFS).
+def multiplicative_weight(level: float = 0.06, split: bool = True) -> float:
+    """Constant multiplicative output-uncertainty weight (6.4.4, Fig. 6.7: 6 % on the CFS).
 
-    Returns ``sqrt(level)`` per side if ``split`` else ``level``.
+    Parameters
+    ----------
+    level : float
+        Relative uncertainty level (positive).
+    split : bool
+        Split the weight on both sides of the block (6.4.4).
+
+    Returns
+    -------
+    float
+        ``sqrt(level)`` per side if ``split`` else ``level``.
     """
     if not np.isfinite(level) or level <= 0:
         raise ValueError(f"multiplicative_weight: level must be positive, got {level!r}")
     return float(np.sqrt(level) if split else level)
 
 
-def disturbance_weight(n_integrators=0, gain=1.0, corner=1.0):
+def disturbance_weight(n_integrators: int = 0, gain: float = 1.0, corner: float = 1.0) -> control.StateSpace:
     """Disturbance scaling of Fig. 6.4.
 
     ``gain`` (voice-coil disturbances, ``n_integrators=0``) or
@@ -281,6 +289,15 @@ def disturbance_weight(n_integrators=0, gain=1.0, corner=1.0):
     modes, counteracting the two-zero roll-up of the proof-mass dynamics.  The
     small ``corner`` keeps the weight stable (a pure integrator would violate
     assumption (A1) of :func:`hinfsyn_checked`).
+
+    Parameters
+    ----------
+    n_integrators : {0, 1, 2}
+        Number of (approximate) integrations.
+    gain : float
+        Disturbance level (positive).
+    corner : float
+        Corner ``a`` [rad/s] of ``1/(s+a)`` (positive).
 
     Returns
     -------
@@ -301,7 +318,7 @@ def disturbance_weight(n_integrators=0, gain=1.0, corner=1.0):
     return _ss(control.tf([gain], den.coeffs))
 
 
-def band_emphasis_weight(center, gain, width=0.3):
+def band_emphasis_weight(center: float, gain: float, width: float = 0.3) -> control.StateSpace:
     """Second-order band emphasis ``(s^2 + 2 g z w0 s + w0^2) / (s^2 + 2 z w0 s + w0^2)``.
 
     Unity far from ``center`` (rad/s), ``gain`` (> 1) at it, with the
@@ -309,6 +326,19 @@ def band_emphasis_weight(center, gain, width=0.3):
     A shape for :func:`synthesis_setup`'s ``performance_weight``: it lifts
     a band whose modes the flat weighting leaves below the H-infinity level
     (7.2.3: "the first five modes").
+
+    Parameters
+    ----------
+    center : float
+        Centre frequency ``w0`` [rad/s].
+    gain : float
+        Peak gain (>= 1).
+    width : float
+        Relative width, in (0, 2).
+
+    Returns
+    -------
+    control.StateSpace
     """
     if not (np.isfinite(center) and center > 0):
         raise ValueError(f"band_emphasis_weight: center must be a positive frequency, got {center!r}")
@@ -320,21 +350,41 @@ def band_emphasis_weight(center, gain, width=0.3):
     return _ss(control.tf([1.0, 2 * gain * z * center, center ** 2], [1.0, 2 * z * center, center ** 2]))
 
 
-def effort_weight(max_gain=10.0):
-    """Controller-effort weight ``1/max_gain`` (6.4.3: gain about 10 -> 0.1)."""
+def effort_weight(max_gain: float = 10.0) -> float:
+    """Controller-effort weight ``1/max_gain`` (6.4.3: gain about 10 -> 0.1).
+
+    Parameters
+    ----------
+    max_gain : float
+        Largest controller gain wanted (positive).
+
+    Returns
+    -------
+    float
+    """
     if not np.isfinite(max_gain) or max_gain <= 0:
         raise ValueError(f"effort_weight: max_gain must be positive, got {max_gain!r}")
     return 1.0 / max_gain
 
 
-def noise_weight(level=0.01):
-    """Constant sensor-noise weight (nonzero, so that ``D21`` has full row rank)."""
+def noise_weight(level: float = 0.01) -> float:
+    """Constant sensor-noise weight (Fig. 6.3; nonzero, so that ``D21`` has full row rank).
+
+    Parameters
+    ----------
+    level : float
+        Noise level (positive).
+
+    Returns
+    -------
+    float
+    """
     if not np.isfinite(level) or level <= 0:
         raise ValueError(f"noise_weight: level must be positive (D21 full row rank), got {level!r}")
     return float(level)
 
 
-def delay_model(delay=1.5 / FS_CFS, order=2):
+def delay_model(delay: float = 1.5 / FS_CFS, order: int = 2) -> control.StateSpace:
     """Pade approximation of the computer delay (6.5.1), via :func:`control.pade`.
 
     Parameters
@@ -344,6 +394,11 @@ def delay_model(delay=1.5 / FS_CFS, order=2):
         sample of computation plus the half-sample lag of the ZOH).
     order : int
         Pade order (thesis: second order).
+
+    Returns
+    -------
+    control.StateSpace
+        All-pass SISO model.
     """
     if not np.isfinite(delay) or delay <= 0:
         raise ValueError(f"delay_model: delay must be positive seconds, got {delay!r}")
@@ -376,28 +431,28 @@ def _sel(rows, n):
 
 
 def synthesis_setup(
-    plant,
-    control_inputs=None,
-    disturbance_inputs=None,
-    measured_outputs=None,
-    performance_outputs=None,
+    plant: control.StateSpace,
+    control_inputs: Sequence[int] | None = None,
+    disturbance_inputs: Sequence[int] | None = None,
+    measured_outputs: Sequence[int] | None = None,
+    performance_outputs: Sequence[int] | None = None,
     *,
-    additive=0.06,
-    additive_zero=50.0,
-    additive_pole=250.0,
-    multiplicative=0.06,
-    input_multiplicative=None,
-    disturbance_integrators=0,
-    disturbance_gain=1.0,
-    disturbance_corner=1.0,
-    performance_gain=1.0,
-    performance_weight=None,
-    noise=0.01,
-    max_controller_gain=10.0,
-    delay=1.5 / FS_CFS,
-    pade_order=2,
-    structural=None,
-):
+    additive: float | None = 0.06,
+    additive_zero: float = 50.0,
+    additive_pole: float = 250.0,
+    multiplicative: float | None = 0.06,
+    input_multiplicative: float | None = None,
+    disturbance_integrators: int = 0,
+    disturbance_gain: float = 1.0,
+    disturbance_corner: float = 1.0,
+    performance_gain: float = 1.0,
+    performance_weight: control.StateSpace | control.TransferFunction | None = None,
+    noise: float = 0.01,
+    max_controller_gain: float = 10.0,
+    delay: float | None = 1.5 / FS_CFS,
+    pade_order: int = 2,
+    structural: dict | None = None,
+) -> SynthesisSetup:
     """Assemble the CFS synthesis setup of Figs. 6.9-6.10.
 
     Parameters
@@ -681,228 +736,16 @@ def _check_setup_consistency(setup):
 
 
 # ---------------------------------------------------------------------------
-# H-infinity synthesis with assumption checks
+# Sensing types (Fig. 6.2)
 # ---------------------------------------------------------------------------
-def _partition(P, nmeas, ncon):
-    A = np.asarray(P.A, float)
-    B = np.asarray(P.B, float)
-    C = np.asarray(P.C, float)
-    D = np.asarray(P.D, float)
-    m1 = B.shape[1] - ncon
-    p1 = C.shape[0] - nmeas
-    return (A, B[:, :m1], B[:, m1:], C[:p1], C[p1:], D[:p1, :m1], D[:p1, m1:],
-            D[p1:, :m1], D[p1:, m1:])
-
-
-def _validate_plant(P, nmeas, ncon):
-    if not isinstance(P, control.StateSpace):
-        raise TypeError(f"P must be a control.StateSpace, got {type(P).__name__}")
-    if P.dt not in (0, None):
-        raise ValueError("P must be continuous-time (dt=0): hinfsyn is continuous")
-    for v, nm in ((nmeas, "nmeas"), (ncon, "ncon")):
-        if int(v) != v or v < 1:
-            raise ValueError(f"{nm} must be a positive integer, got {v!r}")
-    nmeas, ncon = int(nmeas), int(ncon)
-    for M, nm in ((P.A, "A"), (P.B, "B"), (P.C, "C"), (P.D, "D")):
-        as_finite_matrix(M, name=f"P.{nm}")
-    if P.nstates == 0:
-        raise ValueError("P has no states; hinfsyn needs a dynamic plant")
-    m1 = P.ninputs - ncon
-    p1 = P.noutputs - nmeas
-    if m1 < 1 or p1 < 1:
-        raise ValueError(
-            f"P has {P.ninputs} inputs/{P.noutputs} outputs: too few for ncon={ncon}, nmeas={nmeas}"
-        )
-    if p1 < ncon:
-        raise ValueError(f"D12 is {p1}x{ncon}: needs at least ncon={ncon} error outputs (full column rank)")
-    if m1 < nmeas:
-        raise ValueError(f"D21 is {nmeas}x{m1}: needs at least nmeas={nmeas} exogenous inputs (full row rank)")
-    return nmeas, ncon
-
-
-def _rank(M, rtol):
-    if M.size == 0:
-        return 0
-    s = np.linalg.svd(M, compute_uv=False)
-    return int(np.sum(s > rtol * max(1.0, s[0])))
-
-
-def _pbh_fail(A, B, lam_filter, rtol, mode):
-    """Eigenvalues of A with lam_filter(lam) True at which PBH rank fails."""
-    n = A.shape[0]
-    lam = np.linalg.eigvals(A)
-    bad = []
-    for l in lam[lam_filter(lam)]:
-        if mode == "ctrb":
-            M = np.hstack([A - l * np.eye(n), B])
-        else:
-            M = np.vstack([A - l * np.eye(n), B])
-        if _rank(M, rtol) < n:
-            bad.append(l)
-    return bad
-
-
-def check_hinf_assumptions(P, nmeas, ncon, rtol=1e-9, axis_tol=1e-8):
-    """Check the standard H-infinity assumptions (A1)-(A4) of SB10AD.
-
-    (A1) ``(A, B2)`` stabilisable and ``(C2, A)`` detectable;
-    (A2) ``D12`` full column rank and ``D21`` full row rank;
-    (A3) ``[A - jwI, B2; C1, D12]`` full column rank for all real ``w``;
-    (A4) ``[A - jwI, B1; C2, D21]`` full row rank for all real ``w``.
-
-    (A3)/(A4) are tested, given (A2), as: no eigenvalue of
-    ``A - B2 D12^+ C1`` on the imaginary axis is unobservable from
-    ``(I - D12 D12^+) C1`` (and the dual for (A4)) -- the jw-axis invariant
-    zeros of ``P12``/``P21``.
+def sensing_comparison_example(omegas: Sequence[float] = (3.0, 12.0),
+                               zetas: Sequence[float] = (0.02, 0.02)) -> tuple[control.StateSpace, control.StateSpace]:
+    """Two-mode system of Fig. 6.2: force input, acceleration and displacement outputs.
 
     Parameters
     ----------
-    P : control.StateSpace
-    nmeas, ncon : int
-    rtol : float
-        Relative singular-value tolerance of the rank tests.
-    axis_tol : float
-        An eigenvalue ``lam`` counts as on the axis / unstable if
-        ``Re(lam) >= -axis_tol * (1 + |lam|)``.
-
-    Raises
-    ------
-    ValueError
-        Naming the failed assumption (D12/D21 and their rank, or the
-        offending eigenvalue).
-    """
-    nmeas, ncon = _validate_plant(P, nmeas, ncon)
-    A, B1, B2, C1, C2, D11, D12, D21, D22 = _partition(P, nmeas, ncon)
-    r12 = _rank(D12, rtol)
-    if r12 < D12.shape[1]:
-        raise ValueError(
-            f"D12 ({D12.shape[0]}x{D12.shape[1]}) is rank deficient: rank {r12} < {D12.shape[1]} "
-            f"(full column rank needed; add a control-effort weight)"
-        )
-    r21 = _rank(D21, rtol)
-    if r21 < D21.shape[0]:
-        raise ValueError(
-            f"D21 ({D21.shape[0]}x{D21.shape[1]}) is rank deficient: rank {r21} < {D21.shape[0]} "
-            f"(full row rank needed; add sensor noise)"
-        )
-    unstable = lambda lam: lam.real >= -axis_tol * (1 + np.abs(lam))
-    bad = _pbh_fail(A, B2, unstable, rtol, "ctrb")
-    if bad:
-        raise ValueError(f"(A, B2) is not stabilisable: uncontrollable eigenvalue {bad[0]:.6g}")
-    bad = _pbh_fail(A, C2, unstable, rtol, "obsv")
-    if bad:
-        raise ValueError(f"(C2, A) is not detectable: unobservable eigenvalue {bad[0]:.6g}")
-    on_axis = lambda lam: np.abs(lam.real) <= axis_tol * (1 + np.abs(lam))
-    D12p = np.linalg.pinv(D12)
-    At = A - B2 @ D12p @ C1
-    Ct = (np.eye(D12.shape[0]) - D12 @ D12p) @ C1
-    bad = _pbh_fail(At, Ct, on_axis, rtol, "obsv")
-    if bad:
-        raise ValueError(
-            f"assumption (A3) fails: P12 = (A, B2, C1, D12) has an invariant zero on the "
-            f"imaginary axis at {bad[0]:.6g}"
-        )
-    D21p = np.linalg.pinv(D21)
-    At = A - B1 @ D21p @ C2
-    Bt = B1 @ (np.eye(D21.shape[1]) - D21p @ D21)
-    bad = _pbh_fail(At, Bt, on_axis, rtol, "ctrb")
-    if bad:
-        raise ValueError(
-            f"assumption (A4) fails: P21 = (A, B1, C2, D21) has an invariant zero on the "
-            f"imaginary axis at {bad[0]:.6g}"
-        )
-    return True
-
-
-def hinf_hamiltonians(P, nmeas, ncon, gamma):
-    """Hamiltonian matrices ``H_X`` and ``J_Y`` of the H-infinity problem at ``gamma``.
-
-    General (non-normalised, ``D11 != 0`` allowed) form of Glover & Doyle
-    (1988), cf. Appendix i (Fig. i.1)::
-
-        R   = D1.^T D1. - diag(gamma^2 I, 0),    D1. = [D11 D12]
-        H_X = [A 0; -C1^T C1  -A^T] - [B; -C1^T D1.] R^-1 [D1.^T C1  B^T]
-        Rt  = D.1 D.1^T - diag(gamma^2 I, 0),    D.1 = [D11; D21]
-        J_Y = [A^T 0; -B1 B1^T  -A] - [C^T; -B1 D.1^T] Rt^-1 [D.1 B1^T  C]
-
-    These are invariant under the input/output normalisations that SB10AD
-    applies (orthogonal on w and z, nonsingular on u and y), so ``Ric(H_X)``
-    and ``Ric(J_Y)`` are the ``X_inf``, ``Y_inf`` of the normalised problem.
-    ``D22`` does not enter.
-
-    Returns
-    -------
-    H_X, J_Y : ndarray, shape (2n, 2n)
-    """
-    A, B1, B2, C1, C2, D11, D12, D21, D22 = _partition(P, nmeas, ncon)
-    n = A.shape[0]
-    m1, m2 = B1.shape[1], B2.shape[1]
-    p1, p2 = C1.shape[0], C2.shape[0]
-    B = np.hstack([B1, B2])
-    C = np.vstack([C1, C2])
-    D1d = np.hstack([D11, D12])
-    R = D1d.T @ D1d - scipy.linalg.block_diag(gamma ** 2 * np.eye(m1), np.zeros((m2, m2)))
-    Dd1 = np.vstack([D11, D21])
-    Rt = Dd1 @ Dd1.T - scipy.linalg.block_diag(gamma ** 2 * np.eye(p1), np.zeros((p2, p2)))
-    for M, nm, nneg in ((R, "R = D1.'D1. - diag(gamma^2 I, 0)", m1),
-                        (Rt, "Rt = D.1 D.1' - diag(gamma^2 I, 0)", p1)):
-        ev = np.linalg.eigvalsh(0.5 * (M + M.T))
-        tol = 1e-12 * max(1.0, np.abs(ev).max())
-        if np.any(np.abs(ev) <= tol) or np.sum(ev < 0) != nneg:
-            raise ValueError(
-                f"{nm} has the wrong inertia at gamma={gamma:.6g} ({np.sum(ev < 0)} negative "
-                f"eigenvalues, {nneg} needed): gamma too small for D11"
-            )
-    H = np.block([[A, np.zeros((n, n))], [-C1.T @ C1, -A.T]]) - np.vstack([B, -C1.T @ D1d]) @ \
-        np.linalg.solve(R, np.hstack([D1d.T @ C1, B.T]))
-    J = np.block([[A.T, np.zeros((n, n))], [-B1 @ B1.T, -A]]) - np.vstack([C.T, -B1 @ Dd1.T]) @ \
-        np.linalg.solve(Rt, np.hstack([Dd1 @ B1.T, C]))
-    return H, J
-
-
-def fi_hamiltonian(A, B1, B2, C1, D12, gamma=1.0):
-    """Full-information Hamiltonian of Appendix i, Fig. i.1 (``D11 = 0``, ``D12^T D12 = I``).
-
-    ::
-
-        [ A - B2 D12^T C1                    B1 B1^T / gamma^2 - B2 B2^T ]
-        [ -C1^T (I - D12 D12^T)^T (I - D12 D12^T) C1   -(A - B2 D12^T C1)^T ]
-
-    (the appendix has ``gamma = 1``: cost ``||z||^2 - ||w||^2``, eq. i.2).  Its
-    stable invariant subspace ``[I; X_inf]`` gives the Riccati equation
-    (i.11); in this normalised case it equals ``H_X`` of
-    :func:`hinf_hamiltonians`.
-
-    Raises
-    ------
-    ValueError
-        If ``D12^T D12 != I`` (the appendix's assumption).
-    """
-    A, B1, B2, C1, D12 = full_information_matrices(A, B1, B2, C1, D12)
-    At = A - B2 @ D12.T @ C1
-    Pp = np.eye(D12.shape[0]) - D12 @ D12.T
-    return np.block([[At, B1 @ B1.T / gamma ** 2 - B2 @ B2.T],
-                     [-C1.T @ Pp.T @ Pp @ C1, -At.T]])
-
-
-def riccati_from_hamiltonian(H):
-    """Stabilising Riccati solution ``X = X2 X1^-1`` from a Hamiltonian's stable subspace.
-
-    Ordered real Schur form (scipy), as used for ``X_inf``/``Y_inf``.
-
-    Raises
-    ------
-    ValueError
-        Imaginary-axis eigenvalues, or a stable subspace that is not a graph.
-    """
-    H = as_finite_matrix(H, "H")
-    if H.shape[0] != H.shape[1] or H.shape[0] % 2:
-        raise ValueError(f"H must be square of even size, got {H.shape}")
-    return _ric(H, "H")
-
-
-def sensing_comparison_example(omegas=(3.0, 12.0), zetas=(0.02, 0.02)):
-    """Two-mode system of Fig. 6.2: force input, acceleration and displacement outputs.
+    omegas, zetas : sequence of two floats
+        Modal frequencies [rad/s] and damping ratios (positive).
 
     Returns
     -------
@@ -922,294 +765,3 @@ def sensing_comparison_example(omegas=(3.0, 12.0), zetas=(0.02, 0.02)):
     G_disp = control.StateSpace(A, B, np.hstack([c, np.zeros((1, 2))]), np.zeros((1, 1)))
     G_acc = control.StateSpace(A, B, c @ A[2:, :], c @ b)
     return G_acc, G_disp
-
-
-def _ric(H, what, axis_tol=1e-9):
-    """Stabilising solution ``X = X2 X1^-1`` of the Riccati eq. of Hamiltonian ``H``."""
-    n = H.shape[0] // 2
-    ev = np.linalg.eigvals(H)
-    scale = max(1.0, np.max(np.abs(ev)))
-    if np.min(np.abs(ev.real)) <= axis_tol * scale:
-        raise ValueError(f"{what} Hamiltonian has eigenvalues on the imaginary axis: gamma too small")
-    T, Z, sdim = scipy.linalg.schur(H, output="real", sort="lhp")
-    if sdim != n:
-        raise ValueError(f"{what} Hamiltonian has {sdim} stable eigenvalues, expected {n}")
-    X1, X2 = Z[:n, :n], Z[n:, :n]
-    if np.linalg.cond(X1) > 1e12:
-        raise ValueError(f"{what}: stable subspace is not a graph (X1 singular): gamma too small")
-    X = np.linalg.solve(X1.T, X2.T).T
-    return 0.5 * (X + X.T)
-
-
-@dataclass
-class RiccatiResult:
-    """``X_inf``, ``Y_inf`` and the coupling indicator at one ``gamma``.
-
-    ``feasible`` is True if both Hamiltonians are in dom(Ric), ``X, Y >= 0``
-    and ``rho(XY) < gamma^2``; ``reason`` says which test failed otherwise.
-    ``rho`` is ``rho(X Y)/gamma^2`` (see module notes), ``rho_raw`` is
-    ``rho(X Y)``.
-    """
-
-    gamma: float
-    X: Optional[np.ndarray]
-    Y: Optional[np.ndarray]
-    H_X: np.ndarray
-    J_Y: np.ndarray
-    rho: float
-    rho_raw: float
-    feasible: bool
-    reason: str = ""
-
-
-def hinf_riccati(P, nmeas, ncon, gamma, psd_tol=1e-8):
-    """Solve the two H-infinity Riccati equations at ``gamma`` from their Hamiltonians.
-
-    ``X_inf = Ric(H_X)``, ``Y_inf = Ric(J_Y)`` by ordered real Schur
-    decomposition (scipy), see :func:`hinf_hamiltonians`.  Does not raise on
-    infeasibility: returns ``feasible=False`` with the reason.
-
-    Returns
-    -------
-    RiccatiResult
-    """
-    nmeas, ncon = _validate_plant(P, nmeas, ncon)
-    if not np.isfinite(gamma) or gamma <= 0:
-        raise ValueError(f"gamma must be positive and finite, got {gamma!r}")
-    X = Y = None
-    rho = rho_raw = np.inf
-    reason = ""
-    try:
-        H, J = hinf_hamiltonians(P, nmeas, ncon, gamma)
-    except ValueError as exc:
-        n = P.nstates
-        return RiccatiResult(gamma=float(gamma), X=None, Y=None, H_X=np.full((2 * n,) * 2, np.nan),
-                             J_Y=np.full((2 * n,) * 2, np.nan), rho=np.inf, rho_raw=np.inf,
-                             feasible=False, reason=str(exc))
-    try:
-        X = _ric(H, "X_inf (H_X)")
-        Y = _ric(J, "Y_inf (J_Y)")
-    except ValueError as exc:
-        reason = str(exc)
-    if X is not None and Y is not None:
-        ex, ey = np.linalg.eigvalsh(X), np.linalg.eigvalsh(Y)
-        if ex.min() < -psd_tol * max(1.0, abs(ex).max()):
-            reason = f"X_inf is not positive semidefinite (min eig {ex.min():.3g}): gamma too small"
-        elif ey.min() < -psd_tol * max(1.0, abs(ey).max()):
-            reason = f"Y_inf is not positive semidefinite (min eig {ey.min():.3g}): gamma too small"
-        rho_raw = float(np.max(np.abs(np.linalg.eigvals(X @ Y))))
-        rho = rho_raw / gamma ** 2
-        if not reason and rho >= 1.0:
-            reason = f"coupling condition fails: rho(X_inf Y_inf)/gamma^2 = {rho:.4g} >= 1"
-    return RiccatiResult(gamma=float(gamma), X=X, Y=Y, H_X=H, J_Y=J, rho=float(rho),
-                         rho_raw=float(rho_raw), feasible=not reason, reason=reason)
-
-
-@dataclass
-class HinfResult:
-    """Result of :func:`hinfsyn_checked`.
-
-    Attributes
-    ----------
-    K : control.StateSpace
-        Controller (``u = K y``, positive feedback as in ``F_l(P, K)``).
-    CL : control.StateSpace
-        Closed loop ``F_l(P, K)`` from w to z.
-    gamma : float
-        Gamma at which ``K`` was computed.
-    gamma_opt : float or None
-        Optimal gamma from :func:`hinf_gamma_opt` (None if a fixed gamma was
-        requested).
-    rho : float
-        ``rho(X_inf Y_inf)/gamma^2`` at ``gamma`` (6.5.3; rule of thumb <= 0.45).
-    X, Y : ndarray
-        ``X_inf``, ``Y_inf`` from the Hamiltonians.
-    H_X, J_Y : ndarray
-        The Hamiltonians.
-    clnorm : float
-        H-infinity norm of ``CL`` (SLICOT AB13DD), a check that ``clnorm <= gamma``.
-    rcond : ndarray
-        SB10AD's reciprocal condition numbers.
-    """
-
-    K: control.StateSpace
-    CL: control.StateSpace
-    gamma: float
-    gamma_opt: Optional[float]
-    rho: float
-    rho_raw: float
-    X: np.ndarray
-    Y: np.ndarray
-    H_X: np.ndarray
-    J_Y: np.ndarray
-    clnorm: float
-    rcond: np.ndarray
-
-
-def _sb10ad(P, nmeas, ncon, gamma, job, gtol=0.0):
-    from slycot import sb10ad
-    from slycot.exceptions import SlycotError
-
-    n, m, p = P.nstates, P.ninputs, P.noutputs
-    try:
-        out = sb10ad(n, m, p, ncon, nmeas, gamma, np.asarray(P.A, float), np.asarray(P.B, float),
-                     np.asarray(P.C, float), np.asarray(P.D, float), job=job, gtol=gtol)
-    except (SlycotError, ArithmeticError, ValueError) as exc:
-        raise ValueError(f"SLICOT SB10AD failed at gamma={gamma:.6g}: {exc}") from exc
-    gam, Ak, Bk, Ck, Dk, Ac, Bc, Cc, Dc, rcond = out
-    return (float(gam), control.StateSpace(Ak, Bk, Ck, Dk), control.StateSpace(Ac, Bc, Cc, Dc),
-            np.asarray(rcond))
-
-
-def _hinf_norm(sys):
-    try:
-        return float(control.system_norm(sys, p="inf", print_warning=False))
-    except Exception:  # pragma: no cover - slycot unavailable
-        w = np.logspace(-3, 4, 2000)
-        H = sys(1j * w)
-        return float(np.max([np.linalg.norm(H[:, :, k], 2) for k in range(len(w))]))
-
-
-def hinf_gamma_opt(P, nmeas, ncon, rtol=1e-3, gamma_max=1e8, _checked=False):
-    """Optimal H-infinity level by bisection on the Riccati tests of :func:`hinf_riccati`.
-
-    gamma is admissible iff ``R``, ``Rt`` have the right inertia (D11
-    condition), both Hamiltonians are in dom(Ric) with ``X_inf, Y_inf >= 0``,
-    and ``rho(X_inf Y_inf) < gamma^2``; the admissible set is
-    ``(gamma_opt, inf)``.  Written here instead of using SB10AD's own search
-    (``job=3``, what :func:`control.hinfsyn` calls) because that estimate was
-    found unreliable: on a 2-state test problem it returned 0.26, 0.54 or
-    0.64 depending on the initial gamma, while the true optimum is ~0.85
-    (SB10AD ``job=4`` itself rejects gamma = 0.8).
-
-    Returns
-    -------
-    gamma : float
-        Smallest admissible gamma found (within ``rtol``; admissible).
-    ric : RiccatiResult
-        Riccati solutions at that gamma.
-    """
-    if not _checked:
-        nmeas, ncon = _validate_plant(P, nmeas, ncon)
-    lo = 0.0
-    hi = 1.0
-    ric_hi = hinf_riccati(P, nmeas, ncon, hi)
-    while not ric_hi.feasible:
-        lo = hi
-        hi *= 4.0
-        if hi > gamma_max:
-            raise ValueError(f"no admissible gamma below {gamma_max:g}: {ric_hi.reason}")
-        ric_hi = hinf_riccati(P, nmeas, ncon, hi)
-    if lo == 0.0:
-        # shrink from above
-        g = hi
-        while g > 1e-8:
-            r = hinf_riccati(P, nmeas, ncon, g / 4.0)
-            if not r.feasible:
-                lo = g / 4.0
-                break
-            g /= 4.0
-            hi, ric_hi = g, r
-    while hi - lo > rtol * hi:
-        mid = np.sqrt(lo * hi) if lo > 0 else 0.5 * hi
-        r = hinf_riccati(P, nmeas, ncon, mid)
-        if r.feasible:
-            hi, ric_hi = mid, r
-        else:
-            lo = mid
-    return float(hi), ric_hi
-
-
-def hinfsyn_checked(P, nmeas, ncon, gamma=None, *, gamma_factor=1.0, rho_max=None,
-                    gamma_tol=1e-4, check=True):
-    """H-infinity synthesis (eq. 6.3) with the assumptions checked first.
-
-    Parameters
-    ----------
-    P : control.StateSpace
-        Generalized plant ``[z; y] = P [w; u]`` (eq. 6.1).
-    nmeas, ncon : int
-        Number of measurements (last outputs) and controls (last inputs).
-    gamma : float, optional
-        Fixed gamma: synthesise a sub-optimal controller at exactly this
-        value (SB10AD ``job=4``); raises ``ValueError`` if it is infeasible.
-        If omitted the optimal gamma is found by :func:`hinf_gamma_opt`
-        (bisection on our Riccati tests, relative tolerance ``gamma_tol``).
-    gamma_factor : float
-        With ``gamma=None``: use ``gamma_factor * gamma_opt`` (>= 1) --
-        a slightly sub-optimal controller (6.5.3).
-    rho_max : float, optional
-        With ``gamma=None``: increase gamma from ``gamma_factor*gamma_opt``
-        until ``rho(X_inf Y_inf)/gamma^2 <= rho_max`` (thesis rule of thumb
-        0.45), by bisection on gamma.
-    gamma_tol : float
-        Relative tolerance of that bisection.
-    check : bool
-        Run :func:`check_hinf_assumptions` first (default True).
-
-    Returns
-    -------
-    HinfResult
-
-    Raises
-    ------
-    ValueError
-        Failed assumption (names D12/D21 and the rank, or the eigenvalue),
-        infeasible fixed gamma (names the failing Riccati/coupling condition).
-    """
-    nmeas, ncon = _validate_plant(P, nmeas, ncon)
-    if check:
-        check_hinf_assumptions(P, nmeas, ncon)
-    P = _ss(P)
-    gamma_opt = None
-    if gamma is not None:
-        if not np.isfinite(gamma) or gamma <= 0:
-            raise ValueError(f"gamma must be positive and finite, got {gamma!r}")
-        ric = hinf_riccati(P, nmeas, ncon, gamma)
-        if not ric.feasible:
-            raise ValueError(f"gamma={gamma:.6g} is infeasible: {ric.reason}")
-        g_use = float(gamma)
-    else:
-        if not np.isfinite(gamma_factor) or gamma_factor < 1.0:
-            raise ValueError(f"gamma_factor must be >= 1, got {gamma_factor!r}")
-        gamma_opt, ric = hinf_gamma_opt(P, nmeas, ncon, rtol=gamma_tol, _checked=True)
-        g_use = gamma_opt
-        if gamma_factor > 1.0:
-            g_use = gamma_opt * gamma_factor
-            ric = hinf_riccati(P, nmeas, ncon, g_use)
-        if rho_max is not None:
-            if not (0 < rho_max < 1):
-                raise ValueError(f"rho_max must be in (0, 1), got {rho_max!r}")
-            if ric.rho > rho_max:
-                lo, hi = g_use, g_use
-                ric_hi = ric
-                while ric_hi.rho > rho_max:
-                    lo, hi = hi, hi * 2.0
-                    ric_hi = hinf_riccati(P, nmeas, ncon, hi)
-                    if hi > 1e8 * gamma_opt:
-                        raise ValueError(f"rho <= {rho_max} not reachable by increasing gamma")
-                while (hi - lo) > gamma_tol * hi:
-                    mid = 0.5 * (lo + hi)
-                    r = hinf_riccati(P, nmeas, ncon, mid)
-                    if r.feasible and r.rho <= rho_max:
-                        hi, ric_hi = mid, r
-                    else:
-                        lo = mid
-                g_use, ric = hi, ric_hi
-    # SB10AD's own tests are slightly stricter in floating point right at the
-    # optimum: back off geometrically (fixed gamma: no back-off, clear error).
-    k = 0
-    while True:
-        try:
-            _, K, CL, rcond = _sb10ad(P, nmeas, ncon, g_use, job=4)
-            break
-        except ValueError:
-            if gamma is not None or k >= 20:
-                raise
-            g_use *= 1.0 + max(gamma_tol, 1e-6) * 2 ** k
-            ric = hinf_riccati(P, nmeas, ncon, g_use)
-            k += 1
-    clnorm = _hinf_norm(CL)
-    return HinfResult(K=K, CL=CL, gamma=float(g_use), gamma_opt=gamma_opt, rho=ric.rho,
-                      rho_raw=ric.rho_raw, X=ric.X, Y=ric.Y, H_X=ric.H_X, J_Y=ric.J_Y,
-                      clnorm=clnorm, rcond=rcond)

@@ -134,22 +134,6 @@ def as_rng(rng):
     raise TypeError(f"rng must be a numpy Generator or an int seed, got {type(rng).__name__}")
 
 
-def full_information_matrices(A, B1, B2, C1, D12):
-    """Validated ``A, B1, B2, C1, D12`` of the full-information problem of
-    Appendix i (shapes consistent, finite, ``D12^T D12 = I``)."""
-    A = as_finite_matrix(A, "A")
-    n = A.shape[0]
-    if A.shape != (n, n):
-        raise ValueError(f"A must be square, got shape {A.shape}")
-    B1 = as_finite_matrix(B1, "B1", shape=(n, None))
-    B2 = as_finite_matrix(B2, "B2", shape=(n, None))
-    C1 = as_finite_matrix(C1, "C1", shape=(None, n))
-    D12 = as_finite_matrix(D12, "D12", shape=(C1.shape[0], B2.shape[1]))
-    if not np.allclose(D12.T @ D12, np.eye(D12.shape[1]), atol=1e-10):
-        raise ValueError("Appendix i assumes D12^T D12 = I; normalise D12 first")
-    return A, B1, B2, C1, D12
-
-
 def load_parameter_file(path, required, what):
     """JSON parameters of a truth simulator, with the required top-level
     entries checked (``what`` names the simulator in the errors)."""

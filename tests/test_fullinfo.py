@@ -2,7 +2,7 @@
 
 Independent references: scipy.linalg.solve_continuous_are (extended-pencil
 QZ, not the Hamiltonian Schur form), SLICOT SB10AD's central controller
-(through cfs_support.synthesis.hinfsyn_checked) and SLICOT AB13DD norms.
+(through cfs_support.hinf.hinfsyn_checked) and SLICOT AB13DD norms.
 """
 import numpy as np
 import pytest
@@ -11,7 +11,10 @@ import control
 from hypothesis import given, settings, strategies as st
 
 from cfs_support import fullinfo as fi
-from cfs_support import synthesis as syn
+from cfs_support import hinf
+from cfs_support.riccati import riccati_from_hamiltonian
+
+from _plants import small_problem
 
 W_GRID = np.logspace(-2, 2, 300)
 
@@ -20,7 +23,7 @@ W_GRID = np.logspace(-2, 2, 300)
 def plant():
     ap = fi.appendix_plant((1.0, 1.0, 1.0), (0.02,) * 3, (1.0, 1.0, 1.0),
                            performance_mass=1, noise_level=0.5)
-    g_opt, _ = syn.hinf_gamma_opt(ap.P, 1, 1, rtol=1e-9)
+    g_opt, _ = hinf.hinf_gamma_opt(ap.P, 1, 1, rtol=1e-9)
     return ap, g_opt
 
 
@@ -44,7 +47,7 @@ def test_appendix_plant_meets_assumptions(plant):
     ap, g_opt = plant
     A, B1, B2, C1, C2, D12, D21 = fi.appendix_partition(ap.P, 1, 1)
     assert np.allclose(D12.T @ C1, 0) and np.allclose(B1 @ D21.T, 0)
-    assert syn.check_hinf_assumptions(ap.P, 1, 1)
+    assert hinf.check_hinf_assumptions(ap.P, 1, 1)
     assert A.shape == (6, 6) and 0.5 < g_opt < 10
 
 
@@ -72,12 +75,42 @@ def test_appendix_partition_errors(plant):
 
 
 # ------------------------------------------------------------------ Fig. i.1 / (i.11)
+def test_full_information_matrices():
+    A, B1, B2 = -np.eye(2), np.ones((2, 1)), np.array([[0.0], [1.0]])
+    C1, D12 = np.array([[1.0, 0.0], [0.0, 0.0]]), np.array([[0.0], [1.0]])
+    out = fi.full_information_matrices(A, B1, B2, C1, D12)
+    assert all(np.array_equal(a, b) for a, b in zip(out, (A, B1, B2, C1, D12)))
+    with pytest.raises(ValueError, match="A must be square"):
+        fi.full_information_matrices(np.ones((2, 3)), B1, B2, C1, D12)
+    with pytest.raises(ValueError, match="D12"):
+        fi.full_information_matrices(A, B1, B2, C1, 2 * D12)
+    with pytest.raises(ValueError, match="B2"):
+        fi.full_information_matrices(A, B1, np.ones((3, 1)), C1, D12)
+
+
+def test_appendix_i_full_information_hamiltonian_matches_hinf_hamiltonian():
+    P, (A, B1, B2, C1, C2, D12, D21) = small_problem()
+    g = 1.7
+    H = fi.fi_hamiltonian(A, B1, B2, C1, D12, gamma=g)
+    HX, _ = hinf.hinf_hamiltonians(P, 1, 1, g)
+    assert np.allclose(H, HX)
+    X = riccati_from_hamiltonian(H)
+    # Riccati equation (i.11), generalised with 1/gamma^2 on B1 B1^T
+    At = A - B2 @ D12.T @ C1
+    Pp = np.eye(2) - D12 @ D12.T
+    res = X @ At + At.T @ X + C1.T @ Pp.T @ Pp @ C1 + X @ (B1 @ B1.T / g ** 2 - B2 @ B2.T) @ X
+    assert np.allclose(res, 0, atol=1e-10)
+    assert np.allclose(X, hinf.hinfsyn_checked(P, 1, 1, gamma=g).X)
+    with pytest.raises(ValueError, match="D12"):
+        fi.fi_hamiltonian(A, B1, B2, C1, 2 * D12)
+
+
 def test_fi_riccati_three_ways(plant):
     ap, g_opt = plant
     g = 1.3 * g_opt
-    X_schur = syn.riccati_from_hamiltonian(syn.fi_hamiltonian(ap.A, ap.B1, ap.B2, ap.C1, ap.D12, g))
+    X_schur = riccati_from_hamiltonian(fi.fi_hamiltonian(ap.A, ap.B1, ap.B2, ap.C1, ap.D12, g))
     X_scipy = fi.fi_riccati_scipy(ap.A, ap.B1, ap.B2, ap.C1, ap.D12, g)
-    X_dgk = syn.hinf_riccati(ap.P, 1, 1, g).X
+    X_dgk = hinf.hinf_riccati(ap.P, 1, 1, g).X
     assert rel(X_schur, X_scipy) < 1e-10
     assert rel(X_schur, X_dgk) < 1e-10
     assert fi.fi_riccati_residual(X_scipy, ap.A, ap.B1, ap.B2, ap.C1, ap.D12, g) < 1e-12
@@ -91,9 +124,9 @@ def test_fi_riccati_scipy_with_cross_term(cross, gfac):
     P, (A, B1, B2, C1, C2, D12, D21) = cross_plant(cross=cross)
     g = gfac * fi.fi_gamma_bound(A, B1, B2, C1, D12, rtol=1e-6)
     X1 = fi.fi_riccati_scipy(A, B1, B2, C1, D12, g)
-    X2 = syn.riccati_from_hamiltonian(syn.fi_hamiltonian(A, B1, B2, C1, D12, g))
-    H_X, _ = syn.hinf_hamiltonians(P, 1, 1, g)
-    X3 = syn.riccati_from_hamiltonian(H_X)
+    X2 = riccati_from_hamiltonian(fi.fi_hamiltonian(A, B1, B2, C1, D12, g))
+    H_X, _ = hinf.hinf_hamiltonians(P, 1, 1, g)
+    X3 = riccati_from_hamiltonian(H_X)
     X4 = fi.fi_riccati_slicot(A, B1, B2, C1, D12, g)
     assert rel(X1, X2) < 1e-8 and rel(X2, X3) < 1e-8 and rel(X4, X1) < 1e-8
     assert fi.fi_riccati_residual(X1, A, B1, B2, C1, D12, g) < 1e-10
@@ -144,21 +177,12 @@ def test_fi_bad_input(plant):
         fi.fi_gamma_bound(*args, gamma_max=0.1)
 
 
-def test_invariant_subspace_errors():
-    with pytest.raises(ValueError, match="square of even size"):
-        fi.invariant_subspace(np.eye(3))
-    with pytest.raises(ValueError, match="part must be"):
-        fi.invariant_subspace(np.eye(2), part="left")
-    with pytest.raises(ValueError, match="imaginary axis"):
-        fi.invariant_subspace(np.array([[0.0, 1.0], [-1.0, 0.0]]))
-
-
 # ------------------------------------------------------------------ Fig. i.3
 def test_oe_hamiltonian_is_dgk_J_permuted(plant):
     ap, g_opt = plant
     g = 1.2 * g_opt
     H3 = fi.oe_hamiltonian(ap.A, ap.B1, ap.C1, ap.C2, ap.D21, g)
-    _, J = syn.hinf_hamiltonians(ap.P, 1, 1, g)
+    _, J = hinf.hinf_hamiltonians(ap.P, 1, 1, g)
     n = ap.A.shape[0]
     Pi = np.block([[np.zeros((n, n)), np.eye(n)], [np.eye(n), np.zeros((n, n))]])
     assert np.allclose(H3, -Pi @ J @ Pi, atol=1e-13)
@@ -174,9 +198,9 @@ def test_oe_riccati_vs_dgk_and_scipy(plant, which):
         g = 1.2 * g_opt
     else:
         P, (A, B1, B2, C1, C2, D12, D21) = cross_plant()
-        g = 1.5 * syn.hinf_gamma_opt(P, 1, 1)[0]
+        g = 1.5 * hinf.hinf_gamma_opt(P, 1, 1)[0]
     oe = fi.oe_riccati(A, B1, C1, C2, D21, g)
-    Y_dgk = syn.hinf_riccati(P, 1, 1, g).Y
+    Y_dgk = hinf.hinf_riccati(P, 1, 1, g).Y
     # independent: dual Riccati A Y + Y A' + Y (C1'C1/g^2 - C2'C2) Y + B1 B1' = 0 with cross term
     Y_sp = sla.solve_continuous_are(A.T, np.hstack([C1.T, C2.T]), B1 @ B1.T,
                                     sla.block_diag(-g ** 2 * np.eye(C1.shape[0]), np.eye(C2.shape[0])),
@@ -206,7 +230,7 @@ def test_i21_missing_term_identity_and_variational_solution(plant):
     ap, g_opt = plant
     g = 1.2 * g_opt
     A, B1, C1, C2, D21 = ap.A, ap.B1, ap.C1, ap.C2, ap.D21
-    X = syn.hinf_riccati(ap.P, 1, 1, g).X
+    X = hinf.hinf_riccati(ap.P, 1, 1, g).X
     W = fi.oe_riccati(A, B1, C1, C2, D21, g).W
     r = fi.i21_residual(W, X, A, B1, C1, C2, D21, g)
     mt = fi.i21_missing_term(W, X, A, B1, C1, C2, D21, g)
@@ -233,8 +257,8 @@ def test_i18_gain_and_central_controller_match_slicot(plant, which):
         g = 1.1 * g_opt
     else:
         P, (A, B1, B2, C1, C2, D12, D21) = cross_plant()
-        g = 1.2 * syn.hinf_gamma_opt(P, 1, 1)[0]
-    hs = syn.hinfsyn_checked(P, 1, 1, gamma=g)
+        g = 1.2 * hinf.hinf_gamma_opt(P, 1, 1)[0]
+    hs = hinf.hinfsyn_checked(P, 1, 1, gamma=g)
     X = fi.fi_riccati_scipy(A, B1, B2, C1, D12, g)
     oe = fi.oe_riccati(A, B1, C1, C2, D21, g)
     K = fi.central_controller(A, B1, B2, C1, C2, D12, D21, X, oe.Y, g)
@@ -255,13 +279,13 @@ def test_coupling_window(plant):
     g_lo = max(fi.fi_gamma_bound(A, B1, B2, C1, D12), fi.oe_gamma_bound(A, B1, C1, C2, D21))
     assert g_lo < 0.99 * g_opt
     g = 0.5 * (g_lo + g_opt)
-    ric = syn.hinf_riccati(ap.P, 1, 1, g)
+    ric = hinf.hinf_riccati(ap.P, 1, 1, g)
     assert np.linalg.eigvalsh(ric.X).min() > 0 and np.linalg.eigvalsh(ric.Y).min() > 0
     assert ric.rho >= 1 and not ric.feasible
     K = fi.central_controller(A, B1, B2, C1, C2, D12, D21, ric.X, ric.Y, g)
     assert fi.closed_loop_norm(ap.P, K)[0] > g
     with pytest.raises(ValueError, match="coupling condition"):
-        syn.hinfsyn_checked(ap.P, 1, 1, gamma=g)
+        hinf.hinfsyn_checked(ap.P, 1, 1, gamma=g)
 
 
 def test_variational_controller_fails(plant):
@@ -297,7 +321,7 @@ def test_compensator_sweep(plant):
     assert sw.riccati_ok.tolist() == [True, True]
     assert sw.rho[0] >= 1 > sw.rho[1]
     # above gamma_opt the central controller achieves gamma, and matches SLICOT's norm
-    hs = syn.hinfsyn_checked(ap.P, 1, 1, gamma=gs[1])
+    hs = hinf.hinfsyn_checked(ap.P, 1, 1, gamma=gs[1])
     assert abs(sw.central[1] - hs.clnorm) < 1e-6 * hs.clnorm and sw.central[1] < gs[1]
     assert sw.central[0] > gs[0]
     assert np.all(sw.variational > np.array(gs))
@@ -315,15 +339,15 @@ def test_hamiltonian_riccati_scalar_closed_form(a):
     roots = np.roots([q, 2 * a, 1.0]).real
     stable = [r for r in roots if a + q * r < 0]
     anti = [r for r in roots if a + q * r > 0]
-    H = syn.fi_hamiltonian(A, B1, B2, C1, D12, g)
-    assert fi.hamiltonian_riccati(H)[0, 0] == pytest.approx(stable[0], rel=1e-12)
-    assert fi.hamiltonian_riccati(H, "antistable")[0, 0] == pytest.approx(anti[0], rel=1e-12)
+    H = fi.fi_hamiltonian(A, B1, B2, C1, D12, g)
+    assert riccati_from_hamiltonian(H)[0, 0] == pytest.approx(stable[0], rel=1e-12)
+    assert riccati_from_hamiltonian(H, "antistable")[0, 0] == pytest.approx(anti[0], rel=1e-12)
     assert fi.fi_riccati_scipy(A, B1, B2, C1, D12, g)[0, 0] == pytest.approx(stable[0], rel=1e-12)
 
 
 def test_antistabilising_solution_negative_definite(plant):
     ap, g_opt = plant
-    H = syn.fi_hamiltonian(ap.A, ap.B1, ap.B2, ap.C1, ap.D12, 1.2 * g_opt)
-    Xa = fi.hamiltonian_riccati(H, "antistable")
+    H = fi.fi_hamiltonian(ap.A, ap.B1, ap.B2, ap.C1, ap.D12, 1.2 * g_opt)
+    Xa = riccati_from_hamiltonian(H, "antistable")
     assert fi.fi_riccati_residual(Xa, ap.A, ap.B1, ap.B2, ap.C1, ap.D12, 1.2 * g_opt) < 1e-12
     assert np.linalg.eigvalsh(Xa).max() < 0

@@ -46,20 +46,6 @@ def test_finite_matrix_and_rng():
         as_rng(True)
 
 
-def test_full_information_matrices():
-    from cfs_support.validation import full_information_matrices
-    A, B1, B2 = -np.eye(2), np.ones((2, 1)), np.array([[0.0], [1.0]])
-    C1, D12 = np.array([[1.0, 0.0], [0.0, 0.0]]), np.array([[0.0], [1.0]])
-    out = full_information_matrices(A, B1, B2, C1, D12)
-    assert all(np.array_equal(a, b) for a, b in zip(out, (A, B1, B2, C1, D12)))
-    with pytest.raises(ValueError, match="A must be square"):
-        full_information_matrices(np.ones((2, 3)), B1, B2, C1, D12)
-    with pytest.raises(ValueError, match="D12"):
-        full_information_matrices(A, B1, B2, C1, 2 * D12)
-    with pytest.raises(ValueError, match="B2"):
-        full_information_matrices(A, B1, np.ones((3, 1)), C1, D12)
-
-
 def test_parameter_file_and_resolver(tmp_path):
     import json
     from cfs_support.validation import load_parameter_file, resolve_parameters

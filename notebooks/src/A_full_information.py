@@ -28,7 +28,7 @@
 #
 # This page takes the appendix's equations literally and checks them, with
 # numbers, against the complete [DGK] solution as implemented in SLICOT
-# (SB10AD, via `cfs_support.synthesis.hinfsyn_checked`) and against
+# (SB10AD, via `cfs_support.hinf.hinfsyn_checked`) and against
 # independent Riccati solvers:
 #
 # * the FI Riccati equation (i.11) from the Hamiltonian of Fig. i.1, three ways;
@@ -60,7 +60,8 @@ import numpy as np
 import matplotlib.pyplot as plt
 
 from cfs_support import fullinfo as fi
-from cfs_support import synthesis as syn
+from cfs_support import hinf
+from cfs_support import riccati
 from cfs_support.plotting import show_table
 from cfs_support.results import Results
 
@@ -97,8 +98,8 @@ ap = fi.appendix_plant(masses, dampers, springs, disturbance_mass=0, actuator_ma
                        performance_mass=1, sensor_mass=2, noise_level=noise_level)
 P = ap.P
 A, B1, B2, C1, C2, D12, D21 = fi.appendix_partition(P, 1, 1)
-syn.check_hinf_assumptions(P, 1, 1)
-gamma_opt, _ = syn.hinf_gamma_opt(P, 1, 1, rtol=1e-10)
+hinf.check_hinf_assumptions(P, 1, 1)
+gamma_opt, _ = hinf.hinf_gamma_opt(P, 1, 1, rtol=1e-10)
 gamma = gamma_factor * gamma_opt
 n = A.shape[0]
 print(f"{n} states; gamma_opt = {gamma_opt:.6f}; design gamma = {gamma:.6f}")
@@ -155,9 +156,9 @@ print(f"{n} states; gamma_opt = {gamma_opt:.6f}; design gamma = {gamma:.6f}")
 # controller SLICOT computes from its own Riccati solutions.
 
 # %%
-H_X = syn.fi_hamiltonian(A, B1, B2, C1, D12, gamma)
-X_fig = syn.riccati_from_hamiltonian(H_X)
-hs = syn.hinfsyn_checked(P, 1, 1, gamma=gamma)
+H_X = fi.fi_hamiltonian(A, B1, B2, C1, D12, gamma)
+X_fig = riccati.riccati_from_hamiltonian(H_X)
+hs = hinf.hinfsyn_checked(P, 1, 1, gamma=gamma)
 X_scipy = fi.fi_riccati_scipy(A, B1, B2, C1, D12, gamma)
 X_slicot = fi.fi_riccati_slicot(A, B1, B2, C1, D12, gamma)
 e_hinfsyn, e_scipy, e_slicot = rel(X_fig, hs.X), rel(X_fig, X_scipy), rel(X_fig, X_slicot)
@@ -189,7 +190,7 @@ show_table([["Fig. i.1 Schur vs hinfsyn_checked", e_hinfsyn],
 # Hamiltonian; both solve (i.11):
 
 # %%
-X_anti = fi.hamiltonian_riccati(H_X, "antistable")
+X_anti = riccati.riccati_from_hamiltonian(H_X, "antistable")
 lam_anti = np.linalg.eigvalsh(X_anti)
 resid_anti = fi.fi_riccati_residual(X_anti, A, B1, B2, C1, D12, gamma)
 cl_re = {k: np.linalg.eigvals(H_X[:n, :n] + H_X[:n, n:] @ Xk).real for k, Xk in (("stable", X_fig),
@@ -357,7 +358,7 @@ plt.tight_layout(); plt.show()
 
 # %%
 oe = fi.oe_riccati(A, B1, C1, C2, D21, gamma)
-ric = syn.hinf_riccati(P, 1, 1, gamma)
+ric = hinf.hinf_riccati(P, 1, 1, gamma)
 e_Y = rel(oe.Y, ric.Y)
 Pi = np.block([[np.zeros((n, n)), np.eye(n)], [np.eye(n), np.zeros((n, n))]])
 e_sim = rel(oe.H, -Pi @ ric.J_Y @ Pi)
@@ -368,8 +369,8 @@ res.claim("fig_i_3.Y_inf.rel_err", e_Y, tol=machine_tol,
 res.claim("fig_i_3.hamiltonian_equals_minus_Pi_J_Pi", e_sim, tol=1e-14,
           note="H_i.3 = -Pi J_Y Pi exactly")
 try:
-    U1, U2, _ = fi.invariant_subspace(fi.oe_hamiltonian(A, B1, C1, C2, D21, gamma, as_printed=True),
-                                      "antistable")
+    U1, U2, _ = riccati.invariant_subspace(fi.oe_hamiltonian(A, B1, C1, C2, D21, gamma, as_printed=True),
+                                           "antistable")
     Y_printed = np.linalg.solve(U2.T, U1.T).T
     printed_msg = f"relative difference from Y_inf: {rel(Y_printed, ric.Y):.3g}"
     printed_fails = bool(rel(Y_printed, ric.Y) > 1e-3)
@@ -500,7 +501,7 @@ show_table([["gain (i.18) vs Z_inf L_inf", e_H],
 # %%
 gamma_lo = max(gamma_fi, gamma_oe)
 gamma_w = 0.5 * (gamma_lo + gamma_opt)
-ric_w = syn.hinf_riccati(P, 1, 1, gamma_w)
+ric_w = hinf.hinf_riccati(P, 1, 1, gamma_w)
 x_psd = bool(np.linalg.eigvalsh(ric_w.X).min() >= 0)
 y_psd = bool(np.linalg.eigvalsh(ric_w.Y).min() >= 0)
 K_w = fi.central_controller(A, B1, B2, C1, C2, D12, D21, ric_w.X, ric_w.Y, gamma_w)
@@ -508,7 +509,7 @@ n_w, a_w = fi.closed_loop_norm(P, K_w)
 K_sep = fi.central_controller(A, B1, B2, C1, C2, D12, D21, ric_w.X, ric_w.Y, gamma_w, coupling=False)
 n_sep, _ = fi.closed_loop_norm(P, K_sep)
 try:
-    syn.hinfsyn_checked(P, 1, 1, gamma=gamma_w)
+    hinf.hinfsyn_checked(P, 1, 1, gamma=gamma_w)
     refusal = "accepted"
 except ValueError as err:
     refusal = str(err)
@@ -527,10 +528,10 @@ show_table([["gamma_FI (Fig. i.1)", gamma_fi], ["gamma_OE (Fig. i.3)", gamma_oe]
             ["Z = I (separation): ||T_zw|| / gamma", n_sep / gamma_w]],
            ["quantity", "value"], caption="Inside the coupling window")
 print("hinfsyn_checked at the window gamma:\n ", refusal.replace(": ", ":\n  ", 1))
-ric_opt = syn.hinf_riccati(P, 1, 1, gamma_opt * (1 + 1e-6))
+ric_opt = hinf.hinf_riccati(P, 1, 1, gamma_opt * (1 + 1e-6))
 res.claim("sec_6_5_3.rho_just_below_one_at_optimum", bool(ric_opt.feasible and 0.99 < ric_opt.rho < 1.0),
           note="Section 6.5.3: at the optimum rho(X_inf Y_inf)/gamma^2 is just below 1")
-hs45 = syn.hinfsyn_checked(P, 1, 1, rho_max=0.45, check=False)
+hs45 = hinf.hinfsyn_checked(P, 1, 1, rho_max=0.45, check=False)
 print(f"rho(X_inf Y_inf)/gamma^2 at gamma_opt(1+1e-6): {ric_opt.rho:.6f}")
 print(f"the thesis's rule of thumb rho <= 0.45 (6.5.3) is met from gamma = {hs45.gamma / gamma_opt:.4f} gamma_opt "
       f"(closed-loop norm {hs45.clnorm:.4f})")

@@ -1,0 +1,187 @@
+"""Hamiltonian -> algebraic Riccati solution: the one kernel of Chapter 6 and Appendix i.
+
+Every Riccati solution of the package -- the H-infinity ``X_inf`` and
+``Y_inf`` of :mod:`cfs_support.hinf` (Section 6.5.3: "solutions of Riccati
+equations related to the full information (FI ...) problem and the output
+estimation (OE ...) problem") and the appendix's Fig. i.1 / Fig. i.3
+solutions of :mod:`cfs_support.fullinfo` -- is read off an invariant
+subspace of a Hamiltonian matrix here, with one set of thresholds:
+
+* :func:`invariant_subspace` -- orthonormal basis ``[U1; U2]`` of the stable
+  (or anti-stable) invariant subspace by the ordered real Schur form
+  (:func:`scipy.linalg.schur`); refused if ``H`` has eigenvalues within
+  ``AXIS_TOL * max(1, max|lambda|)`` of the imaginary axis (the appendix's
+  condition after eq. i.11: "if the bracketed (Hamiltonian) matrix ... does
+  not have any eigenvalues on the imaginary axis");
+* :func:`subspace_graph` -- the graph form ``X = U2 U1^-1`` (Fig. i.1:
+  ``[I; X_inf]``; Fig. i.2: ``[Y; I]`` with the halves swapped), refused if
+  ``cond(U1) > GRAPH_COND`` (the "stable subspace is not a graph" failure the
+  appendix leaves implicit);
+* :func:`riccati_from_hamiltonian` -- the two together (the stabilising
+  solution by default, the anti-stabilising "other" solution after eq. i.11
+  with ``part="antistable"``);
+* :func:`psd_test` -- the ``X >= 0`` test ("for stability, the positive
+  definite solution is used", after eq. i.11).
+"""
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+import scipy.linalg as sla
+
+from .validation import as_finite_matrix
+
+__all__ = [
+    "AXIS_TOL",
+    "GRAPH_COND",
+    "invariant_subspace",
+    "subspace_graph",
+    "riccati_from_hamiltonian",
+    "psd_test",
+]
+
+#: An eigenvalue ``lambda`` of a Hamiltonian counts as on the imaginary axis if
+#: ``|Re lambda| <= AXIS_TOL * max(1, max |lambda|)``.
+AXIS_TOL = 1e-9
+#: A subspace basis ``[U1; U2]`` is not a graph if ``cond(U1) > GRAPH_COND``.
+GRAPH_COND = 1e12
+
+
+def _check_part(part: str) -> str:
+    if part not in ("stable", "antistable"):
+        raise ValueError(f"part must be 'stable' or 'antistable', got {part!r}")
+    return part
+
+
+def invariant_subspace(H: npt.ArrayLike, part: str = "stable",
+                       what: str = "Hamiltonian") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Basis ``[U1; U2]`` of the stable or anti-stable invariant subspace of ``H``.
+
+    Ordered real Schur form (:func:`scipy.linalg.schur` with
+    ``sort="lhp"``/``"rhp"``).  It does not form ``U2 U1^-1``, so callers can
+    look at the conditioning of ``U1`` (the "stable subspace is not a graph"
+    failure) and use either graph form ``[I; X]`` or ``[Y; I]`` (Figs. i.1,
+    i.2; see :func:`subspace_graph`).
+
+    Parameters
+    ----------
+    H : array_like, shape (2n, 2n)
+        Hamiltonian matrix (e.g. Fig. i.1, Fig. i.3, or ``H_X``/``J_Y`` of
+        :func:`cfs_support.hinf.hinf_hamiltonians`).
+    part : {"stable", "antistable"}
+        Which invariant subspace.
+    what : str
+        Name of ``H`` used in error messages.
+
+    Returns
+    -------
+    U1, U2 : ndarray, shape (n, n)
+        Orthonormal basis split in halves.
+    eigvals : ndarray
+        All eigenvalues of ``H``.
+
+    Raises
+    ------
+    ValueError
+        ``H`` not square of even size, unknown ``part``, or the subspace
+        does not have dimension ``n`` (eigenvalues on the imaginary axis,
+        tolerance :data:`AXIS_TOL`).
+    """
+    H = as_finite_matrix(H, "H")
+    if H.shape[0] != H.shape[1] or H.shape[0] % 2:
+        raise ValueError(f"H must be square of even size, got {H.shape}")
+    _check_part(part)
+    n = H.shape[0] // 2
+    ev = np.linalg.eigvals(H)
+    scale = max(1.0, float(np.abs(ev).max()))
+    if np.min(np.abs(ev.real)) <= AXIS_TOL * scale:
+        raise ValueError(f"{what} has eigenvalues on the imaginary axis: no stable/anti-stable "
+                         f"subspace of dimension n")
+    _, Z, sdim = sla.schur(H, output="real", sort="lhp" if part == "stable" else "rhp")
+    if sdim != n:
+        raise ValueError(f"{what} has {sdim} {part} eigenvalues, expected {n}")
+    return Z[:n, :n], Z[n:, :n], ev
+
+
+def subspace_graph(U_top: npt.ArrayLike, U_bot: npt.ArrayLike, what: str = "Riccati solution") -> np.ndarray:
+    """Graph form ``X = U_bot U_top^-1`` of a subspace basis, symmetrised.
+
+    ``[U_top; U_bot]`` spans ``[I; X]`` (Fig. i.1).  Pass the halves swapped
+    for the ``[Y; I]`` form of Fig. i.2.
+
+    Parameters
+    ----------
+    U_top, U_bot : array_like, shape (n, n)
+        The two halves of a basis (e.g. from :func:`invariant_subspace`).
+    what : str
+        Name of the solution used in error messages.
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+        ``0.5 (X + X^T)``.
+
+    Raises
+    ------
+    ValueError
+        ``cond(U_top) > GRAPH_COND``: the subspace is not a graph.
+    """
+    U_top = as_finite_matrix(U_top, "U_top")
+    U_bot = as_finite_matrix(U_bot, "U_bot", shape=U_top.shape)
+    if np.linalg.cond(U_top) > GRAPH_COND:
+        raise ValueError(f"{what}: the invariant subspace is not a graph (singular basis block)")
+    X = np.linalg.solve(U_top.T, U_bot.T).T
+    return 0.5 * (X + X.T)
+
+
+def riccati_from_hamiltonian(H: npt.ArrayLike, part: str = "stable", what: str = "Hamiltonian") -> np.ndarray:
+    """Riccati solution ``X = U2 U1^-1`` from the stable or anti-stable subspace of ``H``.
+
+    ``part="stable"`` gives the stabilising solution (``X_inf``, ``Y_inf``;
+    the solution the appendix uses "for stability", after eq. i.11);
+    ``part="antistable"`` the anti-stabilising one -- the appendix's "other"
+    solution.  Premultiplying Fig. i.1 by ``[X -I]`` shows that ``X`` solves
+    the Riccati equation (i.11).
+
+    Parameters
+    ----------
+    H : array_like, shape (2n, 2n)
+        Hamiltonian matrix.
+    part : {"stable", "antistable"}
+        Which invariant subspace.
+    what : str
+        Name of ``H`` used in error messages.
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+        Symmetrised solution.
+
+    Raises
+    ------
+    ValueError
+        See :func:`invariant_subspace` and :func:`subspace_graph`.
+    """
+    U1, U2, _ = invariant_subspace(H, part, what)
+    return subspace_graph(U1, U2, f"{what}: Riccati solution ({part} subspace)")
+
+
+def psd_test(X: npt.ArrayLike, psd_tol: float = 1e-8) -> tuple[bool, float]:
+    """Is the symmetric ``X`` positive semidefinite, ``min eig >= -psd_tol * max(1, max|eig|)``?
+
+    Parameters
+    ----------
+    X : array_like, shape (n, n)
+        Symmetric matrix (a Riccati solution).
+    psd_tol : float
+        Relative tolerance (with a unit floor on the scale).
+
+    Returns
+    -------
+    ok : bool
+    min_eig : float
+        Smallest eigenvalue of ``X``.
+    """
+    X = as_finite_matrix(X, "X")
+    ex = np.linalg.eigvalsh(X)
+    return bool(ex.min() >= -psd_tol * max(1.0, float(np.abs(ex).max()))), float(ex.min())

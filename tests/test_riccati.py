@@ -1,0 +1,65 @@
+"""Tests for cfs_support.riccati: the Hamiltonian -> Riccati kernel (Fig. i.1, eq. i.11; 6.5.3).
+
+Independent references: scipy.linalg.solve_continuous_are (extended-pencil QZ)
+and closed forms.
+"""
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+from cfs_support import riccati as ric
+
+
+def _lq_hamiltonian(A, B, Q):
+    """Hamiltonian [A, -B B^T; -Q, -A^T] of 0 = A^T X + X A - X B B^T X + Q."""
+    return np.block([[A, -B @ B.T], [-Q, -A.T]])
+
+
+def test_invariant_subspace_errors():
+    with pytest.raises(ValueError, match="square of even size"):
+        ric.invariant_subspace(np.eye(3))
+    with pytest.raises(ValueError, match="part must be"):
+        ric.invariant_subspace(np.eye(2), part="left")
+    with pytest.raises(ValueError, match="imaginary axis"):
+        ric.invariant_subspace(np.array([[0.0, 1.0], [-1.0, 0.0]]))
+
+
+def test_stable_and_antistable_solutions_match_scipy_are():
+    """Stabilising solution = scipy's CARE; the anti-stabilising one solves the same
+    equation and makes A - B B^T X anti-stable."""
+    rng = np.random.default_rng(3)
+    A = rng.normal(size=(4, 4))
+    B = rng.normal(size=(4, 2))
+    Q = np.eye(4)
+    H = _lq_hamiltonian(A, B, Q)
+    X = ric.riccati_from_hamiltonian(H)
+    Xs = sla.solve_continuous_are(A, B, Q, np.eye(2))
+    # both are backward stable; their difference is bounded by cond(CARE) * eps (a few 1e-12 here)
+    assert np.linalg.norm(X - Xs) < 1e-9 * np.linalg.norm(Xs)
+    Xa = ric.riccati_from_hamiltonian(H, "antistable")
+    res = A.T @ Xa + Xa @ A - Xa @ B @ B.T @ Xa + Q
+    assert np.linalg.norm(res) < 1e-9 * (1 + np.linalg.norm(Xa) ** 2)
+    assert np.max(np.linalg.eigvals(A - B @ B.T @ Xa).real) > 0
+    assert np.max(np.linalg.eigvals(A - B @ B.T @ X).real) < 0
+
+
+def test_subspace_graph_and_basis():
+    A = np.array([[-1.0]])
+    H = _lq_hamiltonian(A, np.array([[1.0]]), np.array([[3.0]]))
+    U1, U2, ev = ric.invariant_subspace(H)
+    # 0 = -2x - x^2 + 3  ->  x = 1 (stabilising: -1 - x < 0)
+    assert ric.subspace_graph(U1, U2)[0, 0] == pytest.approx(1.0, rel=1e-13)
+    assert sorted(ev.real) == pytest.approx([-2.0, 2.0], rel=1e-13)
+    with pytest.raises(ValueError, match="not a graph"):
+        ric.subspace_graph(np.zeros((2, 2)), np.eye(2), "X")
+    with pytest.raises(ValueError, match="U_bot has 3 rows"):
+        ric.subspace_graph(np.eye(2), np.eye(3))
+
+
+def test_psd_test():
+    ok, m = ric.psd_test(np.diag([2.0, 0.0]))
+    assert ok and m == 0.0
+    # tolerance 1e-8 * 1e6 = 1e-2 below zero
+    ok, m = ric.psd_test(np.diag([1e6, -1e-1]), psd_tol=1e-8)
+    assert not ok and m == pytest.approx(-1e-1)
+    assert ric.psd_test(np.diag([1e6, -1e-3]), psd_tol=1e-8)[0]
