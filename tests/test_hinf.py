@@ -112,8 +112,8 @@ def test_riccati_from_hamiltonian_matches_scipy_are(setup3):
     assert ric.feasible
     A, B1, B2, C1, C2, D11, D12, D21, D22 = hinf.partition_plant(P, S.nmeas, S.ncon)
     m1, p1 = B1.shape[1], C1.shape[0]
-    B = np.hstack([B1, B2]); C = np.vstack([C1, C2])
-    D1d = np.hstack([D11, D12]); Dd1 = np.vstack([D11, D21])
+    B, C = np.hstack([B1, B2]), np.vstack([C1, C2])
+    D1d, Dd1 = np.hstack([D11, D12]), np.vstack([D11, D21])
     R = D1d.T @ D1d - scipy.linalg.block_diag(g ** 2 * np.eye(m1), np.zeros((S.ncon,) * 2))
     X = scipy.linalg.solve_continuous_are(A, B, C1.T @ C1, R, s=C1.T @ D1d)
     Rt = Dd1 @ Dd1.T - scipy.linalg.block_diag(g ** 2 * np.eye(p1), np.zeros((S.nmeas,) * 2))
@@ -167,7 +167,8 @@ def test_rho_max_backs_gamma_off(setup3):
 
 def test_hinfsyn_bad_plant_inputs(setup3):
     S = setup3
-    A = np.array(S.P.A); A[0, 0] = np.nan
+    A = np.array(S.P.A)
+    A[0, 0] = np.nan
     with pytest.raises(ValueError, match="NaN"):
         hinfsyn_checked(control.StateSpace(A, S.P.B, S.P.C, S.P.D), S.nmeas, S.ncon)
     with pytest.raises(ValueError, match="nmeas"):
