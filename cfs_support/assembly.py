@@ -52,18 +52,14 @@ import scipy.linalg as sla
 import control
 
 from .validation import as_finite_matrix, as_frd_array
-from .lft import (
-    DEFAULT_COND_LIMIT,
-    _as_index,
-    _make_ss,
-    _ss_mats,
-    feedback_static,
-    relative_condition,
-)
+from .lft import DEFAULT_COND_LIMIT, feedback_static, relative_condition
+from .systems import channel_indices, make_ss, norm2, ss_matrices
 
 __all__ = [
     "OUTPUT_KINDS",
     "Port",
+    "port_indices",
+    "non_port_channels",
     "mdk_statespace",
     "chain_mdk",
     "sdm_block",
@@ -108,8 +104,30 @@ class Port(NamedTuple):
     outputs: tuple
 
 
-def _port(port, sys, name="port"):
-    """Validate a port against a system; return (inputs, outputs) int arrays."""
+def port_indices(port: Port | tuple, sys: control.StateSpace | np.ndarray,
+                 name: str = "port") -> tuple[np.ndarray, np.ndarray]:
+    """Validate an attachment port against a system (Section 4.4.3, Fig. 4.11).
+
+    Parameters
+    ----------
+    port : Port or (inputs, outputs)
+        Colocated force inputs and sensor outputs, one per direction.
+    sys : control.StateSpace or ndarray (nf, ny, nu)
+        The system (or its FRD) the port belongs to.
+    name : str
+        Argument name for the error messages.
+
+    Returns
+    -------
+    inputs, outputs : ndarray of int
+        The port's channel indices (same length).
+
+    Raises
+    ------
+    ValueError
+        Malformed, empty, out-of-range or repeated channels, or different
+        numbers of inputs and outputs.
+    """
     if isinstance(port, Port):
         ins, outs = port.inputs, port.outputs
     else:
@@ -124,8 +142,8 @@ def _port(port, sys, name="port"):
         p, m = sys.shape[1], sys.shape[2]
     else:
         p, m = sys.noutputs, sys.ninputs
-    ins = _as_index(ins, m, f"{name}.inputs", "inputs")
-    outs = _as_index(outs, p, f"{name}.outputs", "outputs")
+    ins = channel_indices(ins, m, f"{name}.inputs", "inputs")
+    outs = channel_indices(outs, p, f"{name}.outputs", "outputs")
     if ins.size == 0:
         raise ValueError(f"{name} is empty: give at least one input and output channel")
     if ins.size != outs.size:
@@ -218,7 +236,7 @@ def mdk_statespace(M, D, K, force_map=None, sensor_map=None, outputs=_DEFAULT_OU
             Ds.append(C0 @ MinvB)
     sym = {"displacement": "x", "velocity": "v", "acceleration": "a"}
     labels = [f"{sym[o]}[{i}]" for o in outputs for i in range(r)]
-    return _make_ss(A, B, np.vstack(Cs), np.vstack(Ds), 0,
+    return make_ss(A, B, np.vstack(Cs), np.vstack(Ds), 0,
                     inputs=[f"f[{j}]" for j in range(m)], outputs=labels)
 
 
@@ -338,7 +356,7 @@ def modal_properties(sys, include_real=False):
         Sorted by increasing ``omega``.
     """
     if isinstance(sys, control.StateSpace):
-        A = _ss_mats(sys)[0]
+        A = ss_matrices(sys)[0]
     else:
         A = as_finite_matrix(np.asarray(sys, dtype=float), "A")
         if A.shape[0] != A.shape[1]:
@@ -450,8 +468,8 @@ def series_sdm_lft(blocks, couplings=None, outputs=_DEFAULT_OUTPUTS,
         F[i, n + i - 1] += dc
     Gc = feedback_static(G, F, np.r_[xs, vs], np.arange(n), cond_limit=cond_limit)
     sel = np.concatenate([3 * np.arange(n) + OUTPUT_KINDS.index(o) for o in outputs])
-    A, B, C, D = _ss_mats(Gc)
-    return _make_ss(A, B, C[sel], D[sel])
+    A, B, C, D = ss_matrices(Gc)
+    return make_ss(A, B, C[sel], D[sel])
 
 
 # ---------------------------------------------------------------------------
@@ -507,7 +525,7 @@ def modify(P, Z, port, geometry=None, cond_limit=DEFAULT_COND_LIMIT):
     -------
     Same representation as ``P``, same channels (the port channels are kept).
     """
-    ins, outs = _port(port, P)
+    ins, outs = port_indices(port, P)
     n = ins.size
     T = np.eye(n) if geometry is None else as_finite_matrix(
         np.asarray(geometry, dtype=float), "geometry", shape=(None, n))
@@ -544,7 +562,7 @@ def add_mass(P, mass, port, geometry=None, cond_limit=DEFAULT_COND_LIMIT):
     (I - T_xx (-m I))^-1 [T_xj; T_yj]`` (the printed figure repeats
     ``T_yj`` in the last factor: a typo).
     """
-    ins, _ = _port(port, P)
+    ins, _ = port_indices(port, P)
     npt = ins.size if geometry is None else np.atleast_2d(np.asarray(geometry)).shape[0]
     Z = _element_matrix(mass, npt, "mass", strict=True)
     return modify(P, Z, port, geometry=geometry, cond_limit=cond_limit)
@@ -559,7 +577,7 @@ def add_stiffness(P, stiffness, port, geometry=None, cond_limit=DEFAULT_COND_LIM
     two-channel port (Section 4.4.2: the outputs are then the displacements
     of the two points).  ``P`` must have displacement outputs at the port.
     """
-    ins, _ = _port(port, P)
+    ins, _ = port_indices(port, P)
     npt = ins.size if geometry is None else np.atleast_2d(np.asarray(geometry)).shape[0]
     Z = _element_matrix(stiffness, npt, "stiffness", strict=np.ndim(stiffness) == 0)
     return modify(P, Z, port, geometry=geometry, cond_limit=cond_limit)
@@ -567,7 +585,7 @@ def add_stiffness(P, stiffness, port, geometry=None, cond_limit=DEFAULT_COND_LIM
 
 def add_damping(P, damping, port, geometry=None, cond_limit=DEFAULT_COND_LIMIT):
     """Add a damper at a velocity/force port (as :func:`add_stiffness` with velocities)."""
-    ins, _ = _port(port, P)
+    ins, _ = port_indices(port, P)
     npt = ins.size if geometry is None else np.atleast_2d(np.asarray(geometry)).shape[0]
     Z = _element_matrix(damping, npt, "damping", strict=np.ndim(damping) == 0)
     return modify(P, Z, port, geometry=geometry, cond_limit=cond_limit)
@@ -748,7 +766,7 @@ def add_mass_off_cg(P, m2, r_bar, cg_port, psi=None, cond_limit=DEFAULT_COND_LIM
     """
     if np.ndim(r_bar) != 0 or not np.isfinite(r_bar) or r_bar < 0:
         raise ValueError(f"r_bar must be a finite distance >= 0, got {r_bar!r}")
-    ins, outs = _port(cg_port, P, "cg_port")
+    ins, outs = port_indices(cg_port, P, "cg_port")
     if ins.size != 3:
         raise ValueError(f"cg_port must have the 3 c.g. channels (x, y, phi), got {ins.size}")
     if psi is None:
@@ -761,18 +779,24 @@ def add_mass_off_cg(P, m2, r_bar, cg_port, psi=None, cond_limit=DEFAULT_COND_LIM
 # ---------------------------------------------------------------------------
 # connection of structures (Section 4.4.3, Figs. 4.11-4.13, eq. 4.12)
 # ---------------------------------------------------------------------------
-def _partition(ins, outs, m, p):
+def non_port_channels(ins: np.ndarray, outs: np.ndarray, m: int, p: int) -> tuple[np.ndarray, np.ndarray]:
+    """The channels of a system that are not in its port (``f1``/``z1`` of Fig. 4.11).
+
+    Parameters
+    ----------
+    ins, outs : array_like of int
+        Port inputs and outputs (from :func:`port_indices`).
+    m, p : int
+        Numbers of inputs and outputs of the system.
+
+    Returns
+    -------
+    rest_in, rest_out : ndarray of int
+        The remaining inputs and outputs, in increasing order.
+    """
     rest_in = np.setdiff1d(np.arange(m), ins)
     rest_out = np.setdiff1d(np.arange(p), outs)
     return rest_in, rest_out
-
-
-def _n2(X):
-    """2-norm of a matrix or of each matrix of a stack (0 for empty)."""
-    X = np.asarray(X)
-    if X.size == 0:
-        return np.zeros(X.shape[:-2]) if X.ndim > 2 else 0.0
-    return np.linalg.norm(X, ord=2, axis=(-2, -1))
 
 
 def _singular_static_error(cond, where=""):
@@ -806,8 +830,8 @@ def _connection_operands(P, K, p_port, k_port, channel_order):
             if not isinstance(S, control.StateSpace):
                 raise TypeError(f"{nm} must be a control.StateSpace or an FRD array, got {type(S).__name__}")
         pP, mP, pK, mK = P.noutputs, P.ninputs, K.noutputs, K.ninputs
-    pin, pout = _port(p_port, P, "p_port")
-    kin, kout = _port(k_port, K, "k_port")
+    pin, pout = port_indices(p_port, P, "p_port")
+    kin, kout = port_indices(k_port, K, "k_port")
     if pin.size != kin.size:
         raise ValueError(
             f"p_port has {pin.size} directions but k_port has {kin.size}: "
@@ -909,7 +933,7 @@ def connect(P, K, p_port, k_port, channel_order="thesis", remove_dropped=False,
         T[:, :pP, :mP] = P
         T[:, pP:, mP:] = K
         Bm = Rs[None] @ T @ Rin[None]
-        c = relative_condition(Bm, _n2(P[:, pout][:, :, pin]) + _n2(K[:, kout][:, :, kin]))
+        c = relative_condition(Bm, norm2(P[:, pout][:, :, pin]) + norm2(K[:, kout][:, :, kin]))
         if np.any(c > cond_limit):
             k = int(np.argmax(c > cond_limit))
             raise ValueError(
@@ -923,14 +947,14 @@ def connect(P, K, p_port, k_port, channel_order="thesis", remove_dropped=False,
             That = That[:, out_order][:, :, in_order]
         return That
 
-    Ap, Bp, Cp, Dp = _ss_mats(P)
-    Ak, Bk, Ck, Dk = _ss_mats(K)
+    Ap, Bp, Cp, Dp = ss_matrices(P)
+    Ak, Bk, Ck, Dk = ss_matrices(K)
     A = sla.block_diag(Ap, Ak)
     B = sla.block_diag(Bp, Bk).reshape(A.shape[0], m_tot)
     C = sla.block_diag(Cp, Ck).reshape(p_tot, A.shape[0])
     D = sla.block_diag(Dp, Dk).reshape(p_tot, m_tot)
     Qinv = Rs @ D @ Rin  # = D22 + H11
-    c = relative_condition(Qinv, _n2(Dp[np.ix_(pout, pin)]) + _n2(Dk[np.ix_(kout, kin)]))
+    c = relative_condition(Qinv, norm2(Dp[np.ix_(pout, pin)]) + norm2(Dk[np.ix_(kout, kin)]))
     if c > cond_limit:
         raise _singular_static_error(float(c))
     QRs = np.linalg.solve(Qinv, Rs)        # Q R^*
@@ -941,7 +965,7 @@ def connect(P, K, p_port, k_port, channel_order="thesis", remove_dropped=False,
     if channel_order == "thesis":
         Bc, Dc = Bc[:, in_order], Dc[:, in_order]
         Cc, Dc = Cc[out_order], Dc[out_order]
-    sysc = _make_ss(Ac, Bc, Cc, Dc, P.dt)
+    sysc = make_ss(Ac, Bc, Cc, Dc, P.dt)
     if remove_dropped:
         sysc = remove_dropped_modes(sysc, n, tol=tol)
     return sysc
@@ -995,8 +1019,8 @@ def interface_system(P, K, p_port, k_port, channel_order="thesis"):
         top = np.concatenate([T[:, out_order][:, :, in_order], -TR[:, out_order]], axis=2)
         bot = np.concatenate([RT[:, :, in_order], -(Rs[None] @ TR)], axis=2)
         return np.concatenate([top, bot], axis=1)
-    Ap, Bp, Cp, Dp = _ss_mats(P)
-    Ak, Bk, Ck, Dk = _ss_mats(K)
+    Ap, Bp, Cp, Dp = ss_matrices(P)
+    Ak, Bk, Ck, Dk = ss_matrices(K)
     A = sla.block_diag(Ap, Ak)
     ns = A.shape[0]
     B = sla.block_diag(Bp, Bk).reshape(ns, mP + mK)
@@ -1006,14 +1030,14 @@ def interface_system(P, K, p_port, k_port, channel_order="thesis"):
     Cg = np.vstack([C[out_order], Rs @ C])
     Dg = np.block([[D[np.ix_(out_order, in_order)], -D[out_order] @ Rin],
                    [Rs @ D[:, in_order], -Rs @ D @ Rin]])
-    return _make_ss(A, Bg, Cg, Dg, P.dt)
+    return make_ss(A, Bg, Cg, Dg, P.dt)
 
 
 def _constraint_maps(pin, pout, kin, kout, mP, pP, mK, pK):
     """Thesis channel orders and the constraint matrices R (inputs), R^* (outputs)."""
     n = pin.size
-    r1_in, r1_out = _partition(pin, pout, mP, pP)
-    r4_in, r4_out = _partition(kin, kout, mK, pK)
+    r1_in, r1_out = non_port_channels(pin, pout, mP, pP)
+    r4_in, r4_out = non_port_channels(kin, kout, mK, pK)
     in_order = np.r_[r1_in, pin, mP + kin, mP + r4_in].astype(int)
     out_order = np.r_[r1_out, pout, pP + kout, pP + r4_out].astype(int)
     Rin = np.zeros((mP + mK, n))
@@ -1056,18 +1080,18 @@ def connect_lft(P, K, p_port, cond_limit=DEFAULT_COND_LIMIT):
     block of :func:`connect`.
     """
     frd_mode = isinstance(P, np.ndarray)
-    pin, pout = _port(p_port, P, "p_port")
+    pin, pout = port_indices(p_port, P, "p_port")
     n = pin.size
     if frd_mode:
         P = as_frd_array(P, name="P")
         K = as_frd_array(K, name="K", nf=P.shape[0], shape=(n, n))
-        r_in, r_out = _partition(pin, pout, P.shape[2], P.shape[1])
+        r_in, r_out = non_port_channels(pin, pout, P.shape[2], P.shape[1])
         P11 = P[:, r_out][:, :, r_in]
         P12 = P[:, r_out][:, :, pin]
         P21 = P[:, pout][:, :, r_in]
         P22 = P[:, pout][:, :, pin]
         S = K + P22
-        c = relative_condition(S, _n2(K) + _n2(P22))
+        c = relative_condition(S, norm2(K) + norm2(P22))
         if np.any(c > cond_limit):
             k = int(np.argmax(c > cond_limit))
             raise ValueError(f"K + P22 is singular at frequency index {k} (condition number {c[k]:.3g})")
@@ -1079,15 +1103,15 @@ def connect_lft(P, K, p_port, cond_limit=DEFAULT_COND_LIMIT):
             f"K must be the {n}x{n} attachment transfer matrix of structure II, got "
             f"{K.noutputs}x{K.ninputs}"
         )
-    A, B, C, D = _ss_mats(P)
-    E, F, G, H = _ss_mats(K)
-    r_in, r_out = _partition(pin, pout, P.ninputs, P.noutputs)
+    A, B, C, D = ss_matrices(P)
+    E, F, G, H = ss_matrices(K)
+    r_in, r_out = non_port_channels(pin, pout, P.ninputs, P.noutputs)
     B1, B2 = B[:, r_in], B[:, pin]
     C1, C2 = C[r_out], C[pout]
     D11, D12 = D[np.ix_(r_out, r_in)], D[np.ix_(r_out, pin)]
     D21, D22 = D[np.ix_(pout, r_in)], D[np.ix_(pout, pin)]
     Qinv = D22 + H
-    c = relative_condition(Qinv, _n2(D22) + _n2(H))
+    c = relative_condition(Qinv, norm2(D22) + norm2(H))
     if c > cond_limit:
         raise _singular_static_error(float(c))
     QC2 = np.linalg.solve(Qinv, C2)
@@ -1097,7 +1121,7 @@ def connect_lft(P, K, p_port, cond_limit=DEFAULT_COND_LIMIT):
     Bcl = np.vstack([B1 - B2 @ QD21, F @ QD21])
     Ccl = np.hstack([C1 - D12 @ QC2, D12 @ QG])
     Dcl = D11 - D12 @ QD21
-    return _make_ss(Acl, Bcl, Ccl, Dcl, P.dt)
+    return make_ss(Acl, Bcl, Ccl, Dcl, P.dt)
 
 
 def remove_dropped_modes(sys, n_dof, tol=None, method="minreal"):
@@ -1173,7 +1197,7 @@ def remove_dropped_modes(sys, n_dof, tol=None, method="minreal"):
         raise ValueError(f"method must be 'minreal' or 'nearest_zero', got {method!r}")
     if n_dof == 0:
         return sys
-    A, B, C, D = _ss_mats(sys)
+    A, B, C, D = ss_matrices(sys)
     if method == "nearest_zero":
         return _truncate_nearest_zero(A, B, C, D, 2 * n_dof, sys.dt)
     scale = max(1.0, np.linalg.norm(np.hstack([A, B]), 1), np.linalg.norm(np.vstack([A, C]), 1))
@@ -1219,7 +1243,7 @@ def _truncate_nearest_zero(A, B, C, D, n_drop, dt):
     T11, T12, T22 = T[:k, :k], T[:k, k:], T[k:, k:]
     X = sla.solve_sylvester(T11, -T22, -T12)
     Bt, Ct = Z.T @ B, C @ Z
-    return _make_ss(T11, Bt[:k] - X @ Bt[k:], Ct[:, :k], D, dt)
+    return make_ss(T11, Bt[:k] - X @ Bt[k:], Ct[:, :k], D, dt)
 
 
 def join_mdk(M1, D1, K1, M2, D2, K2, dofs1, dofs2):
@@ -1241,8 +1265,8 @@ def join_mdk(M1, D1, K1, M2, D2, K2, dofs1, dofs2):
     mats1 = [as_finite_matrix(np.asarray(X, dtype=float), nm) for X, nm in ((M1, "M1"), (D1, "D1"), (K1, "K1"))]
     mats2 = [as_finite_matrix(np.asarray(X, dtype=float), nm) for X, nm in ((M2, "M2"), (D2, "D2"), (K2, "K2"))]
     n1, n2 = mats1[0].shape[0], mats2[0].shape[0]
-    d1 = _as_index(dofs1, n1, "dofs1", "degrees of freedom")
-    d2 = _as_index(dofs2, n2, "dofs2", "degrees of freedom")
+    d1 = channel_indices(dofs1, n1, "dofs1", "degrees of freedom")
+    d2 = channel_indices(dofs2, n2, "dofs2", "degrees of freedom")
     if d1.size != d2.size:
         raise ValueError("dofs1 and dofs2 must have the same length")
     rest2 = np.setdiff1d(np.arange(n2), d2)

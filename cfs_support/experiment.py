@@ -38,18 +38,17 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.signal import cont2discrete
 
 import control
 
 from .validation import as_frequency_grid, as_frd_array, as_rng
+from .systems import discretize, ss_matrices
 
 __all__ = [
     "chirp",
     "chirp_spectrum",
     "pseudo_random",
     "excitation_signal",
-    "discretize",
     "simulate_siso_experiments",
     "measure_frf",
     "assemble_mimo",
@@ -207,25 +206,6 @@ def _input_indices(sys, inputs):
     return idx
 
 
-def discretize(sys, fs=200.0, hold="zoh"):
-    """Exact sampled-data model of ``sys`` at ``fs`` (zero- or first-order hold).
-
-    Uses :func:`scipy.signal.cont2discrete`, i.e. the matrix exponential of
-    the augmented ``[[A, B], [0, 0]] / fs`` for the zero-order hold, which is
-    exact for a D/A converter that holds each sample.
-
-    Returns
-    -------
-    Ad, Bd, Cd, Dd : ndarray
-    """
-    if hold not in ("zoh", "foh"):
-        raise ValueError(f"hold must be 'zoh' or 'foh', got {hold!r}")
-    if not np.isscalar(fs) or not np.isfinite(fs) or fs <= 0:
-        raise ValueError(f"fs must be a positive sampling rate in Hz, got {fs!r}")
-    Ad, Bd, Cd, Dd, _ = cont2discrete((sys.A, sys.B, sys.C, sys.D), 1.0 / fs, method=hold)
-    return Ad, Bd, Cd, Dd
-
-
 def simulate_siso_experiments(sys, u, fs=200.0, inputs=None, hold="zoh"):
     """Time-domain response to ``u`` applied to each selected input in turn.
 
@@ -255,7 +235,7 @@ def simulate_siso_experiments(sys, u, fs=200.0, inputs=None, hold="zoh"):
     if not np.all(np.isfinite(u)):
         raise ValueError("u contains NaN or inf")
     idx = _input_indices(sys, inputs)
-    Ad, Bd, Cd, Dd = discretize(sys, fs, hold)
+    Ad, Bd, Cd, Dd = ss_matrices(discretize(sys, fs, hold))
     Bs = Bd[:, idx]
     Ds = Dd[:, idx]
     n, m, N = Ad.shape[0], len(idx), u.size
@@ -432,7 +412,7 @@ def exact_frf(sys, omega, fs=None, hold="zoh", inputs=None):
         A, B, C, D = sys.A, sys.B, sys.C, sys.D
         s = 1j * w
     else:
-        A, B, C, D = discretize(sys, fs, hold)
+        A, B, C, D = ss_matrices(discretize(sys, fs, hold))
         s = np.exp(1j * w / fs)
     B, D = B[:, idx], D[:, idx]
     n = A.shape[0]

@@ -14,7 +14,9 @@ evaluates the discrete controller against a continuous *truth* plant:
   ``||K - K_r||_inf <= 2 * sum(discarded HSV)``).
 * :func:`modal_realization` -- block-diagonal real (modal) form
   (:func:`control.modal_form`, i.e. SLICOT MB03RD ``bdschur``).
-* :func:`discretize` -- zero-order hold at 200 Hz (:func:`control.sample_system`).
+* :func:`discretize` -- zero-order hold at 200 Hz (:func:`control.sample_system`);
+  defined in :mod:`cfs_support.systems` (one sampled-data model for the
+  experiments of Chapter 3 and the controllers here) and re-exported.
 * :func:`implement_controller` -- the three in a row.
 * :func:`closed_loop_discrete` -- truth plant discretised exactly (ZOH) at the
   controller rate, one-sample computation delay on the controller output,
@@ -34,6 +36,7 @@ import numpy as np
 import control
 
 from .validation import as_finite_matrix, as_frequency_grid
+from .systems import discretize
 
 __all__ = [
     "ReductionResult",
@@ -145,16 +148,6 @@ def modal_realization(K):
         return K
     Km, _ = control.modal_form(K)
     return control.StateSpace(Km.A, Km.B, Km.C, Km.D, K.dt)
-
-
-def discretize(K, fs=FS_CFS):
-    """Zero-order-hold discretisation at ``fs`` Hz (7.2.2), via :func:`control.sample_system`."""
-    K = _ss(K, "K")
-    if K.dt not in (0, None):
-        raise ValueError("discretize needs a continuous-time system (dt=0)")
-    if not np.isfinite(fs) or fs <= 0:
-        raise ValueError(f"fs must be a positive sampling rate in Hz, got {fs!r}")
-    return control.sample_system(K, 1.0 / fs, method="zoh")
 
 
 def implement_controller(K, fs=FS_CFS, hsv_threshold=1e-4):

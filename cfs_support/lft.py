@@ -49,6 +49,7 @@ import numpy as np
 import control
 
 from .validation import as_frd_array, as_finite_matrix, as_frequency_grid
+from .systems import channel_indices, make_ss, norm2, ss_matrices
 
 __all__ = [
     "relative_condition",
@@ -79,30 +80,6 @@ class IllPosedInterconnectionError(ValueError):
 # ---------------------------------------------------------------------------
 # small helpers
 # ---------------------------------------------------------------------------
-def _ss_mats(sys):
-    """Return (A, B, C, D) of a StateSpace as float arrays of proper shape."""
-    n, m, p = sys.nstates, sys.ninputs, sys.noutputs
-    A = np.asarray(sys.A, dtype=float).reshape(n, n)
-    B = np.asarray(sys.B, dtype=float).reshape(n, m)
-    C = np.asarray(sys.C, dtype=float).reshape(p, n)
-    D = np.asarray(sys.D, dtype=float).reshape(p, m)
-    return A, B, C, D
-
-
-def _make_ss(A, B, C, D, dt=0, **names):
-    """Build a StateSpace, coping with zero states / zero channels.
-
-    ``names`` may hold ``inputs=[...]``/``outputs=[...]`` signal labels.
-    """
-    D = np.asarray(D, dtype=float)
-    p, m = D.shape
-    n = np.asarray(A).shape[0] if np.asarray(A).size else 0
-    A = np.asarray(A, dtype=float).reshape(n, n)
-    B = np.asarray(B, dtype=float).reshape(n, m)
-    C = np.asarray(C, dtype=float).reshape(p, n)
-    return control.StateSpace(A, B, C, D, dt, **names)
-
-
 def static_system(K, dt=0):
     """Return the static gain matrix ``K`` as a zero-state StateSpace.
 
@@ -115,7 +92,7 @@ def static_system(K, dt=0):
     """
     K = as_finite_matrix(np.asarray(K, dtype=float), name="K")
     p, m = K.shape
-    return _make_ss(np.zeros((0, 0)), np.zeros((0, m)), np.zeros((p, 0)), K, dt)
+    return make_ss(np.zeros((0, 0)), np.zeros((0, m)), np.zeros((p, 0)), K, dt)
 
 
 def _as_system_or_matrix(K, name):
@@ -161,12 +138,6 @@ def relative_condition(S, scale):
     return np.where(np.isfinite(c), c, np.inf)
 
 
-def _norm2(X):
-    if X.size == 0:
-        return np.zeros(X.shape[:-2])
-    return np.linalg.norm(X, ord=2, axis=(-2, -1))
-
-
 def _check_cond(M, what, where, cond_limit, terms=None):
     """Raise IllPosedInterconnectionError if ``M`` (or a stack of M) is singular.
 
@@ -177,9 +148,9 @@ def _check_cond(M, what, where, cond_limit, terms=None):
     if M.size == 0:
         return
     if terms is None:
-        scale = 1.0 + _norm2(M - np.eye(M.shape[-1]))
+        scale = 1.0 + norm2(M - np.eye(M.shape[-1]))
     else:
-        scale = sum(_norm2(np.asarray(t)) for t in terms)
+        scale = sum(norm2(np.asarray(t)) for t in terms)
     c = relative_condition(M, scale)
     if np.ndim(c) == 0:
         if c > cond_limit:
@@ -239,7 +210,7 @@ def frd(sys, omega):
         raise ValueError("frd() evaluates continuous-time systems only (s = j*omega)")
     p, m = S.noutputs, S.ninputs
     if S.nstates == 0:
-        D = _ss_mats(S)[3]
+        D = ss_matrices(S)[3]
         return np.broadcast_to(D.astype(complex), (w.size, p, m)).copy()
     H = np.asarray(S(1j * w, squeeze=False, warn_infinite=False))
     H = H.reshape(p, m, w.size)
@@ -255,14 +226,14 @@ def _lft_lower_ss(G, K, cond_limit, label="G", klabel="K"):
     With y = G22 channel (fed to K) and u = K output (driving G):
     ``(I - D22 Dk) y = C2 x + D21 w + D22 Ck xk``, ``u = Ck xk + Dk y``.
     """
-    A, B, C, D = _ss_mats(G)
+    A, B, C, D = ss_matrices(G)
     if isinstance(K, np.ndarray):
         Dk = K
         Ak = np.zeros((0, 0))
         Bk = np.zeros((0, Dk.shape[1]))
         Ck = np.zeros((Dk.shape[0], 0))
     else:
-        Ak, Bk, Ck, Dk = _ss_mats(K)
+        Ak, Bk, Ck, Dk = ss_matrices(K)
     nu2, ny2 = Dk.shape  # K has ny2 inputs, nu2 outputs
     p, m = D.shape
     if ny2 > p or nu2 > m:
@@ -293,7 +264,7 @@ def _lft_lower_ss(G, K, cond_limit, label="G", klabel="K"):
     Ccl = np.hstack([C1 + D12 @ Ux, D12 @ Uk])
     Dcl = D11 + D12 @ Uw
     Acl = Acl.reshape(n + nk, n + nk)
-    return _make_ss(Acl, Bcl.reshape(n + nk, m1), Ccl.reshape(p1, n + nk), Dcl,
+    return make_ss(Acl, Bcl.reshape(n + nk, m1), Ccl.reshape(p1, n + nk), Dcl,
                     _common_dt(G, K))
 
 
@@ -392,11 +363,11 @@ def _flip(G, ny1, nu1):
         po = np.r_[ny1:p, 0:ny1]
         pi = np.r_[nu1:m, 0:nu1]
         return G[:, po][:, :, pi]
-    A, B, C, D = _ss_mats(G)
+    A, B, C, D = ss_matrices(G)
     p, m = D.shape
     po = np.r_[ny1:p, 0:ny1].astype(int)
     pi = np.r_[nu1:m, 0:nu1].astype(int)
-    return _make_ss(A, B[:, pi], C[po], D[np.ix_(po, pi)], G.dt)
+    return make_ss(A, B[:, pi], C[po], D[np.ix_(po, pi)], G.dt)
 
 
 def _io(sysobj, kind):
@@ -530,8 +501,8 @@ def _star_frd(P, K, ny, nu, cond_limit):
 
 
 def _star_ss(P, K, ny, nu, cond_limit):
-    Ap, Bp, Cp, Dp = _ss_mats(P)
-    Ak, Bk, Ck, Dk = _ss_mats(K)
+    Ap, Bp, Cp, Dp = ss_matrices(P)
+    Ak, Bk, Ck, Dk = ss_matrices(K)
     pP, mP = Dp.shape
     pK, mK = Dk.shape
     p1, m1 = pP - ny, mP - nu
@@ -564,7 +535,7 @@ def _star_ss(P, K, ny, nu, cond_limit):
     put(2, 0, Dp[p1:, :m1]); put(2, 2, Dp[p1:, m1:])
     put(1, 1, Dk[nu:, ny:]); put(1, 3, Dk[nu:, :ny])
     put(3, 1, Dk[:nu, ny:]); put(3, 3, Dk[:nu, :ny])
-    Ga = _make_ss(Aa, Ba, Ca, Da, _common_dt(P, K))
+    Ga = make_ss(Aa, Ba, Ca, Da, _common_dt(P, K))
     Pi = np.zeros((nu + ny, ny + nu))
     Pi[:nu, ny:] = np.eye(nu)   # uP2 = yK1
     Pi[nu:, :ny] = np.eye(ny)   # uK1 = yP2
@@ -595,12 +566,12 @@ def feedback_static(G, F, out_idx, in_idx, cond_limit=DEFAULT_COND_LIMIT):
     if gk not in ("ss", "frd"):
         raise TypeError("G must be a StateSpace or an FRD array (nf, ny, nu)")
     p, m = _io(Gv, gk)
-    out_idx = _as_index(out_idx, p, "out_idx", "outputs")
-    in_idx = _as_index(in_idx, m, "in_idx", "inputs")
+    out_idx = channel_indices(out_idx, p, "out_idx", "outputs")
+    in_idx = channel_indices(in_idx, m, "in_idx", "inputs")
     F = as_finite_matrix(np.asarray(F), name="F", shape=(in_idx.size, out_idx.size))
     if gk == "ss":
-        A, B, C, D = _ss_mats(Gv)
-        Ga = _make_ss(A, np.hstack([B, B[:, in_idx]]), np.vstack([C, C[out_idx]]),
+        A, B, C, D = ss_matrices(Gv)
+        Ga = make_ss(A, np.hstack([B, B[:, in_idx]]), np.vstack([C, C[out_idx]]),
                       np.block([[D, D[:, in_idx]], [D[out_idx], D[np.ix_(out_idx, in_idx)]]]),
                       Gv.dt)
         return _lft_lower_ss(Ga, F.astype(float), cond_limit, klabel="F")
@@ -608,16 +579,3 @@ def feedback_static(G, F, out_idx, in_idx, cond_limit=DEFAULT_COND_LIMIT):
                          np.concatenate([Gv[:, out_idx], Gv[:, out_idx][:, :, in_idx]], axis=2)],
                         axis=1)
     return _lft_lower_frd(Ha, F, cond_limit, klabel="F")
-
-
-def _as_index(idx, n, name, what):
-    arr = np.atleast_1d(np.asarray(idx))
-    if arr.ndim != 1 or (arr.size and not np.issubdtype(arr.dtype, np.integer)):
-        raise ValueError(f"{name} must be a sequence of integer channel indices, got {idx!r}")
-    arr = arr.astype(int)
-    if arr.size and (arr.min() < 0 or arr.max() >= n):
-        raise ValueError(
-            f"{name}={arr.tolist()} is out of range: the system has {n} {what} "
-            f"(valid indices 0..{n - 1})"
-        )
-    return arr

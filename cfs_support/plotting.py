@@ -8,11 +8,19 @@ Markdown, so that a notebook cell stays one call long.
 """
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+import numpy.typing as npt
 
 from .validation import as_frd_array, as_frequency_grid
 
-__all__ = ["rms_sum", "plot_frf_magnitude", "plot_frf_phase", "plot_rms_sums", "markdown_table", "show_table"]
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+__all__ = ["rms_sum", "plot_frf_magnitude", "plot_frf_phase", "plot_rms_sums", "log_frequency_axis",
+           "markdown_table", "show_table"]
 
 
 def rms_sum(H):
@@ -94,6 +102,41 @@ def plot_rms_sums(ax, omega, frds, title=None, styles=None):
     """RMS sums (:func:`rms_sum`) of several MIMO data sets on one log axis."""
     return plot_frf_magnitude(ax, omega, {k: rms_sum(v) for k, v in frds.items()},
                               title=title, styles=styles, ylabel="RMS sum of magnitudes")
+
+
+def log_frequency_axis(ax: Axes, xlim: tuple[float, float] | None = None) -> Axes:
+    """Logarithmic frequency axis in the style of the thesis's Chapter 7 plots (Figs. 7.1-7.13).
+
+    Sets the x scale to log and hides the minor tick labels (the log
+    decades 1, 10, 100 rad/s stay labelled, the crowded 2-9 labels do not).
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    xlim : (float, float), optional
+        Frequency range [rad/s] to show.
+
+    Returns
+    -------
+    matplotlib Axes
+        ``ax``.
+
+    Raises
+    ------
+    ValueError
+        ``xlim`` not two positive increasing frequencies.
+    """
+    from matplotlib.ticker import NullFormatter
+
+    if xlim is not None:
+        lo, hi = (float(v) for v in xlim)
+        if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
+            raise ValueError(f"xlim must be two positive increasing frequencies, got {xlim!r}")
+    ax.set_xscale("log")
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    if xlim is not None:
+        ax.set_xlim(lo, hi)
+    return ax
 
 
 def _cell(x, digits):

@@ -2,11 +2,37 @@
 
 Built from M, D, K with :mod:`cfs_support.assembly` (never from the truth
 simulators): a grounded chain of ``n`` masses, Rayleigh damping, force inputs
-at every mass and displacement or acceleration outputs.
+at every mass and displacement or acceleration outputs; and the two chains of
+the docking tests (structure I grounded, structure II free-free with a
+rigid-body mode) with their direct M, D, K join as the independent reference.
 """
 import numpy as np
 
-from cfs_support.assembly import chain_mdk, mdk_statespace
+from cfs_support.assembly import chain_mdk, join_mdk, mdk_statespace
+
+W = np.logspace(-1, 1.5, 150)
+
+# structure I: grounded chain; structure II: free-free chain (rigid-body mode)
+M1, D1, K1 = chain_mdk([1.0, 2.0, 1.5], [0.02, 0.03, 0.01], [1.0, 3.0, 2.0])
+M2, D2, K2 = chain_mdk([0.5, 0.3], [0.0, 0.01], [0.0, 2.0])
+ACC = ("acceleration",)
+
+
+def rel(a, b):
+    """Largest entry error relative to the largest entry of the reference ``b``."""
+    return np.max(np.abs(a - b)) / np.max(np.abs(b))
+
+
+def docking_plants(port1=(2,), port2=(0,)):
+    """P (force at every mass -> acceleration), K11 at port2, docked reference."""
+    P = mdk_statespace(M1, D1, K1, outputs=ACC)
+    E2 = np.eye(2)[:, list(port2)]
+    K = mdk_statespace(M2, D2, K2, force_map=E2, sensor_map=E2.T, outputs=ACC)
+    Mj, Dj, Kj, L2 = join_mdk(M1, D1, K1, M2, D2, K2, list(port1), list(port2))
+    rest = [i for i in range(3) if i not in port1]
+    S = np.eye(Mj.shape[0])[:, rest]
+    Pd = mdk_statespace(Mj, Dj, Kj, force_map=S, sensor_map=S.T, outputs=ACC)
+    return P, K, Pd, rest
 
 
 def flex_plant(n=3, accel=False):

@@ -208,8 +208,6 @@ def test_bad_inputs(sys2):
         ex.measure_frf(sys2, excitation="impulse")
     with pytest.raises(TypeError, match="rng"):
         ex.measure_frf(sys2, rng="seed")
-    with pytest.raises(ValueError, match="hold"):
-        ex.discretize(sys2, hold="tustin")
     with pytest.raises(ValueError, match="strictly increasing"):
         ex.exact_frf(sys2, [3.0, 2.0])
     with pytest.raises(ValueError, match="empty"):

@@ -70,7 +70,7 @@ from cfs_support.identification import fit_modal
 from cfs_support.modal import ModalModel
 from cfs_support.uff import read_frf_uff
 from cfs_support.control_design import implement_and_evaluate
-from cfs_support.docking import nearest_axis_poles
+from cfs_support.evaluation import nearest_axis_poles
 from cfs_support.plotting import plot_frf_magnitude, rms_sum, show_table
 from cfs_support.results import Results, thesis_values
 
@@ -470,7 +470,7 @@ print(f"controller states: {K_impl.nstates} before, {red.K.nstates} after reduct
 
 # %%
 def nearest_poles(poles, n=6):
-    """Table rows (|z|, |s|, zeta) of the z-plane poles nearest the unit circle (`docking.nearest_axis_poles`)."""
+    """Table rows (|z|, |s|, zeta) of the z-plane poles nearest the unit circle (`evaluation.nearest_axis_poles`)."""
     ap = nearest_axis_poles(poles, n=n, dt=1 / fs)
     return [[abs(z), fr, zt] for z, fr, zt in zip(ap.poles, ap.frequency, ap.damping)]
 

@@ -90,21 +90,22 @@ import time
 import warnings
 import numpy as np
 import matplotlib.pyplot as plt
-from matplotlib.ticker import NullFormatter
 import control
 
 from cfs_support import control_design as cd
 from cfs_support import synthesis as sp
 from cfs_support.synthesis import synthesis_setup
-from cfs_support.docking import peak_reduction, nearest_axis_poles
+from cfs_support.evaluation import least_damped_near, nearest_axis_poles, peak_reduction
 from cfs_support.uff import read_frf_uff
 from cfs_support.dk import closed_loop_frd, to_mu_structure
 from cfs_support.mu import mu_bounds, mu_upper_bound
-from cfs_support.plotting import plot_frf_magnitude, plot_frf_phase, rms_sum, show_table
+from cfs_support.plotting import log_frequency_axis, plot_frf_magnitude, plot_frf_phase, rms_sum, show_table
 from cfs_support.results import Results, thesis_values
 import json
 from cfs_support import connection as cn
 from cfs_support import docking as dkg
+from cfs_support import docking_simulation as dsim
+from cfs_support.systems import subsystem
 from cfs_support.assembly import Port, connect_lft, modal_properties, add_mass
 from cfs_support.identification import fit_modal
 
@@ -131,7 +132,7 @@ sel = np.where(w_data <= id_w_max)[0][::id_step]
 t0 = time.perf_counter()
 model = cd.identify_cfs_model(w_data[sel], H_data[sel][:, :, VC + [PM1]], n_modes, max_nfev=id_max_nfev)
 G_id = model.to_statespace()
-G_nom = control.StateSpace(G_id.A, G_id.B, G_id.C[ACC456], G_id.D[ACC456])   # vc1-3 + pm1 -> acc 4-6
+G_nom = subsystem(G_id, ACC456)   # vc1-3 + pm1 -> acc 4-6
 f_id = np.sort(model.f)
 print(f"identification: {time.perf_counter() - t0:.1f} s; modes (rad/s) {np.round(f_id, 3)}")
 
@@ -185,7 +186,7 @@ fig, ax = plt.subplots(figsize=(7.5, 4.2))
 plot_frf_magnitude(ax, w_eval, {"open loop (truth)": r_ol, "closed loop (truth, 200 Hz)": r_cl},
                    styles={"open loop (truth)": {"ls": "--"}}, ylabel="RMS sum, acc 4–6 / pm 1",
                    title="Fig. 7.1 — best voice-coil controller (truth CFS)")
-ax.set_xscale("log"); ax.xaxis.set_minor_formatter(NullFormatter())
+log_frequency_axis(ax)
 plt.show()
 show_table([[m + 1, pr_nom.mode_freqs[m], pr_nom.open_peak[m], pr_nom.closed_peak[m], pr_nom.ratio[m],
              pr_nom.ratio_db[m]] for m in range(n_modes)],
@@ -301,7 +302,7 @@ c62 = {"open loop (truth)": cl.frd_open[:, 5, 0], "closed loop (truth)": cl.frd[
 sty = {"open loop (truth)": {"ls": "--"}}
 plot_frf_magnitude(axs[0], w_eval, c62, styles=sty, title="Fig. 7.2 — proof mass 1 to accelerometer 6")
 plot_frf_phase(axs[1], w_eval, c62, styles=sty)
-axs[0].set_xscale("log"); axs[0].xaxis.set_minor_formatter(NullFormatter())
+log_frequency_axis(axs[0])
 plt.show()
 
 # %% [markdown]
@@ -318,7 +319,7 @@ plot_frf_magnitude(ax, w_eval, {"open loop, all six": r_ol6, "closed loop, all s
                                 "closed loop, acc 1–3 only": r_cl13},
                    styles={"open loop, all six": {"ls": "--"}, "closed loop, acc 1–3 only": {"ls": ":"}},
                    ylabel="RMS sum / pm 1", title="Fig. 7.3 — response at all accelerometers (truth)")
-ax.set_xscale("log"); ax.xaxis.set_minor_formatter(NullFormatter())
+log_frequency_axis(ax)
 plt.show()
 pr6 = peak_reduction(w_eval, cl.frd_open, cl.frd, f_id)
 pr13 = peak_reduction(w_eval, cl.frd_open[:, :3], cl.frd[:, :3], f_id)
@@ -355,7 +356,7 @@ plot_frf_magnitude(ax, w_eval, {"open loop, all six": r_ol6, "closed loop, all s
                    styles={"open loop, all six": {"ls": "--"}, "closed loop, acc 1–3 only": {"ls": ":"},
                            "best controller, acc 1–3 only": {"ls": "-.", "lw": 0.8}},
                    ylabel="RMS sum / pm 1", title="Fig. 7.4 — less performance specified (truth)")
-ax.set_xscale("log"); ax.xaxis.set_minor_formatter(NullFormatter())
+log_frequency_axis(ax)
 plt.show()
 pr74 = peak_reduction(w_eval, cl74.frd_open[:, 3:6], cl74.frd[:, 3:6], f_id)
 amp_13_74 = float(np.max(rms_sum(cl74.frd[:, :3]) / r_ol13))
@@ -476,7 +477,7 @@ res.claim("sec_7_3.str2_model.fit_error", err_s2, tol=0.15,
 
 # %%
 PORT = Port((4, 5), (3, 4))          # Fx, Fy -> ax, ay in P below
-P_cfs = control.StateSpace(P_att.A, P_att.B, P_att.C[[3, 4, 5, 6, 7]], P_att.D[[3, 4, 5, 6, 7]])
+P_cfs = subsystem(P_att, [3, 4, 5, 6, 7])
 P_docked_id = connect_lft(P_cfs, K_str2, PORT)
 f_dock_id = np.sort(modal_properties(P_docked_id)[0])
 f_dock_id = f_dock_id[f_dock_id < id_w_max]
@@ -508,7 +509,7 @@ res.claim("sec_7_3.docked_prediction.str2_mode_rel_err", abs(f_dock_id[k_s2] / f
 P_hat = dkg.docking_uncertainty(P_cfs, K_str2, p_port=PORT)
 ext = dkg.docking_extremes(P_hat)
 w_chk = np.linspace(2.0, 60.0, 400)
-P11 = control.StateSpace(P_cfs.A, P_cfs.B[:, :4], P_cfs.C[:3], P_cfs.D[:3, :4])
+P11 = subsystem(P_cfs, range(3), range(4))
 H11 = closed_loop_frd(P11, w_chk)
 Hdock = closed_loop_frd(P_docked_id, w_chk)[:, :3, :4]
 rel = lambda a, b: float(np.linalg.norm(a - b) / np.linalg.norm(b))   # noqa: E731
@@ -570,7 +571,7 @@ for key, (label, des) in designs.items():
     on_orig = cd.implement_and_evaluate(des.K, truth, fs=fs, hsv_threshold=hsv_threshold, **loop46)
     on_dock = cd.implement_and_evaluate(des.K, truth_docked, Kd=on_orig.Kd, **loop46)
     evals[key] = (on_orig, on_dock)
-ol_dock_poles = dkg.nearest_axis_poles(control.sample_system(truth_docked, 1 / fs), n=12)
+ol_dock_poles = nearest_axis_poles(control.sample_system(truth_docked, 1 / fs), n=12)
 i_ol = int(np.argmin(np.abs(ol_dock_poles.frequency - f_dock_truth[i_s2_truth])))
 print(f"open-loop Str2 mode on the bolted truth: {ol_dock_poles.frequency[i_ol]:.3f} rad/s, "
       f"ζ = {ol_dock_poles.damping[i_ol]:.4f}")
@@ -588,7 +589,7 @@ for row, (key, (label, des)) in enumerate(designs.items()):
         plot_frf_magnitude(axs[row, col], w_eval, {"open loop": rms_sum(lp.frd_open), "closed loop": rms_sum(lp.frd)},
                            styles={"open loop": {"ls": "--"}}, ylabel="RMS sum acc 4–6",
                            title=f"Fig. {figno[key]} {label}: {name}" + ("" if lp.stable else " — UNSTABLE"))
-        axs[row, col].set_xscale("log"); axs[row, col].xaxis.set_minor_formatter(NullFormatter())
+        log_frequency_axis(axs[row, col])
 plt.tight_layout()
 plt.show()
 
@@ -596,9 +597,9 @@ rows = []
 for key, (label, des) in designs.items():
     for name, imp, fm in (("original", evals[key][0], f_id), ("docked", evals[key][1], f_dock_id)):
         lp = imp.loop
-        ap = dkg.nearest_axis_poles(lp.poles, n=3, dt=1 / fs)
+        ap = nearest_axis_poles(lp.poles, n=3, dt=1 / fs)
         pr = peak_reduction(w_eval, lp.frd_open, lp.frd, fm)
-        js = int(np.argmin(np.abs(dkg.nearest_axis_poles(lp.poles, n=40, dt=1 / fs).frequency - f_dock_id[k_s2])))
+        js = int(np.argmin(np.abs(nearest_axis_poles(lp.poles, n=40, dt=1 / fs).frequency - f_dock_id[k_s2])))
         rows.append([label, name, lp.stable, float(np.max(ap.s.real)),
                      ", ".join(f"{z.real:.3f}{z.imag:+.2f}j" for z in ap.s), float(np.min(pr.ratio[:n_first])),
                      float(pr.ratio[0]), des.mu_peak, imp.n_states_before, imp.n_states_after])
@@ -658,7 +659,7 @@ res.claim("fig_7_13.docked.less_than_docking_block", bool(perf_db["c", "docked"]
 # %%
 rows = [["open loop", ol_dock_poles.frequency[i_ol], ol_dock_poles.damping[i_ol]]]
 for key, (label, des) in designs.items():
-    f_j, z_j = dkg.least_damped_near(evals[key][1].loop.poles, f_dock_truth[i_s2_truth], dt=1 / fs)
+    f_j, z_j = least_damped_near(evals[key][1].loop.poles, f_dock_truth[i_s2_truth], dt=1 / fs)
     rows.append([label, f_j, z_j])
     res.claim(f"fig_{figno[key].replace('.', '_')}.docked.str2_mode_unstable", bool(z_j < 0), expected=(key == "a"),
               note=f"least-damped closed-loop pole near the Str2 mode: ζ = {z_j:.4f} "
@@ -684,7 +685,7 @@ for fac in str2_strip_factors:
     row = [fac, w_s]
     for key in designs:
         lp = cd.implement_and_evaluate(designs[key][1].K, T_s, Kd=evals[key][0].Kd, **{**loop46, "omega": None}).loop
-        row += [lp.stable, dkg.least_damped_near(lp.poles, w_s, dt=1 / fs)[1]]
+        row += [lp.stable, least_damped_near(lp.poles, w_s, dt=1 / fs)[1]]
     rows.append(row)
 t56_experiment_str2 = thesis_values("table_5_6")["experiment"]["str2_flexible_mode"]   # target (5.6)
 show_table(rows, ["strip thickness factor", "bolted Str2 mode (rad/s)", "(a) stable", "(a) ζ near Str2 mode",
@@ -737,7 +738,7 @@ res.claim("fig_7_11.docked_sensitivity.covers_thesis_mode",
 
 # %%
 G_mass_full = add_mass(P_att, lss_mass, port_att)
-G_mass = control.StateSpace(G_mass_full.A, G_mass_full.B[:, :4], G_mass_full.C[ACC456], G_mass_full.D[np.ix_(ACC456, range(4))])
+G_mass = subsystem(G_mass_full, ACC456, range(4))
 des_mass = cd.design_controller(G_mass, w_mu_grid, **design_kw, **setup_kw)
 masses = (0.0, 0.430, lss_mass)
 mass_eval = {}
@@ -752,7 +753,7 @@ curves = {"open loop, unmodified (truth)": rms_sum(mass_eval[0.0].loop.frd_open)
 curves.update({f"closed loop, {1000 * mkg:.0f} g": rms_sum(mass_eval[mkg].loop.frd) for mkg in masses})
 plot_frf_magnitude(ax, w_eval, curves, styles={"open loop, unmodified (truth)": {"ls": "--"}},
                    ylabel="RMS sum acc 4–6 / pm 1", title="Fig. 7.10 — controller designed with 953 g, mass-modified truth")
-ax.set_xscale("log"); ax.xaxis.set_minor_formatter(NullFormatter())
+log_frequency_axis(ax)
 plt.show()
 band_hi = (w_eval >= 15.0) & (w_eval <= 45.0)
 rows = []
@@ -799,7 +800,7 @@ res.claim("fig_7_10.mass_lowers_high_freq_response", bool(rows[2][4] < rows[0][4
 model_pm = cd.identify_cfs_model(w_data[sel], H_data[sel], n_modes, proof_mass_column=(3, 4, 5),
                                  max_nfev=pm_id_max_nfev, stage1=model)
 Gp_id = model_pm.to_statespace()
-G_pmc = control.StateSpace(Gp_id.A, Gp_id.B, Gp_id.C[ACC456], Gp_id.D[ACC456])   # vc1-3, pm1-3 -> acc 4-6
+G_pmc = subsystem(Gp_id, ACC456)   # vc1-3, pm1-3 -> acc 4-6
 PMS = [3, 4, 5]
 pm_setup_kw = dict(control_inputs=PMS, disturbance_inputs=[0], disturbance_integrators=0, disturbance_gain=1.0,
                    additive=additive_level, multiplicative=multiplicative_level, noise=pm_noise_level,
@@ -834,7 +835,7 @@ curves.update({f"closed, {a:g} N" + (" (stroke limit)" if a == max(pm_amplitudes
 plot_frf_magnitude(axs[1], r_mid.omega, curves, styles={"open loop": {"ls": "--"}}, ylabel="RMS sum, all six acc / vc 1",
                    title="Fig. 7.5 — through the nonlinear proof masses (chirp)")
 for ax in axs:
-    ax.set_xscale("log"); ax.xaxis.set_minor_formatter(NullFormatter()); ax.set_xlim(2.0, 60.0)
+    log_frequency_axis(ax, xlim=(2.0, 60.0))
 plt.show()
 rows = [["linear truth", "—", "—", float(np.min(pr_pm_lin.ratio[:3])), float(pr_pm_lin.ratio[0]), False]]
 for amp, r in pm_runs.items():
@@ -887,7 +888,7 @@ plot_frf_magnitude(ax, w76, {"experiment (nonlinear, bearing noise)": fr76.H[:, 
                              "identified model": H_mod76},
                    styles={"friction/noise-free reference": {"ls": ":"}, "identified model": {"ls": "--"}},
                    title="Fig. 7.6 — proof mass 1 to accelerometer 4 (colocated)")
-ax.set_xscale("log"); ax.xaxis.set_minor_formatter(NullFormatter()); ax.set_xlim(1.0, 60.0)
+log_frequency_axis(ax, xlim=(1.0, 60.0))
 plt.show()
 lo = (w76 >= 1.0) & (w76 <= 5.0)
 dev = float(np.median(np.abs(fr76.H[lo, 3, 0] / fr76.H_ref[lo, 3, 0] - 1)))
@@ -972,7 +973,7 @@ else:
 #
 # "Visually, Str2's motion in its main direction 1 mode increased with time
 # when the controller is on ... A descriptive analogy is motions of the tail
-# wagging the dog" (7.3.2).  `docking.docking_simulation` runs the 200 Hz loop
+# wagging the dog" (7.3.2).  `docking_simulation.docking_simulation` runs the 200 Hz loop
 # (ZOH, one-sample delay) on the truth CFS with a resting Str2 appended, and
 # switches at $t_0$ to the bolted truth, the state carried over by a
 # perfectly inelastic impact (`mdk_switch_map` with the generalised momentum
@@ -992,12 +993,12 @@ M2, D2, K2 = bolt["str2"]["M"][ix2], bolt["str2"]["D"][ix2], bolt["str2"]["K"][i
 A2 = np.block([[np.zeros((n2, n2)), np.eye(n2)], [-np.linalg.solve(M2, K2), -np.linalg.solve(M2, D2)]])
 n_s2_out = truth_docked_full.noutputs - truth.noutputs
 str2_rest = control.ss(A2, np.zeros((2 * n2, 1)), np.zeros((n_s2_out, 2 * n2)), np.zeros((n_s2_out, 1)))
-plant_free = dkg.append_secondary(truth, str2_rest)  # Str2 at rest before docking: its sensors read zero
+plant_free = dsim.append_secondary(truth, str2_rest)  # Str2 at rest before docking: its sensors read zero
 nq = 9                                               # CFS truth DOFs; states [q, q', proof-mass loops]
 q_cols = list(range(nq)) + list(range(truth.nstates, truth.nstates + n2))
 v_cols = list(range(nq, 2 * nq)) + list(range(truth.nstates + n2, truth.nstates + 2 * n2))
-switch = dkg.assemble_state_map(truth_docked_full.nstates, plant_free.nstates,
-                                [(list(range(2 * nr)), q_cols + v_cols, dkg.mdk_switch_map(L_b, M_b_full)),
+switch = dsim.assemble_state_map(truth_docked_full.nstates, plant_free.nstates,
+                                [(list(range(2 * nr)), q_cols + v_cols, dsim.mdk_switch_map(L_b, M_b_full)),
                                  (list(range(2 * nr, 2 * nr + 6)), list(range(2 * nq, 2 * nq + 6)), "identity")])
 _, u_dist = pseudo_random(fs, sim_duration, sim_band, rng=seed)
 n_sim = u_dist.size
@@ -1005,7 +1006,7 @@ dist = (sim_level * u_dist)[:, None]
 Kzero = control.ss(np.zeros((1, 1)), np.zeros((1, 3)), np.zeros((3, 1)), np.zeros((3, 3)), 1 / fs)
 sims = {}
 for label, Kd_ in (("open loop", Kzero), ("(a) nominal", evals["a"][0].Kd), ("(b) docking block", evals["b"][0].Kd)):
-    sims[label] = dkg.docking_simulation(plant_free, truth_docked_full, Kd_, fs, t0=sim_t_dock, t_end=(n_sim - 1) / fs,
+    sims[label] = dsim.docking_simulation(plant_free, truth_docked_full, Kd_, fs, t0=sim_t_dock, t_end=(n_sim - 1) / fs,
                                          disturbance=dist, disturbance_inputs=[PM1], control_inputs=VC,
                                          measured_outputs=ACC456, switch_map=switch, alias_check="off")
 i_s2 = list(truth_docked_full.output_labels).index("str2_acc2_d1")
