@@ -45,9 +45,11 @@ identified model beyond what the chapter says must be identified.
 """
 from __future__ import annotations
 
-from typing import NamedTuple, Sequence
+from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
+import numpy.typing as npt
 import scipy.linalg as sla
 import control
 
@@ -173,7 +175,9 @@ def _check_outputs(outputs):
 # ---------------------------------------------------------------------------
 # spring-damper-mass models (Section 4.3)
 # ---------------------------------------------------------------------------
-def mdk_statespace(M, D, K, force_map=None, sensor_map=None, outputs=_DEFAULT_OUTPUTS):
+def mdk_statespace(M: npt.ArrayLike, D: npt.ArrayLike, K: npt.ArrayLike, force_map: npt.ArrayLike | None = None,
+                   sensor_map: npt.ArrayLike | None = None,
+                   outputs: Sequence[str] = _DEFAULT_OUTPUTS) -> control.StateSpace:
     """State space of ``M q'' + D q' + K q = B0 f`` with sensors ``C0 q``.
 
     Parameters
@@ -261,7 +265,7 @@ def _sdm_params(m, d, k):
     return m, d, k
 
 
-def chain_mdk(m, d, k):
+def chain_mdk(m: npt.ArrayLike, d: npt.ArrayLike, k: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Mass, damping and stiffness matrices of a grounded SDM chain (eq. 4.2).
 
     Mass ``i`` is tied to mass ``i-1`` by spring ``k[i]`` and damper ``d[i]``;
@@ -287,7 +291,7 @@ def chain_mdk(m, d, k):
     return M, D, K
 
 
-def sdm_block(m, d, k, outputs=_DEFAULT_OUTPUTS):
+def sdm_block(m: float, d: float, k: float, outputs: Sequence[str] = _DEFAULT_OUTPUTS) -> control.StateSpace:
     """Single spring-damper-mass system ``m x'' + d x' + k x = f`` (Fig. 4.2).
 
     Parameters
@@ -313,7 +317,8 @@ def sdm_block(m, d, k, outputs=_DEFAULT_OUTPUTS):
     return mdk_statespace(M, D, K, outputs=outputs)
 
 
-def sdm_chain(m, d, k, outputs=_DEFAULT_OUTPUTS):
+def sdm_chain(m: npt.ArrayLike, d: npt.ArrayLike, k: npt.ArrayLike,
+              outputs: Sequence[str] = _DEFAULT_OUTPUTS) -> control.StateSpace:
     """Grounded chain of SDM systems built from its equations of motion (eq. 4.2).
 
     Parameters
@@ -334,7 +339,7 @@ def sdm_chain(m, d, k, outputs=_DEFAULT_OUTPUTS):
     return mdk_statespace(*chain_mdk(m, d, k), outputs=outputs)
 
 
-def modal_properties(sys, include_real=False):
+def modal_properties(sys: control.StateSpace, include_real: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Natural frequencies (rad/s) and damping ratios from the eigenvalues of A.
 
     Each complex-conjugate pair ``lambda = -zeta w +- j w sqrt(1 - zeta^2)``
@@ -381,8 +386,9 @@ def modal_properties(sys, include_real=False):
 # ---------------------------------------------------------------------------
 # series assembly by LFT (Figs. 4.4-4.5, eq. 4.3)
 # ---------------------------------------------------------------------------
-def series_sdm_lft(blocks, couplings=None, outputs=_DEFAULT_OUTPUTS,
-                   cond_limit=DEFAULT_COND_LIMIT):
+def series_sdm_lft(blocks: Sequence[tuple[float, float, float]], couplings: Sequence | None = None,
+                   outputs: Sequence[str] = _DEFAULT_OUTPUTS,
+                   cond_limit: float = DEFAULT_COND_LIMIT) -> control.StateSpace:
     """Chain of SDM blocks assembled by LFT feedback (Figs. 4.4-4.5, eq. 4.3).
 
     Each block is an isolated SDM system whose spring and damper to "ground"
@@ -498,7 +504,9 @@ def _element_matrix(value, n, name, strict):
     return Z
 
 
-def modify(P, Z, port, geometry=None, cond_limit=DEFAULT_COND_LIMIT):
+def modify(P: control.StateSpace | np.ndarray, Z: npt.ArrayLike | control.StateSpace, port: Port | tuple,
+           geometry: npt.ArrayLike | None = None,
+           cond_limit: float = DEFAULT_COND_LIMIT) -> control.StateSpace | np.ndarray:
     """Structural modification by LFT: ``F_l(P_aug, -Z)`` (Figs. 4.6-4.7).
 
     The element with "impedance" matrix ``Z`` (a mass matrix on acceleration
@@ -534,7 +542,9 @@ def modify(P, Z, port, geometry=None, cond_limit=DEFAULT_COND_LIMIT):
     return feedback_static(P, F, outs, ins, cond_limit=cond_limit)
 
 
-def add_mass(P, mass, port, geometry=None, cond_limit=DEFAULT_COND_LIMIT):
+def add_mass(P: control.StateSpace | np.ndarray, mass: npt.ArrayLike, port: Port | tuple,
+             geometry: npt.ArrayLike | None = None,
+             cond_limit: float = DEFAULT_COND_LIMIT) -> control.StateSpace | np.ndarray:
     """Add a mass at an acceleration/force port (eqs. 4.4-4.5, Figs. 4.6-4.7).
 
     The lower LFT block is ``-m I_n`` (or ``-M_added``), placed between the
@@ -568,7 +578,9 @@ def add_mass(P, mass, port, geometry=None, cond_limit=DEFAULT_COND_LIMIT):
     return modify(P, Z, port, geometry=geometry, cond_limit=cond_limit)
 
 
-def add_stiffness(P, stiffness, port, geometry=None, cond_limit=DEFAULT_COND_LIMIT):
+def add_stiffness(P: control.StateSpace | np.ndarray, stiffness: npt.ArrayLike, port: Port | tuple,
+                  geometry: npt.ArrayLike | None = None,
+                  cond_limit: float = DEFAULT_COND_LIMIT) -> control.StateSpace | np.ndarray:
     """Add a spring at a displacement/force port (Section 4.3, "replacing x'' and m_2 by x and k_2").
 
     ``stiffness`` is a scalar ``k > 0`` (spring to ground in every direction
@@ -583,7 +595,9 @@ def add_stiffness(P, stiffness, port, geometry=None, cond_limit=DEFAULT_COND_LIM
     return modify(P, Z, port, geometry=geometry, cond_limit=cond_limit)
 
 
-def add_damping(P, damping, port, geometry=None, cond_limit=DEFAULT_COND_LIMIT):
+def add_damping(P: control.StateSpace | np.ndarray, damping: npt.ArrayLike, port: Port | tuple,
+                geometry: npt.ArrayLike | None = None,
+                cond_limit: float = DEFAULT_COND_LIMIT) -> control.StateSpace | np.ndarray:
     """Add a damper at a velocity/force port (as :func:`add_stiffness` with velocities)."""
     ins, _ = port_indices(port, P)
     npt = ins.size if geometry is None else np.atleast_2d(np.asarray(geometry)).shape[0]
@@ -607,8 +621,8 @@ def _triples(items, name):
     return arr
 
 
-def plate_on_beam(mass, inertia, stiffness, damping, sensors, actuators,
-                  cg_channels=False, radial_tol=1e-6):
+def plate_on_beam(mass: float, inertia: float, stiffness: Sequence, damping: Sequence, sensors: Sequence,
+                  actuators: Sequence, cg_channels: bool = False, radial_tol: float = 1e-6) -> control.StateSpace:
     """Plate at the end of a massless beam with off-c.g. accelerometers (eqs. 4.6-4.10, Fig. 4.9).
 
     Three motions of the c.g. (``x_cg``, ``y_cg``, ``phi_cg``), one mode each
@@ -691,7 +705,8 @@ def plate_on_beam(mass, inertia, stiffness, damping, sensors, actuators,
                           outputs=("acceleration",))
 
 
-def plate_frf_eq_4_10(omega, mass, inertia, stiffness, damping, sensors, actuators):
+def plate_frf_eq_4_10(omega: npt.ArrayLike, mass: float, inertia: float, stiffness: Sequence, damping: Sequence,
+                      sensors: Sequence, actuators: Sequence) -> np.ndarray:
     """Accelerometer/actuator FRFs of the plate written directly from eq. (4.10).
 
     ``T_ij(s) = cos t_i cos t_j s^2 / (M_x s^2 + D_x s + K_x)
@@ -726,13 +741,15 @@ def plate_frf_eq_4_10(omega, mass, inertia, stiffness, damping, sensors, actuato
     return out
 
 
-def plate_cg_port(n_sensors, n_actuators):
+def plate_cg_port(n_sensors: int, n_actuators: int) -> Port:
     """Port of the artificial c.g. channels of ``plate_on_beam(..., cg_channels=True)``."""
     return Port(inputs=tuple(range(n_actuators, n_actuators + 3)),
                 outputs=tuple(range(n_sensors, n_sensors + 3)))
 
 
-def add_mass_off_cg(P, m2, r_bar, cg_port, psi=None, cond_limit=DEFAULT_COND_LIMIT):
+def add_mass_off_cg(P: control.StateSpace | np.ndarray, m2: float, r_bar: float, cg_port: Port | tuple,
+                    psi: float | None = None,
+                    cond_limit: float = DEFAULT_COND_LIMIT) -> control.StateSpace | np.ndarray:
     """Add a mass ``m2`` at distance ``r_bar`` from the c.g. of a plate (eq. 4.11, Fig. 4.10).
 
     Parameters
@@ -840,8 +857,9 @@ def _connection_operands(P, K, p_port, k_port, channel_order):
     return P, K, frd_mode, (pP, mP, pK, mK), (pin, pout, kin, kout)
 
 
-def connect(P, K, p_port, k_port, channel_order="thesis", remove_dropped=False,
-            cond_limit=DEFAULT_COND_LIMIT, tol=None):
+def connect(P: control.StateSpace | np.ndarray, K: control.StateSpace | np.ndarray, p_port: Port | tuple,
+            k_port: Port | tuple, channel_order: str = "thesis", remove_dropped: bool = False,
+            cond_limit: float = DEFAULT_COND_LIMIT, tol: float | None = None) -> control.StateSpace | np.ndarray:
     """Rigidly connect two structures at attachment ports (Figs. 4.11-4.13).
 
     Structure I is ``P`` with inputs ``(f1, f2)`` and outputs ``(z1, z2)``;
@@ -971,7 +989,8 @@ def connect(P, K, p_port, k_port, channel_order="thesis", remove_dropped=False,
     return sysc
 
 
-def interface_system(P, K, p_port, k_port, channel_order="thesis"):
+def interface_system(P: control.StateSpace | np.ndarray, K: control.StateSpace | np.ndarray, p_port: Port | tuple,
+                     k_port: Port | tuple, channel_order: str = "thesis") -> control.StateSpace | np.ndarray:
     """Two structures with an open interface loop, for flexible or uncertain joints.
 
     Returns ``G`` such that joining the ports through an interface element
@@ -1049,7 +1068,8 @@ def _constraint_maps(pin, pout, kin, kout, mP, pP, mK, pK):
     return in_order, out_order, Rin, Rs
 
 
-def connect_lft(P, K, p_port, cond_limit=DEFAULT_COND_LIMIT):
+def connect_lft(P: control.StateSpace | np.ndarray, K: control.StateSpace | np.ndarray, p_port: Port | tuple,
+                cond_limit: float = DEFAULT_COND_LIMIT) -> control.StateSpace | np.ndarray:
     """Attachment LFT of eq. (4.12): ``F_l(P, -K^-1) = P11 - P12 (K + P22)^-1 P21``.
 
     ``K`` is the square force-to-sensor transfer matrix of structure II at
@@ -1124,7 +1144,8 @@ def connect_lft(P, K, p_port, cond_limit=DEFAULT_COND_LIMIT):
     return make_ss(Acl, Bcl, Ccl, Dcl, P.dt)
 
 
-def remove_dropped_modes(sys, n_dof, tol=None, method="minreal"):
+def remove_dropped_modes(sys: control.StateSpace, n_dof: int, tol: float | None = None,
+                         method: str = "minreal") -> control.StateSpace:
     """Remove the ``2 n_dof`` states that drop out of a connection (Section 4.4.3).
 
     In the realisation of :func:`connect` (Fig. 4.13) the constraint forces
@@ -1246,7 +1267,9 @@ def _truncate_nearest_zero(A, B, C, D, n_drop, dt):
     return make_ss(T11, Bt[:k] - X @ Bt[k:], Ct[:, :k], D, dt)
 
 
-def join_mdk(M1, D1, K1, M2, D2, K2, dofs1, dofs2):
+def join_mdk(M1: npt.ArrayLike, D1: npt.ArrayLike, K1: npt.ArrayLike, M2: npt.ArrayLike, D2: npt.ArrayLike,
+             K2: npt.ArrayLike, dofs1: Sequence[int],
+             dofs2: Sequence[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Direct assembly of two M, D, K structures joined rigidly at some DOFs.
 
     The reference ("exact theoretical", Table 5.4) against which
@@ -1280,7 +1303,7 @@ def join_mdk(M1, D1, K1, M2, D2, K2, dofs1, dofs2):
     return out[0], out[1], out[2], L2
 
 
-def similar_realisations(sys, seed=0):
+def similar_realisations(sys: control.StateSpace, seed: int = 0) -> dict[str, control.StateSpace]:
     """Other internal realisations of the same input/output model (Section 5.4).
 
     The thesis checks that the LFT operations do not depend on the internal

@@ -27,9 +27,10 @@ one function per step:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
+from collections.abc import Sequence
 
 import numpy as np
+import numpy.typing as npt
 import control
 
 from .validation import as_frd_array, as_frequency_grid
@@ -53,8 +54,9 @@ __all__ = [
 ]
 
 
-def identify_cfs_model(omega, H, n_modes=9, *, voice_coil_columns=(0, 1, 2), proof_mass_column=3,
-                       max_nfev=200, stage1=None, progress=False):
+def identify_cfs_model(omega: npt.ArrayLike, H: npt.ArrayLike, n_modes: int = 9, *,
+                       voice_coil_columns: Sequence[int] = (0, 1, 2), proof_mass_column: int | Sequence[int] = 3,
+                       max_nfev: int = 200, stage1: ModalModel | None = None, progress: bool = False) -> ModalModel:
     """Two-stage modal identification of the CFS (Chapter 3; notebook 06).
 
     Stage 1 fits the voice-coil columns (inertance form, ``n_modes`` modes);
@@ -138,8 +140,9 @@ class Design:
     mu_peak: float
 
 
-def design_controller(plant, omega_mu, *, n_iter=1, order=0, rho_max=0.45, corner_range=3.0,
-                      structural=None, progress=False, **setup_kw):
+def design_controller(plant: control.StateSpace, omega_mu: npt.ArrayLike, *, n_iter: int = 1, order: int = 0,
+                      rho_max: float = 0.45, corner_range: float = 3.0, structural: dict | None = None,
+                      progress: bool = False, **setup_kw: object) -> Design:
     """Synthesis setup (Figs. 6.9-6.10) + D-K iteration (6.3.4) on a model.
 
     Parameters
@@ -193,7 +196,9 @@ class Implemented:
     n_states_after: int
 
 
-def implement_and_evaluate(K, plant, *, fs=200.0, hsv_threshold=1e-4, Kd=None, **loop_kw):
+def implement_and_evaluate(K: control.StateSpace, plant: control.StateSpace, *, fs: float = 200.0,
+                           hsv_threshold: float = 1e-4, Kd: control.StateSpace | None = None,
+                           **loop_kw: object) -> Implemented:
     """7.2.2 implementation of ``K`` and its discrete closed loop on ``plant``.
 
     Parameters
@@ -226,7 +231,7 @@ def implement_and_evaluate(K, plant, *, fs=200.0, hsv_threshold=1e-4, Kd=None, *
                        n_states_after=int(Kd.nstates))
 
 
-def clamp_channels_frd(H, keep, clamp):
+def clamp_channels_frd(H: npt.ArrayLike, keep: Sequence[int], clamp: Sequence[int]) -> np.ndarray:
     """Accelerance of a port whose ``clamp`` channels are held fixed (a bolt).
 
     With the colocated accelerance ``a = H f`` partitioned into kept (``k``)
@@ -297,7 +302,8 @@ def _magnitude_curve(omega, magnitude):
     return w, m
 
 
-def double_differentiator_fit(omega, magnitude, band=None):
+def double_differentiator_fit(omega: npt.ArrayLike, magnitude: npt.ArrayLike,
+                              band: tuple[float, float] | None = None) -> DoubleDifferentiatorFit:
     """How close a magnitude curve is to a double differentiator ``c omega^2``.
 
     7.2.3: "The response of the system appears to be approaching that of a
@@ -331,7 +337,8 @@ def double_differentiator_fit(omega, magnitude, band=None):
                                    rms_db=float(np.sqrt(np.mean(dev ** 2))), max_db=float(np.max(np.abs(dev))))
 
 
-def rigid_body_headroom(omega, magnitude, gain, mode_freqs, halfwidth=0.1):
+def rigid_body_headroom(omega: npt.ArrayLike, magnitude: npt.ArrayLike, gain: float, mode_freqs: npt.ArrayLike,
+                        halfwidth: float = 0.1) -> np.ndarray:
     """Height of each open-loop modal peak above a double-differentiator line.
 
     A controller that removes the lightly damped peaks makes the structure
@@ -374,7 +381,7 @@ def rigid_body_headroom(omega, magnitude, gain, mode_freqs, halfwidth=0.1):
     return np.array(out)
 
 
-def residualize_fast_modes(sys, f_max_hz):
+def residualize_fast_modes(sys: control.StateSpace, f_max_hz: float) -> tuple[control.StateSpace, np.ndarray]:
     """Remove the modes above ``f_max_hz`` by static residualisation (DC matched).
 
     A truth model with a very stiff mode far above the band (the CFS with

@@ -138,13 +138,35 @@ _CONVENTIONS = ("fig7.7", "fig7.9")
 # ---------------------------------------------------------------------------
 # Fig. 7.7 map
 # ---------------------------------------------------------------------------
-def delta_hat_from_delta(delta):
-    """``delta_hat = (1 - delta)/2`` (Fig. 7.7): ``delta = 1 -> 0``, ``-1 -> 1``."""
+def delta_hat_from_delta(delta: npt.ArrayLike) -> np.ndarray:
+    """``delta_hat = (1 - delta)/2`` (Fig. 7.7): ``delta = 1 -> 0``, ``-1 -> 1``.
+
+    Parameters
+    ----------
+    delta : array_like
+        Normalised docking parameter(s) in ``[-1, 1]`` (the mu-synthesis scaling).
+
+    Returns
+    -------
+    ndarray
+        ``delta_hat`` (0: undocked, 1: docked).
+    """
     return (1.0 - np.asarray(delta, dtype=float)) / 2.0
 
 
-def delta_from_delta_hat(delta_hat):
-    """Inverse of :func:`delta_hat_from_delta`: ``delta = 1 - 2 delta_hat``."""
+def delta_from_delta_hat(delta_hat: npt.ArrayLike) -> np.ndarray:
+    """Inverse of :func:`delta_hat_from_delta` (Fig. 7.7): ``delta = 1 - 2 delta_hat``.
+
+    Parameters
+    ----------
+    delta_hat : array_like
+        Docking fraction(s) in ``[0, 1]``.
+
+    Returns
+    -------
+    ndarray
+        ``delta``.
+    """
     return 1.0 - 2.0 * np.asarray(delta_hat, dtype=float)
 
 
@@ -252,8 +274,10 @@ def _check_static(H, D22, cond_limit):
     return Qinv
 
 
-def docking_uncertainty(P, K, p_port=None, k_port=None, convention="fig7.7",
-                        cond_limit=DEFAULT_COND_LIMIT):
+def docking_uncertainty(P: control.StateSpace | np.ndarray, K: control.StateSpace | np.ndarray,
+                        p_port: Port | tuple | None = None,
+                        k_port: Port | tuple | None = None, convention: str = "fig7.7",
+                        cond_limit: float = DEFAULT_COND_LIMIT) -> control.StateSpace | np.ndarray:
     """Nominal plant ``P_hat`` of the docking uncertainty (Figs. 7.7-7.9).
 
     ``F_l(P_hat, delta I) = F_l(P, -K^-1 delta_hat I)`` with
@@ -396,7 +420,7 @@ def _n_dock(P_hat, n):
     )
 
 
-def structural_spec(P_hat, n=None, kind="repeated_real"):
+def structural_spec(P_hat: control.StateSpace, n: int | None = None, kind: str = "repeated_real") -> dict:
     """The ``structural=`` dict of :func:`cfs_support.synthesis.synthesis_setup`.
 
     The docking channels are the last ``n`` inputs and outputs of ``P_hat``
@@ -448,7 +472,8 @@ def _close(P_hat, delta, n, cond_limit):
     return lft_lower(P_hat, Dl, cond_limit=cond_limit)
 
 
-def docking_extremes(P_hat, n=None, convention="fig7.7", cond_limit=DEFAULT_COND_LIMIT):
+def docking_extremes(P_hat: control.StateSpace | np.ndarray, n: int | None = None, convention: str = "fig7.7",
+                     cond_limit: float = DEFAULT_COND_LIMIT) -> DockingExtremes:
     """``F_l(P_hat, +I)`` and ``F_l(P_hat, -I)``, labelled original / docked.
 
     For the default convention ``delta = +1`` gives the original plant
@@ -478,7 +503,9 @@ def docking_extremes(P_hat, n=None, convention="fig7.7", cond_limit=DEFAULT_COND
                            delta_original=d_orig, delta_docked=-d_orig)
 
 
-def docked_family(P_hat, deltas, n=None, omega=None, cond_limit=DEFAULT_COND_LIMIT):
+def docked_family(P_hat: control.StateSpace | np.ndarray, deltas: npt.ArrayLike, n: int | None = None,
+                  omega: npt.ArrayLike | None = None,
+                  cond_limit: float = DEFAULT_COND_LIMIT) -> list[control.StateSpace] | np.ndarray:
     """Members ``F_l(P_hat, delta I)`` of the docking family for real deltas.
 
     For ``delta`` in ``[-1, 1]`` this is ``F_l(P, -K^-1 delta_hat)`` with
@@ -517,7 +544,9 @@ def docked_family(P_hat, deltas, n=None, omega=None, cond_limit=DEFAULT_COND_LIM
 # ---------------------------------------------------------------------------
 # the docking pair for the time-domain simulation (7.3.2)
 # ---------------------------------------------------------------------------
-def lft_docking_pair(P, K, p_port=None, k_port=None, cond_limit=DEFAULT_COND_LIMIT):
+def lft_docking_pair(P: control.StateSpace, K: control.StateSpace, p_port: Port | tuple | None = None,
+                     k_port: Port | tuple | None = None, cond_limit: float = DEFAULT_COND_LIMIT
+                     ) -> tuple[control.StateSpace, control.StateSpace, np.ndarray]:
     """Undocked and docked plants from models ``P``, ``K`` with a common state.
 
     For :func:`docking_simulation` with identified (input/output) models:

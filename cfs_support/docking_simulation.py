@@ -43,7 +43,7 @@ __all__ = [
 ]
 
 
-def append_secondary(plant, secondary):
+def append_secondary(plant: control.StateSpace, secondary: control.StateSpace) -> control.StateSpace:
     """Free plant for :func:`docking_simulation`: ``plant`` and an undriven ``secondary``.
 
     States ``(x_plant, x_secondary)``; inputs: ``plant``'s; outputs:
@@ -74,7 +74,7 @@ def append_secondary(plant, secondary):
                     outputs=list(G.output_labels) + [f"sec_{s}" for s in S.output_labels])
 
 
-def mdk_switch_map(L, M=None):
+def mdk_switch_map(L: npt.ArrayLike, M: npt.ArrayLike | None = None) -> np.ndarray:
     """State map at a docking of M, D, K structures (state ``(q, q')`` both sides).
 
     The free structures have coordinates ``q_f`` (both structures stacked),
@@ -123,7 +123,8 @@ def mdk_switch_map(L, M=None):
     return sla.block_diag(Pm, Pm)
 
 
-def assemble_state_map(n_docked, n_free, pieces):
+def assemble_state_map(n_docked: int, n_free: int,
+                       pieces: Sequence[tuple[Sequence[int], Sequence[int], npt.ArrayLike | str]]) -> np.ndarray:
     """Build a ``(n_docked, n_free)`` switch map from blocks.
 
     Parameters
@@ -206,7 +207,8 @@ class DockingSimulation:
     stable_free: bool
     stable_docked: bool
 
-    def rms(self, t_start=None, t_stop=None, channels=None):
+    def rms(self, t_start: float | None = None, t_stop: float | None = None,
+            channels: Sequence[int] | None = None) -> np.ndarray:
         """RMS of the recorded outputs over ``t_start <= t <= t_stop`` (per channel).
 
         E.g. ``sim.rms(None, sim.t_switch)`` against ``sim.rms(sim.t_switch)``
@@ -298,11 +300,16 @@ def _signal(sig, t, ncols, name):
     return vals
 
 
-def docking_simulation(plant_free, plant_docked, Kd, fs=200.0, *, t0, t_end,
-                       disturbance=None, disturbance_inputs=None, control_inputs=None,
-                       measured_outputs=None, switch_map=None, x0=None,
-                       measurement_noise=None, computation_delay=True, sign=1,
-                       alias_check="error"):
+def docking_simulation(plant_free: control.StateSpace, plant_docked: control.StateSpace, Kd: control.StateSpace,
+                       fs: float = 200.0, *, t0: float, t_end: float,
+                       disturbance: npt.ArrayLike | Callable[[np.ndarray], npt.ArrayLike] | None = None,
+                       disturbance_inputs: Sequence[int] | None = None,
+                       control_inputs: Sequence[int] | None = None,
+                       measured_outputs: Sequence[int] | None = None,
+                       switch_map: npt.ArrayLike | None = None, x0: npt.ArrayLike | None = None,
+                       measurement_noise: npt.ArrayLike | Callable[[np.ndarray], npt.ArrayLike] | None = None,
+                       computation_delay: bool = True, sign: int = 1,
+                       alias_check: str = "error") -> DockingSimulation:
     """200 Hz closed-loop simulation while the secondary structure docks (7.3).
 
     The controller runs throughout; the plant is ``plant_free`` up to the

@@ -16,6 +16,7 @@ Poles may be continuous (s-plane) or of the 200 Hz discrete loops
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -70,7 +71,7 @@ class PeakReduction:
     max_amplification: float = np.nan
     max_amplification_freq: float = np.nan
 
-    def meets(self, target=10.0):
+    def meets(self, target: float = 10.0) -> bool:
         """True if every mode is reduced by at least ``target`` (e.g. 10:1)."""
         return bool(np.all(self.ratio >= target))
 
@@ -96,8 +97,9 @@ def _magnitude(H, nf, name, outputs, inputs, combine):
     raise ValueError(f"combine must be 'rms', 'max' or 'sigma', got {combine!r}")
 
 
-def peak_reduction(omega, H_open, H_closed, mode_freqs, halfwidth=0.1, *, outputs=None,
-                   inputs=None, combine="rms"):
+def peak_reduction(omega: npt.ArrayLike, H_open: npt.ArrayLike, H_closed: npt.ArrayLike, mode_freqs: npt.ArrayLike,
+                   halfwidth: float = 0.1, *, outputs: Sequence[int] | None = None,
+                   inputs: Sequence[int] | None = None, combine: str = "rms") -> PeakReduction:
     """Reduction of the modal peaks by control (Figs. 7.1-7.3: "at least 10:1").
 
     For each mode frequency ``w_i`` the largest magnitude of the open- and
@@ -197,7 +199,8 @@ class AxisPoles:
     stable: bool
 
 
-def nearest_axis_poles(sys_or_poles, n=5, dt=None, pairs=True):
+def nearest_axis_poles(sys_or_poles: control.StateSpace | control.TransferFunction | npt.ArrayLike, n: int = 5,
+                       dt: float | None = None, pairs: bool = True) -> AxisPoles:
     """Closed-loop poles nearest the imaginary axis (7.2: least damped first).
 
     Continuous poles are ranked by largest real part; discrete (z-plane)
@@ -260,7 +263,8 @@ def nearest_axis_poles(sys_or_poles, n=5, dt=None, pairs=True):
     return AxisPoles(poles=p, s=s, frequency=fr, damping=z, stable=stable)
 
 
-def least_damped_near(sys_or_poles, omega, dt=None, halfwidth=1.5):
+def least_damped_near(sys_or_poles: control.StateSpace | control.TransferFunction | npt.ArrayLike, omega: float,
+                      dt: float | None = None, halfwidth: float = 1.5) -> tuple[float, float]:
     """Least-damped pole within ``halfwidth`` rad/s of ``omega`` (e.g. the Str2
     mode of a docked loop, Fig. 7.11: did the controller destabilise it?).
 
@@ -281,8 +285,8 @@ def least_damped_near(sys_or_poles, omega, dt=None, halfwidth=1.5):
     """
     if not (np.isfinite(omega) and omega > 0 and np.isfinite(halfwidth) and halfwidth > 0):
         raise ValueError(f"omega and halfwidth must be positive (rad/s), got {omega!r}, {halfwidth!r}")
-    n_all = (control.ss(sys_or_poles).nstates if isinstance(sys_or_poles, (control.StateSpace, control.TransferFunction))
-             else np.size(sys_or_poles))
+    is_sys = isinstance(sys_or_poles, (control.StateSpace, control.TransferFunction))
+    n_all = control.ss(sys_or_poles).nstates if is_sys else np.size(sys_or_poles)
     ap = nearest_axis_poles(sys_or_poles, n=max(int(n_all), 1), dt=dt)
     near = np.flatnonzero(np.abs(ap.frequency - omega) < halfwidth)
     j = near[np.argmin(ap.damping[near])] if near.size else int(np.argmin(np.abs(ap.frequency - omega)))

@@ -36,13 +36,18 @@ recorded until it has decayed); the FRF is then returned on the finer grid
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 
 import numpy as np
+import numpy.typing as npt
 
 import control
 
 from .validation import as_frequency_grid, as_frd_array, as_rng
 from .systems import discretize, ss_matrices
+
+#: Inputs of a system: indices or labels (None: all).
+Inputs = int | str | Sequence[int | str] | None
 
 __all__ = [
     "chirp",
@@ -57,6 +62,9 @@ __all__ = [
     "phase_roughness",
     "excitation_comparison",
     "sinusoidal_steady_state",
+    "stepped_sine_measurement",
+    "steady_state_modal_amplitudes",
+    "modal_excitation_purity",
 ]
 
 
@@ -85,7 +93,8 @@ def _check_band(band, fs):
     return f0, f1
 
 
-def chirp(fs=200.0, duration=40.96, band=(0.2, 20.0)):
+def chirp(fs: float = 200.0, duration: float = 40.96,
+          band: tuple[float, float] = (0.2, 20.0)) -> tuple[np.ndarray, np.ndarray]:
     """Sine-squared-windowed exponential chirp of eq. 3.13.
 
     Parameters
@@ -116,7 +125,8 @@ def chirp(fs=200.0, duration=40.96, band=(0.2, 20.0)):
     return t, u
 
 
-def chirp_spectrum(fs=200.0, duration=40.96, band=(0.2, 20.0), record=None):
+def chirp_spectrum(fs: float = 200.0, duration: float = 40.96, band: tuple[float, float] = (0.2, 20.0),
+                   record: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """FFT of the chirp (Figure 3.8), on the positive-frequency grid.
 
     Returns
@@ -135,7 +145,9 @@ def chirp_spectrum(fs=200.0, duration=40.96, band=(0.2, 20.0), record=None):
     return omega[1:], U[1:]
 
 
-def pseudo_random(fs=200.0, duration=40.96, band=(0.2, 20.0), rng=None, rms=None):
+def pseudo_random(fs: float = 200.0, duration: float = 40.96, band: tuple[float, float] = (0.2, 20.0),
+                  rng: np.random.Generator | int | None = None,
+                  rms: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """One period of a pseudo-random (random-phase multisine) excitation.
 
     Flat amplitude on every DFT bin inside ``band``, uniformly random phase,
@@ -149,7 +161,7 @@ def pseudo_random(fs=200.0, duration=40.96, band=(0.2, 20.0), rng=None, rms=None
     """
     n = _check_timing(fs, duration, "duration")
     f0, f1 = _check_band(band, fs)
-    rng = _as_rng(rng)
+    rng = as_rng(rng)
     f = np.fft.rfftfreq(n, 1 / fs)
     sel = (f >= f0) & (f <= f1)
     spec = np.zeros(f.size, complex)
@@ -161,16 +173,15 @@ def pseudo_random(fs=200.0, duration=40.96, band=(0.2, 20.0), rng=None, rms=None
     return np.arange(n) / fs, u
 
 
-def excitation_signal(kind="chirp", fs=200.0, duration=40.96, band=(0.2, 20.0), rng=None):
+def excitation_signal(kind: str = "chirp", fs: float = 200.0, duration: float = 40.96,
+                      band: tuple[float, float] = (0.2, 20.0),
+                      rng: np.random.Generator | int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Excitation by name: ``"chirp"`` (eq. 3.13) or ``"pseudo_random"``."""
     if kind == "chirp":
         return chirp(fs, duration, band)
     if kind == "pseudo_random":
         return pseudo_random(fs, duration, band, rng=rng)
     raise ValueError(f"excitation must be 'chirp' or 'pseudo_random', got {kind!r}")
-
-
-_as_rng = as_rng  # shared validator (cfs_support.validation)
 
 
 def _check_sys(sys):
@@ -206,7 +217,8 @@ def _input_indices(sys, inputs):
     return idx
 
 
-def simulate_siso_experiments(sys, u, fs=200.0, inputs=None, hold="zoh"):
+def simulate_siso_experiments(sys: control.StateSpace, u: npt.ArrayLike, fs: float = 200.0,
+                              inputs: Inputs = None, hold: str = "zoh") -> np.ndarray:
     """Time-domain response to ``u`` applied to each selected input in turn.
 
     All single-input experiments are run at once: the state matrix ``X``
@@ -248,9 +260,11 @@ def simulate_siso_experiments(sys, u, fs=200.0, inputs=None, hold="zoh"):
     return y
 
 
-def measure_frf(sys, inputs=None, rng=None, noise=0.01, n_avg=3, record=40.96, fs=200.0,
-                excitation="chirp", excitation_length=40.96, band=(0.2, 20.0), hold="zoh",
-                grid="record", return_details=False):
+def measure_frf(sys: control.StateSpace, inputs: Inputs = None, rng: np.random.Generator | int | None = None,
+                noise: float = 0.01, n_avg: int = 3, record: float = 40.96, fs: float = 200.0,
+                excitation: str = "chirp", excitation_length: float = 40.96, band: tuple[float, float] = (0.2, 20.0),
+                hold: str = "zoh", grid: str = "record",
+                return_details: bool = False) -> tuple[np.ndarray, np.ndarray] | tuple[np.ndarray, np.ndarray, dict]:
     """Simulated FRF measurement (3.5.1): excite, simulate, add noise, divide FFTs.
 
     Parameters
@@ -320,7 +334,7 @@ def measure_frf(sys, inputs=None, rng=None, noise=0.01, n_avg=3, record=40.96, f
             raise ValueError(
                 f"grid='excitation' needs record ({record} s) to be a whole multiple of "
                 f"excitation_length ({excitation_length} s)")
-    rng = _as_rng(rng)
+    rng = as_rng(rng)
     idx = _input_indices(sys, inputs)
     _, u_exc = excitation_signal(excitation, fs, excitation_length, band, rng=rng)
     u = np.zeros(n_rec)
@@ -352,7 +366,7 @@ def measure_frf(sys, inputs=None, rng=None, noise=0.01, n_avg=3, record=40.96, f
     return omega, H
 
 
-def assemble_mimo(frf_sets):
+def assemble_mimo(frf_sets: Sequence[tuple[npt.ArrayLike, npt.ArrayLike]]) -> tuple[np.ndarray, np.ndarray]:
     """Assemble SIMO FRF sets into one MIMO set (3.2, 3.5.2).
 
     Parameters
@@ -392,7 +406,8 @@ def assemble_mimo(frf_sets):
     return omega0, np.concatenate(blocks, axis=2)
 
 
-def exact_frf(sys, omega, fs=None, hold="zoh", inputs=None):
+def exact_frf(sys: control.StateSpace, omega: npt.ArrayLike, fs: float | None = None, hold: str = "zoh",
+              inputs: Inputs = None) -> np.ndarray:
     """Exact frequency response of ``sys`` (the reference for the estimates).
 
     ``fs=None``: the continuous ``C (j w I - A)^-1 B + D``.  With ``fs`` the
@@ -428,8 +443,9 @@ def exact_frf(sys, omega, fs=None, hold="zoh", inputs=None):
     return H
 
 
-def record_length_bias(sys, inputs=None, fs=200.0, excitation_length=40.96,
-                       remedy_record=None, band=(0.2, 20.0), window=(4.0, 7.5)):
+def record_length_bias(sys: control.StateSpace, inputs: Inputs = None, fs: float = 200.0,
+                       excitation_length: float = 40.96, remedy_record: float | None = None,
+                       band: tuple[float, float] = (0.2, 20.0), window: tuple[float, float] = (4.0, 7.5)) -> dict:
     """Bias of the noise-free FRF from the unfinished decay of the first modes.
 
     Runs the noise-free experiment with the thesis's record
@@ -474,7 +490,7 @@ def record_length_bias(sys, inputs=None, fs=200.0, excitation_length=40.96,
     return out
 
 
-def phase_roughness(omega, H):
+def phase_roughness(omega: npt.ArrayLike, H: npt.ArrayLike) -> float:
     """Roughness of the FRF phase: RMS of the second difference of the phase.
 
     The phase differences are taken as ``angle(H[k+1]/H[k])`` (no
@@ -492,8 +508,10 @@ def phase_roughness(omega, H):
     return float(np.sqrt(np.nanmean(d2 ** 2)))
 
 
-def excitation_comparison(sys, inputs=None, rng=None, noise=0.01, n_avg=3, fs=200.0,
-                          record=40.96, band=(0.2, 20.0), window=(4.0, 45.0)):
+def excitation_comparison(sys: control.StateSpace, inputs: Inputs = None,
+                          rng: np.random.Generator | int | None = None, noise: float = 0.01, n_avg: int = 3,
+                          fs: float = 200.0, record: float = 40.96, band: tuple[float, float] = (0.2, 20.0),
+                          window: tuple[float, float] = (4.0, 45.0)) -> dict:
     """Chirp vs pseudo-random excitation (3.5.1): errors and phase roughness.
 
     Both excitations have the same RMS and the same record (the thesis's
@@ -510,7 +528,7 @@ def excitation_comparison(sys, inputs=None, rng=None, noise=0.01, n_avg=3, fs=20
         ``rms_error`` (RMS of ``|H - H_exact|`` relative to each channel's
         peak); plus ``"exact_phase_roughness"``.
     """
-    rng = _as_rng(rng)
+    rng = as_rng(rng)
     out = {}
     Hx = None
     for kind in ("chirp", "pseudo_random"):
@@ -532,7 +550,8 @@ def excitation_comparison(sys, inputs=None, rng=None, noise=0.01, n_avg=3, fs=20
     return out
 
 
-def sinusoidal_steady_state(sys, omega, u, inputs=None):
+def sinusoidal_steady_state(sys: control.StateSpace, omega: float, u: npt.ArrayLike,
+                            inputs: Inputs = None) -> tuple[np.ndarray, np.ndarray]:
     """Steady-state response to a multi-point sinusoidal excitation (3.5.4).
 
     All selected inputs are driven at the same frequency ``omega`` with the
@@ -575,7 +594,9 @@ def sinusoidal_steady_state(sys, omega, u, inputs=None):
     return x, sys.C @ x + D @ u
 
 
-def stepped_sine_measurement(sys, noise, rng=None, fs=None, hold="zoh", inputs=None):
+def stepped_sine_measurement(sys: control.StateSpace, noise: float, rng: np.random.Generator | int | None = None,
+                             fs: float | None = None, hold: str = "zoh",
+                             inputs: Inputs = None) -> Callable[[npt.ArrayLike], np.ndarray]:
     """A stepped-sine experiment on ``sys``: exact FRF times ``1 + noise * eps`` (5.5).
 
     Returns the ``measure`` callable that
@@ -609,7 +630,7 @@ def stepped_sine_measurement(sys, noise, rng=None, fs=None, hold="zoh", inputs=N
         raise ValueError(f"noise must be a finite relative level >= 0, got {noise!r}")
     rng = as_rng(rng)
 
-    def measure(w):
+    def measure(w: npt.ArrayLike) -> np.ndarray:
         H = exact_frf(sys, w, fs=fs, hold=hold, inputs=inputs)
         eps = (rng.standard_normal(H.shape) + 1j * rng.standard_normal(H.shape)) / np.sqrt(2)
         return H * (1 + noise * eps)
@@ -617,7 +638,8 @@ def stepped_sine_measurement(sys, noise, rng=None, fs=None, hold="zoh", inputs=N
     return measure
 
 
-def steady_state_modal_amplitudes(sys, omega, u, Phi, M, inputs=None):
+def steady_state_modal_amplitudes(sys: control.StateSpace, omega: float, u: npt.ArrayLike, Phi: npt.ArrayLike,
+                                  M: npt.ArrayLike, inputs: Inputs = None) -> np.ndarray:
     """Modal coordinates of the steady-state response to a sinusoidal drive (3.5.4).
 
     With the state phasor ``x`` of :func:`sinusoidal_steady_state` whose
@@ -659,7 +681,8 @@ def steady_state_modal_amplitudes(sys, omega, u, Phi, M, inputs=None):
     return Phi.T @ M @ x[:n_dof]
 
 
-def modal_excitation_purity(sys, omega, u, Phi, M, target, other, inputs=None):
+def modal_excitation_purity(sys: control.StateSpace, omega: float, u: npt.ArrayLike, Phi: npt.ArrayLike,
+                            M: npt.ArrayLike, target: int, other: int, inputs: Inputs = None) -> float:
     """Other mode's over target mode's steady-state modal amplitude (3.5.4).
 
     ``|eta_other| / |eta_target|`` from :func:`steady_state_modal_amplitudes`:

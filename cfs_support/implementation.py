@@ -29,9 +29,10 @@ Sign convention: ``u = K y`` (positive feedback), as in ``F_l(P, K)`` and
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
+from collections.abc import Sequence
 
 import numpy as np
+import numpy.typing as npt
 
 import control
 
@@ -47,6 +48,8 @@ __all__ = [
     "ClosedLoopResult",
     "closed_loop_discrete",
     "highest_mode_hz",
+    "discrete_frd",
+    "FS_CFS",
 ]
 
 FS_CFS = 200.0
@@ -86,7 +89,8 @@ class ReductionResult:
     error_bound: float
 
 
-def reduce_controller(K, hsv_threshold=1e-4, *, order=None, alpha=0.0):
+def reduce_controller(K: control.StateSpace, hsv_threshold: float = 1e-4, *, order: int | None = None,
+                      alpha: float = 0.0) -> ReductionResult:
     """Balanced truncation keeping the states with HSV > ``hsv_threshold`` (7.2.2).
 
     Uses SLICOT AB09MD (square-root balanced truncation with additive
@@ -141,8 +145,23 @@ def reduce_controller(K, hsv_threshold=1e-4, *, order=None, alpha=0.0):
     return ReductionResult(K=Kr, hsv=hsv, n_unstable=nu, n_kept_stable=keep, error_bound=bound)
 
 
-def modal_realization(K):
-    """Block-diagonal real (modal) form of ``K`` (7.2.2), via :func:`control.modal_form`."""
+def modal_realization(K: control.StateSpace) -> control.StateSpace:
+    """Block-diagonal real (modal) form of ``K`` (7.2.2), via :func:`control.modal_form`.
+
+    "The controllers are then put in block diagonal real form" (7.2.2) before
+    the discretisation: 1x1 and 2x2 blocks on the diagonal of ``A`` (SLICOT
+    MB03RD through :func:`control.modal_form`).
+
+    Parameters
+    ----------
+    K : control.StateSpace
+        Controller (continuous or discrete).
+
+    Returns
+    -------
+    control.StateSpace
+        Same transfer function, same time base; ``K`` itself if it has no state.
+    """
     K = _ss(K, "K")
     if K.nstates == 0:
         return K
@@ -150,8 +169,18 @@ def modal_realization(K):
     return control.StateSpace(Km.A, Km.B, Km.C, Km.D, K.dt)
 
 
-def implement_controller(K, fs=FS_CFS, hsv_threshold=1e-4):
-    """Reduce (HSV > threshold), put in modal form and ZOH-discretise a controller.
+def implement_controller(K: control.StateSpace, fs: float = FS_CFS,
+                         hsv_threshold: float = 1e-4) -> tuple[control.StateSpace, ReductionResult]:
+    """Reduce (HSV > threshold), put in modal form and ZOH-discretise a controller (7.2.2).
+
+    Parameters
+    ----------
+    K : control.StateSpace
+        Continuous controller from the synthesis.
+    fs : float
+        Controller rate [Hz] (default 200, the CFS computer of 6.5.1).
+    hsv_threshold : float
+        Hankel singular values kept (7.2.2: "greater than 1e-4").
 
     Returns
     -------
@@ -165,10 +194,21 @@ def implement_controller(K, fs=FS_CFS, hsv_threshold=1e-4):
     return Kd, red
 
 
-def highest_mode_hz(G):
+def highest_mode_hz(G: control.StateSpace) -> float:
     """Highest natural frequency [Hz] of the oscillatory (complex) poles of ``G``.
 
-    Real poles are not "modes" and are ignored; 0 if there are none.
+    Real poles are not "modes" and are ignored; 0 if there are none.  A
+    200 Hz loop (6.5.1) cannot tell a mode above ``fs/2`` from an aliased one.
+
+    Parameters
+    ----------
+    G : control.StateSpace
+        Continuous plant.
+
+    Returns
+    -------
+    float
+        ``max |s| / (2 pi)`` over the complex poles.
     """
     lam = np.linalg.eigvals(np.asarray(G.A, float)) if G.nstates else np.zeros(0)
     osc = lam[np.abs(lam.imag) > 1e-9 * (1 + np.abs(lam))]
@@ -205,9 +245,9 @@ class ClosedLoopResult:
     poles: np.ndarray
     stable: bool
     spectral_radius: float
-    omega: Optional[np.ndarray]
-    frd: Optional[np.ndarray]
-    frd_open: Optional[np.ndarray]
+    omega: np.ndarray | None
+    frd: np.ndarray | None
+    frd_open: np.ndarray | None
 
 
 def _analog_disturbance_frd(G, Gd, Kd, cu, my, du, py, w, delay, s):
@@ -233,16 +273,32 @@ def _idx(idx, n, what):
     return out
 
 
-def discrete_frd(sys, omega):
-    """Frequency response of a discrete system at ``z = exp(j omega dt)``, shape (nf, ny, nu)."""
+def discrete_frd(sys: control.StateSpace, omega: npt.ArrayLike) -> np.ndarray:
+    """Frequency response of a discrete system at ``z = exp(j omega dt)`` (the 200 Hz loops of 7.2).
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        Discrete system with a numeric ``dt``.
+    omega : array_like
+        Frequencies [rad/s], strictly increasing.
+
+    Returns
+    -------
+    ndarray, complex, shape (nf, ny, nu)
+    """
     w = as_frequency_grid(omega)
     z = np.exp(1j * w * sys.dt)
     return np.moveaxis(np.asarray(sys(z)).reshape(sys.noutputs, sys.ninputs, -1), -1, 0)
 
 
-def closed_loop_discrete(plant, Kd, *, control_inputs=None, measured_outputs=None,
-                         disturbance_inputs=None, performance_outputs=None, omega=None,
-                         computation_delay=True, sign=1, disturbance="held"):
+def closed_loop_discrete(plant: control.StateSpace, Kd: control.StateSpace, *,
+                         control_inputs: Sequence[int] | None = None,
+                         measured_outputs: Sequence[int] | None = None,
+                         disturbance_inputs: Sequence[int] | None = None,
+                         performance_outputs: Sequence[int] | None = None,
+                         omega: npt.ArrayLike | None = None, computation_delay: bool = True, sign: int = 1,
+                         disturbance: str = "held") -> ClosedLoopResult:
     """Discrete controller on a continuous truth plant at the controller's rate.
 
     The plant is discretised exactly with a zero-order hold at ``Kd.dt``

@@ -44,8 +44,10 @@ test-suite uses it as an independent reference.
 from __future__ import annotations
 
 import numbers
+from collections.abc import Sequence
 
 import numpy as np
+import numpy.typing as npt
 import control
 
 from .validation import as_frd_array, as_finite_matrix, as_frequency_grid
@@ -80,7 +82,7 @@ class IllPosedInterconnectionError(ValueError):
 # ---------------------------------------------------------------------------
 # small helpers
 # ---------------------------------------------------------------------------
-def static_system(K, dt=0):
+def static_system(K: npt.ArrayLike, dt: float | None = 0) -> control.StateSpace:
     """Return the static gain matrix ``K`` as a zero-state StateSpace.
 
     Parameters
@@ -119,7 +121,7 @@ def _as_system_or_matrix(K, name):
     )
 
 
-def relative_condition(S, scale):
+def relative_condition(S: npt.ArrayLike, scale: float | npt.ArrayLike) -> np.ndarray:
     """Condition of a (stack of) matrix ``S`` relative to the size of its terms.
 
     ``S = I - G22 K`` (or ``D22 + H11``) is judged by
@@ -185,7 +187,7 @@ def _common_dt(G, K):
 # ---------------------------------------------------------------------------
 # frequency response
 # ---------------------------------------------------------------------------
-def frd(sys, omega):
+def frd(sys: control.StateSpace | control.TransferFunction, omega: npt.ArrayLike) -> np.ndarray:
     """Evaluate a system on a frequency grid: FRD array ``(nf, ny, nu)``.
 
     Parameters
@@ -317,7 +319,8 @@ def _dispatch(G, K, gname="G", kname="K"):
     return gk, Gv, kk, Kv
 
 
-def lft_lower(G, K, cond_limit=DEFAULT_COND_LIMIT):
+def lft_lower(G: control.StateSpace | np.ndarray, K: control.StateSpace | npt.ArrayLike,
+              cond_limit: float = DEFAULT_COND_LIMIT) -> control.StateSpace | np.ndarray:
     """Lower LFT :math:`\\mathcal{F}_l(G, K)` of eq. (4.1), Fig. 4.1.
 
     ``K`` reads the last ``K.ninputs`` outputs of ``G`` and drives the last
@@ -379,7 +382,8 @@ def _io(sysobj, kind):
     return sysobj.shape
 
 
-def lft_upper(G, Delta, cond_limit=DEFAULT_COND_LIMIT):
+def lft_upper(G: control.StateSpace | np.ndarray, Delta: control.StateSpace | npt.ArrayLike,
+              cond_limit: float = DEFAULT_COND_LIMIT) -> control.StateSpace | np.ndarray:
     """Upper LFT :math:`\\mathcal{F}_u(G, \\Delta) = G_{22} + G_{21}\\Delta(I - G_{11}\\Delta)^{-1}G_{12}`.
 
     ``Delta`` reads the *first* ``Delta.ninputs`` outputs of ``G`` and drives
@@ -403,7 +407,9 @@ def lft_upper(G, Delta, cond_limit=DEFAULT_COND_LIMIT):
     return _lft_lower_frd(Gf, Dv, cond_limit, klabel="Delta")
 
 
-def star_product(P, K, n_outputs=None, n_inputs=None, cond_limit=DEFAULT_COND_LIMIT):
+def star_product(P: control.StateSpace | np.ndarray, K: control.StateSpace | np.ndarray, n_outputs: int | None = None,
+                 n_inputs: int | None = None,
+                 cond_limit: float = DEFAULT_COND_LIMIT) -> control.StateSpace | np.ndarray:
     """Redheffer star product ``P * K``.
 
     The last ``n_outputs`` outputs of ``P`` feed the first ``n_outputs``
@@ -531,10 +537,14 @@ def _star_ss(P, K, ny, nu, cond_limit):
     def put(r, c, M):
         Da[ro[r]:ro[r + 1], co[c]:co[c + 1]] = M
 
-    put(0, 0, Dp[:p1, :m1]); put(0, 2, Dp[:p1, m1:])
-    put(2, 0, Dp[p1:, :m1]); put(2, 2, Dp[p1:, m1:])
-    put(1, 1, Dk[nu:, ny:]); put(1, 3, Dk[nu:, :ny])
-    put(3, 1, Dk[:nu, ny:]); put(3, 3, Dk[:nu, :ny])
+    put(0, 0, Dp[:p1, :m1])
+    put(0, 2, Dp[:p1, m1:])
+    put(2, 0, Dp[p1:, :m1])
+    put(2, 2, Dp[p1:, m1:])
+    put(1, 1, Dk[nu:, ny:])
+    put(1, 3, Dk[nu:, :ny])
+    put(3, 1, Dk[:nu, ny:])
+    put(3, 3, Dk[:nu, :ny])
     Ga = make_ss(Aa, Ba, Ca, Da, _common_dt(P, K))
     Pi = np.zeros((nu + ny, ny + nu))
     Pi[:nu, ny:] = np.eye(nu)   # uP2 = yK1
@@ -542,7 +552,9 @@ def _star_ss(P, K, ny, nu, cond_limit):
     return _lft_lower_ss(Ga, Pi, np.inf)
 
 
-def feedback_static(G, F, out_idx, in_idx, cond_limit=DEFAULT_COND_LIMIT):
+def feedback_static(G: control.StateSpace | np.ndarray, F: npt.ArrayLike, out_idx: Sequence[int] | int,
+                    in_idx: Sequence[int] | int,
+                    cond_limit: float = DEFAULT_COND_LIMIT) -> control.StateSpace | np.ndarray:
     """Close a static feedback ``u[in_idx] += F @ y[out_idx]`` around ``G``.
 
     A convenience on top of :func:`lft_lower` for assembly work (Figs. 4.4-

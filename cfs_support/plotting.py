@@ -23,7 +23,7 @@ __all__ = ["rms_sum", "plot_frf_magnitude", "plot_frf_phase", "plot_rms_sums", "
            "markdown_table", "show_table"]
 
 
-def rms_sum(H):
+def rms_sum(H: npt.ArrayLike) -> np.ndarray:
     """RMS sum over channels of frequency-response data (Figs. 3.9, 7.1).
 
     Parameters
@@ -55,7 +55,8 @@ def _curves(omega, curves):
     return w, out
 
 
-def plot_frf_magnitude(ax, omega, curves, title=None, styles=None, ylabel="magnitude"):
+def plot_frf_magnitude(ax: Axes, omega: npt.ArrayLike, curves: Mapping[str, npt.ArrayLike], title: str | None = None,
+                       styles: Mapping[str, dict[str, Any]] | None = None, ylabel: str = "magnitude") -> Axes:
     """Log-magnitude plot of SISO responses against frequency (rad/s).
 
     Parameters
@@ -82,8 +83,25 @@ def plot_frf_magnitude(ax, omega, curves, title=None, styles=None, ylabel="magni
     return ax
 
 
-def plot_frf_phase(ax, omega, curves, title=None, styles=None):
-    """Phase (degrees, wrapped to (-180, 180]) of SISO responses against frequency."""
+def plot_frf_phase(ax: Axes, omega: npt.ArrayLike, curves: Mapping[str, npt.ArrayLike], title: str | None = None,
+                   styles: Mapping[str, dict[str, Any]] | None = None) -> Axes:
+    """Phase (degrees, wrapped to (-180, 180]) of SISO responses against frequency (Figs. 3.10, 7.4).
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    omega : array_like, shape (nf,)
+        Frequencies in rad/s.
+    curves : dict
+        ``{label: complex array of shape (nf,)}``.
+    title : str, optional
+    styles : dict, optional
+        ``{label: dict of matplotlib keyword arguments}``.
+
+    Returns
+    -------
+    matplotlib Axes
+    """
     w, cs = _curves(omega, curves)
     styles = styles or {}
     for label, h in cs.items():
@@ -98,8 +116,25 @@ def plot_frf_phase(ax, omega, curves, title=None, styles=None):
     return ax
 
 
-def plot_rms_sums(ax, omega, frds, title=None, styles=None):
-    """RMS sums (:func:`rms_sum`) of several MIMO data sets on one log axis."""
+def plot_rms_sums(ax: Axes, omega: npt.ArrayLike, frds: Mapping[str, npt.ArrayLike], title: str | None = None,
+                  styles: Mapping[str, dict[str, Any]] | None = None) -> Axes:
+    """RMS sums (:func:`rms_sum`) of several MIMO data sets on one log axis (Figs. 3.9, 5.8-5.11).
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    omega : array_like, shape (nf,)
+        Frequencies in rad/s.
+    frds : dict
+        ``{label: FRD array of shape (nf, ny, nu)}``.
+    title : str, optional
+    styles : dict, optional
+        ``{label: dict of matplotlib keyword arguments}``.
+
+    Returns
+    -------
+    matplotlib Axes
+    """
     return plot_frf_magnitude(ax, omega, {k: rms_sum(v) for k, v in frds.items()},
                               title=title, styles=styles, ylabel="RMS sum of magnitudes")
 
@@ -153,7 +188,7 @@ def _cell(x, digits):
     return "--" if x is None else str(x)
 
 
-def markdown_table(rows, columns, digits=5):
+def markdown_table(rows: Sequence[Sequence[Any]], columns: Sequence[str], digits: int = 5) -> str:
     """A Markdown table (str) from a list of row sequences.
 
     Parameters
@@ -175,8 +210,17 @@ def markdown_table(rows, columns, digits=5):
     return "\n".join(lines)
 
 
-def show_table(rows, columns, digits=5, caption=None):
-    """Display :func:`markdown_table` in a notebook (rendered by the book)."""
+def show_table(rows: Sequence[Sequence[Any]], columns: Sequence[str], digits: int = 5,
+               caption: str | None = None) -> None:
+    """Display :func:`markdown_table` in a notebook (rendered by the book).
+
+    Parameters
+    ----------
+    rows, columns, digits
+        As in :func:`markdown_table`.
+    caption : str, optional
+        Bold caption above the table (e.g. "Table 3.2 -- ...").
+    """
     from IPython.display import Markdown, display
 
     text = markdown_table(rows, columns, digits)

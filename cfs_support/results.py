@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import numpy.typing as npt
 
 __all__ = ["Claim", "Results", "load_results", "scorecard_markdown", "max_rel_diff", "pole_distance",
            "thesis_values"]
@@ -143,7 +144,7 @@ class Claim:
         else:
             self.passed = self.value <= self.tol
 
-    def as_dict(self):
+    def as_dict(self) -> dict:
         """The claim as the JSON record of the results file."""
         return {
             "id": self.id,
@@ -169,13 +170,13 @@ class Results:
         The papermill profile the notebook ran with (``"quick"`` or ``"full"``).
     """
 
-    def __init__(self, notebook, profile):
+    def __init__(self, notebook: str, profile: str) -> None:
         self.notebook = str(notebook)
         self.profile = str(profile)
         self.claims: list[Claim] = []
 
-    def claim(self, id, value, thesis=None, tol=None, note="", expected=True,
-              reference=None, thesis_typo=False):
+    def claim(self, id: str, value: object, thesis: object = None, tol: float | None = None, note: str = "",
+              expected: bool = True, reference: object = None, thesis_typo: bool = False) -> Claim:
         """Record a claim (see :class:`Claim`) and return it.
 
         Raises
@@ -190,18 +191,19 @@ class Results:
         self.claims.append(c)
         return c
 
-    def as_dict(self):
+    def as_dict(self) -> dict:
+        """The results file's JSON record (notebook, profile, claims)."""
         return {
             "notebook": self.notebook,
             "profile": self.profile,
             "claims": [c.as_dict() for c in self.claims],
         }
 
-    def table(self):
+    def table(self) -> list[dict]:
         """The claims as rows (list of dicts) for display in a notebook."""
         return [c.as_dict() for c in self.claims]
 
-    def write(self, results_dir):
+    def write(self, results_dir: str | Path) -> Path:
         """Write ``<results_dir>/<notebook>.json`` (deterministic) and return its path."""
         path = Path(results_dir) / f"{self.notebook}.json"
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -209,7 +211,7 @@ class Results:
         return path
 
 
-def load_results(results_dir):
+def load_results(results_dir: str | Path) -> list[dict]:
     """Load every ``*.json`` results file in ``results_dir``, sorted by notebook."""
     out = []
     for p in sorted(Path(results_dir).glob("*.json")):
@@ -244,7 +246,7 @@ _CHAPTER_TITLES = {
 }
 
 
-def scorecard_markdown(results):
+def scorecard_markdown(results: list[dict]) -> str:
     """The scorecard page (MyST markdown) from loaded results files.
 
     Parameters
@@ -287,7 +289,7 @@ def scorecard_markdown(results):
     return "\n".join(lines) + "\n"
 
 
-def max_rel_diff(a, b):
+def max_rel_diff(a: npt.ArrayLike, b: npt.ArrayLike) -> float:
     """Largest difference between two arrays, relative to the largest ``|b|``.
 
     The comparison measure of the scorecard's "equal to machine precision"
@@ -309,7 +311,7 @@ def max_rel_diff(a, b):
     return float(np.max(np.abs(a - b)) / scale)
 
 
-def pole_distance(p, q):
+def pole_distance(p: npt.ArrayLike, q: npt.ArrayLike) -> float:
     """Largest relative distance between two sets of poles, optimally paired.
 
     The poles are paired by a minimum-cost assignment
@@ -339,7 +341,7 @@ def pole_distance(p, q):
 THESIS_VALUES_FILE = Path(__file__).resolve().parent.parent / "data" / "thesis_values.yaml"
 
 
-def thesis_values(table, path=THESIS_VALUES_FILE):
+def thesis_values(table: str, path: str | Path = THESIS_VALUES_FILE) -> dict:
     """Values printed in the thesis for ``table`` (targets, never outputs).
 
     They live in ``data/thesis_values.yaml``, labelled by table, so that no

@@ -229,10 +229,12 @@ def test_add_stiffness_and_damping_vs_direct():
     # rows: x1 x2 v1 v2 a1 a2 -> spring to ground at mass 2 (displacement output 1)
     ks = add_stiffness(P, 0.7, Port((1,), (1,)))
     M, D, K = chain_mdk(m, d, k)
-    K2 = K.copy(); K2[1, 1] += 0.7
+    K2 = K.copy()
+    K2[1, 1] += 0.7
     assert_same_frf(ks, mdk_statespace(M, D, K2))
     ds = add_damping(P, 0.05, Port((1,), (3,)))
-    D2 = D.copy(); D2[1, 1] += 0.05
+    D2 = D.copy()
+    D2[1, 1] += 0.05
     assert_same_frf(ds, mdk_statespace(M, D2, K))
     # spring between masses 1 and 2 via a two-point port and k [[1,-1],[-1,1]]
     kk = 0.4 * np.array([[1.0, -1.0], [-1.0, 1.0]])
@@ -252,7 +254,8 @@ def test_mimo_mass_matrix_and_frd_modification():
     dM = np.array([[0.5, 0.1], [0.1, 0.3]])
     port = Port((0, 2), (0, 2))
     mod = add_mass(P, dM, port)
-    M2 = M.copy(); M2[np.ix_([0, 2], [0, 2])] += dM
+    M2 = M.copy()
+    M2[np.ix_([0, 2], [0, 2])] += dM
     assert_same_frf(mod, mdk_statespace(M2, D, K, outputs=ACC))
     # the same on FRD data (Fig. 5.1)
     np.testing.assert_allclose(add_mass(frd(P, W), dM, port), frd(mod, W), rtol=1e-9, atol=1e-12)

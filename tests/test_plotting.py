@@ -6,7 +6,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from cfs_support.plotting import markdown_table, plot_frf_magnitude, plot_rms_sums, rms_sum  # noqa: E402
+from cfs_support.plotting import (  # noqa: E402
+    log_frequency_axis, markdown_table, plot_frf_magnitude, plot_rms_sums, rms_sum,
+)
+from matplotlib.ticker import NullFormatter  # noqa: E402
 
 
 def test_rms_sum_matches_definition():
@@ -44,3 +47,18 @@ def test_markdown_table():
     assert "| omega_1 | 0.5365 | 1.000e-07 | yes |" in t
     with pytest.raises(ValueError, match="row 0 has 1 entries"):
         markdown_table([[1]], ["a", "b"])
+
+
+def test_log_frequency_axis():
+    fig, ax = plt.subplots()
+    ax.plot([1.0, 100.0], [1.0, 2.0])
+    assert log_frequency_axis(ax) is ax
+    assert ax.get_xscale() == "log"
+    assert isinstance(ax.xaxis.get_minor_formatter(), NullFormatter)
+    log_frequency_axis(ax, xlim=(2.0, 60.0))
+    assert ax.get_xlim() == pytest.approx((2.0, 60.0))
+    with pytest.raises(ValueError, match="positive increasing"):
+        log_frequency_axis(ax, xlim=(0.0, 60.0))
+    with pytest.raises(ValueError, match="positive increasing"):
+        log_frequency_axis(ax, xlim=(60.0, 2.0))
+    plt.close(fig)
