@@ -137,8 +137,29 @@ def as_rng(rng: np.random.Generator | int | None) -> np.random.Generator:
     raise TypeError(f"rng must be a numpy Generator or an int seed, got {type(rng).__name__}")
 
 
+def as_frd_data(omega: ArrayLike, H: ArrayLike, shape: tuple[int, int] | None = None,
+                name: str = "H") -> tuple[np.ndarray, np.ndarray]:
+    """Validated frequency grid and FRF data on it: ``(as_frequency_grid(omega), as_frd_array(H))``.
 
+    Parameters
+    ----------
+    omega : array_like
+        Frequencies in rad/s.
+    H : array_like
+        FRF data ``(nf, ny, nu)`` on ``omega``.
+    shape : (ny, nu), optional
+        Required channel shape.
+    name : str
+        Name of ``H`` in error messages.
 
+    Returns
+    -------
+    w : (nf,) float array
+    A : (nf, ny, nu) complex array
+    """
+    w = as_frequency_grid(omega)
+    A = as_frd_array(H, nf=w.size, name=name, shape=shape)
+    return w, A
 
 
 def as_damping_bounds(zeta_bounds: tuple[float, float]) -> tuple[float, float]:
