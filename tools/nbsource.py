@@ -54,11 +54,14 @@ def notebook_from_source(text):
 
     for line in text.split("\n"):
         if line.startswith("# %% [markdown]"):
-            flush(); kind, lines = "markdown", []
+            flush()
+            kind, lines = "markdown", []
         elif line.startswith("# %% parameters"):
-            flush(); kind, lines = "parameters", []
+            flush()
+            kind, lines = "parameters", []
         elif line.startswith("# %%"):
-            flush(); kind, lines = "code", []
+            flush()
+            kind, lines = "code", []
         else:
             if kind is None:
                 kind = "code"
