@@ -84,7 +84,9 @@ Behind the hard wall
   code that knows the "real" structure: :mod:`cfs_support.truth.cfs` (the CFS),
   :mod:`cfs_support.truth.str2` (Str2 and its fixtures),
   :mod:`cfs_support.truth.proofmass` (the nonlinear proof-mass actuators),
-  :mod:`cfs_support.truth.parameters` (their parameter files).  No module
+  :mod:`cfs_support.truth.parameters` (their parameter files),
+  :mod:`cfs_support.truth.calibration` (the thesis's physical facts as
+  declared calibration targets, the truth's residuals, a fit).  No module
   outside ``cfs_support/truth/`` imports them (``tests/test_hard_wall.py``);
   the estimation code sees only simulated measurements.
 """
