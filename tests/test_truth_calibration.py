@@ -49,6 +49,14 @@ def test_no_outcome_is_a_target(targets):
         assert not set(map(str, figs)) & {"7.10", "7.11", "7.12", "7.13", "5.10", "5.11", "5.14"}, t.id
 
 
+def test_calibration_checks_name_the_claims_that_score_targets(targets):
+    checks = cal.calibration_checks(targets)
+    assert checks["table_3_3.identified.freq_1"] == "cfs.table_3_3.freq_1"
+    assert checks["sec_5_6.experiment.str2_flexible_mode"] == "str2.bolted.flexible_mode"
+    assert checks["table_5_5.lss.modified_1"] == "cfs.table_5_5.ratio_1"
+    assert not any(o.matches_claim(c) for c in checks for o in targets.outcomes)
+
+
 def _write_with(tmp_path, mutate):
     data = yaml.safe_load(cal.TARGETS_FILE.read_text())
     mutate(data)

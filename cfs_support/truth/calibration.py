@@ -53,6 +53,7 @@ __all__ = [
     "CalibrationFit",
     "load_targets",
     "outcome_conflicts",
+    "calibration_checks",
     "target_residual",
     "evaluate",
     "residual_vector",
@@ -298,6 +299,25 @@ def outcome_conflicts(targets: Sequence[Target], outcomes: Sequence[Outcome]) ->
     return out
 
 
+def calibration_checks(targets: TargetSet) -> dict[str, str]:
+    """Claims of the book that score a calibration target: checks, not predictions.
+
+    A claim comparing a truth-derived number with the very thesis value the
+    truth is calibrated to shows the calibration worked; it predicts nothing.
+    The book should label these claims so.
+
+    Parameters
+    ----------
+    targets : TargetSet
+
+    Returns
+    -------
+    dict
+        Claim id -> id of the target it checks.
+    """
+    return {c: t.id for t in targets.targets for c in t.scored_by}
+
+
 def load_targets(path: str | Path | None = None) -> TargetSet:
     """Read and check the declared calibration targets and outcomes.
 
@@ -347,10 +367,17 @@ class _Model:
 
     def __init__(self, cfs_params, str2_params, gravity_stiffening, assumptions):
         self.p = cfs.parameters_or_default(cfs_params)
-        self.s = str2_truth.load_parameters() if str2_params is None else str2_params
+        self._s = str2_params
         self.gravity_stiffening = bool(gravity_stiffening)
         self.assumptions = assumptions
         self._cache = {}
+
+    @property
+    def s(self):
+        """Str2 parameters, read only if a Str2 target is evaluated."""
+        if self._s is None:
+            self._s = str2_truth.load_parameters()
+        return self._s
 
     def cached(self, key, fun):
         if key not in self._cache:
