@@ -1,10 +1,17 @@
-"""The executed-book pipeline: papermill profiles, notebook execution, book build.
+"""The executed-book pipeline: papermill profiles, parallel cached execution, book build.
 
-Command line (what ``make`` calls)::
+Command line (what ``make`` calls; ``python -m cfs_book`` is the same)::
 
-    python -m cfs_book.pipeline chapter 05a_sdm_coupling --profile quick
-    python -m cfs_book.pipeline book --profile full
+    python -m cfs_book.pipeline book --profile full [--fresh] [--jobs N]
     python -m cfs_book.pipeline book --profile quick --build-dir build/quick
+    python -m cfs_book.pipeline chapter 05a_sdm_coupling --profile quick [--fresh]
+
+``book`` executes every chapter notebook -- in parallel, one worker process
+per chapter, as many at once as there are cores, longest first, each with
+single-threaded BLAS (:mod:`cfs_book.runner`) -- reusing every execution whose
+inputs have not changed (:mod:`cfs_book.cache`), then builds the book.  A
+failing chapter is reported (name, failing cell, error) after the others have
+finished, the book is not built and the exit status is 1.
 
 Layout
 ------
@@ -15,7 +22,11 @@ Layout
   ``results_dir``).
 * ``book/`` -- the Jupyter Book sources (config, landing page, rerun page).
 * ``build/<profile>/book/`` -- staging copy of the book with the executed
-  notebooks in ``chapters/``, the generated ``scorecard.md`` and ``_toc.yml``.
+  notebooks in ``chapters/``, the generated ``scorecard.md`` and ``_toc.yml``;
+  kept between builds (files are rewritten only when their content changes),
+  so Sphinx rebuilds only the pages that changed.
+* ``build/cache/`` -- the executed notebooks and results JSON by content key,
+  worker logs, measured wall times.
 * ``results/<stem>.json`` (full profile and ``make chapter``) or
   ``build/<profile>/results/`` -- the claims.
 
@@ -38,6 +49,9 @@ import yaml
 
 from cfs_support.results import load_results, scorecard_markdown
 
+from .cache import NotebookCache, copy_if_changed, inputs_digest
+from .runner import ChapterFailures, Job, RunReport, run_jobs
+
 ROOT = Path(__file__).resolve().parent.parent
 NOTEBOOKS = ROOT / "notebooks"
 BOOK_SRC = ROOT / "book"
@@ -55,11 +69,23 @@ CHAPTER_ORDER = (
     "A_full_information",
 )
 
+#: Wall times (s) of the full-profile chapters measured on 2 cores (issue 12), used to
+#: schedule longest first until the cache has measured them on this machine.
+TYPICAL_SECONDS = {
+    "03_identification": 130.0, "07_docked_control": 105.0, "06_synthesis_setup": 38.0,
+    "05b_connection_cases": 30.0, "05a_sdm_coupling": 17.0, "A_full_information": 14.0,
+    "04_lft_modification": 9.0,
+}
+
+_GENERATED = ("_build", "chapters", "scorecard.md", "_toc.yml")
+
 __all__ = [
-    "ROOT", "NOTEBOOKS", "BOOK_SRC", "PROFILES_FILE", "PROFILES", "CHAPTER_ORDER",
-    "available_notebooks", "load_profiles", "notebook_parameters",
-    "execute_notebook", "build_book", "write_toc", "main",
+    "ROOT", "NOTEBOOKS", "BOOK_SRC", "PROFILES_FILE", "PROFILES", "CHAPTER_ORDER", "TYPICAL_SECONDS",
+    "available_notebooks", "load_profiles", "notebook_parameters", "execute_notebook", "chapter_jobs",
+    "execute_chapters", "build_book", "write_toc", "main",
 ]
+
+
 
 
 def available_notebooks() -> list[str]:
@@ -210,13 +236,117 @@ def write_toc(book_dir: str | os.PathLike, stems: Sequence[str]) -> None:
             {"caption": "Results", "chapters": [{"file": "scorecard"}, {"file": "rerun"}]},
         ],
     }
-    (Path(book_dir) / "_toc.yml").write_text(yaml.safe_dump(toc, sort_keys=False))
+    _write_if_changed(Path(book_dir) / "_toc.yml", yaml.safe_dump(toc, sort_keys=False))
+
+
+def chapter_jobs(profile: str, out_dir: str | os.PathLike, results_dir: str | os.PathLike,
+                 stems: Sequence[str] | None = None, coretype: str | None = None,
+                 use_cache: bool = True) -> list[Job]:
+    """The :class:`cfs_book.runner.Job` of each chapter notebook for one profile.
+
+    Parameters
+    ----------
+    profile : {"quick", "full"}
+        Parameter set.
+    out_dir : path-like
+        Directory of the executed copies.
+    results_dir : path-like
+        Where the notebooks write their results JSON.
+    stems : sequence of str, optional
+        Notebooks; default all present, in book order.
+    coretype : str, optional
+        ``OPENBLAS_CORETYPE`` to run them under (e.g. ``"Sandybridge"``);
+        default the caller's setting.
+    use_cache : bool
+        Whether a stored execution may stand in for running the job.
+
+    Returns
+    -------
+    list of Job
+    """
+    stems = list(stems or available_notebooks())
+    out_dir, results_dir = Path(out_dir), Path(results_dir)
+    jobs = []
+    for stem in stems:
+        src = NOTEBOOKS / f"{stem}.ipynb"
+        if not src.exists():
+            raise ValueError(f"no notebook {src}")
+        jobs.append(Job(
+            name=stem if not coretype else f"{stem}@{coretype}", stem=stem, notebook=src,
+            parameters=notebook_parameters(stem, profile, results_dir), output=out_dir / f"{stem}.ipynb",
+            results=results_dir / f"{stem}.json", cwd=NOTEBOOKS, coretype=coretype, use_cache=use_cache,
+            expected_seconds=TYPICAL_SECONDS.get(stem, 0.0),
+        ))
+    return jobs
+
+
+def execute_chapters(jobs: Sequence[Job], fresh: bool = False, n_jobs: int | None = None,
+                     cache: NotebookCache | None = None, progress: bool = True) -> RunReport:
+    """Execute chapter jobs in parallel with the cache, print the summary, raise on failure.
+
+    Parameters
+    ----------
+    jobs : sequence of Job
+        From :func:`chapter_jobs` (several profiles or kernels may be mixed:
+        they share one pool of workers).
+    fresh : bool
+        Ignore the cache (every job runs; the runs replace the entries).
+    n_jobs : int, optional
+        Workers at once; default the number of cores.
+    cache : NotebookCache, optional
+        Default ``build/cache``.
+    progress : bool
+        Live line per chapter.
+
+    Returns
+    -------
+    RunReport
+        When every job succeeded.
+
+    Raises
+    ------
+    cfs_book.runner.ChapterFailures
+        After every job has finished, if any failed; it names each failed
+        notebook, its failing cell's first line and the error.
+    """
+    report = run_jobs(jobs, n_jobs=n_jobs, cache=cache, fresh=fresh, progress=progress,
+                      inputs=inputs_digest(ROOT))
+    if progress:
+        print(report.summary(), flush=True)
+    report.raise_for_failures()
+    return report
+
+
+def _stage_book_sources(book_dir: Path) -> None:
+    """Mirror ``book/`` into ``book_dir`` (generated files aside), writing only what changed."""
+    wanted = set()
+    for src in BOOK_SRC.rglob("*"):
+        rel = src.relative_to(BOOK_SRC)
+        if rel.parts[0] in _GENERATED or "__pycache__" in rel.parts or not src.is_file():
+            continue
+        wanted.add(rel)
+        copy_if_changed(src, book_dir / rel)
+    for dst in sorted(book_dir.rglob("*"), reverse=True):
+        rel = dst.relative_to(book_dir)
+        if rel.parts[0] in _GENERATED or "__pycache__" in rel.parts:
+            continue
+        if dst.is_file() and rel not in wanted:
+            dst.unlink()
+        elif dst.is_dir() and not any(dst.iterdir()):
+            dst.rmdir()
+
+
+def _write_if_changed(path: Path, text: str) -> None:
+    if not path.exists() or path.read_text() != text:
+        path.write_text(text)
 
 
 def build_book(profile: str = "full", build_dir: str | os.PathLike | None = None,
                results_dir: str | os.PathLike | None = None, stems: Sequence[str] | None = None,
-               execute: bool = True) -> Path:
-    """Execute the notebooks and build the static HTML book.
+               execute: bool = True, fresh: bool = False, n_jobs: int | None = None,
+               extra_jobs: Sequence[Job] = (), cache: NotebookCache | None = None,
+               progress: bool = True) -> Path:
+    """Execute the notebooks (parallel, cached) and build the static HTML book.
 
     Parameters
     ----------
@@ -230,6 +360,19 @@ def build_book(profile: str = "full", build_dir: str | os.PathLike | None = None
         Notebooks to include; default all present.
     execute : bool
         Execute the notebooks (False: reuse executed copies in the staging dir).
+    fresh : bool
+        Execute every notebook whatever the cache holds, and rebuild every
+        page.
+    n_jobs : int, optional
+        Notebooks executed at once; default the number of cores.
+    extra_jobs : sequence of Job
+        More executions to run in the same pool of workers (the test suite's
+        second execution under another BLAS kernel); they are not part of the
+        book.
+    cache : NotebookCache, optional
+        Default ``build/cache``.
+    progress : bool
+        Live line per chapter.
 
     Returns
     -------
@@ -238,6 +381,8 @@ def build_book(profile: str = "full", build_dir: str | os.PathLike | None = None
 
     Raises
     ------
+    cfs_book.runner.ChapterFailures
+        If a notebook failed (after all have finished; the book is not built).
     RuntimeError
         If the Jupyter Book build fails (warnings are errors).
     """
@@ -248,33 +393,53 @@ def build_book(profile: str = "full", build_dir: str | os.PathLike | None = None
     stems = list(stems or available_notebooks())
     book_dir = build_dir / "book"
     chapters = book_dir / "chapters"
-    if book_dir.exists():
-        keep = chapters if not execute else None
-        for p in book_dir.iterdir():
-            if p != keep:
-                shutil.rmtree(p) if p.is_dir() else p.unlink()
+    if fresh and (book_dir / "_build").exists():
+        shutil.rmtree(book_dir / "_build")
     book_dir.mkdir(parents=True, exist_ok=True)
-    for p in BOOK_SRC.iterdir():
-        if p.name in ("_build", "chapters", "scorecard.md", "_toc.yml"):
-            continue
-        dst = book_dir / p.name
-        shutil.copytree(p, dst) if p.is_dir() else shutil.copy2(p, dst)
+    _stage_book_sources(book_dir)
+    chapters.mkdir(exist_ok=True)
+    for p in chapters.iterdir():
+        if p.stem not in stems:
+            shutil.rmtree(p) if p.is_dir() else p.unlink()
     if execute:
-        for stem in stems:
-            execute_notebook(stem, profile, chapters, results_dir)
+        jobs = chapter_jobs(profile, chapters, results_dir, stems)
+        execute_chapters(jobs + list(extra_jobs), fresh=fresh, n_jobs=n_jobs, cache=cache, progress=progress)
     results = [r for r in load_results(results_dir) if r["notebook"] in stems]
-    (book_dir / "scorecard.md").write_text(scorecard_markdown(results))
+    _write_if_changed(book_dir / "scorecard.md", scorecard_markdown(results))
     write_toc(book_dir, stems)
+    t0 = time.perf_counter()
     cmd = [str(Path(sys.executable).parent / "jupyter-book"), "build", str(book_dir), "-W", "-n", "--keep-going", "-q"]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
+        # the saved Sphinx environment would hide these warnings from the next incremental build
+        shutil.rmtree(book_dir / "_build", ignore_errors=True)
         raise RuntimeError(
             "jupyter-book build failed (warnings are errors):\n" + proc.stdout[-6000:] + proc.stderr[-6000:]
         )
     index = book_dir / "_build" / "html" / "index.html"
     if not index.exists():
         raise RuntimeError(f"jupyter-book reported success but {index} is missing")
+    if progress:
+        print(f"book built in {time.perf_counter() - t0:.1f} s", flush=True)
     return index
+
+
+def _publish(index: Path) -> Path:
+    """Copy the built HTML to ``book/_build/html`` (only the files that changed)."""
+    src, dst = index.parent, BOOK_SRC / "_build" / "html"
+    wanted = set()
+    for p in src.rglob("*"):
+        if p.is_file():
+            rel = p.relative_to(src)
+            wanted.add(rel)
+            copy_if_changed(p, dst / rel)
+    for p in sorted(dst.rglob("*"), reverse=True):
+        rel = p.relative_to(dst)
+        if p.is_file() and rel not in wanted:
+            p.unlink()
+        elif p.is_dir() and not any(p.iterdir()):
+            p.rmdir()
+    return dst / "index.html"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -288,9 +453,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns
     -------
     int
-        The exit status.
+        The exit status: 0, or 1 if a notebook or the book build failed.
     """
-    ap = argparse.ArgumentParser(prog="python -m cfs_book.pipeline", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m cfs_book", description=__doc__.split("\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
     c = sub.add_parser("chapter", help="execute one notebook")
     c.add_argument("stem")
@@ -300,23 +465,31 @@ def main(argv: Sequence[str] | None = None) -> int:
     b.add_argument("--build-dir", default=None)
     b.add_argument("--publish", action="store_true",
                    help="copy the HTML to book/_build/html")
+    b.add_argument("--jobs", type=int, default=None, help="notebooks at once (default: the number of cores)")
+    for p in (b, c):
+        p.add_argument("--fresh", action="store_true", help="execute again even if the cache holds a run")
     args = ap.parse_args(argv)
-    if args.cmd == "chapter":
-        if args.stem not in available_notebooks():
-            ap.error(f"no notebook {args.stem!r}; available: {available_notebooks()}")
-        out = execute_notebook(args.stem, args.profile, ROOT / "build" / args.profile / "book" / "chapters",
-                               ROOT / "results")
-        print(f"executed copy: {out}")
-        print(f"results: {ROOT / 'results' / (args.stem + '.json')}")
-        return 0
-    index = build_book(args.profile, build_dir=args.build_dir)
+    t0 = time.perf_counter()
+    try:
+        if args.cmd == "chapter":
+            if args.stem not in available_notebooks():
+                ap.error(f"no notebook {args.stem!r}; available: {available_notebooks()}")
+            out_dir = ROOT / "build" / args.profile / "book" / "chapters"
+            jobs = chapter_jobs(args.profile, out_dir, ROOT / "results", [args.stem])
+            execute_chapters(jobs, fresh=args.fresh)
+            print(f"executed copy: {jobs[0].output}")
+            print(f"results: {jobs[0].results}")
+            return 0
+        index = build_book(args.profile, build_dir=args.build_dir, fresh=args.fresh, n_jobs=args.jobs)
+    except ChapterFailures as exc:
+        print(f"\n{exc}", file=sys.stderr, flush=True)
+        return 1
+    except RuntimeError as exc:
+        print(f"\n{exc}", file=sys.stderr, flush=True)
+        return 1
     if args.publish:
-        dst = BOOK_SRC / "_build" / "html"
-        if dst.exists():
-            shutil.rmtree(dst)
-        shutil.copytree(index.parent, dst)
-        index = dst / "index.html"
-    print(f"book: {index}")
+        index = _publish(index)
+    print(f"book: {index}  ({time.perf_counter() - t0:.1f} s)")
     return 0
 
 
