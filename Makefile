@@ -1,7 +1,9 @@
 # Entry points (see README.md):
-#   make book                      execute every chapter (full profile), build book/_build/html
-#   make test                      unit tests + quick-profile notebooks + book build + browser check
-#   make chapter NB=<stem> PROFILE=quick|full
+#   make book [FRESH=1] [JOBS=n]   execute every chapter (full profile; in parallel, cached), build book/_build/html
+#   make test                      ruff, unit tests, quick-profile notebooks twice (in parallel), book build,
+#                                  browser check
+#   make chapter NB=<stem> PROFILE=quick|full [FRESH=1]
+#   make bench-book                cold / warm / one-chapter-changed book timings -> benchmarks/results_book.json
 SHELL := /bin/bash
 PYTHON ?= python3
 VENV := .venv
@@ -9,13 +11,16 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 NB ?= 04_lft_modification
 PROFILE ?= quick
+FRESH ?=
+JOBS ?=
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
-# one BLAS thread: the machine has 2 cores, and results stay bit-for-bit repeatable
+# one BLAS thread per process: parallelism is one process per chapter, and results stay bit-for-bit repeatable
 export OPENBLAS_NUM_THREADS := 1
 export OMP_NUM_THREADS := 1
 export MKL_NUM_THREADS := 1
+BOOK_FLAGS := $(if $(FRESH),--fresh) $(if $(JOBS),--jobs $(JOBS))
 
-.PHONY: book test chapter venv browser clean data bench
+.PHONY: book test chapter venv browser clean data bench bench-book lint setup
 
 $(STAMP): requirements.txt pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -31,14 +36,28 @@ browser:
 	  echo "installing chromium (Debian package) for the browser check"; \
 	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; }
 
-book: $(STAMP)
-	$(PY) -m cfs_book.pipeline book --profile full --publish
+# the virtualenv and the browser are independent: install them side by side
+setup:
+	@$(MAKE) --no-print-directory -j2 venv browser
 
-test: $(STAMP) browser
-	$(PY) -m pytest -q
+book: $(STAMP)
+	$(PY) -m cfs_book book --profile full --publish $(BOOK_FLAGS)
 
 chapter: $(STAMP)
-	$(PY) -m cfs_book.pipeline chapter $(NB) --profile $(PROFILE)
+	$(PY) -m cfs_book chapter $(NB) --profile $(PROFILE) $(if $(FRESH),--fresh)
+
+lint: $(STAMP)
+	$(PY) -m ruff check .
+
+# Every stage runs whatever an earlier one gave; the exit status is non-zero if any failed.
+test: setup
+	@status=0; \
+	echo "== ruff"; $(PY) -m ruff check . || status=1; \
+	echo "== pytest"; $(PY) -m pytest -q || status=1; \
+	exit $$status
+
+bench-book: $(STAMP)
+	$(PY) benchmarks/bench_book.py
 
 clean:
 	rm -rf build book/_build artifacts results/*.json

@@ -82,7 +82,7 @@ _GENERATED = ("_build", "chapters", "scorecard.md", "_toc.yml")
 __all__ = [
     "ROOT", "NOTEBOOKS", "BOOK_SRC", "PROFILES_FILE", "PROFILES", "CHAPTER_ORDER", "TYPICAL_SECONDS",
     "available_notebooks", "load_profiles", "notebook_parameters", "execute_notebook", "chapter_jobs",
-    "execute_chapters", "build_book", "write_toc", "main",
+    "execute_chapters", "stage_book_sources", "build_book", "write_toc", "main",
 ]
 
 
@@ -317,8 +317,19 @@ def execute_chapters(jobs: Sequence[Job], fresh: bool = False, n_jobs: int | Non
     return report
 
 
-def _stage_book_sources(book_dir: Path) -> None:
-    """Mirror ``book/`` into ``book_dir`` (generated files aside), writing only what changed."""
+def stage_book_sources(book_dir: str | os.PathLike) -> None:
+    """Mirror ``book/`` into ``book_dir``, writing only the files that changed.
+
+    Unchanged files keep their times, so Sphinx's incremental build skips
+    them; files no longer in ``book/`` are removed.  The generated parts
+    (``_build``, ``chapters``, ``scorecard.md``, ``_toc.yml``) are left alone.
+
+    Parameters
+    ----------
+    book_dir : path-like
+        The staging directory.
+    """
+    book_dir = Path(book_dir)
     wanted = set()
     for src in BOOK_SRC.rglob("*"):
         rel = src.relative_to(BOOK_SRC)
@@ -344,7 +355,7 @@ def _write_if_changed(path: Path, text: str) -> None:
 def build_book(profile: str = "full", build_dir: str | os.PathLike | None = None,
                results_dir: str | os.PathLike | None = None, stems: Sequence[str] | None = None,
                execute: bool = True, fresh: bool = False, n_jobs: int | None = None,
-               extra_jobs: Sequence[Job] = (), cache: NotebookCache | None = None,
+               cache: NotebookCache | None = None,
                progress: bool = True) -> Path:
     """Execute the notebooks (parallel, cached) and build the static HTML book.
 
@@ -365,10 +376,6 @@ def build_book(profile: str = "full", build_dir: str | os.PathLike | None = None
         page.
     n_jobs : int, optional
         Notebooks executed at once; default the number of cores.
-    extra_jobs : sequence of Job
-        More executions to run in the same pool of workers (the test suite's
-        second execution under another BLAS kernel); they are not part of the
-        book.
     cache : NotebookCache, optional
         Default ``build/cache``.
     progress : bool
@@ -396,14 +403,14 @@ def build_book(profile: str = "full", build_dir: str | os.PathLike | None = None
     if fresh and (book_dir / "_build").exists():
         shutil.rmtree(book_dir / "_build")
     book_dir.mkdir(parents=True, exist_ok=True)
-    _stage_book_sources(book_dir)
+    stage_book_sources(book_dir)
     chapters.mkdir(exist_ok=True)
     for p in chapters.iterdir():
         if p.stem not in stems:
             shutil.rmtree(p) if p.is_dir() else p.unlink()
     if execute:
         jobs = chapter_jobs(profile, chapters, results_dir, stems)
-        execute_chapters(jobs + list(extra_jobs), fresh=fresh, n_jobs=n_jobs, cache=cache, progress=progress)
+        execute_chapters(jobs, fresh=fresh, n_jobs=n_jobs, cache=cache, progress=progress)
     results = [r for r in load_results(results_dir) if r["notebook"] in stems]
     _write_if_changed(book_dir / "scorecard.md", scorecard_markdown(results))
     write_toc(book_dir, stems)

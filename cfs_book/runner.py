@@ -10,7 +10,8 @@ papermill parameters each):
 * **in parallel** -- the others run as separate worker processes
   (``python -m cfs_book.runner``, each starting its own kernel), as many at
   once as there are cores (``n_jobs``), longest first (the last measured wall
-  time of each job, else ``Job.expected_seconds``), each with single-threaded
+  time of each job -- or of the same chapter under another kernel -- else
+  ``Job.expected_seconds``), each with single-threaded
   BLAS (``OPENBLAS_NUM_THREADS=OMP_NUM_THREADS=MKL_NUM_THREADS=1``) and, if
   the job asks for one, its own OpenBLAS kernel (``OPENBLAS_CORETYPE``);
 * **a live line per chapter** -- a tqdm bar per job on a terminal (cell
@@ -260,7 +261,8 @@ def worker_environment(coretype: str | None = None, base: Mapping[str, str] | No
     Returns
     -------
     dict
-        ``base`` with one BLAS/OpenMP thread, the repository first on
+        ``base`` with one BLAS/OpenMP thread, ``CFS_SWEEP_JOBS=1`` unless
+        set (no process pools inside a chapter), the repository first on
         ``PYTHONPATH`` (the kernel imports this checkout's ``cfs_support``, the
         one the cache key hashed) and the kernel set.
     """
@@ -268,6 +270,7 @@ def worker_environment(coretype: str | None = None, base: Mapping[str, str] | No
     for var in BLAS_THREAD_VARS:
         env[var] = "1"
     env["PYDEVD_DISABLE_FILE_VALIDATION"] = "1"
+    env.setdefault("CFS_SWEEP_JOBS", "1")  # the chapters already run one per core: no nested pools
     paths = [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
     env["PYTHONPATH"] = os.pathsep.join([str(_ROOT)] + [p for p in paths if Path(p).resolve() != _ROOT])
     if coretype:
@@ -288,13 +291,17 @@ class _Progress:
         self.width = max((len(j.name) for j in jobs), default=10)
         self.index = {id(j): i for i, j in enumerate(jobs)}
         if self.tty:
+            import shutil
+
             from tqdm.auto import tqdm
 
+            size = shutil.get_terminal_size((100, 24))  # falls back where the terminal reports 0 x 0
+            ncols, nrows = size.columns, max(size.lines, len(jobs) + 2)
             for i, j in enumerate(jobs):
                 self.bars[i] = tqdm(total=1, desc=j.name.ljust(self.width), position=i, leave=True,
-                                    unit="cell", file=self.stream, dynamic_ncols=True,
+                                    unit="cell", file=self.stream, ncols=ncols, nrows=nrows,
                                     bar_format="{desc} {bar:20} {n_fmt}/{total_fmt} cells "
-                                               "[{elapsed}] {postfix}")
+                                               "[{elapsed}]{postfix}")
                 self.bars[i].set_postfix_str("waiting", refresh=True)
 
     def _say(self, job: Job, text: str) -> None:
@@ -456,6 +463,16 @@ def _rmtree(path: Path) -> None:
     shutil.rmtree(path, ignore_errors=True)
 
 
+def _expected(job: Job, known: Mapping[str, float]) -> float:
+    """Wall time to schedule by: measured for this job, else for the same chapter and profile
+    under another kernel, else the job's own hint."""
+    if job.timing_key in known:
+        return known[job.timing_key]
+    prefix = job.timing_key.rsplit("|", 1)[0] + "|"
+    other = [v for k, v in known.items() if k.startswith(prefix)]
+    return max(other) if other else job.expected_seconds
+
+
 def run_jobs(jobs: Sequence[Job], n_jobs: int | None = None, cache: NotebookCache | None = None,
              fresh: bool = False, progress: bool = True, stream: Any = None,
              inputs: str | None = None) -> RunReport:
@@ -519,7 +536,7 @@ def run_jobs(jobs: Sequence[Job], n_jobs: int | None = None, cache: NotebookCach
             else:
                 todo.append((i, job, key))
         known = cache.durations()
-        todo.sort(key=lambda t: -known.get(t[1].timing_key, t[1].expected_seconds))
+        todo.sort(key=lambda t: -_expected(t[1], known))
         runner = _Runner(cache, show)
         pool = ThreadPoolExecutor(max_workers=n_jobs, thread_name_prefix="cfs-book")
         futures = {}

@@ -6,7 +6,9 @@ one function on many independent cases.  :func:`sweep` runs them on a
 well-kept engine instead of a hand-written loop or scheduler:
 
 * by default **joblib** on the local cores (``n_jobs``; the loky process
-  backend, ``n_jobs=1`` runs in this process);
+  backend, ``n_jobs=1`` runs in this process; the environment variable
+  ``CFS_SWEEP_JOBS`` sets the default -- the book's runner sets it to 1 in
+  every chapter's kernel, since the chapters already run one per core);
 * with **joblib's Dask backend** on a ``dask.distributed`` cluster when a
   scheduler address is given (``scheduler=`` or the environment variable
   ``CFS_DASK_SCHEDULER``, e.g. ``tcp://10.0.0.5:8786``), so a user with a
@@ -37,10 +39,12 @@ import joblib
 import numpy as np
 from tqdm.auto import tqdm
 
-__all__ = ["SCHEDULER_ENV", "SweepError", "case_generators", "sweep"]
+__all__ = ["SCHEDULER_ENV", "JOBS_ENV", "SweepError", "case_generators", "sweep"]
 
 #: Environment variable holding a dask.distributed scheduler address for :func:`sweep`.
 SCHEDULER_ENV = "CFS_DASK_SCHEDULER"
+#: Environment variable with the default number of local workers of :func:`sweep`.
+JOBS_ENV = "CFS_SWEEP_JOBS"
 
 
 class SweepError(RuntimeError):
@@ -134,8 +138,9 @@ def sweep(func: Callable[..., Any], cases: Iterable[Any], *, n_jobs: int | None 
     cases : iterable
         The cases (materialised as a list).
     n_jobs : int, optional
-        Parallel workers; default all local cores (joblib's ``-1``) or, with
-        a scheduler, all of the cluster's.  ``1`` runs in this process.
+        Parallel workers; default ``$CFS_SWEEP_JOBS``, else all local cores
+        (joblib's ``-1``) or, with a scheduler, all of the cluster's.  ``1``
+        runs in this process.
     seed : int or numpy.random.SeedSequence, optional
         Seed of the study; see :func:`case_generators`.
     scheduler : str or dask.distributed.Client, optional
@@ -170,6 +175,12 @@ def sweep(func: Callable[..., Any], cases: Iterable[Any], *, n_jobs: int | None 
     if not callable(func):
         raise TypeError(f"func must be callable, got {type(func).__name__}")
     cases = list(cases)
+    scheduler = _resolve_scheduler(scheduler)
+    if n_jobs is None and scheduler is None and os.environ.get(JOBS_ENV, "").strip():
+        try:
+            n_jobs = int(os.environ[JOBS_ENV])
+        except ValueError:
+            raise ValueError(f"{JOBS_ENV} must be a positive integer, got {os.environ[JOBS_ENV]!r}") from None
     if n_jobs is not None and (isinstance(n_jobs, bool) or not isinstance(n_jobs, (int, np.integer))
                                or n_jobs < 1):
         raise ValueError(f"n_jobs must be a positive integer or None, got {n_jobs!r}")
@@ -179,7 +190,6 @@ def sweep(func: Callable[..., Any], cases: Iterable[Any], *, n_jobs: int | None 
             raise ValueError(f"names has {len(names)} labels for {len(cases)} cases")
     else:
         names = [_label(c) for c in cases]
-    scheduler = _resolve_scheduler(scheduler)
     seqs: list[np.random.SeedSequence | None] = (case_generators(seed, len(cases)) if seed is not None
                                                  else [None] * len(cases))
     if not cases:

@@ -5,20 +5,31 @@ built from those executed copies (warnings as errors), and headless Chromium
 opens every page: no console errors, every image loaded, MathJax typeset at
 least one equation on each chapter page, and no request to a non-local URL.
 Screenshots of the landing page and one chapter page are saved to
-``artifacts/``.  A second execution of every notebook must give an identical
-results JSON.
+``artifacts/``.
+
+Every notebook is executed a second time, in the same pool of parallel
+workers as the first (so the check costs CPU, not a serial second pass): the
+two results JSON must be identical.  With ``CFS_SECOND_KERNEL=Sandybridge``
+(say) the second execution runs under that OpenBLAS kernel, and the two must
+agree as :func:`cfs_book.determinism.compare_results` requires -- identical
+except for computed numbers, which may move by 1 % of their claim's tolerance
+band -- with every claim's pass/fail the same.  The first execution may come from the cache
+(``build/cache``); the second never does.
 """
 from __future__ import annotations
 
 import functools
 import http.server
 import json
+import os
 import shutil
 import threading
 
 import pytest
 
-from cfs_book import pipeline
+from cfs_book import pipeline, runner
+from cfs_book.cache import inputs_digest
+from cfs_book.determinism import compare_results, verdict_differences
 
 pytestmark = pytest.mark.pipeline
 
@@ -26,15 +37,32 @@ ROOT = pipeline.ROOT
 BUILD = ROOT / "build" / "quick"
 ARTIFACTS = ROOT / "artifacts"
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+SECOND_KERNEL = os.environ.get("CFS_SECOND_KERNEL", "") or None
+SAME_KERNEL = (SECOND_KERNEL or None) == (os.environ.get("OPENBLAS_CORETYPE") or None)
+SECOND = BUILD / "second-execution"
 
 
 @pytest.fixture(scope="module")
-def built_book():
-    """Execute all notebooks (quick) and build the book once for this module."""
+def executions():
+    """Both executions of every notebook (quick), in one pool of workers, longest first."""
     if BUILD.exists():
         shutil.rmtree(BUILD)
-    index = pipeline.build_book("quick", build_dir=BUILD, results_dir=BUILD / "results")
-    return index
+    first = pipeline.chapter_jobs("quick", BUILD / "book" / "chapters", BUILD / "results")
+    second = pipeline.chapter_jobs("quick", SECOND / "chapters", SECOND / "results", coretype=SECOND_KERNEL,
+                                   use_cache=False)
+    report = runner.run_jobs(first + second, inputs=inputs_digest(pipeline.ROOT))
+    print(report.summary())
+    n = len(first)
+    return {"first": report.outcomes[:n], "second": report.outcomes[n:]}
+
+
+@pytest.fixture(scope="module")
+def built_book(executions):
+    """The book built from the first execution of every notebook."""
+    failed = [o for o in executions["first"] if o.status == "failed"]
+    if failed:
+        pytest.fail(str(runner.ChapterFailures(failed)), pytrace=False)
+    return pipeline.build_book("quick", build_dir=BUILD, results_dir=BUILD / "results", execute=False)
 
 
 def test_every_notebook_has_results(built_book):
@@ -59,12 +87,29 @@ def test_every_chapter_page_built(built_book):
         assert stem in score, f"scorecard lacks {stem}"
 
 
-def test_results_are_deterministic(built_book, tmp_path):
-    for stem in pipeline.available_notebooks():
-        pipeline.execute_notebook(stem, "quick", tmp_path / "nb", tmp_path / "res", log=False)
-        first = (BUILD / "results" / f"{stem}.json").read_text()
-        second = (tmp_path / "res" / f"{stem}.json").read_text()
-        assert first == second, f"{stem}: two quick executions gave different results JSON"
+def _pairs(executions):
+    """(stem, first results, second results) of every notebook; a failed second execution fails the test."""
+    failed = [o for o in executions["second"] if o.status == "failed"]
+    if failed:
+        pytest.fail(str(runner.ChapterFailures(failed)), pytrace=False)
+    for a, b in zip(executions["first"], executions["second"]):
+        yield a.job.stem, json.loads(a.job.results.read_text()), json.loads(b.job.results.read_text())
+
+
+def test_results_are_deterministic(built_book, executions):
+    problems = []
+    for stem, first, second in _pairs(executions):
+        problems += [f"{stem}: {p}" for p in compare_results(first, second, same_kernel=SAME_KERNEL)]
+    how = "on the same kernel" if SAME_KERNEL else f"with the second under OPENBLAS_CORETYPE={SECOND_KERNEL}"
+    assert not problems, f"two quick executions ({how}) differ beyond what is allowed:\n" + "\n".join(problems)
+
+
+def test_claim_verdicts_do_not_depend_on_the_blas_kernel(built_book, executions):
+    diffs = []
+    for stem, first, second in _pairs(executions):
+        diffs += [f"{stem}: {d}" for d in verdict_differences(first, second)]
+    assert not diffs, (f"claims whose pass/fail changes under OPENBLAS_CORETYPE={SECOND_KERNEL}:\n"
+                       + "\n".join(diffs))
 
 
 class _QuietHandler(http.server.SimpleHTTPRequestHandler):

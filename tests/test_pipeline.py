@@ -69,3 +69,51 @@ def test_every_notebook_matches_its_percent_source():
         assert src.exists(), f"{stem} has no source notebooks/src/{stem}.py"
         assert (pipeline.NOTEBOOKS / f"{stem}.ipynb").read_text() == nbsource.render(stem), (
             f"notebooks/{stem}.ipynb is stale: run .venv/bin/python tools/nbsource.py {stem}")
+
+
+def test_chapter_jobs_carry_profile_kernel_and_schedule_hint(tmp_path):
+    jobs = pipeline.chapter_jobs("quick", tmp_path / "nb", tmp_path / "res")
+    assert [j.stem for j in jobs] == pipeline.available_notebooks()
+    for j in jobs:
+        assert j.name == j.stem and j.coretype is None and j.use_cache
+        assert j.parameters == pipeline.notebook_parameters(j.stem, "quick", tmp_path / "res")
+        assert j.output == tmp_path / "nb" / f"{j.stem}.ipynb" and j.results == tmp_path / "res" / f"{j.stem}.json"
+        assert j.cwd == pipeline.NOTEBOOKS and j.expected_seconds == pipeline.TYPICAL_SECONDS.get(j.stem, 0.0)
+    other = pipeline.chapter_jobs("quick", tmp_path / "nb2", tmp_path / "res2", stems=["04_lft_modification"],
+                                  coretype="Nehalem", use_cache=False)
+    assert [j.name for j in other] == ["04_lft_modification@Nehalem"]
+    assert other[0].coretype == "Nehalem" and not other[0].use_cache
+    with pytest.raises(ValueError, match="no notebook"):
+        pipeline.chapter_jobs("quick", tmp_path, tmp_path, stems=["99_nothing"])
+
+
+def test_longest_chapters_are_scheduled_first():
+    t = pipeline.TYPICAL_SECONDS
+    assert set(t) == set(pipeline.CHAPTER_ORDER)
+    assert max(t, key=t.get) == "03_identification"
+
+
+def test_staging_mirrors_book_sources_and_keeps_unchanged_files(tmp_path):
+    import os
+
+    book = tmp_path / "book"
+    pipeline.stage_book_sources(book)
+    src_files = sorted(p.relative_to(pipeline.BOOK_SRC) for p in pipeline.BOOK_SRC.rglob("*")
+                       if p.is_file() and p.relative_to(pipeline.BOOK_SRC).parts[0] not in ("_build", "chapters")
+                       and "__pycache__" not in p.parts and p.name not in ("scorecard.md", "_toc.yml"))
+    assert sorted(p.relative_to(book) for p in book.rglob("*") if p.is_file()) == src_files
+    cfg = book / "_config.yml"
+    os.utime(cfg, (1_000_000, 1_000_000))
+    (book / "stale.md").write_text("removed from book/")
+    (book / "chapters").mkdir()
+    (book / "chapters" / "04_lft_modification.ipynb").write_text("{}")
+    pipeline.stage_book_sources(book)
+    assert cfg.stat().st_mtime == 1_000_000, "an unchanged source must keep its time (incremental Sphinx)"
+    assert not (book / "stale.md").exists()
+    assert (book / "chapters" / "04_lft_modification.ipynb").exists(), "generated files are left alone"
+
+
+def test_command_line_rejects_an_unknown_chapter(capsys):
+    with pytest.raises(SystemExit):
+        pipeline.main(["chapter", "99_nothing"])
+    assert "no notebook '99_nothing'" in capsys.readouterr().err

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cfs_support.sweep import SCHEDULER_ENV, SweepError, case_generators, sweep
+from cfs_support.sweep import JOBS_ENV, SCHEDULER_ENV, SweepError, case_generators, sweep
 
 
 def _square_plus(case):
@@ -52,6 +52,18 @@ def test_worker_exception_names_the_case():
     assert "_fails_on_three" in info.value.worker_traceback
     with pytest.raises(SweepError, match="case gamma"):
         sweep(_fails_on_three, [1, 2, 3], names=["alpha", "beta", "gamma"], n_jobs=1, progress=False)
+
+
+def test_default_workers_from_the_environment(monkeypatch):
+    serial = [_square_plus(c) for c in CASES]
+    monkeypatch.setenv(JOBS_ENV, "1")
+    assert sweep(_square_plus, CASES, progress=False) == serial
+    monkeypatch.setenv(JOBS_ENV, "many")
+    with pytest.raises(ValueError, match="CFS_SWEEP_JOBS must be a positive integer"):
+        sweep(_square_plus, CASES, progress=False)
+    monkeypatch.setenv(JOBS_ENV, "0")
+    with pytest.raises(ValueError, match="n_jobs must be a positive integer"):
+        sweep(_square_plus, CASES, progress=False)
 
 
 def test_bad_arguments_are_named():
