@@ -14,11 +14,12 @@ Conventions used throughout the package
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = ["as_frequency_grid", "as_frd_array", "as_finite_matrix", "as_rng"]
 
 
-def as_frequency_grid(omega, name="omega"):
+def as_frequency_grid(omega: ArrayLike, name: str = "omega") -> np.ndarray:
     """Return ``omega`` as a 1-D float array, checking it is a valid grid.
 
     Parameters
@@ -56,7 +57,8 @@ def as_frequency_grid(omega, name="omega"):
     return w
 
 
-def as_frd_array(H, nf=None, name="H", shape=None):
+def as_frd_array(H: ArrayLike, nf: int | None = None, name: str = "H",
+                 shape: tuple[int | None, int | None] | None = None) -> np.ndarray:
     """Return frequency-response data as a complex ``(nf, ny, nu)`` array.
 
     A 1-D array of length ``nf`` is read as a SISO response ``(nf, 1, 1)``.
@@ -100,7 +102,8 @@ def as_frd_array(H, nf=None, name="H", shape=None):
     return A
 
 
-def as_finite_matrix(X, name="X", shape=None):
+def as_finite_matrix(X: ArrayLike, name: str = "X",
+                     shape: tuple[int | None, int | None] | None = None) -> np.ndarray:
     """Return ``X`` as a finite 2-D array, optionally checking its shape."""
     A = np.atleast_2d(np.asarray(X))
     if A.ndim != 2:
@@ -114,7 +117,7 @@ def as_finite_matrix(X, name="X", shape=None):
     return A
 
 
-def as_rng(rng):
+def as_rng(rng: np.random.Generator | int | None) -> np.random.Generator:
     """Return a :class:`numpy.random.Generator` from ``rng``.
 
     ``None`` gives the fixed seed 0 (every simulated experiment is
@@ -134,58 +137,127 @@ def as_rng(rng):
     raise TypeError(f"rng must be a numpy Generator or an int seed, got {type(rng).__name__}")
 
 
-def full_information_matrices(A, B1, B2, C1, D12):
-    """Validated ``A, B1, B2, C1, D12`` of the full-information problem of
-    Appendix i (shapes consistent, finite, ``D12^T D12 = I``)."""
-    A = as_finite_matrix(A, "A")
-    n = A.shape[0]
-    if A.shape != (n, n):
-        raise ValueError(f"A must be square, got shape {A.shape}")
-    B1 = as_finite_matrix(B1, "B1", shape=(n, None))
-    B2 = as_finite_matrix(B2, "B2", shape=(n, None))
-    C1 = as_finite_matrix(C1, "C1", shape=(None, n))
-    D12 = as_finite_matrix(D12, "D12", shape=(C1.shape[0], B2.shape[1]))
-    if not np.allclose(D12.T @ D12, np.eye(D12.shape[1]), atol=1e-10):
-        raise ValueError("Appendix i assumes D12^T D12 = I; normalise D12 first")
-    return A, B1, B2, C1, D12
+def as_frd_data(omega: ArrayLike, H: ArrayLike, shape: tuple[int, int] | None = None,
+                name: str = "H") -> tuple[np.ndarray, np.ndarray]:
+    """Validated frequency grid and FRF data on it: ``(as_frequency_grid(omega), as_frd_array(H))``.
+
+    Parameters
+    ----------
+    omega : array_like
+        Frequencies in rad/s.
+    H : array_like
+        FRF data ``(nf, ny, nu)`` on ``omega``.
+    shape : (ny, nu), optional
+        Required channel shape.
+    name : str
+        Name of ``H`` in error messages.
+
+    Returns
+    -------
+    w : (nf,) float array
+    A : (nf, ny, nu) complex array
+    """
+    w = as_frequency_grid(omega)
+    A = as_frd_array(H, nf=w.size, name=name, shape=shape)
+    return w, A
 
 
-def load_parameter_file(path, required, what):
-    """JSON parameters of a truth simulator, with the required top-level
-    entries checked (``what`` names the simulator in the errors)."""
-    import json
-    from pathlib import Path
+def as_damping_bounds(zeta_bounds: tuple[float, float]) -> tuple[float, float]:
+    """Damping limits ``(low, high)`` with ``0 < low < high < 1`` (fractions of critical, 3.2.4).
 
-    path = Path(path)
-    if not path.exists():
-        raise ValueError(f"{what} parameter file {path} does not exist")
-    with open(path) as fh:
-        params = json.load(fh)
-    for key in required:
-        if key not in params:
-            raise ValueError(f"{what} parameter file {path} lacks the '{key}' entry")
-    return params
-
-
-def resolve_parameters(params, cache, loader, what):
-    """``params`` if given (a dict), else the default ones, loaded once into ``cache``."""
-    if params is None:
-        if "default" not in cache:
-            cache["default"] = loader()
-        return cache["default"]
-    if not isinstance(params, dict):
-        raise TypeError(f"params must be a {what} parameter dict, got {type(params).__name__}")
-    return params
+    Raises
+    ------
+    ValueError
+        Not a pair, or not inside (0, 1) in increasing order.
+    """
+    try:
+        lo, hi = (float(v) for v in zeta_bounds)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"zeta_bounds must be a pair (low, high), got {zeta_bounds!r}") from exc
+    if not (0.0 < lo < hi < 1.0):
+        raise ValueError(
+            f"damping bounds must satisfy 0 < low < high < 1 (fractions of critical), got ({lo}, {hi})"
+        )
+    return lo, hi
 
 
-def save_parameter_file(params, path):
-    """Write a truth simulator's parameters as pretty, sorted JSON; returns the path."""
-    import json
-    from pathlib import Path
+def check_mode_count(n_modes: int, nf: int, n_channels: int, n_unknowns: int | None = None) -> None:
+    """Check that ``n_modes`` is a positive integer the data can support.
 
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w") as fh:
-        json.dump(params, fh, indent=1, sort_keys=True)
-        fh.write("\n")
-    return path
+    Parameters
+    ----------
+    n_modes : int
+        Number of modes to fit.
+    nf : int
+        Number of frequencies (``2 M + 1`` are needed at least).
+    n_channels : int
+        Number of FRF channels.
+    n_unknowns : int, optional
+        Real unknowns of the model; must not exceed the ``2 nf n_channels``
+        real data.
+
+    Raises
+    ------
+    ValueError
+        With the counts in the message.
+    """
+    if isinstance(n_modes, bool) or not isinstance(n_modes, (int, np.integer)) or n_modes < 1:
+        raise ValueError(f"n_modes must be a positive integer, got {n_modes!r}")
+    if 2 * n_modes + 1 > nf:
+        raise ValueError(
+            f"n_modes={n_modes} is more modes than the data can support: {n_modes} modes need at "
+            f"least 2*M+1={2 * n_modes + 1} frequency points, the grid has {nf}"
+        )
+    if n_unknowns is not None and n_unknowns > 2 * nf * n_channels:
+        raise ValueError(
+            f"more modes than the data can support: {n_unknowns} unknown parameters but only "
+            f"{2 * nf * n_channels} real data points (2 x {nf} frequencies x {n_channels} channels)"
+        )
+
+
+def as_frequency_bounds(freq_bounds: float | ArrayLike | None, f0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper frequency limits per mode (3.2.4).
+
+    Parameters
+    ----------
+    freq_bounds : None, float or (M, 2) array_like
+        ``None``: ``(0, inf)``; a positive relative tolerance around ``f0``;
+        or explicit ``(low, high)`` per mode.
+    f0 : (M,) array
+        Initial frequencies.
+
+    Returns
+    -------
+    low, high : (M,) arrays
+    """
+    if freq_bounds is None:
+        return np.zeros_like(f0), np.full_like(f0, np.inf)
+    fb = np.asarray(freq_bounds, float)
+    if fb.ndim == 0:
+        if not (0 < fb):
+            raise ValueError(f"a relative frequency bound must be positive, got {float(fb)}")
+        return f0 * (1 - fb), f0 * (1 + fb)
+    if fb.shape != (f0.size, 2) or not np.all(np.isfinite(fb)) or np.any(fb[:, 0] >= fb[:, 1]):
+        raise ValueError("freq_bounds must be a relative tolerance or an (M, 2) array of (low, high), "
+                         f"got shape {fb.shape}")
+    return fb[:, 0], fb[:, 1]
+
+
+def as_frequency_band(band: tuple[float, float]) -> tuple[float, float]:
+    """A closed frequency band ``(lo, hi)``, finite with ``lo <= hi`` (rad/s).
+
+    Raises
+    ------
+    ValueError
+        Not a pair of finite numbers in order.
+    """
+    try:
+        lo, hi = (float(v) for v in band)
+    except (TypeError, ValueError):
+        raise ValueError(f"band must be a pair (lo, hi) of frequencies, got {band!r}") from None
+    if not (np.isfinite(lo) and np.isfinite(hi)) or lo > hi:
+        raise ValueError(f"band must be finite with lo <= hi, got {band!r}")
+    return lo, hi
+
+
+__all__ += ["as_frd_data", "as_damping_bounds", "check_mode_count", "as_frequency_bounds", "as_frequency_band"]
