@@ -8,12 +8,14 @@ Screenshots of the landing page and one chapter page are saved to
 ``artifacts/``.
 
 Every notebook is executed a second time, in the same pool of parallel
-workers as the first (so the check costs CPU, not a serial second pass): the
-two results JSON must be identical.  With ``CFS_SECOND_KERNEL=Sandybridge``
-(say) the second execution runs under that OpenBLAS kernel, and the two must
-agree as :func:`cfs_book.determinism.compare_results` requires -- identical
-except for computed numbers, which may move by 1 % of their claim's tolerance
-band -- with every claim's pass/fail the same.  The first execution may come from the cache
+workers as the first (so the check costs CPU, not a serial second pass), and
+under another OpenBLAS kernel (``$CFS_SECOND_KERNEL``, default
+``Sandybridge``; the machine's own is Haswell-class): the two results JSON
+must agree as :func:`cfs_book.determinism.compare_results` requires --
+identical except for computed numbers, which may move by 1 % of their claim's
+tolerance band -- and every claim's pass/fail must be the same.  With
+``CFS_SECOND_KERNEL=`` (empty) the second execution uses the same kernel and
+the JSON must be byte-identical.  The first execution may come from the cache
 (``build/cache``); the second never does.
 """
 from __future__ import annotations
@@ -37,7 +39,7 @@ ROOT = pipeline.ROOT
 BUILD = ROOT / "build" / "quick"
 ARTIFACTS = ROOT / "artifacts"
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-SECOND_KERNEL = os.environ.get("CFS_SECOND_KERNEL", "") or None
+SECOND_KERNEL = os.environ.get("CFS_SECOND_KERNEL", "Sandybridge") or None
 SAME_KERNEL = (SECOND_KERNEL or None) == (os.environ.get("OPENBLAS_CORETYPE") or None)
 SECOND = BUILD / "second-execution"
 
