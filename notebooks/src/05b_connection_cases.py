@@ -60,7 +60,8 @@ from cfs_support import frf_model
 from cfs_support import modal_weights as mw
 from cfs_support import sampled_modal as sm
 from cfs_support.initial_estimation import initial_estimates
-from cfs_support import str2, truth     # the simulated hardware: measurements and labelled references only
+from cfs_support import truth     # the simulated hardware: measurements and labelled references only
+from cfs_support.truth import str2
 from cfs_support.experiment import exact_frf, measure_frf
 from cfs_support.plotting import plot_frf_magnitude, plot_rms_sums, show_table
 from cfs_support.results import Results, thesis_values
