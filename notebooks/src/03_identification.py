@@ -40,7 +40,7 @@ fit_band = (3.0, 45.0)                  # rad/s, the band of the nine modes
 freq_stride = 1                         # use every n-th frequency of the file in the 36-channel fits
 thesis_iter_benchmark = 150             # Tables 3.1 / 3.2: 150 iterations, as in the thesis
 thesis_iter_long = 600                  # Table 3.2: a longer run of the faithful algorithm (0: skip)
-thesis_ensemble_size = 9                # Table 3.2: starts perturbed at 1e-12 (the 150-iteration result is chaotic)
+thesis_ensemble_size = 15               # Table 3.2: starts perturbed at 1e-12 (the 150-iteration result is chaotic)
 thesis_ensemble_jobs = 1                # joblib workers for the ensemble
 compare_no_hold = True                  # also fit the 36 channels without the hold model
 wrong_max_nfev = 200                    # evaluations of the fit with the pair held at 5.6 / 6.1
@@ -235,6 +235,9 @@ show_table([[m, runs32[m]["initial_error"], runs32[m]["final_error"], runs32[m][
 # ensemble of such starts (`run_benchmark_ensemble`; member 1 is the
 # unperturbed start), and the "final" claims below score the ensemble
 # **median** against the thesis's final column; the table shows the spread.
+# The claims record the verdict (is the median within the tolerance?): the
+# median of 15 draws is itself a sample statistic whose fourth digit moves
+# with the kernel, so its numbers are in each claim's note and in this table.
 
 # %%
 final32 = t32["final"]
@@ -272,16 +275,19 @@ res.claim("table_3_2.best.max_rel_err", max(rel), tol=1e-3,
                "over all weights, frequencies and dampings (thesis final: 6.6 % on sensor 1 mode 1)")
 res.claim("table_3_2.best.sensor1_mode1", best32.c[0, 0], thesis=t32["exact"]["sensor1"][0], tol=1e-3,
           note="best method against the EXACT value printed in Table 3.2")
+
+# %%
 th32 = runs32["thesis"]["model"]                      # the unperturbed run (one draw), for the figures
-med32 = {q: ens32.statistics[q]["median"] for q in ("c", "b", "f")}
-ens_note = f"median over {ens32.n_members} starts perturbed at 1e-12 (the single run is chaotic), 150 iterations"
-res.claim("table_3_2.final.sensor1_mode1", med32["c"][0, 0], thesis=t32["final"]["sensor1"][0], tol=0.1,
-          note="faithful thesis algorithm against the thesis's final value; " + ens_note)
-res.claim("table_3_2.final.actuator2_mode2", med32["b"][1, 1], thesis=t32["final"]["actuator2"][1], tol=0.15,
-          note="faithful thesis algorithm against the thesis's final value; " + ens_note)
-for m in range(2):
-    res.claim(f"table_3_2.final.freq_{m + 1}", med32["f"][m], thesis=t32["final"]["freq"][m], tol=1e-3,
-              note="faithful thesis algorithm; " + ens_note)
+# verdicts on the ensemble median (kernel-independent); the median itself is a sample statistic that moves
+# with the kernel in its 4th digit, so its numbers go to the note and the spread table, not the claim value
+for cid, q, idx, want, tol in (("sensor1_mode1", "c", (0, 0), final32["sensor1"][0], 0.1),
+                               ("actuator2_mode2", "b", (1, 1), final32["actuator2"][1], 0.15),
+                               ("freq_1", "f", (0,), final32["freq"][0], 1e-3), ("freq_2", "f", (1,), final32["freq"][1], 1e-3)):
+    st = {k: ens32.statistics[q][k][idx] for k in ("median", "q25", "q75", "min", "max")}
+    res.claim(f"table_3_2.final.{cid}", bool(abs(st["median"] / want - 1) <= tol), thesis=want, tol=tol,
+              note=f"True if the median of the faithful algorithm (150 iterations) over {ens32.n_members} starts "
+                   f"perturbed at 1e-12 is within tol of the thesis's final value: median {st['median']:.5g} (IQR "
+                   f"{st['q25']:.5g} to {st['q75']:.5g}, range {st['min']:.5g} to {st['max']:.5g}); one run is chaotic")
 res.claim("table_3_2.final.sensor2_sign_corrected", bool(np.all(ens32.samples["c"][:, 1, :] < 0)),
           note="the faithful algorithm corrected the wrong initial sign of sensor 2, in every ensemble member")
 
