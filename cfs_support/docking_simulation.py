@@ -33,6 +33,7 @@ from .validation import as_finite_matrix
 from .implementation import highest_mode_hz
 from .lft import relative_condition
 from .systems import make_ss, norm2, ss_matrices
+from .stability import StabilityReport, classify_stability
 
 __all__ = [
     "append_secondary",
@@ -191,7 +192,14 @@ class DockingSimulation:
         Discrete closed loops (state ``[x, x_K, u_delay]``, inputs
         ``[d, noise]``, outputs ``[y, u]``).
     stable_free, stable_docked : bool
-        Spectral radius of each closed loop < 1.
+        Each closed loop asymptotically stable (``stability_*.kind is
+        Stability.STABLE``).
+    stability_free, stability_docked : StabilityReport
+        Stable / marginally stable / unstable with the stated tolerance
+        (:func:`cfs_support.stability.classify_stability`).  A secondary
+        structure floating free before the docking has a rigid-body mode, a
+        2x2 Jordan block at ``z = 1``: its free loop is *marginally stable*
+        (``stable_free`` False), whatever the round-off makes of ``|z|``.
     """
 
     t: np.ndarray
@@ -206,6 +214,8 @@ class DockingSimulation:
     closed_loop_docked: control.StateSpace
     stable_free: bool
     stable_docked: bool
+    stability_free: StabilityReport
+    stability_docked: StabilityReport
 
     def rms(self, t_start: float | None = None, t_stop: float | None = None,
             channels: Sequence[int] | None = None) -> np.ndarray:
@@ -465,8 +475,7 @@ def docking_simulation(plant_free: control.StateSpace, plant_docked: control.Sta
     nk, nu = Kd.nstates, len(cu)
     nextra = nk + (nu if computation_delay else 0)
     cls = [control.StateSpace(A, B, C, D, dt) for A, B, C, D in mats]
-    stab = [(np.max(np.abs(np.linalg.eigvals(A))) < 1.0) if A.size else True
-            for A, _, _, _ in mats]
+    stab = [classify_stability(cl) for cl in cls]
 
     def run(A, B, C, D, xi0, ks):
         X = np.empty((ks.size, xi0.size))
@@ -487,4 +496,5 @@ def docking_simulation(plant_free: control.StateSpace, plant_docked: control.Sta
         t=t, y=Y[:, :p], u=Y[:, p:], x_free=X1[:, :nfr], x_docked=X2[:, :ndk],
         x_controller=xc, k_switch=k0, t_switch=k0 * dt,
         closed_loop_free=cls[0], closed_loop_docked=cls[1],
-        stable_free=bool(stab[0]), stable_docked=bool(stab[1]))
+        stable_free=stab[0].is_stable, stable_docked=stab[1].is_stable,
+        stability_free=stab[0], stability_docked=stab[1])

@@ -24,6 +24,7 @@ import numpy.typing as npt
 import control
 
 from .validation import as_frd_array, as_frequency_grid
+from .stability import StabilityReport, classify_poles, classify_stability
 
 __all__ = [
     "PeakReduction",
@@ -189,7 +190,13 @@ class AxisPoles:
     damping : ndarray
         ``-Re(s)/|s|`` (negative: unstable).
     stable : bool
-        All *given* poles stable (not just the returned ones).
+        All *given* poles stable (not just the returned ones):
+        ``stability.kind is Stability.STABLE``.
+    stability : StabilityReport
+        Stable / marginally stable / unstable with the stated tolerance, of
+        all given poles: :func:`cfs_support.stability.classify_stability` of
+        the system's state matrix (Jordan structure checked), or
+        :func:`cfs_support.stability.classify_poles` of a pole vector.
     """
 
     poles: np.ndarray
@@ -197,6 +204,7 @@ class AxisPoles:
     frequency: np.ndarray
     damping: np.ndarray
     stable: bool
+    stability: StabilityReport
 
 
 def nearest_axis_poles(sys_or_poles: control.StateSpace | control.TransferFunction | npt.ArrayLike, n: int = 5,
@@ -233,23 +241,23 @@ def nearest_axis_poles(sys_or_poles: control.StateSpace | control.TransferFuncti
             dt = float(s_.dt)
         else:
             dt = None
+        report = classify_stability(s_)
     else:
         p = np.atleast_1d(np.asarray(sys_or_poles)).astype(complex)
         if p.ndim != 1 or not np.all(np.isfinite(p)):
             raise ValueError("poles must be a 1-D array of finite numbers")
         if dt is not None and not (np.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be a positive sample time, got {dt!r}")
+        report = classify_poles(p, dt)
     if int(n) != n or n < 1:
         raise ValueError(f"n must be a positive integer, got {n!r}")
     if dt is None:
         s = p
         key = -p.real
-        stable = bool(np.all(p.real < 0))
     else:
         with np.errstate(divide="ignore"):
             s = np.log(p) / dt
         key = -np.abs(p)
-        stable = bool(np.all(np.abs(p) < 1))
     if pairs:
         keep = s.imag >= -1e-12 * (1 + np.abs(s))
         if dt is not None:
@@ -260,7 +268,7 @@ def nearest_axis_poles(sys_or_poles: control.StateSpace | control.TransferFuncti
     fr = np.abs(s)
     with np.errstate(invalid="ignore", divide="ignore"):
         z = np.where(fr > 0, -s.real / np.where(fr > 0, fr, 1), np.nan)
-    return AxisPoles(poles=p, s=s, frequency=fr, damping=z, stable=stable)
+    return AxisPoles(poles=p, s=s, frequency=fr, damping=z, stable=report.is_stable, stability=report)
 
 
 def least_damped_near(sys_or_poles: control.StateSpace | control.TransferFunction | npt.ArrayLike, omega: float,

@@ -45,6 +45,7 @@ import control
 
 from .validation import as_frequency_grid, as_frd_array, as_rng
 from .systems import discretize, ss_matrices
+from .stability import classify_stability
 
 #: Inputs of a system: indices or labels (None: all).
 Inputs = int | str | Sequence[int | str] | None
@@ -191,9 +192,10 @@ def _check_sys(sys):
         raise ValueError("sys must be a continuous-time StateSpace (dt=0)")
     if sys.nstates == 0:
         return
-    lam = np.linalg.eigvals(sys.A)
-    if np.any(lam.real >= 0):
-        raise ValueError("sys is not asymptotically stable: an FRF experiment needs decaying responses")
+    rep = classify_stability(sys)
+    if not rep.is_stable:
+        raise ValueError(f"sys is {rep.kind.value}, not asymptotically stable (max Re s = {rep.margin:.3g}, "
+                         "cfs_support.stability): an FRF experiment needs decaying responses")
 
 
 def _input_indices(sys, inputs):

@@ -20,8 +20,9 @@ evaluates the discrete controller against a continuous *truth* plant:
 * :func:`implement_controller` -- the three in a row.
 * :func:`closed_loop_discrete` -- truth plant discretised exactly (ZOH) at the
   controller rate, one-sample computation delay on the controller output,
-  closed-loop poles, stability, and frequency response from chosen
-  disturbance inputs to chosen performance outputs (open and closed loop).
+  closed-loop poles, stability in three classes (:mod:`cfs_support.stability`),
+  and frequency response from chosen disturbance inputs to chosen
+  performance outputs (open and closed loop).
 
 Sign convention: ``u = K y`` (positive feedback), as in ``F_l(P, K)`` and
 :func:`control.hinfsyn`; pass ``sign=-1`` for ``u = -K y``.
@@ -38,6 +39,7 @@ import control
 
 from .validation import as_finite_matrix, as_frequency_grid
 from .systems import discretize
+from .stability import StabilityReport, classify_stability
 
 __all__ = [
     "ReductionResult",
@@ -229,7 +231,8 @@ class ClosedLoopResult:
     poles : ndarray
         Closed-loop poles (z-plane).
     stable : bool
-        ``max|pole| < 1``.
+        Asymptotically stable: ``stability.kind is Stability.STABLE`` (every
+        pole inside the unit circle by more than its round-off tolerance).
     spectral_radius : float
         ``max|pole|``.
     omega : ndarray or None
@@ -238,6 +241,10 @@ class ClosedLoopResult:
         Closed-/open-loop frequency response, shape ``(nf, ny, nu)``, at the
         sampling instants, ``z = exp(j omega / fs)``, for the disturbance
         entry chosen in :func:`closed_loop_discrete` (held or analogue).
+    stability : StabilityReport
+        Stable / marginally stable / unstable with the stated tolerance
+        (:func:`cfs_support.stability.classify_stability` of the closed-loop
+        state matrix).
     """
 
     sys: control.StateSpace
@@ -248,6 +255,7 @@ class ClosedLoopResult:
     omega: np.ndarray | None
     frd: np.ndarray | None
     frd_open: np.ndarray | None
+    stability: StabilityReport
 
 
 def _analog_disturbance_frd(G, Gd, Kd, cu, my, du, py, w, delay, s):
@@ -428,5 +436,6 @@ def closed_loop_discrete(plant: control.StateSpace, Kd: control.StateSpace, *,
             frd_open = discrete_frd(OL, w)
         else:
             frd, frd_open = _analog_disturbance_frd(G, Gd, Kd, cu, my, du, py, w, computation_delay, s)
-    return ClosedLoopResult(sys=CL, open_loop=OL, poles=poles, stable=rad < 1.0,
-                            spectral_radius=rad, omega=w, frd=frd, frd_open=frd_open)
+    stab = classify_stability(CL)
+    return ClosedLoopResult(sys=CL, open_loop=OL, poles=poles, stable=stab.is_stable,
+                            spectral_radius=rad, omega=w, frd=frd, frd_open=frd_open, stability=stab)

@@ -14,6 +14,7 @@ from cfs_support import docking_simulation as ds
 from cfs_support.assembly import join_mdk, mdk_statespace
 from cfs_support.implementation import closed_loop_discrete, discretize
 from cfs_support.lft import frd
+from cfs_support.stability import Stability
 
 from _plants import ACC, D1, D2, K1, K2, M1, M2, W, docking_plants as _plants, rel as _rel
 
@@ -53,7 +54,12 @@ def test_docking_simulation_equals_reference_and_maps_state():
                                 measured_outputs=[0], switch_map=T, x0=x0)
     k0 = sim.k_switch
     assert k0 == 400 and sim.t_switch == pytest.approx(2.0)
-    assert sim.stable_free and sim.stable_docked
+    # structure II floats free before the docking: its rigid-body mode is a 2x2
+    # Jordan block at z = 1, so the free loop is marginally stable (whatever the
+    # round-off makes of |z| - 1, ~1e-9 here), the docked loop asymptotically stable
+    assert sim.stability_free.kind is Stability.MARGINAL and not sim.stable_free
+    assert sim.stability_free.rigid_body_modes == 1 and sim.stability_free.jordan_blocks == 0
+    assert sim.stability_docked.kind is Stability.STABLE and sim.stable_docked
     # state at the switch: mapped, generalised momentum conserved (plastic impact)
     assert np.allclose(sim.x_docked[0], T @ sim.x_free[-1], rtol=0, atol=1e-14)
     vf, vd = sim.x_free[-1, 5:], sim.x_docked[0, 4:]

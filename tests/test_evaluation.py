@@ -9,6 +9,7 @@ import control
 
 from cfs_support import evaluation as ev
 from cfs_support.lft import frd
+from cfs_support.stability import Stability
 
 
 # ---------------------------------------------------------------------------
@@ -100,3 +101,15 @@ def test_least_damped_near():
     assert ev.least_damped_near(G, 12.0) == pytest.approx((12.0, 0.2))
     with pytest.raises(ValueError, match="positive"):
         ev.least_damped_near(s, -1.0)
+
+
+def test_nearest_axis_poles_stability_class():
+    rigid = control.ss([[0.0, 1.0], [0.0, 0.0]], [[0.0], [1.0]], [[1.0, 0.0]], [[0.0]])
+    G = control.append(rigid, _second_order(5, 0.01))
+    for sys_ in (G, control.sample_system(G, 1 / 200)):
+        ap = ev.nearest_axis_poles(sys_, n=2)
+        assert ap.stability.kind is Stability.MARGINAL and not ap.stable
+        assert ap.stability.rigid_body_modes == 1 and ap.stability.structure_checked
+    ap = ev.nearest_axis_poles(np.array([2j, -2j, -1.0]), n=1)
+    assert ap.stability.kind is Stability.MARGINAL and not ap.stability.structure_checked
+    assert ev.nearest_axis_poles(_second_order(5, 0.01)).stability.kind is Stability.STABLE

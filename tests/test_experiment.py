@@ -186,6 +186,9 @@ def test_bad_inputs(sys2):
     unstable = control.ss([[0.1]], [[1.0]], [[1.0]], [[0.0]])
     with pytest.raises(ValueError, match="not asymptotically stable"):
         ex.measure_frf(unstable)
+    rigid = control.ss([[0.0, 1.0], [0.0, 0.0]], [[0.0], [1.0]], [[1.0, 0.0]], [[0.0]])
+    with pytest.raises(ValueError, match="marginally stable, not asymptotically stable"):
+        ex.measure_frf(rigid)                   # a free mass: the response does not decay
     with pytest.raises(ValueError, match="not an input"):
         ex.measure_frf(sys2, inputs=["nope"])
     with pytest.raises(ValueError, match="out of range"):

@@ -10,6 +10,8 @@ from cfs_support.implementation import (
 )
 from cfs_support.synthesis import hinfsyn_checked, synthesis_setup
 
+from cfs_support.stability import Stability
+
 from _plants import flex_plant
 
 
@@ -35,12 +37,19 @@ W = np.logspace(-2, 3.5, 1500)
 def test_reduction_error_within_hsv_tail_bound(hinf_controller):
     K = hinf_controller
     full = reduce_controller(K)
-    # HSVs agree with python-control's (stable controller)
-    # (python-control's Gramian-eigenvalue HSVs lose accuracy below ~1e-7 of
-    # the largest one, where they even turn complex: compare above that)
-    ref = np.sort(np.abs(control.hankel_singular_values(K)))[::-1]
+    # HSVs agree with python-control's (stable controller).  python-control takes
+    # sigma_i = sqrt(eig(Wc Wo)): the eigenvalues sigma_i^2 of the Gramian product
+    # carry an absolute error of order n eps sigma_1^2, so sigma_i has the relative
+    # error n eps (sigma_1/sigma_i)^2 / 2 -- below ~1e-7 sigma_1 they are noise and
+    # may even come out negative (NaN after the sqrt; measured: 2 of 18 under the
+    # Nehalem kernel, none under Haswell).  A NaN is a value below that resolution:
+    # it is read as 0 (so the sort keeps the others aligned), and each comparison
+    # uses rtol_i = 1e-6 + 4 n eps (sigma_1/sigma_i)^2 (measured: at most 4% of
+    # rtol_i under Haswell, Sandybridge and Nehalem).
+    ref = np.sort(np.nan_to_num(np.abs(control.hankel_singular_values(K)), nan=0.0))[::-1]
     big = full.hsv > 1e-6 * full.hsv[0]
-    assert np.allclose(full.hsv[big], ref[big], rtol=1e-6)
+    rtol = 1e-6 + 4 * K.nstates * np.finfo(float).eps * (full.hsv[0] / full.hsv[big]) ** 2
+    assert np.all(np.abs(full.hsv[big] - ref[big]) <= rtol * ref[big])
     assert full.K.nstates == int(np.sum(full.hsv > 1e-4))
     for thr in (1e-4, 1e-3, 1e-2, 1.0):
         red = reduce_controller(K, thr)
@@ -242,3 +251,17 @@ def test_analog_disturbance_bad_option():
     Kd = discretize(control.StateSpace([[-1.0]], [[1.0, 0, 0]], [[0.0], [0.0], [0.0]], np.zeros((3, 3))), 200.0)
     with pytest.raises(ValueError, match="disturbance must be"):
         closed_loop_discrete(G, Kd, omega=[1.0], disturbance="zoh")
+
+
+def test_closed_loop_stability_classes():
+    """The loop's class comes from cfs_support.stability: a free mass under no control is
+    marginal (its rigid-body mode at z = 1), under velocity-like feedback stable."""
+    rigid = control.ss([[0.0, 1.0], [0.0, 0.0]], [[0.0], [1.0]], [[1.0, 0.0]], [[0.0]])
+    Kzero = control.StateSpace([], [], [], [[0.0]], 1 / 200)
+    res = closed_loop_discrete(rigid, Kzero)
+    assert res.stability.kind is Stability.MARGINAL and not res.stable
+    assert res.stability.rigid_body_modes == 1
+    # lead compensator u = -K y on the free mass: all poles inside the unit circle
+    Kd = discretize(control.ss(control.tf([-4.0, -4.0], [0.1, 1.0])), 200.0)
+    ok = closed_loop_discrete(rigid, Kd)
+    assert ok.stability.kind is Stability.STABLE and ok.stable and ok.spectral_radius < 1

@@ -1025,9 +1025,15 @@ for label, sm in sims.items():
     s2 = float(np.sqrt(np.mean(sm.rms(t_start=sim_t_dock + 5.0, channels=[i_s2]) ** 2)))
     s2_late = float(sm.rms(t_start=0.5 * (sim_t_dock + sim_duration), channels=[i_s2])[0])
     bay = float(np.sqrt(np.mean(sm.rms(t_start=sim_t_dock + 5.0, channels=ACC456) ** 2)))
-    rows.append([label, sm.stable_docked, s2, s2_late, bay])
+    rows.append([label, sm.stable_docked, s2, s2_late, bay, sm.stability_free.kind.value, sm.stability_docked.kind.value])
 show_table(rows, ["loop", "docked loop stable", "Str2 acc RMS, t0+5 s … end", "Str2 acc RMS, last part",
-                  "RMS acc 4–6 after docking"], caption="Docking with the controller on (time domain)")
+                  "RMS acc 4–6 after docking", "free loop (before docking)", "docked loop"],
+           caption="Docking with the controller on (time domain)")
+res.claim("sec_7_3_2.docking_sim.free_loop_marginal",
+          all(sm.stability_free.is_marginal and sm.stability_free.rigid_body_modes > 0 for sm in sims.values()),
+          note="before the docking Str2 floats free: its rigid-body modes (Jordan pairs at z = 1) make every free "
+               "loop marginally stable, not stable (cfs_support.stability; tolerance from the eigenvalue "
+               "conditioning), whatever the round-off makes of |z| - 1")
 res.claim("sec_7_3_2.docking_sim.nominal_str2_grows", bool(rows[1][3] > 2.0 * rows[0][3]), expected=True,
           note=f"thesis: with the nominal controller Str2's motion grows ('tail wagging the dog'); here Str2 acc RMS "
                f"late {rows[1][3]:.3g} vs open loop {rows[0][3]:.3g} (value = grows by more than 2x)")
@@ -1035,6 +1041,11 @@ res.claim("sec_7_3_2.docking_sim.robust_calm", bool(rows[2][1] and rows[2][3] <=
           note="robust controller (b): docked loop stable and Str2 no livelier than in open loop (within 50 %)")
 
 # %% [markdown]
+# Before the docking Str2 floats free, so each free loop has Str2's
+# rigid-body modes, Jordan pairs at $z = 1$: it is *marginally stable*
+# (`cfs_support.stability`, claim `sec_7_3_2.docking_sim.free_loop_marginal`),
+# a class that a test like $\max|z| < 1$ would decide by round-off.
+#
 # No "tail wagging the dog" on the simulated hardware: with the nominal
 # controller (a) the docked loop is stable (as in the frequency-domain
 # analysis above) and Str2's motion after the docking is as in open loop;
