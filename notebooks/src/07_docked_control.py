@@ -103,6 +103,7 @@ from cfs_support.plotting import log_frequency_axis, plot_frf_magnitude, plot_fr
 from cfs_support.results import Results, thesis_values
 import json
 from cfs_support import connection as cn
+from cfs_support import modal_weights as mw
 from cfs_support import docking as dkg
 from cfs_support import docking_simulation as dsim
 from cfs_support.systems import subsystem
@@ -410,7 +411,7 @@ res.claim("fig_7_4.smaller_mid_bay_increase", bool(amp_13_74 < amp_13), expected
 # **CFS (primary, $P$).** The bottom-plate centre has no actuator and no
 # sensor.  As in Chapter 5 (notebook 05b), accelerometers 4–6 sit on the
 # rigid bottom plate, so the plate-centre translations follow from their
-# readings and the known geometry (`connection.sensor_map_at_point`), and the
+# readings and the known geometry (`modal_weights.sensor_map_at_point`), and the
 # modal weights $\alpha^{(m)}$ of the synthesised attachment forces,
 # $b_{\rm attach} = \alpha^{(m)} c_{\rm attach}$, are identified from the
 # measured mass-modified set (`data/cfs_frf_massmod_0953.uff`, 0.953 kg at
@@ -441,20 +442,20 @@ res.claim("fig_7_4.smaller_mid_bay_increase", bool(amp_13_74 < amp_13), expected
 # %%
 with open(cfs_geometry_file) as fh:
     sensors = json.load(fh)["sensors"]
-S_bc = cn.sensor_map_at_point(sensors, platform=3, point=(0.0, 0.0), directions=("x", "y"))
+S_bc = mw.sensor_map_at_point(sensors, platform=3, point=(0.0, 0.0), directions=("x", "y"))
 w_m, H_m, _, _ = read_frf_uff(mass_mod_file)
 sel_m = np.flatnonzero((w_m >= alpha_band[0]) & (w_m <= alpha_band[1]))[::alpha_stride]
 t0 = time.perf_counter()
 with warnings.catch_warnings(record=True) as caught:
     warnings.simplefilter("always")
-    cfs_w = cn.identify_attachment_weights(model, w_m[sel_m], H_m[sel_m][:, :, VC + [PM1]],
+    cfs_w = mw.identify_attachment_weights(model, w_m[sel_m], H_m[sel_m][:, :, VC + [PM1]],
                                            {"bottom_centre": S_bc}, "bottom_centre", 1.0, mass_unit=lss_mass)
-cfs_w1 = cn.mass_ratio_normalisation(cfs_w, 1.0)          # port force in N
+cfs_w1 = mw.mass_ratio_normalisation(cfs_w, 1.0)          # port force in N
 P_att, port_att = cn.attachment_model(model, cfs_w1, S_bc)  # inputs vc1-3, pm1, Fx, Fy; outputs acc1-6, ax, ay
 print(f"CFS modal weights at the bottom centre: {time.perf_counter() - t0:.1f} s, converged {cfs_w.converged}, "
       f"relative error {cfs_w.relative_error:.3g}")
 
-from cfs_support import str2   # truth side: only to simulate the Str2 fixture measurement (labelled)
+from cfs_support.truth import str2   # truth side: only to simulate the Str2 fixture measurement (labelled)
 from cfs_support.experiment import exact_frf
 
 w_s2 = np.linspace(str2_band[0], str2_band[1], str2_n_freq)
@@ -814,7 +815,7 @@ print(f"proof-mass controller: μ {des_pm.mu_peak:.3f}, {imp_pm.n_states_before}
       f"linear truth loop stable = {imp_pm.loop.stable}")
 res.claim("fig_7_5.linear.stable", bool(imp_pm.loop.stable), note="proof-mass controller on the linear truth, 200 Hz")
 
-from cfs_support import proofmass as pmod    # truth side: the nonlinear actuators (evaluation only)
+from cfs_support.truth import proofmass as pmod    # truth side: the nonlinear actuators (evaluation only)
 
 pm_model = pmod.proof_mass_model()
 t0 = time.perf_counter()
