@@ -79,6 +79,9 @@ Chapters 6-7 and Appendix i -- robust control ("which controller, and does it su
   of 7.3.2.
 * :mod:`cfs_support.evaluation` -- Chapter 7 evaluation of closed loops: peak
   reduction and least-damped poles.
+* :mod:`cfs_support.stability` -- stable / marginally stable / unstable, with a
+  tolerance from the eigenvalue conditioning (every loop and model judged in
+  Chapter 7; the free-floating Str2 before the docking is marginal).
 
 Behind the hard wall
 --------------------
