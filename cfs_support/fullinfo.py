@@ -70,7 +70,7 @@ import control
 from tqdm import tqdm
 
 from .assembly import sdm_chain
-from .hinf import check_gamma, hinf_riccati
+from .hinf import check_gamma, check_gamma_array, check_positive, hinf_riccati
 from .lft import lft_lower
 from .riccati import GRAPH_COND, invariant_subspace, psd_test, subspace_graph
 from .validation import as_finite_matrix
@@ -489,9 +489,7 @@ def fi_gamma_scan(A: npt.ArrayLike, B1: npt.ArrayLike, B2: npt.ArrayLike, C1: np
     FIScan
     """
     A, B1, B2, C1, D12 = full_information_matrices(A, B1, B2, C1, D12)
-    g = np.atleast_1d(np.asarray(gammas, float))
-    if g.ndim != 1 or g.size == 0 or not np.all(np.isfinite(g)) or np.any(g <= 0):
-        raise ValueError("gammas must be a non-empty 1-D array of positive finite values")
+    g = check_gamma_array(gammas)
     rows = [_fi_point(A, B1, B2, C1, D12, gi, psd_tol) for gi in g]
     cols = list(zip(*rows))
     return FIScan(gamma=g, axis_distance=np.array(cols[0]), basis_cond=np.array(cols[1]),
@@ -500,7 +498,8 @@ def fi_gamma_scan(A: npt.ArrayLike, B1: npt.ArrayLike, B2: npt.ArrayLike, C1: np
 
 
 def _bisect(ok, gamma_max, rtol, what):
-    hi = float(gamma_max)
+    hi = check_gamma(gamma_max, "gamma_max")
+    rtol = check_positive(rtol, "rtol")
     if not ok(hi):
         raise ValueError(f"{what} is not admissible even at gamma_max={gamma_max:g}")
     lo = hi
@@ -936,9 +935,7 @@ def compensator_sweep(P: control.StateSpace, nmeas: int, ncon: int, gammas: npt.
     CompensatorSweep
     """
     A, B1, B2, C1, C2, D12, D21 = appendix_partition(P, nmeas, ncon)
-    g = np.atleast_1d(np.asarray(gammas, float))
-    if g.ndim != 1 or g.size == 0 or not np.all(np.isfinite(g)) or np.any(g <= 0):
-        raise ValueError("gammas must be a non-empty 1-D array of positive finite values")
+    g = check_gamma_array(gammas)
     out = {k: [] for k in ("gamma", "rho", "riccati_ok", "central", "separated", "variational")}
 
     def norm_of(make):

@@ -10,7 +10,7 @@ subspace of a Hamiltonian matrix here, with one set of thresholds:
 * :func:`invariant_subspace` -- orthonormal basis ``[U1; U2]`` of the stable
   (or anti-stable) invariant subspace by the ordered real Schur form
   (:func:`scipy.linalg.schur`); refused if ``H`` has eigenvalues within
-  ``AXIS_TOL * max(1, max|lambda|)`` of the imaginary axis (the appendix's
+  ``AXIS_TOL * max|lambda|`` of the imaginary axis (the appendix's
   condition after eq. i.11: "if the bracketed (Hamiltonian) matrix ... does
   not have any eigenvalues on the imaginary axis");
 * :func:`subspace_graph` -- the graph form ``X = U2 U1^-1`` (Fig. i.1:
@@ -24,6 +24,8 @@ subspace of a Hamiltonian matrix here, with one set of thresholds:
   definite solution is used", after eq. i.11).
 """
 from __future__ import annotations
+
+import numbers
 
 import numpy as np
 import numpy.typing as npt
@@ -41,7 +43,8 @@ __all__ = [
 ]
 
 #: An eigenvalue ``lambda`` of a Hamiltonian counts as on the imaginary axis if
-#: ``|Re lambda| <= AXIS_TOL * max(1, max |lambda|)``.
+#: ``|Re lambda| <= AXIS_TOL * max |lambda|`` (relative: the test does not depend
+#: on the time unit).
 AXIS_TOL = 1e-9
 #: A subspace basis ``[U1; U2]`` is not a graph if ``cond(U1) > GRAPH_COND``.
 GRAPH_COND = 1e12
@@ -93,8 +96,7 @@ def invariant_subspace(H: npt.ArrayLike, part: str = "stable",
     _check_part(part)
     n = H.shape[0] // 2
     ev = np.linalg.eigvals(H)
-    scale = max(1.0, float(np.abs(ev).max()))
-    if np.min(np.abs(ev.real)) <= AXIS_TOL * scale:
+    if np.min(np.abs(ev.real)) <= AXIS_TOL * float(np.abs(ev).max()):
         raise ValueError(f"{what} has eigenvalues on the imaginary axis: no stable/anti-stable "
                          f"subspace of dimension n")
     _, Z, sdim = sla.schur(H, output="real", sort="lhp" if part == "stable" else "rhp")
@@ -181,7 +183,16 @@ def psd_test(X: npt.ArrayLike, psd_tol: float = 1e-8) -> tuple[bool, float]:
     ok : bool
     min_eig : float
         Smallest eigenvalue of ``X``.
+
+    Raises
+    ------
+    TypeError, ValueError
+        ``psd_tol`` not a non-negative finite real number.
     """
+    if isinstance(psd_tol, (bool, np.bool_)) or not isinstance(psd_tol, numbers.Real) or not psd_tol >= 0 \
+            or not np.isfinite(psd_tol):
+        raise (ValueError if isinstance(psd_tol, numbers.Real) else TypeError)(
+            f"psd_tol must be a non-negative finite real number, got {psd_tol!r}")
     X = as_finite_matrix(X, "X")
     ex = np.linalg.eigvalsh(X)
     return bool(ex.min() >= -psd_tol * max(1.0, float(np.abs(ex).max()))), float(ex.min())

@@ -351,3 +351,25 @@ def test_antistabilising_solution_negative_definite(plant):
     Xa = riccati_from_hamiltonian(H, "antistable")
     assert fi.fi_riccati_residual(Xa, ap.A, ap.B1, ap.B2, ap.C1, ap.D12, 1.2 * g_opt) < 1e-12
     assert np.linalg.eigvalsh(Xa).max() < 0
+
+
+@pytest.mark.parametrize("bad, err", [("2", TypeError), (np.nan, ValueError), (-1.0, ValueError),
+                                      (None, TypeError)])
+def test_gamma_like_arguments_give_named_errors(plant, bad, err):
+    ap, _ = plant
+    args = (ap.A, ap.B1, ap.B2, ap.C1, ap.D12)
+    oe = (ap.A, ap.B1, ap.C1, ap.C2, ap.D21)
+    for call in (lambda: fi.fi_hamiltonian(*args, bad), lambda: fi.fi_riccati_scipy(*args, bad),
+                 lambda: fi.fi_riccati_slicot(*args, bad), lambda: fi.oe_riccati(*oe, bad),
+                 lambda: fi.oe_hamiltonian(*oe, bad),
+                 lambda: fi.central_controller(*fi.appendix_partition(ap.P, 1, 1), np.eye(6), np.eye(6), bad)):
+        with pytest.raises(err, match="gamma"):
+            call()
+    with pytest.raises(err, match="gamma_max"):
+        fi.fi_gamma_bound(*args, gamma_max=bad)
+    with pytest.raises(err, match="rtol"):
+        fi.oe_gamma_bound(*oe, rtol=bad)
+    with pytest.raises((TypeError, ValueError), match="gammas"):
+        fi.fi_gamma_scan(*args, [bad, 2.0])
+    with pytest.raises((TypeError, ValueError), match="gammas"):
+        fi.compensator_sweep(ap.P, 1, 1, [2.0, bad], progress=False)
