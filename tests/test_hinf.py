@@ -409,3 +409,29 @@ def test_gamma_arrays():
     assert hinf.check_positive(1.0, "x", minimum=1.0, inclusive=True) == 1.0
     with pytest.raises(ValueError, match="x must be > 1"):
         hinf.check_positive(1.0, "x", minimum=1.0)
+
+
+def test_d11_inertia_condition_blockwise():
+    """R, Rt have the right inertia iff gamma > ||(I - D12 D12^+) D11|| and > ||D11 (I - D21^+ D21)||
+    (here both 0.5); the blockwise test holds however large gamma is against a small D12, where the
+    eigenvalues of R (entries ~gamma^2 next to ~|D12|^2) cannot resolve the inertia."""
+    P, _ = small_problem()
+    D = np.array(P.D)
+    D[0, 0] = 0.5
+    P11 = control.StateSpace(P.A, P.B, P.C, D)
+    hinf_hamiltonians(P11, 1, 1, 0.5 * (1 + 1e-9))
+    with pytest.raises(ValueError, match=r"wrong inertia .*0\.5\): gamma too small for D11"):
+        hinf_hamiltonians(P11, 1, 1, 0.5 * (1 - 1e-9))
+    D = np.array(P.D)
+    D[:2, 2:] *= 1e-9                    # control effort weight 1e-9: D12 = [0; 1e-9]
+    Psmall = control.StateSpace(P.A, P.B, P.C, D)
+    H, J = hinf_hamiltonians(Psmall, 1, 1, 1e3)
+    assert np.all(np.isfinite(H)) and np.all(np.isfinite(J))
+    A, B1, B2, C1, C2, D11, D12, D21, D22 = hinf.partition_plant(Psmall, 1, 1)
+    R = np.block([[D11, D12]]).T @ np.block([[D11, D12]]) - np.diag([1e6, 1e6, 0.0])
+    ev = np.linalg.eigvalsh(R)
+    assert np.min(np.abs(ev)) <= 1e-12 * np.abs(ev).max()   # what the eigenvalue test could not resolve
+    D = np.array(P.D)
+    D[:2, 2:] = 0.0
+    with pytest.raises(ValueError, match="D12 is not of full column rank"):
+        hinf_hamiltonians(control.StateSpace(P.A, P.B, P.C, D), 1, 1, 2.0)
