@@ -17,10 +17,13 @@
 # recorded as claims in the [scorecard](../scorecard).
 
 # %% parameters
+# -- run control (injected by the book pipeline)
 profile = "full"
 results_dir = "../results"
+# -- frequency grid of every FRF comparison
 n_freq = 2000          # frequency points of every FRF comparison
 w_min, w_max = 0.05, 5.0  # rad/s
+# -- tolerances
 machine_tol = 1e-9     # relative tolerance for "equal to machine precision"
 
 # %%
@@ -29,10 +32,12 @@ import matplotlib.pyplot as plt
 import control
 
 from cfs_support import assembly as asm
-from cfs_support.lft import frd, lft_lower
+from cfs_support.lft import frd
 from cfs_support.plotting import plot_frf_magnitude, show_table
 from cfs_support.results import Results, max_rel_diff, pole_distance
+from cfs_support.systems import subsystem
 
+# %%
 res = Results("04_lft_modification", profile)
 w = np.geomspace(w_min, w_max, n_freq)
 
@@ -101,6 +106,12 @@ cases = {
     "stiffness 0.5": (asm.add_stiffness(P, 0.5, port_disp), (M0, D0, K0 + 0.5 * e2)),
     "damping 0.01": (asm.add_damping(P, 0.01, port_vel), (M0, D0 + 0.01 * e2, K0)),
 }
+
+# %% [markdown]
+# Each LFT-modified model against the structure rebuilt from its modified
+# mass, damping and stiffness matrices:
+
+# %%
 rows = []
 for name, (lft_model, (M, D, K)) in cases.items():
     direct = asm.mdk_statespace(M, D, K)
@@ -206,13 +217,24 @@ M2, D2, K2 = asm.chain_mdk(mII, dII, kII)
 Mj, Dj, Kj, L2 = asm.join_mdk(M1, D1, K1, M2, D2, K2, dofs1=[1], dofs2=[1])
 exact = asm.mdk_statespace(Mj, Dj, Kj, outputs=("acceleration",))
 
+# %% [markdown]
+# The eq. (4.12) form needs Structure II only through its attachment channel
+# (force and acceleration at its mass 2):
+
+# %%
 # f1 -> z1 (mass 1 of Structure I): joined-model channel 0 / exact DOF 0
 H_con = frd(joined, w)[:, 0, 0]
 H_exact = frd(exact, w)[:, 0, 0]
 P_att = asm.sdm_chain(mI, dI, kI, outputs=("acceleration",))
-K_att = control.ss(K_acc.A, K_acc.B[:, [1]], K_acc.C[[1], :], K_acc.D[[1]][:, [1]])
+K_att = subsystem(K_acc, outputs=[1], inputs=[1])
 via_lft = asm.connect_lft(P_att, K_att, portP)
 H_lft12 = frd(via_lft, w)[:, 0, 0]
+
+# %% [markdown]
+# Both forms against the direct assembly, and the mode that the constraint
+# removes:
+
+# %%
 e_con = max_rel_diff(H_con, H_exact)
 e_lft = max_rel_diff(H_lft12, H_exact)
 p_exact = control.poles(exact)
