@@ -975,3 +975,57 @@ def compensator_sweep(P: control.StateSpace, nmeas: int, ncon: int, gammas: npt.
                             central=np.array(out["central"], float),
                             separated=np.array(out["separated"], float),
                             variational=np.array(out["variational"], float))
+
+
+# ---------------------------------------------------------------------------
+# [DGK]'s observer gain Z_inf L_inf (kept self-contained at the end of the
+# file; appended for the Appendix i notebook, section i.4)
+# ---------------------------------------------------------------------------
+__all__ += ["dgk_observer_gain"]
+
+
+def dgk_observer_gain(X: npt.ArrayLike, Y: npt.ArrayLike, B1: npt.ArrayLike, C2: npt.ArrayLike,
+                      D21: npt.ArrayLike, gamma: float) -> np.ndarray:
+    """[DGK]'s observer gain ``Z_inf L_inf`` of the central controller (Appendix i.4).
+
+    ``L_inf = -(Y_inf C2^T + B1 D21^T)`` and ``Z_inf = (I - gamma^-2 Y_inf
+    X_inf)^-1``, formed by the explicit inverse: the reference against which
+    the notebook checks the appendix's gain of eq. (i.18) (with
+    ``Y^(i)_inf = Y_inf^-1`` the two are equal, because ``Y_tmp^-1 = (I -
+    gamma^-2 Y_inf X_inf)^-1 Y_inf``).  :func:`central_controller` builds
+    the controller from the same gain.
+
+    Parameters
+    ----------
+    X, Y : array_like, shape (n, n)
+        [DGK]'s ``X_inf`` and ``Y_inf`` at ``gamma``.
+    B1 : array_like, shape (n, nw)
+    C2 : array_like, shape (nmeas, n)
+    D21 : array_like, shape (nmeas, nw)
+    gamma : float
+        The level (> 0).
+
+    Returns
+    -------
+    ndarray, shape (n, nmeas)
+
+    Raises
+    ------
+    ValueError
+        Shapes that do not match, a non-positive ``gamma``, or ``I - Y X /
+        gamma^2`` singular (``rho(X_inf Y_inf) = gamma^2``: ``Z_inf`` does
+        not exist).
+    """
+    X = as_finite_matrix(X, "X")
+    n = X.shape[0]
+    X = as_finite_matrix(X, "X", shape=(n, n))
+    Y = as_finite_matrix(Y, "Y", shape=(n, n))
+    gamma = check_gamma(gamma)
+    B1 = as_finite_matrix(B1, "B1", shape=(n, None))
+    C2 = as_finite_matrix(C2, "C2", shape=(None, n))
+    D21 = as_finite_matrix(D21, "D21", shape=(C2.shape[0], B1.shape[1]))
+    M = np.eye(n) - Y @ X / gamma ** 2
+    if np.linalg.cond(M) > 1e12:
+        raise ValueError("I - Y X/gamma^2 is singular (rho(X Y) = gamma^2): Z_inf does not exist")
+    Z = np.linalg.inv(M)
+    return Z @ (-(Y @ C2.T + B1 @ D21.T))

@@ -20,7 +20,7 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
 __all__ = ["rms_sum", "plot_frf_magnitude", "plot_frf_phase", "plot_rms_sums", "log_frequency_axis",
-           "markdown_table", "show_table"]
+           "markdown_table", "show_table", "plot_fi_gamma_scans", "plot_compensator_sweep"]
 
 
 def rms_sum(H: npt.ArrayLike) -> np.ndarray:
@@ -227,3 +227,124 @@ def show_table(rows: Sequence[Sequence[Any]], columns: Sequence[str], digits: in
     if caption:
         text = f"**{caption}**\n\n" + text
     display(Markdown(text))
+
+
+# ---------------------------------------------------------------------------
+# Appendix i figures
+# ---------------------------------------------------------------------------
+def plot_fi_gamma_scans(axes: Sequence[Axes], scans: Mapping[str, tuple[float, Any, Any]],
+                        ratio: npt.ArrayLike, above: npt.ArrayLike) -> Sequence[Axes]:
+    """The Fig. i.1 Hamiltonian and its ``X_inf`` against ``gamma`` (Appendix i, i.2).
+
+    Left: ``min |Re lambda(H_X)|`` against ``gamma/gamma_FI`` (imaginary-axis
+    eigenvalues drawn at 1e-17); middle and right: ``||X_inf||_2`` and
+    ``lambda_min(X_inf)`` against ``gamma/gamma_FI - 1`` where ``X_inf`` is
+    admissible.
+
+    Parameters
+    ----------
+    axes : sequence of three matplotlib Axes
+    scans : dict
+        ``{structure: (gamma_FI, scan over gamma_FI * ratio, scan over
+        gamma_FI * (1 + above))}``, the scans as returned by
+        :func:`cfs_support.fullinfo.fi_gamma_scan` (attributes
+        ``axis_distance``, ``x_norm``, ``x_min_eig``, ``admissible``).
+    ratio, above : array_like
+        The ``gamma/gamma_FI`` and ``gamma/gamma_FI - 1`` grids of the scans.
+
+    Returns
+    -------
+    sequence of Axes
+        ``axes``.
+
+    Raises
+    ------
+    ValueError
+        Not three axes, or no scans.
+    """
+    if len(axes) != 3:
+        raise ValueError(f"plot_fi_gamma_scans needs three axes, got {len(axes)}")
+    if not scans:
+        raise ValueError("no scans to plot")
+    ratio, above = np.asarray(ratio), np.asarray(above)
+    for k, (name, (_, far, near)) in enumerate(scans.items()):
+        c = f"C{k}"
+        axes[0].semilogy(ratio, np.maximum(far.axis_distance, 1e-17), c, label=name)
+        ok = near.admissible
+        axes[1].loglog(above[ok], near.x_norm[ok], c, label=name)
+        axes[2].semilogx(above[ok], near.x_min_eig[ok], c, label=name)
+    axes[0].axvline(1.0, color="k", ls="--", lw=1)
+    axes[0].set_xlabel(r"$\gamma/\gamma_{FI}$")
+    axes[0].set_ylabel(r"$\min|\mathrm{Re}\,\lambda(H_X)|$")
+    axes[1].set_ylabel(r"$\|X_\infty\|_2$")
+    axes[2].set_ylabel(r"$\lambda_{\min}(X_\infty)$")
+    for ax in axes[1:]:
+        ax.set_xlabel(r"$\gamma/\gamma_{FI} - 1$")
+    for ax in axes:
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].legend(fontsize=8)
+    return axes
+
+
+def plot_compensator_sweep(axes: Sequence[Axes], sweep: Any, gamma_opt: float, gamma_lo: float,
+                           top: float = 30.0) -> Sequence[Axes]:
+    """Closed-loop norms of the three compensators of Appendix i.4 and the coupling indicator.
+
+    Left: ``||T_zw||_inf / gamma`` of the central controller, the separated
+    one (``Z = I``) and the one from eq. (i.21) as derived, against
+    ``gamma/gamma_opt`` (unstable closed loops as open markers at ``top``);
+    right: ``rho(X_inf Y_inf)/gamma^2``.  The coupling window
+    ``[gamma_lo, gamma_opt]`` is shaded on both.
+
+    Parameters
+    ----------
+    axes : sequence of two matplotlib Axes
+    sweep : CompensatorSweep
+        From :func:`cfs_support.fullinfo.compensator_sweep` (attributes
+        ``gamma``, ``central``, ``separated``, ``variational``, ``rho``).
+    gamma_opt : float
+        The optimal level (> 0).
+    gamma_lo : float
+        ``max(gamma_FI, gamma_OE)``, the lower end of the window (> 0).
+    top : float
+        Height at which unstable closed loops are drawn.
+
+    Returns
+    -------
+    sequence of Axes
+        ``axes``.
+
+    Raises
+    ------
+    ValueError
+        Not two axes, or non-positive levels.
+    """
+    if len(axes) != 2:
+        raise ValueError(f"plot_compensator_sweep needs two axes, got {len(axes)}")
+    if not (gamma_opt > 0 and gamma_lo > 0 and top > 0):
+        raise ValueError(f"gamma_opt, gamma_lo and top must be positive, got {gamma_opt}, {gamma_lo}, {top}")
+    x = sweep.gamma / gamma_opt
+    ax = axes[0]
+    for vals, style, label in ((sweep.central, "C0o-", r"central controller (with $Z_\infty$)"),
+                               (sweep.separated, "C1s-", r"separated ($Z = I$)"),
+                               (sweep.variational, "C2^-", "(i.21) as derived")):
+        r = vals / sweep.gamma
+        fin = np.isfinite(r)
+        ax.semilogy(x[fin], r[fin], style, ms=3, label=label)
+        ax.semilogy(x[~fin], np.full((~fin).sum(), top), style[:3], ls="none", ms=5, mfc="none")
+    ax.axhline(1.0, color="k", lw=1)
+    ax.axvspan(gamma_lo / gamma_opt, 1.0, color="C3", alpha=0.12, label="coupling window")
+    ax.text(x[-1], top * 0.8, "unstable closed loops plotted at the top", ha="right", va="top", fontsize=8)
+    ax.set_xlabel(r"$\gamma/\gamma_{opt}$")
+    ax.set_ylabel(r"closed-loop $\|T_{zw}\|_\infty / \gamma$")
+    ax.set_ylim(0.5, 1.5 * top)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8, loc="center right")
+    ax = axes[1]
+    ax.semilogy(x, sweep.rho, "C4")
+    ax.axhline(1.0, color="k", lw=1)
+    ax.axvspan(gamma_lo / gamma_opt, 1.0, color="C3", alpha=0.12)
+    ax.set_xlabel(r"$\gamma/\gamma_{opt}$")
+    ax.set_ylabel(r"$\rho(X_\infty Y_\infty)/\gamma^2$")
+    ax.grid(True, which="both", alpha=0.3)
+    return axes

@@ -38,8 +38,8 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["Claim", "Results", "load_results", "scorecard_markdown", "max_rel_diff", "pole_distance",
-           "thesis_values"]
+__all__ = ["Claim", "Results", "load_results", "scorecard_markdown", "max_rel_diff", "rel_norm_diff",
+           "pole_distance", "thesis_values"]
 
 _ID_RE = re.compile(r"^(table|fig|eq|sec|bench)_[0-9A-Za-z]+(_[0-9A-Za-z]+)*\.[A-Za-z0-9_.\-]+$")
 _SIGNIFICANT = 10  # digits kept in results JSON, so runs are byte-identical
@@ -309,6 +309,39 @@ def max_rel_diff(a: npt.ArrayLike, b: npt.ArrayLike) -> float:
     if scale == 0:
         raise ValueError("reference array is identically zero: a relative difference is undefined")
     return float(np.max(np.abs(a - b)) / scale)
+
+
+def rel_norm_diff(a: npt.ArrayLike, b: npt.ArrayLike) -> float:
+    """Relative difference of two arrays in the 2-norm, ``||a - b|| / ||b||``.
+
+    The comparison measure of Appendix i's "equal to machine precision"
+    claims on matrices (e.g. ``X_inf`` of Fig. i.1 against the ``X_inf`` of
+    [DGK] or of an independent Riccati solver): the Frobenius norm for
+    matrices (:func:`numpy.linalg.norm` of the flattened entries otherwise),
+    so that one badly wrong entry and many slightly wrong ones are both seen.
+
+    Parameters
+    ----------
+    a, b : array_like
+        Same shape; ``b`` is the reference.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ValueError
+        If the shapes differ, or ``b`` is identically zero.
+    """
+    a = np.asarray(a)
+    b = np.asarray(b)
+    if a.shape != b.shape:
+        raise ValueError(f"cannot compare arrays of shapes {a.shape} and {b.shape}")
+    scale = np.linalg.norm(b)
+    if scale == 0:
+        raise ValueError("reference array is identically zero: a relative difference is undefined")
+    return float(np.linalg.norm(a - b) / scale)
 
 
 def pole_distance(p: npt.ArrayLike, q: npt.ArrayLike) -> float:

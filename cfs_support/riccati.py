@@ -185,3 +185,47 @@ def psd_test(X: npt.ArrayLike, psd_tol: float = 1e-8) -> tuple[bool, float]:
     X = as_finite_matrix(X, "X")
     ex = np.linalg.eigvalsh(X)
     return bool(ex.min() >= -psd_tol * max(1.0, float(np.abs(ex).max()))), float(ex.min())
+
+
+# ---------------------------------------------------------------------------
+# The closed loop of a Riccati solution (kept self-contained at the end of the
+# file; appended for the Appendix i notebook)
+# ---------------------------------------------------------------------------
+__all__ += ["hamiltonian_closed_loop_eigenvalues"]
+
+
+def hamiltonian_closed_loop_eigenvalues(H: npt.ArrayLike, X: npt.ArrayLike) -> np.ndarray:
+    """Eigenvalues of ``H11 + H12 X``: the dynamics on the graph ``[I; X]`` of a Hamiltonian.
+
+    With ``[I; X]`` spanning an invariant subspace of ``H`` (Fig. i.1:
+    ``[I; X_inf] xdot = H [I; X_inf] x``), the first block row gives
+    ``xdot = (H11 + H12 X) x``; for the Hamiltonian of Fig. i.1 this is
+    ``A~ + (gamma^-2 B1 B1^T - B2 B2^T) X``, the full-information closed loop
+    under the worst-case disturbance (eq. i.12).  The stabilising solution
+    of eq. (i.11) gives the stable eigenvalues of ``H``, the
+    anti-stabilising "other" solution (after eq. i.11) the anti-stable ones.
+
+    Parameters
+    ----------
+    H : array_like, shape (2n, 2n)
+        Hamiltonian matrix.
+    X : array_like, shape (n, n)
+        A solution of its Riccati equation (e.g. from
+        :func:`riccati_from_hamiltonian`).
+
+    Returns
+    -------
+    ndarray, shape (n,), complex
+        The eigenvalues (:func:`numpy.linalg.eigvals`, unordered).
+
+    Raises
+    ------
+    ValueError
+        ``H`` not square of even size, or ``X`` not of the matching size.
+    """
+    H = as_finite_matrix(H, "H")
+    if H.shape[0] != H.shape[1] or H.shape[0] % 2:
+        raise ValueError(f"H must be square of even size, got shape {H.shape}")
+    n = H.shape[0] // 2
+    X = as_finite_matrix(X, "X", shape=(n, n))
+    return np.linalg.eigvals(H[:n, :n] + H[:n, n:] @ X)

@@ -351,3 +351,29 @@ def test_antistabilising_solution_negative_definite(plant):
     Xa = riccati_from_hamiltonian(H, "antistable")
     assert fi.fi_riccati_residual(Xa, ap.A, ap.B1, ap.B2, ap.C1, ap.D12, 1.2 * g_opt) < 1e-12
     assert np.linalg.eigvalsh(Xa).max() < 0
+
+
+@pytest.mark.parametrize("which", ["appendix", "cross"])
+def test_dgk_observer_gain_equals_the_i18_gain(plant, which):
+    """Z_inf L_inf equals the appendix's gain (i.18) with Y^(i) = inv(Y_inf) (section i.4),
+    an independent formula (no Z_inf: Y_tmp^-1 [C2^T + W B1 D21^T])."""
+    if which == "appendix":
+        ap, g_opt = plant
+        A, B1, B2, C1, C2, D12, D21 = fi.appendix_partition(ap.P, 1, 1)
+        g = 1.2 * g_opt
+    else:
+        P, (A, B1, B2, C1, C2, D12, D21) = cross_plant()
+        g = 1.2 * hinf.hinf_gamma_opt(P, 1, 1)[0]
+    X = fi.fi_riccati_scipy(A, B1, B2, C1, D12, g)
+    oe = fi.oe_riccati(A, B1, C1, C2, D21, g)
+    ZL = fi.dgk_observer_gain(X, oe.Y, B1, C2, D21, g)
+    H = fi.observer_gain_i18(oe.W, X, B1, C2, D21, g)
+    assert ZL.shape == (A.shape[0], C2.shape[0])
+    # both are products of a few well-conditioned matrices at 1.2 gamma_opt
+    assert rel(ZL, H) < 1e-9
+    n = A.shape[0]
+    with pytest.raises(ValueError, match="Z_inf does not exist"):
+        # Y X = gamma^2 I: I - Y X / gamma^2 = 0
+        fi.dgk_observer_gain(np.eye(n), g ** 2 * np.eye(n), B1, C2, D21, g)
+    with pytest.raises(ValueError, match="Y has"):
+        fi.dgk_observer_gain(X, np.eye(n + 1), B1, C2, D21, g)

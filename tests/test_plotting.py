@@ -62,3 +62,38 @@ def test_log_frequency_axis():
     with pytest.raises(ValueError, match="positive increasing"):
         log_frequency_axis(ax, xlim=(60.0, 2.0))
     plt.close(fig)
+
+
+def test_fi_gamma_scan_and_compensator_sweep_figures_draw_their_data():
+    from types import SimpleNamespace
+
+    from cfs_support.plotting import plot_compensator_sweep, plot_fi_gamma_scans
+
+    ratio, above = np.array([0.5, 1.0, 2.0]), np.array([1e-3, 1e-2, 1e-1])
+    far = SimpleNamespace(axis_distance=np.array([0.0, 1e-3, 1e-1]))
+    near = SimpleNamespace(axis_distance=np.ones(3), admissible=np.array([False, True, True]),
+                           x_norm=np.array([np.nan, 5.0, 2.0]), x_min_eig=np.array([np.nan, 0.1, 0.2]))
+    fig, axes = plt.subplots(1, 3)
+    plot_fi_gamma_scans(axes, {"chain": (1.0, far, near)}, ratio, above)
+    # an imaginary-axis eigenvalue (distance 0) is drawn at 1e-17, not dropped
+    assert np.allclose(axes[0].lines[0].get_ydata(), [1e-17, 1e-3, 1e-1])
+    # only the admissible X_inf are drawn
+    assert np.allclose(axes[1].lines[0].get_xdata(), [1e-2, 1e-1])
+    assert np.allclose(axes[2].lines[0].get_ydata(), [0.1, 0.2])
+    with pytest.raises(ValueError, match="three axes"):
+        plot_fi_gamma_scans(axes[:2], {"chain": (1.0, far, near)}, ratio, above)
+    plt.close(fig)
+
+    sweep = SimpleNamespace(gamma=np.array([1.0, 2.0, 4.0]), central=np.array([np.inf, 1.5, 2.0]),
+                            separated=np.array([np.inf, np.inf, 3.0]), variational=np.full(3, np.inf),
+                            rho=np.array([2.0, 0.5, 0.1]))
+    fig, axes = plt.subplots(1, 2)
+    plot_compensator_sweep(axes, sweep, gamma_opt=2.0, gamma_lo=1.0, top=30.0)
+    # finite norms drawn as norm/gamma against gamma/gamma_opt; unstable ones at the top
+    assert np.allclose(axes[0].lines[0].get_xdata(), [1.0, 2.0])
+    assert np.allclose(axes[0].lines[0].get_ydata(), [0.75, 0.5])
+    assert np.allclose(axes[0].lines[1].get_ydata(), [30.0])
+    assert np.allclose(axes[1].lines[0].get_ydata(), sweep.rho)
+    with pytest.raises(ValueError, match="positive"):
+        plot_compensator_sweep(axes, sweep, gamma_opt=0.0, gamma_lo=1.0)
+    plt.close(fig)

@@ -4,7 +4,7 @@ import json
 import numpy as np
 import pytest
 
-from cfs_support.results import Claim, Results, load_results, scorecard_markdown
+from cfs_support.results import Claim, Results, load_results, rel_norm_diff, scorecard_markdown
 
 
 def test_relative_claim_pass_and_fail():
@@ -111,3 +111,16 @@ def test_thesis_typo_claims_are_judged_against_an_independent_reference():
     r.claims.append(c)
     md = scorecard_markdown([r.as_dict()])
     assert "pass (thesis typo)" in md
+
+
+def test_rel_norm_diff_is_the_frobenius_relative_difference():
+    b = np.array([[3.0, 0.0], [0.0, 4.0]])          # ||b||_F = 5
+    a = b + np.array([[0.0, 0.3], [0.4, 0.0]])      # ||a - b||_F = 0.5
+    assert rel_norm_diff(a, b) == pytest.approx(0.1, rel=1e-14)
+    assert rel_norm_diff(b, b) == 0.0
+    # a complex vector: the 2-norm of the entries
+    assert rel_norm_diff(np.array([1j, 0.0]), np.array([0.0, 1.0])) == pytest.approx(np.sqrt(2), rel=1e-14)
+    with pytest.raises(ValueError, match="shapes"):
+        rel_norm_diff(np.ones(3), np.ones(2))
+    with pytest.raises(ValueError, match="identically zero"):
+        rel_norm_diff(np.ones(2), np.zeros(2))

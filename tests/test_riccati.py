@@ -63,3 +63,27 @@ def test_psd_test():
     ok, m = ric.psd_test(np.diag([1e6, -1e-1]), psd_tol=1e-8)
     assert not ok and m == pytest.approx(-1e-1)
     assert ric.psd_test(np.diag([1e6, -1e-3]), psd_tol=1e-8)[0]
+
+
+def test_hamiltonian_closed_loop_eigenvalues_are_the_subspace_eigenvalues():
+    """On the graph [I; X] of an invariant subspace, H11 + H12 X carries exactly the
+    eigenvalues of that subspace: the stable ones for the stabilising X, the anti-stable
+    ones for the anti-stabilising X (compared with the Schur eigenvalues, paired)."""
+    from cfs_support.results import pole_distance
+
+    rng = np.random.default_rng(7)
+    A = rng.normal(size=(4, 4))
+    B = rng.normal(size=(4, 2))
+    H = _lq_hamiltonian(A, B, np.eye(4))
+    ev = np.linalg.eigvals(H)
+    for part, sign in (("stable", -1), ("antistable", 1)):
+        X = ric.riccati_from_hamiltonian(H, part)
+        lam = ric.hamiltonian_closed_loop_eigenvalues(H, X)
+        assert lam.shape == (4,)
+        assert np.all(sign * lam.real > 0)
+        # eigenvalues of a well-conditioned 4x4 problem: agreement to a few hundred eps
+        assert pole_distance(lam, ev[sign * ev.real > 0]) < 1e-9
+    with pytest.raises(ValueError, match="square of even size"):
+        ric.hamiltonian_closed_loop_eigenvalues(np.eye(3), np.eye(1))
+    with pytest.raises(ValueError, match="X"):
+        ric.hamiltonian_closed_loop_eigenvalues(H, np.eye(3))

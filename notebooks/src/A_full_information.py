@@ -44,16 +44,20 @@
 # SLICOT in `tests/test_fullinfo.py`).
 
 # %% parameters
+# -- run control (injected by the book pipeline)
 profile = "full"
 results_dir = "../results"
+# -- gamma grids
 n_gamma = 300          # gamma values of the X_inf scan (Fig. i.1)
 n_gamma_cl = 80        # gamma values of the closed-loop comparison
 gamma_factor = 1.2     # the "design" gamma of the comparisons, in units of gamma_opt
+# -- the example plant (eq. i.1): a three-mass chain
 masses = (1.0, 1.0, 1.0)
 dampers = (0.02, 0.02, 0.02)
 springs = (1.0, 1.0, 1.0)
 noise_level = 0.5      # sensor noise weight
-machine_tol = 1e-9
+# -- tolerances
+machine_tol = 1e-9     # relative tolerance for "equal to machine precision"
 
 # %%
 import numpy as np
@@ -62,15 +66,11 @@ import matplotlib.pyplot as plt
 from cfs_support import fullinfo as fi
 from cfs_support import hinf
 from cfs_support import riccati
-from cfs_support.plotting import show_table
-from cfs_support.results import Results
+from cfs_support.plotting import plot_compensator_sweep, plot_fi_gamma_scans, show_table
+from cfs_support.results import Results, max_rel_diff, rel_norm_diff as rel
 
+# %%
 res = Results("A_full_information", profile)
-
-
-def rel(a, b):
-    return float(np.linalg.norm(a - b) / np.linalg.norm(b))
-
 
 # %% [markdown]
 # ## The example plant (eq. i.1)
@@ -164,6 +164,8 @@ X_slicot = fi.fi_riccati_slicot(A, B1, B2, C1, D12, gamma)
 e_hinfsyn, e_scipy, e_slicot = rel(X_fig, hs.X), rel(X_fig, X_scipy), rel(X_fig, X_slicot)
 resid = fi.fi_riccati_residual(X_fig, A, B1, B2, C1, D12, gamma)
 lam_X = np.linalg.eigvalsh(X_fig)
+
+# %%
 res.claim("fig_i_1.X_inf.rel_err_vs_hinfsyn", e_hinfsyn, tol=machine_tol,
           note="X_inf from the Fig. i.1 Hamiltonian (Schur) vs the X_inf of hinfsyn_checked (general H_X)")
 res.claim("fig_i_1.X_inf.rel_err_vs_scipy", e_scipy, tol=machine_tol,
@@ -174,6 +176,8 @@ res.claim("fig_i_1.X_inf.riccati_residual", resid, tol=1e-12,
           note="relative residual of eq. (i.11)")
 res.claim("fig_i_1.X_inf.positive_definite", bool(lam_X.min() > 0),
           note="the stabilising solution is the positive definite one (after eq. i.11)")
+
+# %%
 show_table([["Fig. i.1 Schur vs hinfsyn_checked", e_hinfsyn],
             ["Fig. i.1 Schur vs scipy solve_continuous_are", e_scipy],
             ["Fig. i.1 Schur vs SLICOT SB02MD", e_slicot],
@@ -193,8 +197,8 @@ show_table([["Fig. i.1 Schur vs hinfsyn_checked", e_hinfsyn],
 X_anti = riccati.riccati_from_hamiltonian(H_X, "antistable")
 lam_anti = np.linalg.eigvalsh(X_anti)
 resid_anti = fi.fi_riccati_residual(X_anti, A, B1, B2, C1, D12, gamma)
-cl_re = {k: np.linalg.eigvals(H_X[:n, :n] + H_X[:n, n:] @ Xk).real for k, Xk in (("stable", X_fig),
-                                                                                   ("anti", X_anti))}
+cl_re = {k: riccati.hamiltonian_closed_loop_eigenvalues(H_X, Xk).real for k, Xk in (("stable", X_fig),
+                                                                                       ("anti", X_anti))}
 res.claim("fig_i_1.antistabilising_solution.negative_definite", bool(lam_anti.max() < 0 and resid_anti < 1e-12),
           note="the anti-stable subspace of Fig. i.1 gives the negative definite solution of (i.11)")
 show_table([["stable subspace (X_inf)", lam_X.min(), lam_X.max(), resid, cl_re["stable"].min(), cl_re["stable"].max()],
@@ -256,6 +260,11 @@ for name, args in fi_cases.items():
     axis = near.axis_distance[0] / near.axis_distance[-1]
     mech = "eigenvalues reach the imaginary axis" if axis < 1e-2 else "X_inf blows up"
     rows.append([name, g_b, near.axis_distance[0], near.x_norm[0], near.x_min_eig[0], mech])
+
+# %% [markdown]
+# What the scans show at the bound:
+
+# %%
 res.claim("fig_i_1.free.x_inf_blows_up",
           bool(scans["free-floating chain"][2].x_norm[0] > 1e3 * scans["free-floating chain"][2].x_norm[-1]),
           note="free-floating chain: ||X_inf|| grows by > 1e3 between 3 gamma_FI and gamma_FI(1+1e-6)")
@@ -274,21 +283,7 @@ show_table(rows, ["structure", "gamma_FI", "distance of λ(H_X) from the axis at
 
 # %%
 fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
-for (name, (g_b, far, near)), c in zip(scans.items(), ("C0", "C1")):
-    axes[0].semilogy(ratio, np.maximum(far.axis_distance, 1e-17), c, label=name)
-    ok = near.admissible
-    axes[1].loglog(above[ok], near.x_norm[ok], c, label=name)
-    axes[2].semilogx(above[ok], near.x_min_eig[ok], c, label=name)
-axes[0].axvline(1.0, color="k", ls="--", lw=1)
-axes[0].set_xlabel(r"$\gamma/\gamma_{FI}$")
-axes[0].set_ylabel(r"$\min|\mathrm{Re}\,\lambda(H_X)|$")
-axes[1].set_ylabel(r"$\|X_\infty\|_2$")
-axes[2].set_ylabel(r"$\lambda_{\min}(X_\infty)$")
-for ax in axes[1:]:
-    ax.set_xlabel(r"$\gamma/\gamma_{FI} - 1$")
-for ax in axes:
-    ax.grid(True, which="both", alpha=0.3)
-axes[0].legend(fontsize=8)
+plot_fi_gamma_scans(axes, scans, ratio, above)
 fig.suptitle("Fig. i.1 Hamiltonian and its Riccati solution $X_\\infty$ versus $\\gamma$")
 plt.tight_layout(); plt.show()
 
@@ -363,11 +358,19 @@ e_Y = rel(oe.Y, ric.Y)
 Pi = np.block([[np.zeros((n, n)), np.eye(n)], [np.eye(n), np.zeros((n, n))]])
 e_sim = rel(oe.H, -Pi @ ric.J_Y @ Pi)
 e_W = rel(oe.W @ ric.Y, np.eye(n))
+
+# %%
 res.claim("fig_i_3.Y_inf.rel_err", e_Y, tol=machine_tol,
           note="Y_inf from the anti-stable subspace [Y; I] of the Fig. i.3 Hamiltonian (sign per eq. i.21) "
                "vs Y_inf of hinf_riccati (DGK J_Y)")
 res.claim("fig_i_3.hamiltonian_equals_minus_Pi_J_Pi", e_sim, tol=1e-14,
           note="H_i.3 = -Pi J_Y Pi exactly")
+
+# %% [markdown]
+# Fig. i.3 as printed (lower-left block with the other sign), and the
+# output-estimation bound $\gamma_{OE}$:
+
+# %%
 try:
     U1, U2, _ = riccati.invariant_subspace(fi.oe_hamiltonian(A, B1, C1, C2, D21, gamma, as_printed=True),
                                            "antistable")
@@ -379,6 +382,8 @@ except ValueError as err:
 res.claim("fig_i_3.as_printed.fails", printed_fails,
           note="with the printed sign of the lower-left block, Fig. i.3 does not give Y_inf at the design gamma")
 gamma_oe = fi.oe_gamma_bound(A, B1, C1, C2, D21, rtol=1e-10)
+
+# %%
 show_table([["Y_inf (Fig. i.3, anti-stable subspace) vs hinf_riccati", e_Y],
             ["H_i.3 vs -Pi J_Y Pi", e_sim],
             ["Y_inf^(i) Y_inf - I", e_W]],
@@ -408,13 +413,15 @@ print(f"output-estimation bound gamma_OE = {gamma_oe:.6f}")
 # %%
 r21 = fi.i21_residual(oe.W, hs.X, A, B1, C1, C2, D21, gamma)
 missing = fi.i21_missing_term(oe.W, hs.X, A, B1, C1, C2, D21, gamma)
-e_identity = float(np.linalg.norm(r21 + missing) / np.linalg.norm(missing))
+e_identity = rel(r21, -missing)
 res.claim("sec_i_3.missing_term.identity_rel_err", e_identity, tol=machine_tol,
           note="(i.21) as derived, evaluated at Y^(i) = inv(Y_inf), equals minus the missing term")
 W_var = fi.i21_variational_solution(hs.X, A, B1, C1, C2, D21, gamma)
 H_var = fi.observer_gain_i18(W_var, hs.X, B1, C2, D21, gamma)
 K_var = fi.appendix_compensator(A, B1, B2, C1, C2, D12, D21, hs.X, H_var, gamma)
 n_var, a_var = fi.closed_loop_norm(P, K_var)
+
+# %%
 res.claim("sec_i_3.variational_compensator.fails", bool(not n_var < gamma),
           note="compensator (i.13) with H from (i.18) and Y from (i.21) without the missing term "
                "does not achieve gamma")
@@ -450,13 +457,12 @@ print(f"(design gamma = {gamma:.4f})")
 
 # %%
 H_i18 = fi.observer_gain_i18(oe.W, hs.X, B1, C2, D21, gamma)
-Z = np.linalg.inv(np.eye(n) - oe.Y @ hs.X / gamma ** 2)
-ZL = Z @ (-(oe.Y @ C2.T + B1 @ D21.T))
+ZL = fi.dgk_observer_gain(hs.X, oe.Y, B1, C2, D21, gamma)
 e_H = rel(H_i18, ZL)
 K_i = fi.appendix_compensator(A, B1, B2, C1, C2, D12, D21, X_fig, H_i18, gamma)
 w = np.logspace(-2, 2, 400)
 K_ref = hs.K(1j * w)
-e_K = float(np.abs(K_i(1j * w) - K_ref).max() / np.abs(K_ref).max())
+e_K = max_rel_diff(K_i(1j * w), K_ref)
 n_i, _ = fi.closed_loop_norm(P, K_i)
 res.claim("sec_i_4.H_eq_i_18.rel_err_vs_dgk", e_H, tol=machine_tol,
           note="gain (i.18) with Y^(i) = inv(Y_inf) vs DGK Z_inf L_inf")
@@ -465,6 +471,8 @@ res.claim("sec_i_4.K_central.rel_err_vs_slicot", e_K, tol=1e-8,
                "max over 400 frequencies of |K - K_slicot| / max|K_slicot|")
 res.claim("sec_i_4.K_central.achieves_gamma", bool(n_i < gamma),
           note="||F_l(P, K)||_inf < gamma for the compensator (i.13) with the (i.18) gain")
+
+# %%
 show_table([["gain (i.18) vs Z_inf L_inf", e_H],
             ["compensator (i.13) vs SLICOT SB10AD (transfer function)", e_K],
             ["closed-loop norm / gamma", n_i / gamma],
@@ -513,6 +521,8 @@ try:
     refusal = "accepted"
 except ValueError as err:
     refusal = str(err)
+
+# %%
 matters = bool(x_psd and y_psd and ric_w.rho >= 1 and not n_w < gamma_w and not n_sep < gamma_w)
 res.claim("sec_i_4.coupling_condition_matters", matters,
           note="at a gamma between max(gamma_FI, gamma_OE) and gamma_opt: X_inf, Y_inf >= 0 but "
@@ -528,6 +538,12 @@ show_table([["gamma_FI (Fig. i.1)", gamma_fi], ["gamma_OE (Fig. i.3)", gamma_oe]
             ["Z = I (separation): ||T_zw|| / gamma", n_sep / gamma_w]],
            ["quantity", "value"], caption="Inside the coupling window")
 print("hinfsyn_checked at the window gamma:\n ", refusal.replace(": ", ":\n  ", 1))
+
+# %% [markdown]
+# At the optimum itself, and where the thesis's rule of thumb of 6.5.3 puts
+# the design:
+
+# %%
 ric_opt = hinf.hinf_riccati(P, 1, 1, gamma_opt * (1 + 1e-6))
 res.claim("sec_6_5_3.rho_just_below_one_at_optimum", bool(ric_opt.feasible and 0.99 < ric_opt.rho < 1.0),
           note="Section 6.5.3: at the optimum rho(X_inf Y_inf)/gamma^2 is just below 1")
@@ -548,30 +564,12 @@ print(f"the thesis's rule of thumb rho <= 0.45 (6.5.3) is met from gamma = {hs45
 gammas_cl = np.unique(np.concatenate([np.linspace(gamma_lo * 1.001, 1.2 * gamma_opt, n_gamma_cl // 2),
                                        np.geomspace(1.2 * gamma_opt, 2.5 * gamma_opt, n_gamma_cl - n_gamma_cl // 2)]))
 sweep = fi.compensator_sweep(P, 1, 1, gammas_cl, progress=False)
-x = sweep.gamma / gamma_opt
 fig, axes = plt.subplots(1, 2, figsize=(12, 4))
-ax = axes[0]
-top = 30.0
-for vals, style, label in ((sweep.central, "C0o-", r"central controller (with $Z_\infty$)"),
-                           (sweep.separated, "C1s-", r"separated ($Z = I$)"),
-                           (sweep.variational, "C2^-", "(i.21) as derived")):
-    r = vals / sweep.gamma
-    fin = np.isfinite(r)
-    ax.semilogy(x[fin], r[fin], style, ms=3, label=label)
-    ax.semilogy(x[~fin], np.full((~fin).sum(), top), style[:3], ls="none", ms=5, mfc="none")
-ax.axhline(1.0, color="k", lw=1)
-ax.axvspan(gamma_lo / gamma_opt, 1.0, color="C3", alpha=0.12, label="coupling window")
-ax.text(x[-1], top * 0.8, "unstable closed loops plotted at the top", ha="right", va="top", fontsize=8)
-ax.set_xlabel(r"$\gamma/\gamma_{opt}$"); ax.set_ylabel(r"closed-loop $\|T_{zw}\|_\infty / \gamma$")
-ax.set_ylim(0.5, 1.5 * top); ax.grid(True, which="both", alpha=0.3); ax.legend(fontsize=8, loc="center right")
-ax = axes[1]
-ax.semilogy(x, sweep.rho, "C4")
-ax.axhline(1.0, color="k", lw=1)
-ax.axvspan(gamma_lo / gamma_opt, 1.0, color="C3", alpha=0.12)
-ax.set_xlabel(r"$\gamma/\gamma_{opt}$"); ax.set_ylabel(r"$\rho(X_\infty Y_\infty)/\gamma^2$")
-ax.grid(True, which="both", alpha=0.3)
+plot_compensator_sweep(axes, sweep, gamma_opt, gamma_lo)
 fig.suptitle("Appendix i.4: what the separate FI and OE derivations miss")
 plt.tight_layout(); plt.show()
+
+# %%
 above = sweep.gamma > gamma_opt * (1 + 1e-6)
 res.claim("sec_i_4.central_achieves_gamma_above_opt", bool(np.all(sweep.central[above] < sweep.gamma[above])),
           note="every gamma of the sweep above gamma_opt: the central controller achieves gamma")
