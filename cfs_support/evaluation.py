@@ -291,3 +291,48 @@ def least_damped_near(sys_or_poles: control.StateSpace | control.TransferFunctio
     near = np.flatnonzero(np.abs(ap.frequency - omega) < halfwidth)
     j = near[np.argmin(ap.damping[near])] if near.size else int(np.argmin(np.abs(ap.frequency - omega)))
     return float(ap.frequency[j]), float(ap.damping[j])
+
+
+
+# ---------------------------------------------------------------------------
+# Peaks of a response curve (kept self-contained at the end of the file;
+# appended for notebook 06)
+# ---------------------------------------------------------------------------
+__all__ += ["response_peaks"]
+
+
+def response_peaks(r: npt.ArrayLike, prominence: float = 0.3) -> np.ndarray:
+    """Indices of the modal peaks of a positive response curve (e.g. an RMS sum, Fig. 7.1).
+
+    A peak is a local maximum of ``log(r)`` standing out by at least
+    ``prominence`` (natural-log units: 0.3 is a factor of about 1.35) above
+    the surrounding curve (:func:`scipy.signal.find_peaks`), so the modal
+    peaks of an open-loop RMS sum are found without knowing the modes.
+
+    Parameters
+    ----------
+    r : array_like, shape (nf,)
+        Positive magnitudes on a frequency grid.
+    prominence : float
+        Required prominence of ``log(r)`` (> 0).
+
+    Returns
+    -------
+    ndarray of int
+        Indices into ``r``, increasing.
+
+    Raises
+    ------
+    ValueError
+        ``r`` not a 1-D array of positive finite values, or a non-positive
+        ``prominence``.
+    """
+    from scipy.signal import find_peaks
+
+    r = np.asarray(r, dtype=float)
+    if r.ndim != 1 or r.size == 0 or not np.all(np.isfinite(r)) or np.any(r <= 0):
+        raise ValueError("r must be a non-empty 1-D array of positive finite magnitudes")
+    if not (np.isfinite(prominence) and prominence > 0):
+        raise ValueError(f"prominence must be positive, got {prominence!r}")
+    pk, _ = find_peaks(np.log(r), prominence=prominence)
+    return pk

@@ -38,6 +38,8 @@ __all__ = [
     "channel_errors",
     "total_error",
     "rms_response",
+    "inverse_rms_weight",
+    "input_relative_errors",
     "window_relative_errors",
     "hold_period",
     "zoh_factor",
@@ -108,6 +110,71 @@ def rms_response(H: ArrayLike) -> np.ndarray:
     """
     A = as_frd_array(H)
     return np.sqrt(np.sum(np.abs(A) ** 2, axis=(1, 2)))
+
+
+def inverse_rms_weight(H: ArrayLike) -> np.ndarray:
+    """Per-channel fit weights ``1 / RMS_k |H_ij(w_k)|`` (3.4.4, 6.4).
+
+    Weighting each channel of a fit by the inverse of its RMS magnitude over
+    the frequencies makes channels of very different size count alike in the
+    error of eq. 3.5: the nominal model of Chapter 6 is fitted to voice-coil
+    columns (force input) and a proof-mass column (displacement input, much
+    larger numbers) together, "columns weighted by their RMS".
+
+    Parameters
+    ----------
+    H : (nf, ny, nu) array
+        Measured FRF.
+
+    Returns
+    -------
+    (ny, nu) array
+        ``1 / sqrt(mean_k |H_ij(w_k)|^2)``, for the ``weight`` argument of
+        :func:`cfs_support.identification.fit_modal`.
+
+    Raises
+    ------
+    ValueError
+        Not FRF data, or a channel that is identically zero (no weight).
+    """
+    A = as_frd_array(H)
+    rms = np.sqrt(np.mean(np.abs(A) ** 2, axis=0))
+    if np.any(rms == 0):
+        raise ValueError("a channel of H is identically zero: its inverse-RMS weight is undefined")
+    return 1.0 / rms
+
+
+def input_relative_errors(model: ModalModel, omega: ArrayLike, H: ArrayLike) -> np.ndarray:
+    """Relative error of a model per input column, ``||T_:j - gamma_:j|| / ||gamma_:j||`` (3.4.4).
+
+    The 2-norm over all frequencies and outputs of the misfit of one input
+    column (one excitation of the modal test), relative to the data of that
+    column: one number per actuator, e.g. per voice coil and proof mass of
+    the nominal model of 6.4.
+
+    Parameters
+    ----------
+    model : ModalModel
+    omega : (nf,) array
+    H : (nf, ny, nu) array
+        Measured FRF.
+
+    Returns
+    -------
+    (nu,) array
+
+    Raises
+    ------
+    ValueError
+        Data that do not match the grid or the model's channels, or an input
+        column that is identically zero.
+    """
+    w, A = as_frd_data(omega, H, shape=(model.ny, model.nu))
+    scale = np.linalg.norm(A, axis=(0, 1))
+    if np.any(scale == 0):
+        raise ValueError("an input column of H is identically zero: its relative error is undefined")
+    E = model.frd(w) - A
+    return np.linalg.norm(E, axis=(0, 1)) / scale
 
 
 def window_relative_errors(model: ModalModel, omega: ArrayLike, H: ArrayLike, band: tuple[float, float],

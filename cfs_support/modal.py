@@ -48,6 +48,8 @@ __all__ = [
     "synthesised_attachment_model",
     "real_mode_model",
     "classical_damping_matrix",
+    "with_actuator_input",
+    "residue_norms",
 ]
 
 FORMS = ("inertance", "mobility", "receptance")
@@ -575,3 +577,87 @@ def classical_damping_matrix(M: ArrayLike, D: ArrayLike, K: ArrayLike) -> np.nda
     """
     M, _, _, _, phi, Dmm = _modal_mdk(M, D, K)
     return M @ phi @ np.diag(Dmm) @ phi.T @ M
+
+
+def with_actuator_input(model: ModalModel, actuator_poles: ArrayLike, gain: float = 1.0) -> ModalModel:
+    """The model with one more input: a displacement-commanded actuator (eq. 5.2), not yet excited.
+
+    The starting point of a staged identification (3.4.2, 6.4): the modes
+    are fitted to the force inputs first, then a column with the actuator
+    factor ``m s^2 / ((s + p1)(s + p2))`` of eq. 5.2 (e.g. a proof mass and
+    its local displacement loop) is added with zero input weights and zero
+    residual, to be fitted from there.  The modes, output weights and
+    existing inputs are unchanged.
+
+    Parameters
+    ----------
+    model : ModalModel
+        Inertance model of the existing inputs.
+    actuator_poles : (2,) array_like
+        Starting poles ``(p1, p2)`` of the new input (real, or a conjugate
+        pair).
+    gain : float
+        Starting actuator gain ``m`` of the new input.
+
+    Returns
+    -------
+    ModalModel
+        ``nu + 1`` inputs, the new one last and in ``actuator_inputs``.
+
+    Raises
+    ------
+    TypeError
+        ``model`` is not a :class:`ModalModel`.
+    ValueError
+        ``actuator_poles`` not two finite poles (checked by
+        :class:`ModalModel`).
+    """
+    if not isinstance(model, ModalModel):
+        raise TypeError(f"model must be a ModalModel, got {type(model).__name__}")
+    p = np.asarray(actuator_poles)
+    if p.shape != (2,):
+        raise ValueError(f"actuator_poles must be the two poles (p1, p2) of the new input, got shape {p.shape}")
+    M, nu = model.n_modes, model.nu
+    poles = p[None, :] if model.actuator_poles is None else np.vstack([model.actuator_poles, p[None, :]])
+    gains = None
+    if model.actuator_gain is not None or gain != 1.0:
+        old = np.ones(len(model.actuator_inputs)) if model.actuator_gain is None else model.actuator_gain
+        gains = np.append(old, gain)
+    return ModalModel(f=model.f, zeta=model.zeta, c=model.c, b=np.hstack([model.b, np.zeros((M, 1))]),
+                      residual=np.hstack([model.residual, np.zeros((model.ny, 1))]), form=model.form,
+                      actuator_inputs=tuple(model.actuator_inputs) + (nu,), actuator_gain=gains,
+                      actuator_poles=poles)
+
+
+def residue_norms(model: ModalModel, outputs: Sequence[int], input: int) -> np.ndarray:
+    """How strongly one input drives each mode into a set of outputs: ``||c^(m)_outputs|| |b^(m)_input|``.
+
+    The norm of the residue of mode ``m`` from ``input`` to ``outputs``
+    (eq. 3.1): unlike ``c`` or ``b`` alone it does not depend on the
+    normalisation of the mode's weights (5.3.1), so modes of one model can
+    be compared by it (e.g. which modes proof mass 1 excites at
+    accelerometers 4-6, 7.2.3).
+
+    Parameters
+    ----------
+    model : ModalModel
+    outputs : sequence of int
+        Output channels.
+    input : int
+        Input channel.
+
+    Returns
+    -------
+    (M,) array
+
+    Raises
+    ------
+    ValueError
+        Out-of-range channel indices.
+    """
+    o = np.asarray(outputs, dtype=int).ravel()
+    if o.size == 0 or np.any((o < 0) | (o >= model.ny)):
+        raise ValueError(f"outputs {list(o)} must be indices in 0..{model.ny - 1}")
+    if not 0 <= int(input) < model.nu:
+        raise ValueError(f"input {input} must be an index in 0..{model.nu - 1}")
+    return np.linalg.norm(model.c[o], axis=0) * np.abs(model.b[:, int(input)])

@@ -316,3 +316,49 @@ def mu_bounds(M: ArrayLike, structure: BlockStructure | Sequence, *, progress: b
     res.lower = lo.lower          # not clipped: may exceed upper by rounding (~1e-14)
     res.delta = lo.delta
     return res
+
+
+
+# ---------------------------------------------------------------------------
+# Nested frequency grids for the grid-resolution study of 6.5.4 (kept
+# self-contained at the end of the file; appended for notebook 06)
+# ---------------------------------------------------------------------------
+__all__ += ["nested_log_grids"]
+
+
+def nested_log_grids(w_min: float, w_max: float, n_coarse: int, n_fine: int) -> tuple[np.ndarray, np.ndarray]:
+    """A coarse and a fine log-spaced grid, the fine one containing the coarse one (6.5.4).
+
+    "Frequencies where mu > 1 can be missed" on a coarse grid (6.5.4); to
+    see it, mu is computed on a coarse grid and on a finer grid that contains
+    every coarse point, so the fine peak can only be larger.  The fine grid
+    has ``(n_coarse - 1) * ceil((n_fine - 1) / (n_coarse - 1)) + 1 >= n_fine``
+    points: every ``k``-th of them is a coarse point (up to round-off of
+    :func:`numpy.geomspace`).
+
+    Parameters
+    ----------
+    w_min, w_max : float
+        Range [rad/s], ``0 < w_min < w_max``.
+    n_coarse : int
+        Points of the coarse grid (>= 2).
+    n_fine : int
+        Minimum number of points of the fine grid (>= n_coarse).
+
+    Returns
+    -------
+    coarse, fine : ndarray
+        ``np.geomspace`` grids.
+
+    Raises
+    ------
+    ValueError
+        A bad range or bad point counts.
+    """
+    if not (np.isfinite(w_min) and np.isfinite(w_max) and 0 < w_min < w_max):
+        raise ValueError(f"need 0 < w_min < w_max, got {w_min!r}, {w_max!r}")
+    if int(n_coarse) != n_coarse or int(n_fine) != n_fine or not 2 <= n_coarse <= n_fine:
+        raise ValueError(f"need integers 2 <= n_coarse <= n_fine, got {n_coarse!r}, {n_fine!r}")
+    n_coarse, n_fine = int(n_coarse), int(n_fine)
+    n_nested = (n_coarse - 1) * int(np.ceil((n_fine - 1) / (n_coarse - 1))) + 1
+    return np.geomspace(w_min, w_max, n_coarse), np.geomspace(w_min, w_max, n_nested)

@@ -18,7 +18,10 @@ holds the few operations they all need, so that each idea is written once:
   model (notebook 07);
 * :func:`discretize` -- the exact sampled-data model with a zero- (or
   first-) order hold, the D/A converter of the 200 Hz CFS computer
-  (Sections 3.2 and 7.2.2).
+  (Sections 3.2 and 7.2.2);
+* :func:`gain_at` -- the largest singular value of a system's response at
+  one point of the s- or z-plane (e.g. a controller's gain at the Nyquist
+  frequency).
 """
 from __future__ import annotations
 
@@ -37,6 +40,7 @@ __all__ = [
     "channel_indices",
     "subsystem",
     "discretize",
+    "gain_at",
 ]
 
 
@@ -234,3 +238,38 @@ def discretize(sys: control.StateSpace | control.TransferFunction, fs: float = 2
     if not np.isscalar(fs) or not np.isfinite(fs) or fs <= 0:
         raise ValueError(f"fs must be a positive sampling rate in Hz, got {fs!r}")
     return control.sample_system(s, 1.0 / fs, method=hold)
+
+
+def gain_at(sys: control.StateSpace | control.TransferFunction, point: complex) -> float:
+    """Gain of a system at one point: the largest singular value of ``G(point)``.
+
+    ``point`` is ``s`` for a continuous system and ``z`` for a discrete one:
+    e.g. ``gain_at(Kd, 1.0)`` is the DC gain of a discrete controller and
+    ``gain_at(Kd, -1.0)`` (``z = exp(j pi)``) its gain at the Nyquist
+    frequency, where the one-sample computation delay of the 200 Hz CFS
+    computer (7.2.2) makes a large controller gain dangerous.
+
+    Parameters
+    ----------
+    sys : control.StateSpace or control.TransferFunction
+    point : complex
+        Where to evaluate the response (``s`` or ``z``).
+
+    Returns
+    -------
+    float
+        ``||G(point)||_2``.
+
+    Raises
+    ------
+    TypeError
+        ``sys`` is not a system.
+    ValueError
+        ``point`` not a finite number.
+    """
+    if not isinstance(sys, (control.StateSpace, control.TransferFunction)):
+        raise TypeError(f"sys must be a control.StateSpace, got {type(sys).__name__}")
+    if not np.isscalar(point) or not np.isfinite(point):
+        raise ValueError(f"point must be a finite complex number, got {point!r}")
+    G = np.asarray(sys(point))
+    return float(np.linalg.norm(np.atleast_2d(G), 2))

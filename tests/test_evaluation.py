@@ -100,3 +100,18 @@ def test_least_damped_near():
     assert ev.least_damped_near(G, 12.0) == pytest.approx((12.0, 0.2))
     with pytest.raises(ValueError, match="positive"):
         ev.least_damped_near(s, -1.0)
+
+
+def test_response_peaks_finds_the_modal_peaks():
+    w = np.linspace(1.0, 20.0, 2000)
+    modes = (3.0, 8.0, 15.0)
+    r = sum(np.abs(1.0 / (m ** 2 - w ** 2 + 2j * 0.02 * m * w)) for m in modes)
+    pk = ev.response_peaks(r)
+    assert np.allclose(w[pk], modes, rtol=5e-3)
+    # a flat curve has no peaks; a higher prominence threshold drops the weak ones
+    assert ev.response_peaks(np.ones(50)).size == 0
+    assert ev.response_peaks(r, prominence=50.0).size == 0
+    with pytest.raises(ValueError, match="positive finite"):
+        ev.response_peaks(np.array([1.0, -1.0, 2.0]))
+    with pytest.raises(ValueError, match="prominence"):
+        ev.response_peaks(r, prominence=0.0)

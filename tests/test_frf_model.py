@@ -199,3 +199,26 @@ def test_free_parameter_mask_blocks_and_errors():
         free_parameter_mask(lay, np.ones(3, bool))
     with pytest.raises(ValueError, match="residual must be"):
         ModalParameterLayout(2, 3, 2, "inertance", "bogus", ())
+
+
+def test_inverse_rms_weight_and_input_relative_errors():
+    from cfs_support.frf_model import input_relative_errors, inverse_rms_weight
+
+    w = np.linspace(1.0, 10.0, 40)
+    model = ModalModel(f=[3.0, 7.0], zeta=[0.02, 0.03], c=[[1.0, 0.5], [0.2, -1.0]], b=[[1.0, 0.3], [0.4, 2.0]])
+    H = model.frd(w)
+    W = inverse_rms_weight(H)
+    assert W.shape == (2, 2)
+    # the weighted data have unit RMS in every channel
+    assert np.allclose(np.sqrt(np.mean(np.abs(H * W) ** 2, axis=0)), 1.0, rtol=1e-13)
+    assert np.allclose(input_relative_errors(model, w, H), 0.0)
+    # a 10 % error in input column 1 only
+    H2 = H.copy()
+    H2[:, :, 1] *= 1.1
+    e = input_relative_errors(model, w, H2)
+    assert e[0] == pytest.approx(0.0, abs=1e-15)
+    assert e[1] == pytest.approx(0.1 / 1.1, rel=1e-12)
+    with pytest.raises(ValueError, match="identically zero"):
+        inverse_rms_weight(np.zeros((4, 1, 1)))
+    with pytest.raises(ValueError):
+        input_relative_errors(model, w, H[:, :1])

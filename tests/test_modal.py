@@ -239,3 +239,44 @@ def test_real_mode_model_bad_input():
         real_mode_model(M, np.zeros((3, 3)), K)
     with pytest.raises(ValueError, match="NaN"):
         real_mode_model(M, np.full((2, 2), np.nan), K)
+
+
+def test_with_actuator_input_adds_an_unexcited_actuator_column():
+    from cfs_support.modal import with_actuator_input
+
+    w = np.linspace(1.0, 10.0, 30)
+    m = ModalModel(f=[2.0, 5.0], zeta=[0.01, 0.02], c=[[1.0, 0.5], [0.3, -1.0]], b=[[1.0], [0.5]],
+                   residual=[[0.01], [0.02]])
+    m2 = with_actuator_input(m, (60.0, 120.0))
+    assert (m2.ny, m2.nu) == (2, 2) and m2.actuator_inputs == (1,)
+    # the existing column is unchanged; the new one has no modal weights and no residual
+    assert np.array_equal(m2.frd(w)[:, :, :1], m.frd(w))
+    assert np.all(m2.frd(w)[:, :, 1] == 0)
+    assert np.allclose(np.sort(np.real(m2.actuator_poles[0])), [60.0, 120.0])
+    # once excited, the new column carries the actuator factor of eq. 5.2
+    m2.b[:, 1] = 1.0
+    expected = (modal_factor(w, m2.f, m2.zeta) @ m2.c.T) * actuator_factor(w, 1.0, (60.0, 120.0))[:, None]
+    assert np.allclose(m2.frd(w)[:, :, 1], expected, rtol=1e-12)
+    m3 = with_actuator_input(m2, (80.0, 90.0), gain=2.0)
+    assert m3.actuator_inputs == (1, 2) and np.allclose(m3.actuator_gain, [1.0, 2.0])
+    with pytest.raises(ValueError, match="two poles"):
+        with_actuator_input(m, (1.0, 2.0, 3.0))
+    with pytest.raises(TypeError):
+        with_actuator_input("model", (1.0, 2.0))
+
+
+def test_residue_norms_are_gauge_free():
+    from cfs_support.modal import residue_norms
+
+    m = ModalModel(f=[2.0, 5.0], zeta=[0.01, 0.02], c=[[3.0, 0.0], [4.0, 1.0], [1.0, 1.0]],
+                   b=[[1.0, 2.0], [0.5, -3.0]])
+    r = residue_norms(m, [0, 1], 1)
+    assert np.allclose(r, [5.0 * 2.0, 1.0 * 3.0])
+    # rescaling c by s_m and b by 1/s_m (5.3.1) leaves them unchanged
+    s = np.array([2.0, -0.25])
+    m2 = ModalModel(f=m.f, zeta=m.zeta, c=m.c * s, b=m.b / s[:, None])
+    assert np.allclose(residue_norms(m2, [0, 1], 1), r, rtol=1e-14)
+    with pytest.raises(ValueError, match="outputs"):
+        residue_norms(m, [3], 0)
+    with pytest.raises(ValueError, match="input"):
+        residue_norms(m, [0], 2)

@@ -366,3 +366,19 @@ def test_random_mixed_structures_against_ab13md(n_real, full, seed):
         - res.upper[:, None, None] ** 2 * XR
     scale = np.linalg.eigvalsh(MH @ XL @ Ms)[:, -1] + np.linalg.eigvalsh(XR)[:, -1]
     assert np.all(np.linalg.eigvalsh(L)[:, -1] <= 1e-9 * scale)
+
+
+def test_nested_log_grids_contain_the_coarse_grid():
+    from cfs_support.mu import nested_log_grids
+
+    coarse, fine = nested_log_grids(1.0, 300.0, 30, 400)
+    assert coarse.size == 30 and fine.size >= 400
+    k = (fine.size - 1) // (coarse.size - 1)
+    assert (fine.size - 1) % (coarse.size - 1) == 0
+    # every k-th fine point is a coarse point, up to the round-off of geomspace
+    assert np.allclose(fine[::k], coarse, rtol=1e-13, atol=0)
+    assert fine[0] == 1.0 and fine[-1] == pytest.approx(300.0, rel=1e-15)
+    with pytest.raises(ValueError, match="w_min < w_max"):
+        nested_log_grids(3.0, 1.0, 5, 10)
+    with pytest.raises(ValueError, match="n_coarse <= n_fine"):
+        nested_log_grids(1.0, 3.0, 10, 5)

@@ -99,3 +99,20 @@ def test_discretize_bad_input():
         discretize(np.eye(2))
     with pytest.raises(ValueError, match="NaN or inf"):
         discretize(control.StateSpace([[np.nan]], [[1.0]], [[1.0]], [[0.0]]))
+
+
+def test_gain_at_is_the_largest_singular_value():
+    from cfs_support.systems import gain_at
+
+    # G(s) = diag(1/(s+1), 2/(s+2)): at s = 0 the gains are 1 and 1, at s = 1j*2 they are 1/sqrt(5), 2/sqrt(8)
+    G = control.ss(np.diag([-1.0, -2.0]), np.diag([1.0, 2.0]), np.eye(2), np.zeros((2, 2)))
+    assert gain_at(G, 0.0) == pytest.approx(1.0, rel=1e-14)
+    assert gain_at(G, 2j) == pytest.approx(max(1 / np.sqrt(5), 2 / np.sqrt(8)), rel=1e-14)
+    # a discrete integrator-free system: z = 1 is DC, z = -1 the Nyquist frequency
+    Gd = control.ss([[0.5]], [[1.0]], [[1.0]], [[0.0]], 0.01)
+    assert gain_at(Gd, 1.0) == pytest.approx(2.0, rel=1e-14)
+    assert gain_at(Gd, -1.0) == pytest.approx(1 / 1.5, rel=1e-14)
+    with pytest.raises(TypeError):
+        gain_at(np.eye(2), 0.0)
+    with pytest.raises(ValueError, match="finite"):
+        gain_at(G, np.nan)

@@ -32,50 +32,59 @@
 # $\max_{Q} \rho(QM) \le \mu_\Delta(M) \le \inf_{D} \bar\sigma(DMD^{-1})$.
 
 # %% parameters
+# -- run control (injected by the book pipeline)
 profile = "full"
 results_dir = "../results"
+# -- identification of the nominal model (6.4, Chapter 3)
 id_w_max = 60.0          # rad/s: identification band (modes up to 40 rad/s; the chirp ends at 125.7)
 id_step = 1              # use every id_step-th measured frequency
 id_max_nfev = 200        # function evaluations per identification stage
 n_modes = 9              # Table 3.3
+# -- weights of the synthesis setup (6.4.2-6.4.4)
 disturbance_gain = 6.0   # Fig. 6.4 weight gain (design knob: sets the performance level)
 additive_level = 0.06    # eq. 6.7: 6 % low-frequency additive uncertainty
 multiplicative_level = 0.06   # 6.4.4: 6 % output multiplicative uncertainty
 noise_level = 0.01       # sensor-noise weight
 max_controller_gain = 10.0    # 6.4.3: effort weight 0.1
+# -- D-K iteration (6.3.4, 6.5.3-6.5.5)
 rho_max = 0.45           # 6.5.3 rule of thumb for rho(X_inf Y_inf)
 n_freq_mu = 1000         # mu / D-scale grid of the D-K iteration
 w_mu = (1.0, 300.0)      # rad/s
 n_iter = 4               # K-steps of the D-K iteration
 dscale_order = 1         # order of the D-scale fits (thesis: below 2)
 corner_range = 3.0       # D-fit poles/zeros within [w_min/3, 3 w_max]
+gap_tol = 0.05           # target for the relative gap between the mu bounds
+# -- frequency-grid study (6.5.4)
 n_coarse = 40            # 6.5.4 grid study: coarse grid ...
 n_fine = 2000            # ... and fine grid
+# -- implementation and evaluation on the truth (7.2.2)
 hsv_threshold = 1e-4     # 7.2.2
 fs = 200.0               # Hz, CFS real-time computer
-gap_tol = 0.05           # target for the relative gap between the mu bounds
 n_eval = 4000            # frequencies of the discrete closed-loop evaluation
 
 # %%
 import time
 import warnings
+
 import numpy as np
 import matplotlib.pyplot as plt
-import control
-
-from cfs_support import synthesis as syn
-from cfs_support.dk import closed_loop_frd, dk_iteration, to_mu_structure
-from cfs_support.mu import mu_bounds
-from cfs_support.identification import fit_modal
-from cfs_support.modal import ModalModel
-from cfs_support.uff import read_frf_uff
-from cfs_support.control_design import implement_and_evaluate
-from cfs_support.evaluation import nearest_axis_poles
-from cfs_support.plotting import plot_frf_magnitude, rms_sum, show_table
-from cfs_support.results import Results, thesis_values
-
 from slycot.exceptions import SlycotResultWarning
 
+from cfs_support import synthesis as syn
+from cfs_support.control_design import implement_and_evaluate
+from cfs_support.dk import closed_loop_frd, dk_iteration, to_mu_structure
+from cfs_support.evaluation import nearest_axis_poles, response_peaks
+from cfs_support.frf_model import input_relative_errors, inverse_rms_weight
+from cfs_support.identification import fit_modal
+from cfs_support.modal import residue_norms, with_actuator_input
+from cfs_support.mu import mu_bounds, nested_log_grids
+from cfs_support.plotting import log_frequency_axis, plot_frf_magnitude, rms_sum, show_table
+from cfs_support.results import Results, thesis_values
+from cfs_support.systems import gain_at, subsystem
+from cfs_support.truth import cfs_truth   # evaluation only (7.2.2): the design never sees it
+from cfs_support.uff import read_frf_uff
+
+# %%
 # SLICOT AB09MD notes when a controller is not minimal (it then keeps the minimal order); reported in the text
 warnings.simplefilter("ignore", SlycotResultWarning)
 res = Results("06_synthesis_setup", profile)
@@ -106,6 +115,11 @@ plot_frf_magnitude(ax, w62, {"acceleration sensed": h_acc, f"displacement sensed
                    title="Fig. 6.2 — comparison of sensing types (two-mode example)",
                    styles={f"displacement sensed × {scale:.3g}": {"ls": "--"}})
 plt.show()
+
+# %% [markdown]
+# The two sensing types differ by exactly two zeros at the origin:
+
+# %%
 identity_err = float(np.max(np.abs(h_acc / (-(w62 ** 2) * h_disp) - 1.0)))
 print(f"acceleration = (jω)² × displacement on the whole grid: max relative deviation {identity_err:.2e}; "
       f"so mode 2 (12 rad/s) is weighted (12/3)² = 16 times more, relative to mode 1, by acceleration sensing")
@@ -136,18 +150,19 @@ sel = np.where(w_data <= id_w_max)[0][::id_step]
 w_id, H_id = w_data[sel], H_data[sel][:, :, VC + [PM1]]
 t0 = time.perf_counter()
 fit_vc = fit_modal(w_id, H_id[:, :, :3], n_modes, allow_unstable=True, max_nfev=id_max_nfev, progress=False)
-m_vc = fit_vc.model
-start = ModalModel(f=m_vc.f, zeta=m_vc.zeta, c=m_vc.c, b=np.hstack([m_vc.b, np.zeros((n_modes, 1))]),
-                   residual=np.hstack([m_vc.residual, np.zeros((6, 1))]), actuator_inputs=(3,),
-                   actuator_poles=np.array([[2.0 * w_id[-1], 4.0 * w_id[-1]]]))
-col_weight = 1.0 / np.sqrt(np.mean(np.abs(H_id) ** 2, axis=0))
-fit_all = fit_modal(w_id, H_id, initial=start, weight=col_weight, fit_actuator_poles=True,
+start = with_actuator_input(fit_vc.model, (2.0 * w_id[-1], 4.0 * w_id[-1]))   # + pm1, eq. 5.2
+fit_all = fit_modal(w_id, H_id, initial=start, weight=inverse_rms_weight(H_id), fit_actuator_poles=True,
                     max_nfev=id_max_nfev, progress=False)
 model = fit_all.model
 print(f"identification: {time.perf_counter() - t0:.1f} s, {w_id.size} frequencies, "
       f"identified proof-mass-1 actuator poles {np.round(np.sort(np.real(model.actuator_poles[0])), 2)} rad/s")
-E = model.frd(w_id) - H_id
-col_err = np.linalg.norm(E, axis=(0, 1)) / np.linalg.norm(H_id, axis=(0, 1))
+
+# %% [markdown]
+# The identified modes against the thesis's Table 3.3, and the fit error of
+# each input column:
+
+# %%
+col_err = input_relative_errors(model, w_id, H_id)
 rows = [[m + 1, model.f[m], t33["freq"][m], model.zeta[m], t33["zeta"][m]] for m in range(n_modes)]
 show_table(rows, ["mode", "ω identified (rad/s)", "ω Table 3.3", "ζ identified", "ζ Table 3.3"],
            caption="Identified CFS modes against the thesis's identified (\"Experimental\") column of Table 3.3 (targets)")
@@ -158,9 +173,7 @@ show_table([[nm, e] for nm, e in zip(["vc1", "vc2", "vc3", "pm1"], col_err)], ["
            caption="Relative error of the identified model per input column (all six accelerometers, identification band)")
 res.claim("sec_6_4.nominal_model.fit_error_max", float(col_err.max()), tol=0.15,
           note="largest relative FRF error per input column of the identified nominal model")
-
-G_id = model.to_statespace()
-G_nom = control.StateSpace(G_id.A, G_id.B, G_id.C[ACC456], G_id.D[ACC456])   # 4 inputs -> acc 4-6
+G_nom = subsystem(model.to_statespace(), outputs=ACC456)   # 4 inputs -> acc 4-6
 print(f"nominal model: {G_nom.nstates} states, inputs vc1-3 + pm1, outputs acc4-6")
 
 # %% [markdown]
@@ -181,14 +194,18 @@ Wd_f = closed_loop_frd(Wd, w_plot)[:, 0, 0]
 H_model_pm = closed_loop_frd(G_nom, w_plot)[:, :, PM1]
 k_acc4 = 0
 sel_d = w_data <= 125.0
+
+# %%
 fig, ax = plt.subplots(figsize=(7, 4))
-ax.semilogy(w_data[sel_d], np.abs(H_data[sel_d, 3, PM1]), color="0.75", lw=0.8, label="measured pm1 → acc4")
-ax.semilogy(w_plot, np.abs(H_model_pm[:, k_acc4]), "--", label="identified model, unscaled")
-ax.semilogy(w_plot, np.abs(Wd_f * H_model_pm[:, k_acc4]), ":", lw=2, label="scaled by $W_d$ (objective)")
-ax.semilogy(w_plot, np.abs(Wd_f), "-.", label="$W_d(s) = g/(s+1)^2$")
-ax.set_xscale("log"); ax.set_xlabel("frequency (rad/s)"); ax.set_ylabel("magnitude")
-ax.set_title("Fig. 6.4 — performance specification: proof mass 1 to accelerometer 4")
-ax.grid(True, which="both", alpha=0.3); ax.legend(fontsize="small")
+plot_frf_magnitude(ax, w_data[sel_d], {"measured pm1 → acc4": H_data[sel_d, 3, PM1]},
+                   styles={"measured pm1 → acc4": {"color": "0.75", "lw": 0.8}})
+plot_frf_magnitude(ax, w_plot, {"identified model, unscaled": H_model_pm[:, k_acc4],
+                                "scaled by $W_d$ (objective)": Wd_f * H_model_pm[:, k_acc4],
+                                "$W_d(s) = g/(s+1)^2$": Wd_f},
+                   styles={"identified model, unscaled": {"ls": "--"},
+                           "scaled by $W_d$ (objective)": {"ls": ":", "lw": 2}, "$W_d(s) = g/(s+1)^2$": {"ls": "-."}},
+                   title="Fig. 6.4 — performance specification: proof mass 1 to accelerometer 4")
+log_frequency_axis(ax)
 plt.show()
 
 # %% [markdown]
@@ -208,13 +225,16 @@ Wa2 = syn.additive_weight(additive_level, split=False)
 Wa2_f = closed_loop_frd(Wa2, w_plot)[:, 0, 0]
 H_model_vc = closed_loop_frd(G_nom, w_plot)[:, 0, 0]
 fig, ax = plt.subplots(figsize=(7, 4))
-ax.semilogy(w_data[sel_d], np.abs(H_data[sel_d, 3, 0]), color="0.75", lw=0.8, label="measured vc1 → acc4")
-ax.semilogy(w_plot, np.abs(H_model_vc), label="identified model vc1 → acc4")
-ax.semilogy(w_plot, np.abs(Wa2_f), "--", lw=2, label="additive weight $0.06(s+50)^2/(s+250)^2$ (eq. 6.8)")
-ax.set_xscale("log"); ax.set_xlabel("frequency (rad/s)"); ax.set_ylabel("magnitude")
-ax.set_title("Fig. 6.6 — additive uncertainty for the CFS")
-ax.grid(True, which="both", alpha=0.3); ax.legend(fontsize="small")
+plot_frf_magnitude(ax, w_data[sel_d], {"measured vc1 → acc4": H_data[sel_d, 3, 0]},
+                   styles={"measured vc1 → acc4": {"color": "0.75", "lw": 0.8}})
+plot_frf_magnitude(ax, w_plot, {"identified model vc1 → acc4": H_model_vc,
+                                "additive weight $0.06(s+50)^2/(s+250)^2$ (eq. 6.8)": Wa2_f},
+                   styles={"additive weight $0.06(s+50)^2/(s+250)^2$ (eq. 6.8)": {"ls": "--", "lw": 2}},
+                   title="Fig. 6.6 — additive uncertainty for the CFS")
+log_frequency_axis(ax)
 plt.show()
+
+# %%
 wa_dc, wa_inf = abs(closed_loop_frd(Wa2, np.array([1e-6]))[0, 0, 0]), abs(closed_loop_frd(Wa2, np.array([1e6]))[0, 0, 0])
 print(f"|W_a^2| at DC {wa_dc:.4g} (= 0.06·(50/250)^2 = {additive_level * (50 / 250) ** 2:.4g}), at high frequency {wa_inf:.4g}")
 res.claim("fig_6_6.weight_dc_error", abs(wa_dc / (additive_level * 0.04) - 1), tol=1e-6,
@@ -248,6 +268,11 @@ rows += [["output z/y", g, sl.stop - sl.start, meaning[g]] for g, sl in setup.ou
 show_table(rows, ["side", "channel group", "size", "what it is"], caption="Channels of the CFS synthesis setup (Fig. 6.10)")
 show_table([[b.name, f"{b.n_out} × {b.n_in}", b.kind] for b in setup.blocks], ["Δ block", "size", "kind"],
            caption="Δ structure (the performance block is the last one)")
+
+# %% [markdown]
+# The generalized plant meets the assumptions of the H∞ formulas:
+
+# %%
 syn.check_hinf_assumptions(setup.P, setup.nmeas, setup.ncon)
 print(f"generalized plant: {setup.P.nstates} states (thesis: about 39), {setup.P.ninputs} inputs, "
       f"{setup.P.noutputs} outputs; assumptions (A1)-(A4) hold")
@@ -340,6 +365,8 @@ res.claim("sec_6_5.bounds_gap_max", max(gaps), tol=gap_tol,
 res.claim("sec_6_5_3.rho", best.rho, tol=rho_max,
           note="rho(X_inf Y_inf)/gamma^2 of the kept controller; the tol is the thesis's rule of thumb 0.45")
 running_best = np.minimum.accumulate([it.mu_peak for it in dk.iterations])
+
+# %%
 res.claim("sec_6_3_4.best_mu_not_increasing",
           bool(np.all(np.diff(running_best) <= 0) and dk.mu_peak == running_best[-1]),
           note="best-so-far mu peak never increases and the kept controller has the smallest peak")
@@ -373,10 +400,12 @@ structure = to_mu_structure(setup.blocks)
 structure_rs = to_mu_structure(setup.blocks[:-1])
 z_rs = slice(0, setup.block_slices()[-1][0].start)
 w_rs = slice(0, setup.block_slices()[-1][1].start)
-n_fine_nested = (n_coarse - 1) * int(np.ceil((n_fine - 1) / (n_coarse - 1))) + 1   # fine grid contains the coarse one
-grids = {"coarse": np.geomspace(w_mu[0], w_mu[1], n_coarse), "fine": np.geomspace(w_mu[0], w_mu[1], n_fine_nested)}
-P = setup.P
-P11 = control.StateSpace(P.A, P.B[:, :setup.n_w], P.C[:setup.n_z], P.D[:setup.n_z, :setup.n_w])
+coarse, fine = nested_log_grids(w_mu[0], w_mu[1], n_coarse, n_fine)   # the fine grid contains the coarse one
+grids = {"coarse": coarse, "fine": fine}
+n_fine_nested = fine.size
+P11 = subsystem(setup.P, outputs=range(setup.n_z), inputs=range(setup.n_w))   # K = 0: M = P11
+
+# %%
 study, curves = [], {}
 for sysname, Msys in (("kept controller", M_best), ("uncontrolled, K = 0", P11)):
     for gname, wg in grids.items():
@@ -392,6 +421,8 @@ for sysname, Msys in (("kept controller", M_best), ("uncontrolled, K = 0", P11))
 show_table(study, ["loop", "grid", "frequencies", "robust-performance μ peak", "at ω (rad/s)",
                    "robust-stability μ peak", "at ω (rad/s)", "seconds"],
            caption="μ peaks against grid resolution (6.5.4)")
+
+# %%
 fig, axs = plt.subplots(1, 2, figsize=(11, 4))
 for ax, k, title in ((axs[0], 1, "robust performance μ"), (axs[1], 2, "robust stability μ")):
     for (sysname, gname), c in curves.items():
@@ -403,12 +434,19 @@ for ax, k, title in ((axs[0], 1, "robust performance μ"), (axs[1], 2, "robust s
     ax.legend(fontsize="x-small")
 axs[0].set_ylabel("μ upper bound")
 plt.show()
+
+# %% [markdown]
+# How much the coarse grid misses, per loop and measure:
+
+# %%
 change = {(r[0], q): (study[i + 1][c] - r[c]) / study[i + 1][c] for i, r in enumerate(study) if r[1] == "coarse"
           for q, c in (("rp", 3), ("rs", 5)) if r[c] is not None}
 for (sysname, q), v in change.items():
     print(f"{sysname}: the coarse grid underestimates the {'robust-performance' if q == 'rp' else 'robust-stability'} "
           f"peak by {100 * v:.2f} %")
 rp_change, rs_change = change[("kept controller", "rp")], change[("kept controller", "rs")]
+
+# %%
 res.claim("sec_6_5_4.coarse_grid_peak_rel_change", rp_change, tol=0.5,
           note=f"(fine - coarse)/fine robust-performance mu peak of the kept controller, {n_coarse} vs "
                f"{n_fine_nested} log-spaced points; informative")
@@ -438,9 +476,7 @@ res.claim("sec_6_5_6.robust_stability_mu_peak", study[1][5], tol=1.0,
 # (`closed_loop_discrete`): the loop the real computer would run.
 
 # %%
-from cfs_support.truth import cfs_truth   # evaluation only: the design above never saw it
-
-truth = cfs_truth()
+truth = cfs_truth()   # evaluation only: the design above never saw it
 w_eval = np.linspace(2.0, 60.0, n_eval)
 loop_kw = dict(control_inputs=VC, measured_outputs=ACC456, disturbance_inputs=[PM1], performance_outputs=ACC456,
                omega=w_eval)
@@ -449,6 +485,8 @@ impl_kw = dict(fs=fs, hsv_threshold=hsv_threshold)
 K_impl = dk.K
 imp = implement_and_evaluate(K_impl, truth, **impl_kw, **loop_kw)
 Kd, red, cl = imp.Kd, imp.reduction, imp.loop
+
+# %%
 fig, ax = plt.subplots(figsize=(7, 4))
 ax.semilogy(np.arange(1, red.hsv.size + 1), red.hsv, "o", ms=4)
 ax.axhline(hsv_threshold, color="r", ls="--", label="threshold $10^{-4}$")
@@ -475,10 +513,12 @@ def nearest_poles(poles, n=6):
     return [[abs(z), fr, zt] for z, fr, zt in zip(ap.poles, ap.frequency, ap.damping)]
 
 
-k_nyq = float(np.linalg.norm(np.asarray(Kd(np.exp(1j * np.pi)))[:, :], 2))
-k_dc = float(np.linalg.norm(np.asarray(Kd(1.0)), 2))
+k_nyq = gain_at(Kd, np.exp(1j * np.pi))
+k_dc = gain_at(Kd, 1.0)
 print(f"implemented controller gain: |K| = {k_dc:.3g} at DC, {k_nyq:.3g} at the Nyquist frequency ({fs / 2:g} Hz); "
       "the effort weight 1/10 bounds the closed-loop map to u, not K itself")
+
+# %%
 remedy_log = [["as designed", cl.stable, cl.spectral_radius]]
 if not cl.stable:
     print("The implemented loop is UNSTABLE: trying the documented remedies.")
@@ -495,12 +535,18 @@ if not cl.stable:
             break
 show_table(remedy_log, ["controller", "stable on truth (200 Hz, 1-sample delay)", "largest pole modulus"],
            caption="Implemented loop on the truth")
+
+# %%
 ol_poles = np.linalg.eigvals(np.asarray(cl.open_loop.A))
 show_table(nearest_poles(cl.poles), ["pole modulus", "ω equivalent (rad/s)", "ζ equivalent"],
            caption="Closed-loop poles nearest the unit circle (truth, discrete)")
 show_table(nearest_poles(ol_poles), ["pole modulus", "ω equivalent (rad/s)", "ζ equivalent"],
            caption="Open-loop poles nearest the unit circle (truth, discrete), for comparison")
-# every iteration's controller through the same chain (evaluation on the truth)
+
+# %% [markdown]
+# Every iteration's controller through the same chain (evaluation on the truth):
+
+# %%
 rows = []
 for it in dk.iterations:
     imp_i = implement_and_evaluate(it.K, truth, **impl_kw, **{**loop_kw, "omega": None})
@@ -508,6 +554,8 @@ for it in dk.iterations:
                  imp_i.loop.spectral_radius])
 show_table(rows, ["iteration", "μ peak (design)", "states", "states after HSV > 1e-4", "stable on truth",
                   "largest pole modulus"], caption="Every D-K iteration's controller, implemented (7.2.2)")
+
+# %%
 res.claim("sec_7_2_2.all_iterations_stable", bool(all(r[4] for r in rows)),
           note="each iteration's controller, reduced and ZOH-discretised, is stable on the truth at 200 Hz")
 res.claim("sec_7_2_2.states_before", K_impl.nstates, tol=60,
@@ -538,14 +586,14 @@ fig, ax = plt.subplots(figsize=(7, 4))
 plot_frf_magnitude(ax, w_eval, {"open loop (truth)": r_ol, "closed loop, implemented controller (truth)": r_cl},
                    styles={"open loop (truth)": {"ls": "--"}}, ylabel="RMS sum, acc 4–6 / pm 1",
                    title="Voice-coil controller on the truth (cf. Fig. 7.1)")
-ax.set_xscale("log")
-ax.xaxis.set_minor_formatter(plt.NullFormatter())
+log_frequency_axis(ax)
 plt.show()
-from scipy.signal import find_peaks
-pk, _ = find_peaks(np.log(r_ol), prominence=0.3)
+
+# %%
+pk = response_peaks(r_ol, prominence=0.3)
 show_table([[w_eval[k], r_ol[k] / r_cl[k]] for k in pk], ["open-loop peak ω (rad/s)", "open/closed-loop ratio"],
            caption="Modal peak reduction on the truth")
-resid = np.linalg.norm(model.c[ACC456], axis=0) * np.abs(model.b[:, PM1])
+resid = residue_norms(model, ACC456, PM1)
 show_table([[m + 1, model.f[m], resid[m]] for m in range(n_modes)],
            ["mode", "ω identified (rad/s)", "residue norm pm1 → acc 4–6"],
            caption="How strongly the disturbance drives each mode (identified model)")
