@@ -65,6 +65,8 @@ __all__ = [
     "metric_along",
     "improvement_start",
     "improvement_variant",
+    "static_port_compliance",
+    "residual_spurious_pole",
 ]
 
 
@@ -917,3 +919,68 @@ def improvement_variant(models: Sequence[ModalModel], weights: Sequence[Attachme
                                        message="a posteriori", location=wk.location, mass=wk.mass,
                                        mass_unit=wk.mass_unit, identifiable=wk.identifiable))
     return models, out_w
+
+
+# ============================================================ the dropped pair and a residual (5.7)
+def static_port_compliance(model: ModalModel, port_input: int, port_output: int) -> float:
+    """Summed static compliance of the modes at a port, ``G = sum_m b^(m)_x c^(m)_x / f_m^2`` (5.7).
+
+    Near ``s = 0`` the modal part of an inertance port channel is ``s^2 G``
+    (each mode ``c b (-w^2)/(f^2 - w^2 + ...)`` tends to ``c b s^2 / f^2``),
+    so the port of a connection is ``r + s^2 G`` with ``r`` the attachment
+    residuals: the dropped pair moves to ``s^2 = -r/G``
+    (:func:`residual_spurious_pole`).
+
+    Parameters
+    ----------
+    model : ModalModel
+        Inertance attachment model.
+    port_input, port_output : int
+        The port's input (force) and output (acceleration) channels.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ValueError
+        Out-of-range channels.
+    """
+    if not 0 <= int(port_input) < model.nu or not 0 <= int(port_output) < model.ny:
+        raise ValueError(f"port ({port_input}, {port_output}) out of range for a model with {model.nu} inputs "
+                         f"and {model.ny} outputs")
+    return float(np.sum(model.b[:, int(port_input)] * model.c[int(port_output)] / model.f ** 2))
+
+
+def residual_spurious_pole(residual: float, compliance: float) -> complex:
+    """Where a residual ``r`` in the port moves the dropped pair: ``s = sqrt(-r/G)`` (5.7).
+
+    With port channels ``r + s^2 G`` (:func:`static_port_compliance`) the
+    pair that drops out of the connection constraint (a double pole at 0
+    without residual) goes to the zeros ``s^2 = -r/G``: a spurious undamped
+    mode ``+-j sqrt(r/G)`` for ``r > 0``, and a real unstable pole
+    ``+sqrt(|r|/G)`` for ``r < 0`` -- the thesis's unstable predictions from
+    a negative ``alpha^(r)``.  Valid while ``sqrt(|r|/G)`` is far below the
+    first mode (small-s expansion).
+
+    Parameters
+    ----------
+    residual : float
+        Summed attachment residual ``r`` of both structures at the port.
+    compliance : float
+        Summed static compliance ``G`` (nonzero).
+
+    Returns
+    -------
+    complex
+        The principal square root of ``-r/G``.
+
+    Raises
+    ------
+    ValueError
+        A zero or non-finite ``compliance``, or a non-finite ``residual``.
+    """
+    if not (np.isfinite(residual) and np.isfinite(compliance)) or compliance == 0:
+        raise ValueError(f"need a finite residual and a finite nonzero compliance, got {residual!r}, {compliance!r}")
+    return complex(np.sqrt(complex(-residual / compliance)))

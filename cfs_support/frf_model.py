@@ -40,6 +40,7 @@ __all__ = [
     "rms_response",
     "inverse_rms_weight",
     "input_relative_errors",
+    "relative_misfit",
     "window_relative_errors",
     "hold_period",
     "zoh_factor",
@@ -175,6 +176,37 @@ def input_relative_errors(model: ModalModel, omega: ArrayLike, H: ArrayLike) -> 
         raise ValueError("an input column of H is identically zero: its relative error is undefined")
     E = model.frd(w) - A
     return np.linalg.norm(E, axis=(0, 1)) / scale
+
+
+def relative_misfit(model: ModalModel, omega: ArrayLike, H: ArrayLike) -> np.ndarray:
+    """Pointwise relative misfit ``|T_ij(w_k) - gamma_ij(w_k)| / |gamma_ij(w_k)|`` of a model (3.4.4).
+
+    Every frequency and channel on its own, so the median and the largest
+    misfit (e.g. at an anti-resonance, where the data are small) can be
+    read off.
+
+    Parameters
+    ----------
+    model : ModalModel
+    omega : (nf,) array
+    H : (nf, ny, nu) array
+        Measured FRF, no zero entries.
+
+    Returns
+    -------
+    (nf, ny, nu) array
+
+    Raises
+    ------
+    ValueError
+        Data that do not match the grid or the model's channels, or a zero
+        data value.
+    """
+    w, A = as_frd_data(omega, H, shape=(model.ny, model.nu))
+    mag = np.abs(A)
+    if np.any(mag == 0):
+        raise ValueError("H has zero entries: the relative misfit is undefined there")
+    return np.abs(model.frd(w) - A) / mag
 
 
 def window_relative_errors(model: ModalModel, omega: ArrayLike, H: ArrayLike, band: tuple[float, float],

@@ -50,6 +50,8 @@ __all__ = [
     "classical_damping_matrix",
     "with_actuator_input",
     "residue_norms",
+    "undamped_frequencies",
+    "complex_mode_shapes",
 ]
 
 FORMS = ("inertance", "mobility", "receptance")
@@ -577,6 +579,87 @@ def classical_damping_matrix(M: ArrayLike, D: ArrayLike, K: ArrayLike) -> np.nda
     """
     M, _, _, _, phi, Dmm = _modal_mdk(M, D, K)
     return M @ phi @ np.diag(Dmm) @ phi.T @ M
+
+
+def undamped_frequencies(M: ArrayLike, K: ArrayLike) -> np.ndarray:
+    """Undamped natural frequencies ``sqrt(lambda)`` of ``K v = lambda M v`` (rad/s), increasing.
+
+    The independent check of the modal frequencies of a lightly damped chain
+    (Table 5.2: the printed frequencies of the modified structures are judged
+    against these), from :func:`scipy.linalg.eigh` (eigenvalues only).
+
+    Parameters
+    ----------
+    M, K : (n, n) array_like
+        Symmetric mass (positive definite) and stiffness (positive
+        semidefinite) matrices.
+
+    Returns
+    -------
+    (n,) array
+
+    Raises
+    ------
+    ValueError
+        Non-square, mismatched or non-finite matrices, or ``M`` not positive
+        definite.
+    """
+    M = as_finite_matrix(M, name="M")
+    n = M.shape[0]
+    if M.shape != (n, n):
+        raise ValueError(f"M must be square, got shape {M.shape}")
+    K = as_finite_matrix(K, name="K", shape=(n, n))
+    try:
+        lam = sla.eigh(K, M, eigvals_only=True)
+    except np.linalg.LinAlgError:
+        raise ValueError("M must be positive definite (the generalised eigenproblem failed)") from None
+    return np.sqrt(lam)
+
+
+def complex_mode_shapes(M: ArrayLike, D: ArrayLike, K: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """Complex modes of ``M q'' + D q' + K q = 0``, each shape scaled to 1 at its largest entry (5.4).
+
+    The eigenvectors of the first-order form ``[[0, I], [-M^-1 K, -M^-1 D]]``
+    (:func:`numpy.linalg.eig`), one per pole with positive imaginary part,
+    displacement part only, divided by its entry of largest modulus.  With
+    proportional damping the shapes are real; the size of their imaginary
+    parts measures how far a structure is from the real-mode model of
+    eq. 5.1 (:func:`real_mode_model`).
+
+    Parameters
+    ----------
+    M, D, K : (n, n) array_like
+        Mass (invertible), damping and stiffness matrices.
+
+    Returns
+    -------
+    poles : (m,) complex array
+        The poles with positive imaginary part (unordered, as returned by
+        ``eig``).
+    shapes : (n, m) complex array
+        The matching shapes, column ``k`` scaled so that its largest entry
+        is 1.
+
+    Raises
+    ------
+    ValueError
+        Non-square, mismatched or non-finite matrices, or a singular ``M``.
+    """
+    M = as_finite_matrix(M, name="M")
+    n = M.shape[0]
+    if M.shape != (n, n):
+        raise ValueError(f"M must be square, got shape {M.shape}")
+    D = as_finite_matrix(D, name="D", shape=(n, n))
+    K = as_finite_matrix(K, name="K", shape=(n, n))
+    try:
+        MiK, MiD = np.linalg.solve(M, K), np.linalg.solve(M, D)
+    except np.linalg.LinAlgError:
+        raise ValueError("M must be invertible") from None
+    lam, V = np.linalg.eig(np.block([[np.zeros((n, n)), np.eye(n)], [-MiK, -MiD]]))
+    keep = lam.imag > 0
+    V = V[:n, keep]
+    V = V / V[np.argmax(np.abs(V), axis=0), np.arange(V.shape[1])]
+    return lam[keep], V
 
 
 def with_actuator_input(model: ModalModel, actuator_poles: ArrayLike, gain: float = 1.0) -> ModalModel:

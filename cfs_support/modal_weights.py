@@ -59,6 +59,8 @@ __all__ = [
     "modified_frequency_start",
     "check_inertance_base",
     "residual_port_weights",
+    "exact_modal_weights",
+    "inverse_modal_masses",
 ]
 
 _DIRS = ("x", "y", "theta")
@@ -1017,3 +1019,83 @@ def modified_frequency_start(f_base: ArrayLike, f_estimates: ArrayLike, max_shif
         c = fe[(fe <= 1.001 * f) & (fe >= (1 - max_shift) * f)]
         out.append(c[np.argmin(np.abs(c - f))] if c.size else f)
     return np.array(out)
+
+
+# ----------------------------------------------------------------------------
+# modal weights as inverse modal masses (5.4, 5.7)
+# ----------------------------------------------------------------------------
+def exact_modal_weights(M: ArrayLike, K: ArrayLike, gauge_dof: int = 0) -> np.ndarray:
+    """The modal weights ``alpha^(m) = 1 / (phi_x^(m))^2`` of a known structure, in the gauge ``b_x = 1`` (5.4).
+
+    With mass-normalised mode shapes ``phi^(m)`` (``phi^T M phi = 1``) a fit
+    normalised to unit input weight at ``gauge_dof`` has ``c^(m) =
+    phi^(m) / phi_x^(m)``, so ``alpha^(m) = 1 / (c^(m)T M c^(m)) = 1 /
+    (phi_x^(m))^2``: the modal mass of the shape scaled to 1 at
+    ``gauge_dof``.  From the true ``M``, ``K`` this is a truth reference for
+    the identified weights of Table 5.3 (the thesis's values imply the gauge
+    ``b_1 = 1``).
+
+    Parameters
+    ----------
+    M, K : (n, n) array_like
+        Symmetric mass (positive definite) and stiffness matrices.
+    gauge_dof : int
+        The degree of freedom whose input weight is 1.
+
+    Returns
+    -------
+    (n,) array
+        One weight per mode, modes in increasing frequency
+        (:func:`scipy.linalg.eigh`).
+
+    Raises
+    ------
+    ValueError
+        Bad matrices, an out-of-range ``gauge_dof``, or a mode with no
+        motion at ``gauge_dof`` (no finite weight in that gauge).
+    """
+    M = as_finite_matrix(M, "M")
+    n = M.shape[0]
+    if M.shape != (n, n):
+        raise ValueError(f"M must be square, got shape {M.shape}")
+    K = as_finite_matrix(K, "K", shape=(n, n))
+    if not 0 <= int(gauge_dof) < n:
+        raise ValueError(f"gauge_dof must be in 0..{n - 1}, got {gauge_dof}")
+    try:
+        phi = sla.eigh(K, M)[1]                # mass-normalised, columns by frequency
+    except np.linalg.LinAlgError:
+        raise ValueError("M must be positive definite (the generalised eigenproblem failed)") from None
+    if np.any(phi[int(gauge_dof)] == 0):
+        raise ValueError(f"a mode has no motion at gauge_dof={gauge_dof}: its weight is undefined in that gauge")
+    return 1 / phi[int(gauge_dof)] ** 2
+
+
+def inverse_modal_masses(c: ArrayLike, M: ArrayLike) -> np.ndarray:
+    """``1 / (c^(m)T M c^(m))`` for each column of output weights ``c`` (5.7).
+
+    The thesis's observation of 5.7 that the modal weights "are really like
+    inverses of the modal masses": for an identified model whose output
+    weights carry the mode shapes, ``alpha^(m) = 1 / (c^(m)T M c^(m))``.
+
+    Parameters
+    ----------
+    c : (n, m) array_like
+        Output weights at the ``n`` degrees of freedom, one column per mode.
+    M : (n, n) array_like
+        Mass matrix.
+
+    Returns
+    -------
+    (m,) array
+
+    Raises
+    ------
+    ValueError
+        Mismatched or non-finite arrays, or a zero modal mass.
+    """
+    c = as_finite_matrix(c, "c")
+    M = as_finite_matrix(M, "M", shape=(c.shape[0], c.shape[0]))
+    mm = np.einsum("im,ij,jm->m", c, M, c)
+    if np.any(mm == 0):
+        raise ValueError("a mode has zero modal mass c^T M c")
+    return 1 / mm

@@ -39,7 +39,7 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = ["Claim", "Results", "load_results", "scorecard_markdown", "max_rel_diff", "rel_norm_diff",
-           "pole_distance", "thesis_values"]
+           "pole_distance", "thesis_values", "is_thesis_typo"]
 
 _ID_RE = re.compile(r"^(table|fig|eq|sec|bench)_[0-9A-Za-z]+(_[0-9A-Za-z]+)*\.[A-Za-z0-9_.\-]+$")
 _SIGNIFICANT = 10  # digits kept in results JSON, so runs are byte-identical
@@ -391,3 +391,41 @@ def thesis_values(table: str, path: str | Path = THESIS_VALUES_FILE) -> dict:
     if table not in data:
         raise KeyError(f"data/thesis_values.yaml has no entry {table!r}; it has {sorted(data)}")
     return data[table]
+
+
+def is_thesis_typo(printed: float, computed: float, reference: float, tol: float,
+                   reference_tol: float = 1e-6) -> bool:
+    """Is a printed thesis value a typo: far from the computation, which an independent method confirms?
+
+    The judgement behind ``thesis_typo=True`` claims (Table 5.2): the
+    printed value misses the computed one by more than ``tol`` (relative),
+    while the computed value agrees with an independent ``reference`` (e.g.
+    the undamped eigenvalues of ``K v = omega^2 M v``) to ``reference_tol``.
+    If the computation were wrong the reference would disagree too.
+
+    Parameters
+    ----------
+    printed : float
+        The number in the thesis (nonzero).
+    computed : float
+        The value computed here.
+    reference : float
+        The same quantity by an independent method (nonzero).
+    tol : float
+        Relative agreement expected with a correct printed value (e.g. its
+        printed precision).
+    reference_tol : float
+        Relative agreement required between ``computed`` and ``reference``.
+
+    Returns
+    -------
+    bool
+
+    Raises
+    ------
+    ValueError
+        A zero ``printed`` or ``reference``.
+    """
+    if printed == 0 or reference == 0:
+        raise ValueError("printed and reference values must be nonzero for a relative comparison")
+    return bool(abs(printed - computed) / printed > tol and abs(computed - reference) / reference < reference_tol)

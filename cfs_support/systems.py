@@ -21,7 +21,9 @@ holds the few operations they all need, so that each idea is written once:
   (Sections 3.2 and 7.2.2);
 * :func:`gain_at` -- the largest singular value of a system's response at
   one point of the s- or z-plane (e.g. a controller's gain at the Nyquist
-  frequency).
+  frequency);
+* :func:`smallest_poles` -- the poles nearest the origin (e.g. the pair that
+  drops out of a connection constraint, 4.4.3, 5.7).
 """
 from __future__ import annotations
 
@@ -41,6 +43,7 @@ __all__ = [
     "subsystem",
     "discretize",
     "gain_at",
+    "smallest_poles",
 ]
 
 
@@ -273,3 +276,36 @@ def gain_at(sys: control.StateSpace | control.TransferFunction, point: complex) 
         raise ValueError(f"point must be a finite complex number, got {point!r}")
     G = np.asarray(sys(point))
     return float(np.linalg.norm(np.atleast_2d(G), 2))
+
+
+def smallest_poles(sys: control.StateSpace, n: int) -> np.ndarray:
+    """The ``n`` poles of smallest modulus (eigenvalues of ``A``), nearest the origin first.
+
+    In a connection of two structures by the constraint of Fig. 4.13, one
+    pair per connected degree of freedom drops to ``s = 0``; a residual in
+    the attachment channels moves it to a spurious mode or a real unstable
+    pole (5.7).  This returns that pair for inspection.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+    n : int
+        How many poles (1 <= n <= number of states).
+
+    Returns
+    -------
+    (n,) complex array
+
+    Raises
+    ------
+    TypeError
+        ``sys`` is not a state-space system.
+    ValueError
+        ``n`` out of range.
+    """
+    if not isinstance(sys, control.StateSpace):
+        raise TypeError(f"sys must be a control.StateSpace, got {type(sys).__name__}")
+    if int(n) != n or not 1 <= n <= sys.nstates:
+        raise ValueError(f"n must be an integer in 1..{sys.nstates}, got {n!r}")
+    lam = np.linalg.eigvals(sys.A)
+    return lam[np.argsort(np.abs(lam))[: int(n)]]

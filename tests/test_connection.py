@@ -338,3 +338,34 @@ def test_improvement_variant_round_trip_and_parameters(directional):
         cn.improvement_variant(models, weights, [1.0, 2.0])
     with pytest.raises(ValueError, match="sensor must index"):
         mw.static_port_inertance(models[0], weights[0], sensor=5)
+
+
+def test_residual_spurious_pole_matches_the_connected_model():
+    """A residual r in one attachment channel moves the dropped pair to s^2 = -r/G (5.7):
+    a spurious undamped mode for r > 0, a real unstable pole for r < 0."""
+    from cfs_support import assembly as asm
+    from cfs_support.modal import ModalModel
+    from cfs_support.systems import smallest_poles
+
+    a = ModalModel(f=[1.0, 2.5], zeta=[1e-3, 1e-3], c=[[1.0, 0.6], [0.8, -0.5]], b=[[1.0, 0.8], [0.6, -0.5]],
+                   residual=np.zeros((2, 2)))
+    b = ModalModel(f=[1.5, 3.0], zeta=[1e-3, 1e-3], c=[[0.9, 0.4], [0.5, -0.7]], b=[[0.9, 0.5], [0.4, -0.7]],
+                   residual=np.zeros((2, 2)))
+    port = asm.Port(inputs=(1,), outputs=(1,))
+    G = cn.static_port_compliance(a, 1, 1) + cn.static_port_compliance(b, 1, 1)
+    assert G == pytest.approx(0.8 ** 2 / 1.0 + 0.5 ** 2 / 2.5 ** 2 + 0.5 ** 2 / 1.5 ** 2 + 0.7 ** 2 / 3.0 ** 2,
+                              rel=1e-14)
+    for r in (1e-4, -1e-4):
+        a_r = a.copy()
+        a_r.residual[1, 1] = r
+        low = smallest_poles(asm.connect(a_r.to_statespace(), b.to_statespace(), port, port), 2)
+        s = cn.residual_spurious_pole(r, G)
+        # small-s expansion: relative error of order |s|^2 / f_1^2 ~ 1e-4
+        assert np.max(np.abs(low)) == pytest.approx(abs(s), rel=1e-2)
+        assert (np.max(low.real) > 0) == (r < 0)
+    assert cn.residual_spurious_pole(-4.0, 1.0) == pytest.approx(2.0)
+    assert cn.residual_spurious_pole(4.0, 1.0) == pytest.approx(2.0j)
+    with pytest.raises(ValueError, match="nonzero compliance"):
+        cn.residual_spurious_pole(1.0, 0.0)
+    with pytest.raises(ValueError, match="out of range"):
+        cn.static_port_compliance(a, 2, 0)

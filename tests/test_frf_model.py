@@ -222,3 +222,20 @@ def test_inverse_rms_weight_and_input_relative_errors():
         inverse_rms_weight(np.zeros((4, 1, 1)))
     with pytest.raises(ValueError):
         input_relative_errors(model, w, H[:, :1])
+
+
+def test_relative_misfit_is_pointwise():
+    from cfs_support.frf_model import relative_misfit
+
+    w = np.linspace(1.0, 10.0, 25)
+    model = ModalModel(f=[3.0], zeta=[0.05], c=[[1.0], [0.5]], b=[[1.0, 2.0]])
+    H = model.frd(w)
+    assert np.all(relative_misfit(model, w, H) == 0)
+    H2 = H.copy()
+    H2[4, 1, 0] *= 1.25          # one value 25 % high: misfit 0.2 there only
+    mis = relative_misfit(model, w, H2)
+    assert mis[4, 1, 0] == pytest.approx(0.2, rel=1e-12)
+    assert np.count_nonzero(mis) == 1
+    H2[0, 0, 0] = 0.0
+    with pytest.raises(ValueError, match="zero entries"):
+        relative_misfit(model, w, H2)

@@ -280,3 +280,27 @@ def test_residue_norms_are_gauge_free():
         residue_norms(m, [3], 0)
     with pytest.raises(ValueError, match="input"):
         residue_norms(m, [0], 2)
+
+
+def test_undamped_frequencies_and_complex_mode_shapes_of_a_chain():
+    from cfs_support.assembly import chain_mdk
+    from cfs_support.modal import complex_mode_shapes, undamped_frequencies
+
+    # two equal masses and springs, grounded chain: omega^2 = (3 -+ sqrt(5))/2
+    M, D, K = chain_mdk((1.0, 1.0), (0.0, 0.0), (1.0, 1.0))
+    om = undamped_frequencies(M, K)
+    assert np.allclose(om, np.sqrt([(3 - np.sqrt(5)) / 2, (3 + np.sqrt(5)) / 2]), rtol=1e-14)
+    # undamped: poles j*omega, real shapes scaled to 1 at their largest entry
+    lam, V = complex_mode_shapes(M, D, K)
+    order = np.argsort(lam.imag)
+    assert np.allclose(lam.imag[order], om, rtol=1e-12) and np.allclose(lam.real, 0, atol=1e-12)
+    assert np.allclose(np.max(np.abs(V), axis=0), 1.0) and np.max(np.abs(V.imag)) < 1e-12
+    # proportional damping D = 0.01 K keeps the shapes real; non-proportional damping does not
+    _, Vp = complex_mode_shapes(M, 0.01 * K, K)
+    assert np.max(np.abs(Vp.imag)) < 1e-12
+    _, Vn = complex_mode_shapes(M, np.diag([0.05, 0.0]), K)
+    assert np.max(np.abs(Vn.imag)) > 1e-4
+    with pytest.raises(ValueError, match="M must be square"):
+        undamped_frequencies(np.ones((2, 3)), K)
+    with pytest.raises(ValueError, match="invertible"):
+        complex_mode_shapes(np.zeros((2, 2)), D, K)

@@ -317,3 +317,24 @@ def test_port_helpers_validate_the_base():
         mw.check_inertance_base("model")
     with pytest.raises(ValueError, match="alpha must hold"):
         mw.attach_mass_frd_with_residual(base, W, [[1.0, 0.0]], [1.0, 2.0], 0.0, 0.2)
+
+
+def test_exact_modal_weights_are_inverse_modal_masses_in_the_gauge():
+    from cfs_support.assembly import chain_mdk
+    from cfs_support.modal import real_mode_model
+    from cfs_support.modal_weights import exact_modal_weights, inverse_modal_masses
+
+    M, D, K = chain_mdk((1.0, 2.0), (0.001, 0.002), (1.0, 3.0))
+    alpha = exact_modal_weights(M, K, gauge_dof=0)
+    # the real-mode model normalised to b_1 = 1 carries c = phi / phi_1; alpha = 1 / (c^T M c)
+    base, _ = real_mode_model(M, D, K).normalized(input=0)
+    assert np.allclose(inverse_modal_masses(base.c, M), alpha, rtol=1e-12)
+    # and b_attach = alpha c_attach at every degree of freedom (5.3.3)
+    assert np.allclose(base.b.T, alpha * base.c, rtol=1e-12)
+    # mass-normalised shapes have unit modal mass
+    phi = real_mode_model(M, D, K).c
+    assert np.allclose(inverse_modal_masses(phi, M), 1.0, rtol=1e-12)
+    with pytest.raises(ValueError, match="gauge_dof"):
+        exact_modal_weights(M, K, gauge_dof=2)
+    with pytest.raises(ValueError, match="zero modal mass"):
+        inverse_modal_masses(np.zeros((2, 1)), M)

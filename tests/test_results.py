@@ -124,3 +124,16 @@ def test_rel_norm_diff_is_the_frobenius_relative_difference():
         rel_norm_diff(np.ones(3), np.ones(2))
     with pytest.raises(ValueError, match="identically zero"):
         rel_norm_diff(np.ones(2), np.zeros(2))
+
+
+def test_is_thesis_typo_needs_the_independent_reference():
+    from cfs_support.results import is_thesis_typo
+
+    # Table 5.2: printed 2.2436, computed 2.2463 (digits transposed), eig(K, M) agrees with the computation
+    assert is_thesis_typo(2.2436, 2.24630, 2.246300001, tol=6e-4)
+    # the computation disagrees with the reference: not a typo (the computation may be wrong)
+    assert not is_thesis_typo(2.2436, 2.24630, 2.2436, tol=6e-4)
+    # the printed value agrees with the computation: not a typo
+    assert not is_thesis_typo(2.2463, 2.24630, 2.24630, tol=6e-4)
+    with pytest.raises(ValueError, match="nonzero"):
+        is_thesis_typo(0.0, 1.0, 1.0, tol=1e-3)

@@ -116,3 +116,15 @@ def test_gain_at_is_the_largest_singular_value():
         gain_at(np.eye(2), 0.0)
     with pytest.raises(ValueError, match="finite"):
         gain_at(G, np.nan)
+
+
+def test_smallest_poles_are_nearest_the_origin():
+    from cfs_support.systems import smallest_poles
+
+    G = control.ss(np.diag([-5.0, -0.1, -2.0, 3.0]), np.ones((4, 1)), np.ones((1, 4)), 0.0)
+    assert np.allclose(smallest_poles(G, 2), [-0.1, -2.0])
+    assert np.allclose(smallest_poles(G, 4), [-0.1, -2.0, 3.0, -5.0])
+    with pytest.raises(ValueError, match="1..4"):
+        smallest_poles(G, 5)
+    with pytest.raises(TypeError):
+        smallest_poles(np.eye(2), 1)

@@ -15,33 +15,50 @@
 # ground to $m_1$, and $k_2$, $d_2$ between $m_1$ and $m_2$ (eq. 4.2).
 
 # %% parameters
+# -- run control (injected by the book pipeline)
 profile = "full"
 results_dir = "../results"
+# -- exact half: frequency grid, modification, realisations
 n_freq = 4000          # frequency points of the FRF comparisons and plots
 w_min, w_max = 0.2, 4.0  # rad/s
 added_mass = 0.3       # Table 5.2's modification, at mass 2
 seed = 0               # for the random similarity transform
-machine_tol = 1e-9
+# -- tolerances
+machine_tol = 1e-9     # relative tolerance for "equal to machine precision"
 print_tol = 6e-4       # the thesis prints 4 significant digits
-# identified half: the simulated stepped-sine experiment
+# -- identified half: the simulated stepped-sine experiment
 n_survey = 400         # log-spaced survey frequencies over [w_min, w_max]
 points_per_bandwidth = 8   # samples required inside each half-power band
 zoom_bandwidths = 4.0  # width of each zoom band, in half-power bandwidths
 noise = 1e-3           # measurement noise: relative complex Gaussian, std per FRF value
 noise_seed = 1         # seed of the measurement noise
+# -- identified half: the full identification
 fit_residual = "none"  # quasi-static residual of the full identification ('none', 'full', 'rank1')
 
 # %%
+import time
+
 import numpy as np
 import matplotlib.pyplot as plt
 import control
-from scipy.linalg import eigh
 
 from cfs_support import assembly as asm
+from cfs_support.connection import residual_spurious_pole, static_port_compliance
+from cfs_support.experiment import stepped_sine_measurement
+from cfs_support.frf_model import relative_misfit
+from cfs_support.identification import fit_modal
+from cfs_support.initial_estimation import refine_resonance_grid
 from cfs_support.lft import frd
+from cfs_support.modal import (classical_damping_matrix, complex_mode_shapes, real_mode_model,
+                               synthesised_attachment_model, undamped_frequencies)
+from cfs_support.modal_weights import (attach_mass_frd, exact_modal_weights, identify_modal_weights,
+                                       inverse_modal_masses)
 from cfs_support.plotting import plot_frf_magnitude, show_table
-from cfs_support.results import Results, max_rel_diff, pole_distance, thesis_values
+from cfs_support.results import (Results, is_thesis_typo, max_rel_diff, pole_distance, rel_norm_diff,
+                                 thesis_values)
+from cfs_support.systems import smallest_poles
 
+# %%
 res = Results("05a_sdm_coupling", profile)
 w = np.geomspace(w_min, w_max, n_freq)
 t51, t52, t54 = thesis_values("table_5_1"), thesis_values("table_5_2"), thesis_values("table_5_4")
@@ -124,12 +141,12 @@ show_table(rows, ["structure", "realisation", "max rel. FRF difference", "max re
 rows, typos = [], []
 for name, (m, d, k) in structures.items():
     M_mod, _, K_mod = asm.chain_mdk([m[0], m[1] + added_mass], d, k)
-    om_ref = np.sqrt(eigh(K_mod, M_mod, eigvals_only=True))
+    om_ref = undamped_frequencies(M_mod, K_mod)
     props = {"theory": asm.modal_properties(theory[name]), "lft": asm.modal_properties(lft[name]["original"])}
     for i in range(2):
         for kind, (om, ze) in props.items():
             th = t52[name][kind]["omega"][i]
-            typo = abs(th - om[i]) / th > print_tol and abs(om[i] - om_ref[i]) / om_ref[i] < 1e-6
+            typo = is_thesis_typo(th, om[i], om_ref[i], print_tol)
             if typo:
                 typos.append([name, i + 1, kind, th, om[i], om_ref[i]])
             res.claim(f"table_5_2.{name}.{kind}.omega_{i + 1}", om[i], thesis=th, tol=print_tol,
@@ -138,6 +155,8 @@ for name, (m, d, k) in structures.items():
             res.claim(f"table_5_2.{name}.{kind}.zeta_{i + 1}", ze[i], thesis=t52[name][kind]["zeta"][i], tol=print_tol)
         rows.append([name, i + 1, props["theory"][0][i], props["lft"][0][i], t52[name]["theory"]["omega"][i],
                      props["theory"][1][i], props["lft"][1][i], t52[name]["theory"]["zeta"][i]])
+
+# %%
 show_table(rows, ["structure", "mode", "ω theory", "ω LFT", "ω thesis", "ζ theory", "ζ LFT", "ζ thesis"],
            caption="Table 5.2 (thesis values are targets)")
 show_table(typos, ["structure", "mode", "column", "ω printed", "ω computed", "ω from eig(K, M)"],
@@ -160,6 +179,8 @@ exact = asm.mdk_statespace(Mj, Dj, Kj, outputs=("acceleration",))
 om_x, ze_x = asm.modal_properties(exact)
 joined = asm.remove_dropped_modes(asm.connect(models["I"], models["II"], port, port), n_dof=1)
 om_c, ze_c = asm.modal_properties(joined)
+
+# %%
 rows = []
 for i in range(3):
     res.claim(f"table_5_4.exact.omega_{i + 1}", om_x[i], thesis=t54["exact"]["omega"][i], tol=print_tol)
@@ -186,6 +207,12 @@ show_table(rows, ["mode", "ω direct", "ω LFT connection", "ω thesis (exact)",
 full = asm.connect(models["I"], models["II"], port, port)
 H_full = frd(full, w)
 H_exact = frd(exact, w)
+e1 = max_rel_diff(H_full[:, 0, 0], H_exact[:, 0, 0])
+e2 = max_rel_diff(H_full[:, -1, -1], H_exact[:, 2, 2])
+res.claim("fig_5_4.exact.frf_max_rel_err", max(e1, e2), tol=machine_tol,
+          note="LFT connection of exact models vs direct assembly, f1 to x1'' of both structures")
+
+# %%
 # joined DOFs: (x1_I, x2_I = x2_II, x1_II); channels of `full`: z1=(x1_I), z2, z3, z4=(x1_II)
 fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
 plot_frf_magnitude(axes[0], w, {"Structure I alone": frd(models["I"], w)[:, 0, 0],
@@ -195,10 +222,6 @@ plot_frf_magnitude(axes[1], w, {"Structure II alone": frd(models["II"], w)[:, 0,
                                 "joined, exact": H_exact[:, 2, 2], "joined, LFT": H_full[:, -1, -1]},
                    styles={"joined, LFT": {"ls": "--"}}, title="Structure II: $f_1 \\to \\ddot x_1$")
 plt.tight_layout(); plt.show()
-e1 = max_rel_diff(H_full[:, 0, 0], H_exact[:, 0, 0])
-e2 = max_rel_diff(H_full[:, -1, -1], H_exact[:, 2, 2])
-res.claim("fig_5_4.exact.frf_max_rel_err", max(e1, e2), tol=machine_tol,
-          note="LFT connection of exact models vs direct assembly, f1 to x1'' of both structures")
 
 # %% [markdown]
 # ## The identified half: what must be identified (5.2–5.3)
@@ -245,13 +268,6 @@ res.claim("fig_5_4.exact.frf_max_rel_err", max(e1, e2), tol=machine_tol,
 # identification below never sees them.
 
 # %%
-import time
-from cfs_support.experiment import stepped_sine_measurement
-from cfs_support.identification import fit_modal
-from cfs_support.initial_estimation import refine_resonance_grid
-from cfs_support.modal import classical_damping_matrix, real_mode_model, synthesised_attachment_model
-from cfs_support.modal_weights import attach_mass_frd, identify_modal_weights
-
 rng = np.random.default_rng(noise_seed)
 w_survey = np.geomspace(w_min, w_max, n_survey)
 
@@ -263,6 +279,7 @@ def run_experiment(m, d, k):
                                  points_per_bandwidth=points_per_bandwidth, bandwidths=zoom_bandwidths)
 
 
+# %%
 t_start = time.perf_counter()
 data = {name: run_experiment(m, d, k) for name, (m, d, k) in structures.items()}
 show_table([[name, wk.size, info["rounds"], *info["samples_in_band"]] for name, (wk, H, info) in data.items()],
@@ -289,12 +306,18 @@ show_table([[name, wk.size, info["rounds"], *info["samples_in_band"]] for name, 
 fits = {name: fit_modal(wk, H, 2, residual=fit_residual, progress=False) for name, (wk, H, info) in data.items()}
 fits_res = {name: fit_modal(wk, H, 2, residual="full", progress=False) for name, (wk, H, info) in data.items()}
 rows = []
-for name, (wk, H, info) in data.items():
+for name, (wk, H, _) in data.items():
     for lab, r in (("full residual", fits_res[name]), (f"residual: {fit_residual}", fits[name])):
-        mis = np.abs(r.model.frd(wk) - H) / np.abs(H)
+        mis = relative_misfit(r.model, wk, H)
         rows.append([name, lab, np.median(mis), np.max(mis), np.max(np.abs(r.model.residual))])
 show_table(rows, ["structure", "fit", "median rel. misfit to data", "max rel. misfit to data", "largest |residual|"],
            caption=f"Full identification with and without a quasi-static residual (data noise {noise:g})")
+
+# %% [markdown]
+# The identified frequencies and dampings of the fits used below, against the
+# exact eigenvalues:
+
+# %%
 rows = []
 for name, r in fits.items():
     om, ze = asm.modal_properties(models[name])
@@ -360,11 +383,9 @@ plt.tight_layout(); plt.show()
 
 # %%
 bases = {name: r.model.normalized(input=0)[0] for name, r in fits.items()}
-alpha_exact = {}
-for name, (m, d, k) in structures.items():
-    M_, _, K_ = asm.chain_mdk(m, d, k)
-    phi = eigh(K_, M_)[1]                      # mass-normalised, columns by frequency
-    alpha_exact[name] = 1 / phi[0] ** 2       # truth reference for the b_1 = 1 gauge
+# truth reference for the b_1 = 1 gauge: 1/phi_1^2 of the true mass-normalised shapes
+alpha_exact = {name: exact_modal_weights(*asm.chain_mdk(m, d, k)[::2], gauge_dof=0)
+               for name, (m, d, k) in structures.items()}
 
 # %% [markdown]
 # ## Table 5.3 and Fig. 5.3 — partial identification of the modal weights
@@ -377,26 +398,41 @@ for name, (m, d, k) in structures.items():
 # modification.
 
 # %%
-t53 = thesis_values("table_5_3")
-mod_data, alphas, rows = {}, {}, []
+mod_data, weights = {}, {}
 for name, (m, d, k) in structures.items():
     for at in (1, 0):                          # mass 2 (the connection point), then mass 1
-        loc = f"mass{at + 1}"
         m_mod = list(m)
         m_mod[at] += added_mass
-        mod_data[name, loc] = wk, Hm, _ = run_experiment(m_mod, d, k)
-        r = identify_modal_weights(bases[name], wk, Hm, bases[name].c[[at]], added_mass, progress=False)
-        alphas[name, loc] = r.alpha
-        res.claim(f"table_5_3.{name}.{loc}.converged", bool(r.converged), note=r.message)
-        for i in range(2):
-            a, ax_, th = r.alpha[i], alpha_exact[name][i], t53[name][f"alpha_{i + 1}"][loc]
-            res.claim(f"table_5_3.{name}.alpha_{i + 1}.{loc}", a, thesis=th, tol=2.5e-2, reference=ax_,
-                      note="normalisation b_1 = 1 (force at m1), as the thesis's values imply; the thesis's "
-                           "values carry its identification errors (up to 2.1 % from the exact 1/phi_1^2, "
-                           "Structure II mode 2), hence the 2.5 % tolerance against them")
-            res.claim(f"table_5_3.{name}.alpha_{i + 1}.{loc}_err", abs(a / ax_ - 1), tol=2e-3,
-                      note="identified alpha vs the exact 1/phi_1^2 of the true mass-normalised shapes (relative)")
-            rows.append([name, i + 1, at + 1, a, ax_, abs(a / ax_ - 1), th])
+        mod_data[name, f"mass{at + 1}"] = wk, Hm, _ = run_experiment(m_mod, d, k)
+        weights[name, f"mass{at + 1}"] = identify_modal_weights(bases[name], wk, Hm, bases[name].c[[at]],
+                                                                added_mass, progress=False)
+alphas = {key: r.alpha for key, r in weights.items()}
+
+# %% [markdown]
+# The identified weights against the exact $1/(\phi_1^{(m)})^2$ and the
+# thesis's values:
+
+# %%
+t53 = thesis_values("table_5_3")
+rows = []
+for (name, loc), r in weights.items():
+    at = int(loc[-1]) - 1
+    res.claim(f"table_5_3.{name}.{loc}.converged", bool(r.converged), note=r.message)
+    for i in range(2):
+        a, ax_, th = r.alpha[i], alpha_exact[name][i], t53[name][f"alpha_{i + 1}"][loc]
+        res.claim(f"table_5_3.{name}.alpha_{i + 1}.{loc}", a, thesis=th, tol=2.5e-2, reference=ax_,
+                  note="normalisation b_1 = 1 (force at m1), as the thesis's values imply; the thesis's "
+                       "values carry its identification errors (up to 2.1 % from the exact 1/phi_1^2, "
+                       "Structure II mode 2), hence the 2.5 % tolerance against them")
+        res.claim(f"table_5_3.{name}.alpha_{i + 1}.{loc}_err", abs(a / ax_ - 1), tol=2e-3,
+                  note="identified alpha vs the exact 1/phi_1^2 of the true mass-normalised shapes (relative)")
+        rows.append([name, i + 1, at + 1, a, ax_, abs(a / ax_ - 1), th])
+
+# %% [markdown]
+# The invariance of the weights to the modification location (5.4), and
+# Table 5.3:
+
+# %%
 for name in structures:
     for i in range(2):
         a2, a1 = alphas[name, "mass2"][i], alphas[name, "mass1"][i]
@@ -427,7 +463,7 @@ for col, name in enumerate(structures):
                        styles={"modified, data": {"ls": "none", "marker": ".", "ms": 3, "color": "0.5"},
                                "original (identified)": {"ls": "--"}},
                        title=f"Structure {name} + 0.3 at $m_2$: $f_1 \\to \\ddot x_1$")
-    res.claim(f"fig_5_3.{name}.frf_rel_err", float(np.linalg.norm(lft_id - Hm) / np.linalg.norm(Hm)), tol=1e-2,
+    res.claim(f"fig_5_3.{name}.frf_rel_err", rel_norm_diff(lft_id, Hm), tol=1e-2,
               note="identified base + identified alpha through the Fig. 5.1 LFT vs the modified-structure data "
                    "(relative 2-norm over all channels and frequencies; the data carry the measurement noise)")
 plt.tight_layout(); plt.show()
@@ -488,19 +524,24 @@ om_r, ze_r = asm.modal_properties(asm.remove_dropped_modes(asm.connect(real_mode
 # independent check of this reference: direct M, D, K assembly with the classical damping matrices
 Mc, Dc, Kc, _ = asm.join_mdk(*mdk_classical, dofs1=[1], dofs2=[1])
 om_rd, ze_rd = asm.modal_properties(asm.mdk_statespace(Mc, Dc, Kc, outputs=("acceleration",)))
-# how complex are the true mode shapes? (first-order form of M q'' + D q' + K q = 0, shapes scaled to max 1)
-rows = []
-for name, (m, d, k) in structures.items():
-    M_, D_, K_ = asm.chain_mdk(m, d, k)
-    lam, V = np.linalg.eig(np.block([[np.zeros((2, 2)), np.eye(2)], [-np.linalg.solve(M_, K_), -np.linalg.solve(M_, D_)]]))
-    V = V[:2, lam.imag > 0]
-    V = V / V[np.argmax(np.abs(V), axis=0), np.arange(V.shape[1])]
-    rows.append([name, np.max(np.abs(V.imag)), noise])
-show_table(rows, ["structure", "largest imaginary part of the true mode shapes (max 1)", "measurement noise"],
-           caption="Non-proportional damping is invisible in the FRFs of each structure")
 res.claim("table_5_4.real_mode.lft_vs_direct", max(np.max(np.abs(ze_r / ze_rd - 1)), np.max(np.abs(om_r / om_rd - 1))),
           tol=1e-7, note="real-mode reference: LFT connection vs direct assembly with M Phi diag(Phi^T D Phi) Phi^T M")
 
+# %% [markdown]
+# How complex are the true mode shapes?  (The first-order form of
+# $M\ddot q + D\dot q + Kq = 0$, shapes scaled to 1 at their largest entry.)
+
+# %%
+shapes = {name: complex_mode_shapes(*asm.chain_mdk(m, d, k))[1] for name, (m, d, k) in structures.items()}
+show_table([[name, np.max(np.abs(V.imag)), noise] for name, V in shapes.items()],
+           ["structure", "largest imaginary part of the true mode shapes (max 1)", "measurement noise"],
+           caption="Non-proportional damping is invisible in the FRFs of each structure")
+
+# %% [markdown]
+# The prediction from the identified models against the exact joined system
+# and against the connection of the exact real-mode models:
+
+# %%
 t54p = t54["predicted"]
 rows = []
 for i in range(3):
@@ -518,6 +559,8 @@ for i in range(3):
               note="prediction from identified models vs the connection of the EXACT real-mode (classically "
                    "damped) models: the identification error, with the model-form error of eq. 5.1 removed")
     rows.append([i + 1, om_x[i], om_p[i], e_om, t54p["omega"][i], ze_x[i], ze_p[i], e_ze, ze_r[i], t54p["zeta"][i]])
+
+# %%
 show_table(rows, ["mode", "ω exact", "ω predicted", "rel. err", "ω thesis (pred.)", "ζ exact", "ζ predicted",
                   "rel. err", "ζ exact real-mode models", "ζ thesis (pred.)"],
            caption="Table 5.4: joined system from identified models vs exact (thesis values are targets)", digits=6)
@@ -544,6 +587,8 @@ plot_frf_magnitude(axes[1], w, {"Structure II alone": frd(models["II"], w)[:, 0,
                                 "joined, predicted from identified": H_pred[:, -1, -1]},
                    styles={"joined, predicted from identified": {"ls": "--"}}, title="Structure II: $f_1 \\to \\ddot x_1$")
 plt.tight_layout(); plt.show()
+
+# %%
 e_low = max(abs(H_pred[0, 0, 0] / H_exact[0, 0, 0] - 1), abs(H_pred[0, -1, -1] / H_exact[0, 2, 2] - 1))
 res.claim("fig_5_4.predicted.low_freq_rel_err", e_low, tol=1e-3,
           note="predicted vs exact joined f1 to x1'' of both structures at w_min (relative)")
@@ -571,22 +616,23 @@ res.claim("fig_5_4.predicted.low_freq_rel_err", e_low, tol=1e-3,
 
 # %%
 r_demo = 1e-3
-G = sum(np.sum(a.b[:, 1] * a.c[1] / a.f**2) for a in att.values())
+G = sum(static_port_compliance(a, port_input=1, port_output=1) for a in att.values())   # at the joint, m2
 rows = []
 for sign, label in ((1, "positive"), (-1, "negative")):
     a_r = att["I"].copy()
     a_r.residual[1, 1] = sign * r_demo
     sysr = asm.connect(a_r.to_statespace(), att["II"].to_statespace(), port, port)
-    lam = np.linalg.eigvals(sysr.A)
-    low = lam[np.argsort(np.abs(lam))[:2]]
-    s_formula = np.sqrt(complex(-sign * r_demo / G))
+    low = smallest_poles(sysr, 2)                       # the pair that drops out without residual
+    s_formula = residual_spurious_pole(sign * r_demo, G)
     res.claim(f"sec_5_7.{label}_residual.spurious_pole_err", abs(np.max(np.abs(low)) / abs(s_formula) - 1), tol=1e-2,
               note="|spurious pole| vs the small-s formula sqrt(|r|/G)")
     res.claim(f"sec_5_7.{label}_residual.unstable", bool(np.max(low.real) > 0), expected=(sign < 0),
               note="a negative residual makes the predicted passive system unstable (5.7)")
-    j_nz = asm.remove_dropped_modes(sysr, n_dof=1, method="nearest_zero")
-    om_nz, ze_nz = asm.modal_properties(j_nz)
-    rows.append([label, *[f"{z.real:.4g} {z.imag:+.4g}j" for z in np.sort_complex(low)], np.max(np.abs(om_nz / om_p - 1)), np.max(np.abs(ze_nz / ze_p - 1))])
+    om_nz, ze_nz = asm.modal_properties(asm.remove_dropped_modes(sysr, n_dof=1, method="nearest_zero"))
+    rows.append([label, *[f"{z.real:.4g} {z.imag:+.4g}j" for z in np.sort_complex(low)],
+                 np.max(np.abs(om_nz / om_p - 1)), np.max(np.abs(ze_nz / ze_p - 1))])
+
+# %%
 show_table(rows, ["attachment residual", "spurious pole a", "spurious pole b",
                   "max rel. Δω after nearest-zero removal", "max rel. Δζ after nearest-zero removal"],
            caption="Sec. 5.7: a residual in the attachment channel turns the dropped pair into a spurious mode")
@@ -624,8 +670,7 @@ show_table([[lab, abs(Hx[0, 0, 0] / H_exact[0, 0, 0] - 1), abs(Hx[0, -1, -1] / H
 # %%
 rows = []
 for name, (m, d, k) in structures.items():
-    M_ = asm.chain_mdk(m, d, k)[0]
-    inv_mm = 1 / np.einsum("im,ij,jm->m", bases[name].c, M_, bases[name].c)
+    inv_mm = inverse_modal_masses(bases[name].c, asm.chain_mdk(m, d, k)[0])
     e = np.max(np.abs(alphas[name, "mass2"] / inv_mm - 1))
     res.claim(f"sec_5_7.{name}.alpha_inverse_modal_mass_err", e, tol=2e-3,
               note="identified alpha vs 1/(c^T M c) of the identified output weights (true M)")
