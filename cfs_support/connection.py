@@ -67,6 +67,7 @@ __all__ = [
     "improvement_variant",
     "static_port_compliance",
     "residual_spurious_pole",
+    "shifted_mode",
 ]
 
 
@@ -610,6 +611,42 @@ def frequencies_in_band(f: ArrayLike, band: tuple[float, float] = (0.5, 150.0)) 
         raise ValueError("f must be a 1-D array of frequencies without NaN")
     lo, hi = as_frequency_band(band)
     return fa[(fa >= lo) & (fa <= hi)]
+
+
+def shifted_mode(f_modified: ArrayLike, f_original: float, min_ratio: float = 0.5) -> float:
+    """The frequency a mode moves to when a mass is attached (Table 5.5).
+
+    An added mass lowers every frequency, but not below ``min_ratio`` times
+    its original value for a test mass small against the structure: the
+    mode ``f_original`` is matched with the lowest modified frequency above
+    ``min_ratio * f_original`` (or the highest modified one if none is).
+
+    Parameters
+    ----------
+    f_modified : array_like
+        Sorted frequencies of the modified model (e.g.
+        :func:`frequencies_in_band` of :func:`modified_frequencies`).
+    f_original : float
+        The original mode's frequency (> 0).
+    min_ratio : float
+        Lowest plausible ratio modified/original, in (0, 1].
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ValueError
+        No modified frequency, or bad ``f_original`` / ``min_ratio``.
+    """
+    fm = np.atleast_1d(np.asarray(f_modified, float))
+    if fm.ndim != 1 or fm.size == 0 or np.any(np.isnan(fm)):
+        raise ValueError("f_modified must be a non-empty 1-D array of frequencies")
+    if not (np.isfinite(f_original) and f_original > 0 and 0 < min_ratio <= 1):
+        raise ValueError(f"need f_original > 0 and 0 < min_ratio <= 1, got {f_original!r}, {min_ratio!r}")
+    above = fm > min_ratio * f_original
+    return fm[above][0] if np.any(above) else fm[-1]
 
 
 def modified_frequencies(base: ModalModel, weights: AttachmentWeights, sensor_map: ArrayLike) -> np.ndarray:

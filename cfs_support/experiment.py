@@ -65,6 +65,8 @@ __all__ = [
     "stepped_sine_measurement",
     "steady_state_modal_amplitudes",
     "modal_excitation_purity",
+    "band_select",
+    "with_relative_noise",
 ]
 
 
@@ -707,3 +709,90 @@ def modal_excitation_purity(sys: control.StateSpace, omega: float, u: npt.ArrayL
     if eta[target] == 0:
         raise ValueError("the drive does not excite the target mode (zero modal amplitude)")
     return float(abs(eta[other]) / abs(eta[target]))
+
+
+def band_select(omega: npt.ArrayLike, H: npt.ArrayLike, band: tuple[float, float],
+                stride: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """The measured frequencies inside ``band`` (closed), every ``stride``-th, and their FRF (3.5.2, 5.5).
+
+    A measured set covers the whole excitation band (e.g. 0.2-20 Hz of the
+    chirp); a fit uses the band of the modes it models, possibly thinned.
+
+    Parameters
+    ----------
+    omega : (nf,) array
+        Frequencies in rad/s, increasing.
+    H : (nf, ...) array
+        The FRF on ``omega`` (first axis frequency).
+    band : (lo, hi)
+        Closed interval in rad/s.
+    stride : int
+        Keep every ``stride``-th frequency of the band (>= 1).
+
+    Returns
+    -------
+    omega_band, H_band : ndarray
+
+    Raises
+    ------
+    ValueError
+        A bad grid, data that do not match it, a bad band or stride, or no
+        frequency in the band.
+    """
+    w = as_frequency_grid(omega)
+    A = np.asarray(H)
+    if A.ndim == 0 or A.shape[0] != w.size:
+        raise ValueError(f"H has shape {A.shape}; expected {w.size} frequencies on its first axis")
+    lo, hi = (float(b) for b in band)
+    if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
+        raise ValueError(f"band must be (lo, hi) with lo <= hi, got {band!r}")
+    if int(stride) != stride or stride < 1:
+        raise ValueError(f"stride must be a positive integer, got {stride!r}")
+    sel = np.flatnonzero((w >= lo) & (w <= hi))[::int(stride)]
+    if sel.size == 0:
+        raise ValueError(f"no measured frequency in the band {band!r}")
+    return w[sel], A[sel]
+
+
+def with_relative_noise(H: npt.ArrayLike, noise: float, rng: np.random.Generator | int | None = None,
+                        n_avg: int = 1) -> np.ndarray:
+    """FRF values times ``1 + (noise / sqrt(n_avg)) eps``: relative sensor noise of an averaged reading (5.5).
+
+    ``eps`` is complex Gaussian of unit standard deviation (real and
+    imaginary parts ``N(0, 1/2)``, drawn from ``rng`` in that order, as in
+    :func:`stepped_sine_measurement`); averaging ``n_avg`` readings per
+    frequency divides the noise level by ``sqrt(n_avg)``.  E.g. the
+    stepped-sine test of the ideal Case-3 fixture (5.7).
+
+    Parameters
+    ----------
+    H : array_like
+        Exact FRF values (any shape).
+    noise : float
+        Relative noise level of one reading, >= 0.
+    rng : numpy.random.Generator or int, optional
+        Random generator or seed.
+    n_avg : int
+        Readings averaged per value (>= 1).
+
+    Returns
+    -------
+    ndarray
+        Same shape as ``H``.
+
+    Raises
+    ------
+    ValueError
+        A negative or non-finite ``noise``, a bad ``n_avg``, or non-finite
+        ``H``.
+    """
+    H = np.asarray(H)
+    if not np.all(np.isfinite(H)):
+        raise ValueError("H contains NaN or inf")
+    if not np.isscalar(noise) or not np.isfinite(noise) or noise < 0:
+        raise ValueError(f"noise must be a finite relative level >= 0, got {noise!r}")
+    if int(n_avg) != n_avg or n_avg < 1:
+        raise ValueError(f"n_avg must be a positive integer, got {n_avg!r}")
+    rng = as_rng(rng)
+    level = noise / np.sqrt(n_avg)
+    return H * (1 + level * (rng.standard_normal(H.shape) + 1j * rng.standard_normal(H.shape)) / np.sqrt(2))

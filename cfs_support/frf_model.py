@@ -41,6 +41,8 @@ __all__ = [
     "inverse_rms_weight",
     "input_relative_errors",
     "relative_misfit",
+    "relative_total_error",
+    "relative_error_power",
     "window_relative_errors",
     "hold_period",
     "zoh_factor",
@@ -207,6 +209,68 @@ def relative_misfit(model: ModalModel, omega: ArrayLike, H: ArrayLike) -> np.nda
     if np.any(mag == 0):
         raise ValueError("H has zero entries: the relative misfit is undefined there")
     return np.abs(model.frd(w) - A) / mag
+
+
+def relative_total_error(model: ModalModel, omega: ArrayLike, H: ArrayLike, hold_fs: float | None = None) -> float:
+    """The error of eq. 3.5 relative to the data, ``sum |T - gamma|^2 / sum |gamma|^2`` (3.4.4).
+
+    :func:`total_error` divided by the energy of the data over all
+    frequencies and channels: a fit at the noise level gives about the
+    noise power (e.g. ``noise^2`` for relative sensor noise).
+
+    Parameters
+    ----------
+    model : ModalModel
+    omega : (nf,) array
+    H : (nf, ny, nu) array
+        Measured FRF.
+    hold_fs : float, optional
+        As in :func:`total_error`.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ValueError
+        Bad data (see :func:`total_error`), or data identically zero.
+    """
+    energy = float(np.sum(np.abs(np.asarray(H)) ** 2))
+    if energy == 0:
+        raise ValueError("H is identically zero: a relative error is undefined")
+    return total_error(model, omega, H, hold_fs=hold_fs) / energy
+
+
+def relative_error_power(H_model: ArrayLike, H: ArrayLike) -> float:
+    """``sum |H_model - H|^2 / sum |H|^2`` over all frequencies and channels (3.4.4).
+
+    The relative error power of any model's FRF (e.g. a state-space model
+    through the exact hold, :func:`cfs_support.experiment.exact_frf`)
+    against data; for relative sensor noise of level ``sigma`` averaged
+    ``n`` times, a perfect model gives about ``sigma^2 / n``.
+
+    Parameters
+    ----------
+    H_model, H : array_like
+        Same shape.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ValueError
+        Shapes that differ, or ``H`` identically zero.
+    """
+    Hm, A = np.asarray(H_model), np.asarray(H)
+    if Hm.shape != A.shape:
+        raise ValueError(f"cannot compare FRFs of shapes {Hm.shape} and {A.shape}")
+    energy = np.sum(np.abs(A) ** 2)
+    if energy == 0:
+        raise ValueError("H is identically zero: a relative error is undefined")
+    return float(np.sum(np.abs(Hm - A) ** 2) / energy)
 
 
 def window_relative_errors(model: ModalModel, omega: ArrayLike, H: ArrayLike, band: tuple[float, float],

@@ -369,3 +369,15 @@ def test_residual_spurious_pole_matches_the_connected_model():
         cn.residual_spurious_pole(1.0, 0.0)
     with pytest.raises(ValueError, match="out of range"):
         cn.static_port_compliance(a, 2, 0)
+
+
+def test_shifted_mode_picks_the_moved_mode():
+    # a mass lowers 10 rad/s to 8: the lowest modified frequency above 5 (not the pendulum at 3)
+    assert cn.shifted_mode([3.0, 8.0, 20.0], 10.0) == 8.0
+    # nothing above half the original: the highest modified frequency
+    assert cn.shifted_mode([1.0, 2.0], 10.0) == 2.0
+    assert cn.shifted_mode([3.0, 8.0], 10.0, min_ratio=0.9) == 8.0
+    with pytest.raises(ValueError, match="non-empty"):
+        cn.shifted_mode([], 10.0)
+    with pytest.raises(ValueError, match="min_ratio"):
+        cn.shifted_mode([1.0], 10.0, min_ratio=0.0)

@@ -307,3 +307,40 @@ def test_steady_state_modal_amplitudes_match_modal_formula_and_pure_drive():
         ex.modal_excitation_purity(sys, w0, u, Phi, M, target=3, other=0)
     with pytest.raises(ValueError, match="does not excite the target"):
         ex.modal_excitation_purity(sys, w0, np.zeros(3), Phi, M, target=2, other=0)
+
+
+def test_band_select_keeps_the_closed_band_thinned():
+    from cfs_support.experiment import band_select
+
+    w = np.arange(1.0, 11.0)                     # 1..10 rad/s
+    H = (w + 1j)[:, None, None] * np.ones((1, 2, 3))
+    wb, Hb = band_select(w, H, (3.0, 8.0))
+    assert np.array_equal(wb, [3.0, 4.0, 5.0, 6.0, 7.0, 8.0])     # closed at both ends
+    assert np.array_equal(Hb, H[2:8])
+    wb2, Hb2 = band_select(w, H, (3.0, 8.0), stride=2)
+    assert np.array_equal(wb2, [3.0, 5.0, 7.0]) and Hb2.shape == (3, 2, 3)
+    with pytest.raises(ValueError, match="no measured frequency"):
+        band_select(w, H, (20.0, 30.0))
+    with pytest.raises(ValueError, match="stride"):
+        band_select(w, H, (3.0, 8.0), stride=0)
+    with pytest.raises(ValueError, match="first axis"):
+        band_select(w, H[:5], (3.0, 8.0))
+
+
+def test_with_relative_noise_has_the_stated_level_and_is_seeded():
+    from cfs_support.experiment import with_relative_noise
+
+    H = np.full((4000, 2, 2), 2.0 - 1.0j)
+    Hn = with_relative_noise(H, 0.01, np.random.default_rng(3), n_avg=4)
+    eps = Hn / H - 1
+    # std of |eps| is 0.01 / sqrt(4); 16000 samples: the estimate is within a few per cent
+    assert np.sqrt(np.mean(np.abs(eps) ** 2)) == pytest.approx(0.005, rel=0.05)
+    # zero mean: within 10 standard errors of the mean
+    assert abs(np.mean(eps)) < 10 * 0.005 / np.sqrt(eps.size)
+    # same seed, same draws (real parts first, as stepped_sine_measurement)
+    assert np.array_equal(Hn, with_relative_noise(H, 0.01, np.random.default_rng(3), n_avg=4))
+    assert np.array_equal(with_relative_noise(H, 0.0, 1), H)
+    with pytest.raises(ValueError, match="noise"):
+        with_relative_noise(H, -0.1, 1)
+    with pytest.raises(ValueError, match="n_avg"):
+        with_relative_noise(H, 0.1, 1, n_avg=0)

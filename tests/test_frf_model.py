@@ -239,3 +239,21 @@ def test_relative_misfit_is_pointwise():
     H2[0, 0, 0] = 0.0
     with pytest.raises(ValueError, match="zero entries"):
         relative_misfit(model, w, H2)
+
+
+def test_relative_total_error_and_error_power():
+    from cfs_support.frf_model import relative_error_power, relative_total_error, total_error
+
+    w = np.linspace(1.0, 10.0, 30)
+    model = ModalModel(f=[3.0, 7.0], zeta=[0.02, 0.03], c=[[1.0, 0.5]], b=[[1.0], [0.4]])
+    H = model.frd(w)
+    assert relative_total_error(model, w, H) == 0.0
+    # data 10 % larger everywhere: relative error power (0.1/1.1)^2
+    assert relative_total_error(model, w, 1.1 * H) == pytest.approx((0.1 / 1.1) ** 2, rel=1e-12)
+    assert relative_total_error(model, w, 1.1 * H) == pytest.approx(
+        total_error(model, w, 1.1 * H) / np.sum(np.abs(1.1 * H) ** 2), rel=1e-14)
+    assert relative_error_power(H, 1.1 * H) == pytest.approx((0.1 / 1.1) ** 2, rel=1e-12)
+    with pytest.raises(ValueError, match="identically zero"):
+        relative_error_power(H, np.zeros_like(H))
+    with pytest.raises(ValueError, match="shapes"):
+        relative_error_power(H, H[:3])

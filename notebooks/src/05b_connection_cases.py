@@ -21,8 +21,10 @@
 # force and torque at the bolt point, rotation sensed there, no wire).
 
 # %% parameters
+# -- run control (injected by the book pipeline)
 profile = "full"
 results_dir = "../results"
+# -- the CFS data and its full identification (5.5)
 cfs_files = ("../data/cfs_frf_full.uff", "../data/cfs_frf_massmod_0953.uff")
 cfs_geometry_file = "../data/cfs_truth.json"   # known sensor geometry only (positions, axes)
 sample_rate_hz = 200.0          # D/A and A/D rate (3.5.1, 5.5.2): zero-order hold
@@ -30,20 +32,24 @@ cfs_band = (3.0, 45.0)          # rad/s, fit band of the nine CFS modes
 freq_stride = 2                 # every n-th frequency of the UFF files in the CFS fits
 cfs_max_nfev = 200              # evaluations of the CFS fit's LM polish
 hold_iterations = 3             # alternations of data correction and alpha fit (sampled data)
+# -- Str2 in its fixtures and the modification tests (5.5.2-5.5.3)
 str2_band = (1.0, 60.0)         # rad/s, fit band of the Str2 case data
 lss_mass = 0.953                # kg at the CFS bottom-plate centre (5.5.3)
 str2_mass = 0.614               # kg on Str2 (5.5.3)
 str2_total_mass = 1.48          # kg, Str2 on the scale (two steel masses and the strips)
+# -- the simulated experiments
 noise = 0.01                    # relative sensor noise of the simulated experiments
 str2_n_avg = 3                  # averages of the Str2 experiments
 combined_n_avg = 3              # averages of the joined-system experiment
 combined_record = 163.84        # s, record of the joined-system experiment (as the UFF files)
+seed = 5                        # seed of all simulated experiments
+# -- prediction quality and the a posteriori improvement (5.6)
 metric_band = (3.0, 40.0)       # rad/s, band of the prediction-quality metric
 improve_max_nfev = 60           # evaluations of the a posteriori improvement (5.6.3)
 improve_freeze_below = 1e-3     # decades: a parameter that moves the metric less over its range is not adjusted
+# -- Case 3, the fixture of 5.7
 case3_n_freq = 250              # stepped-sine frequencies of the Case 3 experiment
 lss_inertia = 0.0048            # kg m^2: polar inertia of the 0.953 kg disc (0.2 m diameter) of the Case-3 CFS test
-seed = 5
 
 # %%
 import json
@@ -55,18 +61,19 @@ import matplotlib.pyplot as plt
 
 from cfs_support import assembly as asm
 from cfs_support import connection as cn
-from cfs_support import identification as idf
 from cfs_support import frf_model
+from cfs_support import identification as idf
 from cfs_support import modal_weights as mw
 from cfs_support import sampled_modal as sm
-from cfs_support.initial_estimation import initial_estimates
 from cfs_support import truth     # the simulated hardware: measurements and labelled references only
+from cfs_support.experiment import band_select, exact_frf, measure_frf, with_relative_noise
+from cfs_support.initial_estimation import initial_estimates
+from cfs_support.plotting import log_frequency_axis, plot_frf_magnitude, plot_rms_sums, show_table
+from cfs_support.results import Results, rel_norm_diff, thesis_values
 from cfs_support.truth import str2
-from cfs_support.experiment import exact_frf, measure_frf
-from cfs_support.plotting import plot_frf_magnitude, plot_rms_sums, show_table
-from cfs_support.results import Results, thesis_values
 from cfs_support.uff import read_frf_uff
 
+# %%
 t_start = time.perf_counter()
 res = Results("05b_connection_cases", profile)
 t55, t56 = thesis_values("table_5_5"), thesis_values("table_5_6")
@@ -115,11 +122,12 @@ show_table([[d, *np.round(S_bc[k], 4)] for k, d in enumerate(("x", "y"))],
            ["bottom-centre motion", *[s["name"] for s in sensors]],
            caption="Artificial sensors at the bottom-plate centre from the known accelerometer geometry")
 
-cfs_data = {}
-for key, path in zip(("original", "modified"), cfs_files):
-    w_all, H_all, in_names, out_names = read_frf_uff(path)
-    sel = np.flatnonzero((w_all >= cfs_band[0]) & (w_all <= cfs_band[1]))[::freq_stride]
-    cfs_data[key] = (w_all[sel], H_all[sel])
+# %% [markdown]
+# The nine-mode fit of the nominal set, with the hold model:
+
+# %%
+cfs_data = {key: band_select(*read_frf_uff(path)[:2], cfs_band, stride=freq_stride)
+            for key, path in zip(("original", "modified"), cfs_files)}
 w_cfs = cfs_data["original"][0]
 est = initial_estimates(w_cfs, cfs_data["original"][1], 9, actuator_inputs=(3, 4, 5),
                             hold_fs=sample_rate_hz, allow_unstable=True)
@@ -127,8 +135,8 @@ cfs_fit = idf.fit_modal(w_cfs, cfs_data["original"][1], initial=est, fit_actuato
                         hold_fs=sample_rate_hz, max_nfev=cfs_max_nfev, progress=False)
 cfs = cfs_fit.model
 res.claim("sec_5_5.cfs_fit.converged", bool(cfs_fit.converged), note=cfs_fit.message)
-res.claim("sec_5_5.cfs_fit.rel_error", frf_model.total_error(cfs, w_cfs, cfs_data["original"][1], hold_fs=sample_rate_hz)
-          / float(np.sum(np.abs(cfs_data["original"][1]) ** 2)), tol=1e-3,
+res.claim("sec_5_5.cfs_fit.rel_error",
+          frf_model.relative_total_error(cfs, w_cfs, cfs_data["original"][1], hold_fs=sample_rate_hz), tol=1e-3,
           note="36-channel fit (sampled-data model) vs the UFF data: sum|E|^2 / sum|H|^2")
 print(f"[{time.perf_counter() - t_start:.1f} s] CFS fit: {w_cfs.size} frequencies, modes (rad/s) {np.round(cfs.f, 3)}")
 
@@ -149,24 +157,29 @@ print(f"[{time.perf_counter() - t_start:.1f} s] CFS fit: {w_cfs.size} frequencie
 
 # %%
 case_spec = {1: {"n_modes": 2, "actuator": ()}, 2: {"n_modes": 1, "actuator": (0,)}}
-str2_data, str2_fit = {}, {}
-for case, spec in case_spec.items():
+str2_data = {}
+for case in case_spec:
     for d in (1, 2):
         for key, dm in (("original", 0.0), ("modified", str2_mass)):
-            w, H, lab = str2.measure_case_frf(case, d, dm, rng=rng, noise=noise, n_avg=str2_n_avg)
-            sel = (w >= str2_band[0]) & (w <= str2_band[1])
-            str2_data[case, d, key] = (w[sel], H[sel])
+            w, H, _ = str2.measure_case_frf(case, d, dm, rng=rng, noise=noise, n_avg=str2_n_avg)
+            str2_data[case, d, key] = band_select(w, H, str2_band)
+
+# %%
+str2_fit = {}
+for case, spec in case_spec.items():
+    for d in (1, 2):
         w, H = str2_data[case, d, "original"]
         act = spec["actuator"]
         r = idf.fit_modal(w, H, spec["n_modes"], actuator_inputs=act,
                           actuator_poles=[(-150.0, -150.0)] if act else None, fit_actuator_poles=bool(act),
                           allow_unstable=True, progress=False)
         str2_fit[case, d] = r.model
-        rel = frf_model.total_error(r.model, w, H) / float(np.sum(np.abs(H) ** 2))
+        rel = frf_model.relative_total_error(r.model, w, H)
         res.claim(f"fig_5_{5 + case}.case{case}.d{d}.rel_error", rel, tol=0.1,
                   note="Str2 case fit vs its data (sum|E|^2/sum|H|^2); the data carry 1 % sensor noise, "
                        "cross-axis pick-up of the other direction and fixture modes outside the band")
 
+# %%
 fig, axes = plt.subplots(2, 2, figsize=(11, 7))
 for row, case in enumerate((1, 2)):
     for col, d in enumerate((1, 2)):
@@ -199,33 +212,36 @@ plt.tight_layout(); plt.show()
 # weights found at mass #2 are used at mass #1 (invariance of the
 # $\alpha^{(m)}$ with respect to the modification location, 5.4).  Str2's
 # fits include the residual modal weight $\alpha^{(r)}$ of 5.7.
+#
+# The fits and the predictions report what is wrong with them themselves: a
+# `RuntimeWarning` as it happens (e.g. an $\alpha^{(r)}$ the test cannot
+# identify, or a negative one, 5.7), and the same text in the result
+# (`AttachmentWeights.warnings`, `ConnectionPrediction.messages`), which the
+# tables below summarise ("α_res identifiable", "flagged").
 
 # %%
 est_mod = initial_estimates(*cfs_data["modified"], 9, actuator_inputs=(3, 4, 5), hold_fs=sample_rate_hz,
                                 allow_unstable=True)
 f_start = mw.modified_frequency_start(cfs.f, est_mod.f)
-with warnings.catch_warnings(record=True) as caught:
-    warnings.simplefilter("always")
-    cfs_w = mw.identify_attachment_weights(cfs, *cfs_data["modified"], {"bottom_centre": S_bc}, "bottom_centre",
-                                           1.0, mass_unit=lss_mass, hold_fs=sample_rate_hz,
-                                           hold_iterations=hold_iterations, f_modified=f_start)
+cfs_w = mw.identify_attachment_weights(cfs, *cfs_data["modified"], {"bottom_centre": S_bc}, "bottom_centre",
+                                       1.0, mass_unit=lss_mass, hold_fs=sample_rate_hz,
+                                       hold_iterations=hold_iterations, f_modified=f_start)
 res.claim("table_5_5.lss.alpha_converged", cfs_w.converged, note=cfs_w.message)
 print(f"[{time.perf_counter() - t_start:.1f} s] CFS modal weights (unit 0.953 kg):", np.round(cfs_w.alpha, 5))
 
+# %%
 str2_ports = {1: {"mass1": np.array([[1.0, 0.0]]), "mass2": np.array([[0.0, 1.0]])}}
 mod_location = {1: "mass1", 2: "mass2"}
 str2_w = {}
 for case in (1, 2):
     for d in (1, 2):
         w, Hm = str2_data[case, d, "modified"]
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            wt = mw.identify_attachment_weights(str2_fit[case, d], w, Hm, str2_ports[1], mod_location[case], 1.0,
-                                                mass_unit=str2_mass, fit_residual=True)
-        for c in caught:
-            print(f"Case {case} d{d}: warning: {c.message}")
+        wt = mw.identify_attachment_weights(str2_fit[case, d], w, Hm, str2_ports[1], mod_location[case], 1.0,
+                                            mass_unit=str2_mass, fit_residual=True)
         str2_w[case, d] = mw.mass_ratio_normalisation(wt, lss_mass)
         res.claim(f"table_5_5.case{case}.d{d}.alpha_converged", wt.converged, note=wt.message)
+
+# %%
 show_table([[f"Case {c}", d, rows_fmt(str2_w[c, d].alpha), str2_w[c, d].alpha_res, str2_w[c, d].alpha_res_std,
              str2_w[c, d].alpha_res_identifiable, str2_w[c, d].relative_error, str2_w[c, d].converged]
             for c in (1, 2) for d in (1, 2)],
@@ -255,6 +271,8 @@ for i in range(9):
     res.claim(f"table_5_5.lss.modified_{i + 1}_truth_err", abs(lss_mod[i] / lss_truth_mod[i] - 1), tol=5e-3,
               note="identified + LFT vs the modified truth (reference)")
     rows.append([i + 1, lss_orig[i], t55["lss"]["original"][i], lss_mod[i], lss_truth_mod[i], t55["lss"]["modified"][i]])
+
+# %%
 show_table(rows, ["mode", "original (identified)", "original (thesis)", "modified (LFT, identified α)",
                   "modified (truth)", "modified (thesis)"], caption="Table 5.5, Caltech LSS (rad/s)")
 
@@ -264,23 +282,25 @@ show_table(rows, ["mode", "original (identified)", "original (thesis)", "modifie
 # #1 in Case 1, mass #2 in Case 2), by the LFT with its identified weights.
 
 # %%
+# the thesis's Str2 entry that each case/direction's main mode corresponds to: (case, index in Table 5.5)
+th_entry = {(1, 1): ("case1", 2), (2, 1): ("case2", 0), (2, 2): ("case2", 2)}
 rows = []
 for case in (1, 2):
     for d in (1, 2):
         orig = np.sort(str2_fit[case, d].f)
         modf = cn.frequencies_in_band(cn.modified_frequencies(str2_fit[case, d], str2_w[case, d],
                                                               str2_ports[1][mod_location[case]]), (0.3, 150))
-        th_f = {(1, 1): t55["case1"]["original"][2], (2, 1): t55["case2"]["original"][0],
-                (2, 2): t55["case2"]["original"][2]}.get((case, d))
-        th_m = {(1, 1): t55["case1"]["modified"][2], (2, 1): t55["case2"]["modified"][0],
-                (2, 2): t55["case2"]["modified"][2]}.get((case, d))
-        if th_f is not None:
-            res.claim(f"table_5_5.case{case}.d{d}.original_main", orig[-1], thesis=th_f, tol=0.1,
+        if (case, d) in th_entry:
+            key, k = th_entry[case, d]
+            res.claim(f"table_5_5.case{case}.d{d}.original_main", orig[-1], thesis=t55[key]["original"][k], tol=0.1,
                       note="highest identified Str2 mode in the fit band (Case 1: pendulum, Case 2 d1: flexible, "
                            "d2: exciter/structure assembly) vs the thesis's hardware")
-            res.claim(f"table_5_5.case{case}.d{d}.modified_main", modf[modf > 0.5 * orig[-1]][0] if np.any(modf > 0.5 * orig[-1]) else modf[-1],
-                      thesis=th_m, tol=0.2, note="the same mode with 0.614 kg (LFT with the identified alpha)")
+            res.claim(f"table_5_5.case{case}.d{d}.modified_main", cn.shifted_mode(modf, orig[-1]),
+                      thesis=t55[key]["modified"][k], tol=0.2,
+                      note="the same mode with 0.614 kg (LFT with the identified alpha)")
         rows.append([f"Case {case}", d, rows_fmt(orig), rows_fmt(modf)])
+
+# %%
 rows.append(["Case 1 (thesis)", "", t55["case1"]["original"], t55["case1"]["modified"]])
 rows.append(["Case 2 (thesis)", "", t55["case2"]["original"], t55["case2"]["modified"]])
 show_table(rows, ["case", "direction", "original (rad/s)", "modified (LFT, identified α)"],
@@ -303,11 +323,15 @@ show_table(rows, ["case", "direction", "original (rad/s)", "modified (LFT, ident
 # ## Figs. 5.8–5.9 — RMS sums of the original and modified systems
 
 # %%
-fig, axes = plt.subplots(1, 3, figsize=(14, 3.8))
 w, Hm = cfs_data["modified"]
 sysP, portP = cn.attachment_model(cfs, cfs_w, S_bc)
-modP = asm.add_mass(sysP, cfs_w.mass, portP)
-H_lft = exact_frf(modP, w, fs=sample_rate_hz)[:, :6, :6]
+H_lft = exact_frf(asm.add_mass(sysP, cfs_w.mass, portP), w, fs=sample_rate_hz)[:, :6, :6]
+e_lss = rel_norm_diff(H_lft, Hm)
+res.claim("fig_5_8.lss.lft_rel_err", e_lss, tol=0.05,
+          note="sampled-data FRF of the LFT-modified identified CFS vs the modified UFF data (relative 2-norm)")
+
+# %%
+fig, axes = plt.subplots(1, 3, figsize=(14, 3.8))
 plot_rms_sums(axes[0], w, {"original data": cfs_data["original"][1], "modified data": Hm,
                            "modified, LFT of identified model": H_lft},
               styles={"original data": {"ls": ":"}}, title="Fig. 5.8: CFS, 0.953 kg at bottom centre")
@@ -321,9 +345,6 @@ for k, case in enumerate((1, 2)):
                                    "modified, LFT of identified model": exact_frf(modS, w)[:, :2, :1]},
                   styles={"original data": {"ls": ":"}}, title=f"Fig. 5.9: Str2 Case {case}, direction 1")
 plt.tight_layout(); plt.show()
-e_lss = float(np.linalg.norm(H_lft - Hm) / np.linalg.norm(Hm))
-res.claim("fig_5_8.lss.lft_rel_err", e_lss, tol=0.05,
-          note="sampled-data FRF of the LFT-modified identified CFS vs the modified UFF data (relative 2-norm)")
 
 # %% [markdown]
 # ## The "experimental" joined system and the predictions (5.5.4, Table 5.6)
@@ -346,13 +367,13 @@ res.claim("fig_5_8.lss.lft_rel_err", e_lss, tol=0.05,
 exp_settings = dict(noise=noise, n_avg=combined_n_avg, record=combined_record, fs=sample_rate_hz, excitation="chirp",
                     excitation_length=40.96, band=(0.2, 20.0), hold="zoh", grid="excitation")
 w_exp, H_exp, lab_exp = str2.measure_bolted_frf(rng=rng, **exp_settings)
-band_sel = (w_exp >= 1.0) & (w_exp <= 45.0)
-w_exp, H_exp = w_exp[band_sel], H_exp[band_sel]
+w_exp, H_exp = band_select(w_exp, H_exp, (1.0, 45.0))
 bolted_truth = str2.str2_bolted_to_cfs()
 truth_modes = cn.frequencies_in_band(str2.damped_modes(bolted_truth, band=(0.5, 45.0))[0])
 print(f"[{time.perf_counter() - t_start:.1f} s] outputs:", lab_exp["outputs"])
 print("truth joined modes (reference):", np.round(truth_modes, 3))
 
+# %%
 P_sys, P_port = cn.attachment_model(cfs, cfs_w, S_bc)
 # the experiment's channels: CFS inputs to acc1..acc6, Str2 acc1/acc2 of direction 1, of direction 2
 exp_inputs, exp_outputs = list(range(6)), list(range(6)) + [P_sys.noutputs + k for k in (0, 1, 3, 4)]
@@ -360,12 +381,8 @@ S_bolt = str2_ports[1]["mass1"]        # both Str2 directions connect at mass #1
 
 preds = {}
 for case in (1, 2):
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        preds[case] = cn.predict_directional_connection(P_sys, P_port, [str2_fit[case, d] for d in (1, 2)],
-                                                        [str2_w[case, d] for d in (1, 2)], S_bolt, p_weights=cfs_w)
-    for c in caught:
-        print(f"Case {case}: warning: {c.message}")
+    preds[case] = cn.predict_directional_connection(P_sys, P_port, [str2_fit[case, d] for d in (1, 2)],
+                                                    [str2_w[case, d] for d in (1, 2)], S_bolt, p_weights=cfs_w)
     print(f"Case {case}: {preds[case].joined.nstates} states; unstable poles of the full model: "
           f"{np.round(preds[case].unstable_poles, 4)}; flagged: {preds[case].flagged}")
 
@@ -387,11 +404,9 @@ for case in (1, 2):
 str2_w_weighed = {(c, d): mw.weighed_mass_residual(str2_fit[c, d], str2_w[c, d], str2_total_mass)
                   for c in (1, 2) for d in (1, 2)}
 for case in (1, 2):
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        preds[f"{case}w"] = cn.predict_directional_connection(
-            P_sys, P_port, [str2_fit[case, d] for d in (1, 2)], [str2_w_weighed[case, d] for d in (1, 2)], S_bolt,
-            p_weights=cfs_w)
+    preds[f"{case}w"] = cn.predict_directional_connection(
+        P_sys, P_port, [str2_fit[case, d] for d in (1, 2)], [str2_w_weighed[case, d] for d in (1, 2)], S_bolt,
+        p_weights=cfs_w)
     print(f"Case {case}, weighed-mass α_res {[round(str2_w_weighed[case, d].alpha_res, 6) for d in (1, 2)]}: "
           f"unstable poles {np.round(preds[f'{case}w'].unstable_poles, 4)}, flagged {preds[f'{case}w'].flagged}")
 
@@ -413,6 +428,8 @@ for case in (1, 2):
     show_table([[k + 1, o["omega"], o["zeta"], o["fraction_first"], o["origin"]] for k, o in enumerate(org)],
                ["mode", "ω predicted (rad/s)", "ζ", "energy share in the LSS model", "origin"],
                caption=f"Table 5.6, Case {case}: predicted joined modes (before removing the dropped pairs)")
+
+# %%
 th = [[c, rows_fmt([x if x is not None else np.nan for x in t56[f"case{c}"]["combined"]]), t56[f"case{c}"]["origin"]]
       for c in (1, 2)]
 show_table(th, ["case", "thesis: combined (rad/s)", "thesis: origin"], caption="Table 5.6 as printed (targets)")
@@ -442,7 +459,11 @@ for k, case in enumerate((1, 2)):
                   title=f"Fig. 5.{10 + k}: combined behaviour, Case {case} (36 CFS channels)")
 plt.tight_layout(); plt.show()
 
+# %% [markdown]
+# The metric of each prediction, and each truth mode against the nearest
+# predicted mode:
 
+# %%
 ref = truth_modes[truth_modes < 40.0]    # the joined truth's modes below 40 rad/s (reference)
 rows = []
 for case in (1, 2):
@@ -455,6 +476,8 @@ for case in (1, 2):
                   note=f"nearest predicted mode vs the joined truth mode {ref[i]:.4g} rad/s (relative); "
                        "informational bound 50 %")
     rows.append([f"Case {case}", metric[case], rows_fmt(om[om < 45]), rows_fmt(err)])
+
+# %%
 for case in (1, 2):
     om, _, err = cn.predicted_mode_errors(preds[f"{case}w"], ref, band=(0.3, 150))
     res.claim(f"sec_5_7.case{case}_weighed.log_rms_error", metric[f"{case}w"], tol=1.0,
@@ -523,7 +546,12 @@ fits2, weights2 = [str2_fit[2, d] for d in (1, 2)], [str2_w_weighed[2, d] for d 
 
 
 def predict_variant(x):
-    """The Case-2 prediction with the 5.6.3 parameters x (weights modified on purpose: not checked)."""
+    """The Case-2 prediction with the 5.6.3 parameters x (weights modified on purpose: not checked).
+
+    The one ``catch_warnings`` of this page: the search evaluates this at every point it visits, many of
+    them unphysical on purpose, and each would warn; the prediction kept (``preds["2i"]``) carries its
+    own warnings in ``ConnectionPrediction.messages``, printed below.
+    """
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return cn.predict_directional_connection(P_sys, P_port, *cn.improvement_variant(fits2, weights2, x),
@@ -534,6 +562,7 @@ def predict_variant_frf(x):
     return cn.prediction_frf(predict_variant(x), w_exp, exp_inputs, exp_outputs, hold_fs=sample_rate_hz)
 
 
+# %%
 x0 = cn.improvement_start(fits2, weights2)     # from the weighed-mass Case 2
 f_bounds = (0.8 * x0[2], 1.25 * x0[2])
 imp = cn.a_posteriori_improvement(predict_variant_frf, x0, w_exp, H_exp,
@@ -544,6 +573,10 @@ preds["2i"] = predict_variant(imp.x)
 H_pred["2i"] = cn.prediction_frf(preds["2i"], w_exp, exp_inputs, exp_outputs, hold_fs=sample_rate_hz)
 metric["2i"] = cn.log_magnitude_rms_error(w_exp, H_pred["2i"], H_exp, band=metric_band)
 print(f"[{time.perf_counter() - t_start:.1f} s] improvement done")
+for msg in preds["2i"].messages:
+    print("improved Case 2: warning:", msg)
+
+# %%
 show_table([["direction-1 static port inertance α_res (c_x^r)² (1/unit mass)", imp.x0[0], imp.x[0]],
             ["direction-2 static port inertance α_res (c_x^r)²", imp.x0[1], imp.x[1]],
             ["Str2 mode 1 (direction 1) frequency, rad/s", imp.x0[2], imp.x[2]],
@@ -552,6 +585,12 @@ show_table([["direction-1 static port inertance α_res (c_x^r)² (1/unit mass)",
            ["parameter", "start (Case 2, weighed-mass α_res)", "improved"],
            caption=f"5.6.3 improvement: {imp.message}; not determined by the combined data, left at the "
                    f"start: parameters {[k + 1 for k in imp.frozen]}")
+
+# %% [markdown]
+# The improved error, and the metric along Str2's mode-1 frequency at the
+# improved point:
+
+# %%
 res.claim("fig_5_14.improved.log_rms_error", metric["2i"], tol=metric[2],
           note="Case 2 after the a posteriori improvement; bound: Case 2's own error")
 f_scan = cn.metric_along(predict_variant_frf, imp.x, 2, np.linspace(*f_bounds, 7), w_exp, H_exp, band=metric_band)
@@ -642,12 +681,14 @@ plt.tight_layout(); plt.show()
 # %%
 sys3 = str2.str2_case_truth(3, direction="both", twist_port=True)   # the simulated hardware (measurement only)
 w3 = np.geomspace(1.0, 400.0, case3_n_freq)
-H3 = exact_frf(sys3, w3, fs=sample_rate_hz)
-H3 = H3 * (1 + noise / np.sqrt(str2_n_avg) * (rng.standard_normal(H3.shape) + 1j * rng.standard_normal(H3.shape))
-            / np.sqrt(2))                                    # str2_n_avg averaged readings per frequency
-lab3 = {"inputs": list(sys3.input_labels), "outputs": list(sys3.output_labels)}
-oi = {n: k for k, n in enumerate(lab3["outputs"])}
-ii = {n: k for k, n in enumerate(lab3["inputs"])}
+H3 = with_relative_noise(exact_frf(sys3, w3, fs=sample_rate_hz), noise, rng, n_avg=str2_n_avg)
+oi = {n: k for k, n in enumerate(sys3.output_labels)}
+ii = {n: k for k, n in enumerate(sys3.input_labels)}
+
+# %% [markdown]
+# The fit, per input group:
+
+# %%
 # input group: (inputs, modes in the band, below it, above it)
 case3_groups = {"direction 1": (["force_d1_m1", "torque_r2_m1"], 3, 1, 0),
                 "direction 2": (["force_d2_m1", "torque_r1_m1"], 1, 1, 2),
@@ -660,8 +701,10 @@ show_table([[name, np.round(case3.f[g["modes"]], 3).tolist(), np.round(case3.zet
              2 * g["cost"] / noise_level3] for name, g in zip(case3_groups, case3.info["groups"])],
            ["input group", "modes (rad/s)", "damping", "error / noise level"],
            caption="Case 3: the fixture model, fitted per input group with the exact hold")
+
+# %%
 H3_fit = exact_frf(case3.to_statespace(), w3, fs=sample_rate_hz)
-rel3 = float(np.sum(np.abs(H3_fit - H3) ** 2) / np.sum(np.abs(H3) ** 2))
+rel3 = frf_model.relative_error_power(H3_fit, H3)
 res.claim("sec_5_7.case3.fit_rel_error", rel3, tol=2 * noise_level3,
           note="Case 3 model (9 outputs x 5 inputs, twist port included) vs its stepped-sine data, relative error "
                f"power; the noise alone gives about {noise_level3:.2g} (target: within twice that)")
@@ -670,8 +713,14 @@ for ax, (o, i) in zip(axes, [("rotacc_r1_m1", "torque_r1_m1"), ("str2_acc2_d1", 
     plot_frf_magnitude(ax, w3, {"data": H3[:, oi[o], ii[i]], "model": H3_fit[:, oi[o], ii[i]],
                                 "|model - data|": H3_fit[:, oi[o], ii[i]] - H3[:, oi[o], ii[i]]},
                        styles={"data": {"ls": "--"}, "|model - data|": {"ls": ":"}}, title=f"Case 3: {i} → {o}")
-    ax.set_xscale("log")
+    log_frequency_axis(ax)
 plt.tight_layout(); plt.show()
+
+# %% [markdown]
+# Str2's five-direction port at the bolt (translations, twist and the two
+# tilts of mass #1):
+
+# %%
 port_in = [ii[n] for n in ("force_d1_m1", "force_d2_m1", "torque_z_m1", "torque_r2_m1", "torque_r1_m1")]
 port_out = [oi[n] for n in ("acc_d1_m1", "acc_d2_m1", "rotacc_z_m1", "rotacc_r2_m1", "rotacc_r1_m1")]
 K3, K3_port = cn.port_model(case3, port_in, port_out)
@@ -690,19 +739,16 @@ K3, K3_port = cn.port_model(case3, port_in, port_out)
 
 # %%
 cfs_inertia_test = truth.cfs_truth(mass_at_bottom_centre=lss_mass, inertia_at_bottom_centre=lss_inertia)
-w_j, H_j = measure_frf(cfs_inertia_test, rng=rng, **exp_settings)
-sel = np.flatnonzero((w_j >= cfs_band[0]) & (w_j <= cfs_band[1]))[::freq_stride]
-w_j, H_j = w_j[sel], H_j[sel]
+w_j, H_j = band_select(*measure_frf(cfs_inertia_test, rng=rng, **exp_settings), cfs_band, stride=freq_stride)
 S_xyt = mw.sensor_map_at_point(sensors, platform=3, point=(0.0, 0.0), directions=("x", "y", "theta"))
 est_j = initial_estimates(w_j, H_j, 9, actuator_inputs=(3, 4, 5), hold_fs=sample_rate_hz, allow_unstable=True)
-with warnings.catch_warnings(record=True):
-    warnings.simplefilter("always")
-    cfs_wj = mw.identify_attachment_weights(cfs, w_j, H_j, {"bottom_centre_xyt": S_xyt}, "bottom_centre_xyt",
-                                            [1.0, 1.0, lss_inertia / lss_mass], mass_unit=lss_mass,
-                                            hold_fs=sample_rate_hz, hold_iterations=hold_iterations,
-                                            f_modified=mw.modified_frequency_start(cfs.f, est_j.f))
+cfs_wj = mw.identify_attachment_weights(cfs, w_j, H_j, {"bottom_centre_xyt": S_xyt}, "bottom_centre_xyt",
+                                        [1.0, 1.0, lss_inertia / lss_mass], mass_unit=lss_mass,
+                                        hold_fs=sample_rate_hz, hold_iterations=hold_iterations,
+                                        f_modified=mw.modified_frequency_start(cfs.f, est_j.f))
 res.claim("sec_5_7.case3.cfs_inertia_test.alpha_converged", cfs_wj.converged, note=cfs_wj.message)
 print("CFS modal weights from the mass + inertia test (unit 0.953 kg):", np.round(cfs_wj.alpha, 5))
+
 
 # %% [markdown]
 # **The Case-3 prediction.** The CFS weights are converted to a 1 kg unit
@@ -716,16 +762,14 @@ print("CFS modal weights from the mass + inertia test (unit 0.953 kg):", np.roun
 # %%
 cfs_w_kg = mw.mass_ratio_normalisation(cfs_wj, 1.0)        # Str2's port is calibrated in N and kg
 P3, P3_port = cn.attachment_model(cfs, cfs_w_kg, S_xyt, n_ground=2)
-with warnings.catch_warnings(record=True) as caught:
-    warnings.simplefilter("always")
-    preds[3] = cn.predict_connection(P3, K3, P3_port, K3_port, weights=[cfs_wj], n_drop=0)
-for c in caught:
-    print("Case 3: warning:", c.message)
+preds[3] = cn.predict_connection(P3, K3, P3_port, K3_port, weights=[cfs_wj], n_drop=0)
 outs3 = list(range(6)) + [P3.noutputs + oi[n] for n in ("str2_acc1_d1", "str2_acc2_d1", "str2_acc1_d2", "str2_acc2_d2")]
 H_pred[3] = cn.prediction_frf(preds[3], w_exp, exp_inputs, outs3, hold_fs=sample_rate_hz)
 metric[3] = cn.log_magnitude_rms_error(w_exp, H_pred[3], H_exp, band=metric_band)
 om3, pairs3, err3 = cn.predicted_mode_errors(preds[3], ref, band=(0.3, 150))
 print("Case 3 predicted modes (rad/s):", np.round(om3[om3 < 45], 3))
+
+# %%
 res.claim("sec_5_7.case3.log_rms_error", metric[3], tol=0.1,
           note="Case 3 prediction, all 60 channels, 3-40 rad/s (target: below 0.1 decade)")
 res.claim("sec_5_7.case3.max_mode_freq_err", float(np.max(np.abs(err3))), tol=0.01, expected=True,
@@ -751,6 +795,8 @@ show_table([[i + 1, ref[i], om3[pairs3[i][0]], err3[i], err3x[i]] for i in range
            ["mode", "truth joined (reference)", "Case 3 predicted", "rel. error",
             "rel. error with the exact fixture model (reference)"],
            caption="Case 3: predicted vs the joined truth")
+
+# %%
 fig, axes = plt.subplots(1, 2, figsize=(12, 4))
 plot_rms_sums(axes[0], w_exp, {"experimental combined": H_exp[:, :6], "predicted Case 2": H_pred[2][:, :6],
                                "predicted Case 3": H_pred[3][:, :6]},
@@ -776,6 +822,11 @@ for case in (1, 2):
                      "yes" if wt.alpha_res_identifiable else "no: prediction flagged"])
 show_table(rows, ["case", "direction", "α_res (unit 0.953 kg)", "std. error", "sign", "identifiable"],
            caption="Residual modal weights")
+
+# %% [markdown]
+# The unstable poles of every prediction:
+
+# %%
 for case in (1, 2, "1w", "2w", "2i", 3):
     up = preds[case].unstable_poles
     print(f"Case {case}: {up.size} unstable poles in the full connected model" +
@@ -818,6 +869,8 @@ for case in (1, 2, "1w", "2w", "2i", 3):
 print({k: round(v, 4) for k, v in metric.items()})
 show_table([[f"Case {k}", metric[k]] for k in (1, 2, "1w", "2w", "2i", 3)], ["prediction", "log-RMS error (decades)"],
            caption="Prediction-quality metric, 3-40 rad/s, all 60 channels")
+
+# %%
 res.claim("sec_5_6.ordering.case1_worse_than_case2", bool(metric[1] > metric[2]), expected=True,
           note=f"E1 = {metric[1]:.4g}, E2 = {metric[2]:.4g}")
 res.claim("sec_5_6.ordering_weighed.case1_worse_than_case2", bool(metric["1w"] > metric["2w"]), expected=True,
