@@ -18,7 +18,12 @@ holds the few operations they all need, so that each idea is written once:
   model (notebook 07);
 * :func:`discretize` -- the exact sampled-data model with a zero- (or
   first-) order hold, the D/A converter of the 200 Hz CFS computer
-  (Sections 3.2 and 7.2.2).
+  (Sections 3.2 and 7.2.2);
+* :func:`gain_at` -- the largest singular value of a system's response at
+  one point of the s- or z-plane (e.g. a controller's gain at the Nyquist
+  frequency);
+* :func:`smallest_poles` -- the poles nearest the origin (e.g. the pair that
+  drops out of a connection constraint, 4.4.3, 5.7).
 """
 from __future__ import annotations
 
@@ -37,6 +42,8 @@ __all__ = [
     "channel_indices",
     "subsystem",
     "discretize",
+    "gain_at",
+    "smallest_poles",
 ]
 
 
@@ -234,3 +241,71 @@ def discretize(sys: control.StateSpace | control.TransferFunction, fs: float = 2
     if not np.isscalar(fs) or not np.isfinite(fs) or fs <= 0:
         raise ValueError(f"fs must be a positive sampling rate in Hz, got {fs!r}")
     return control.sample_system(s, 1.0 / fs, method=hold)
+
+
+def gain_at(sys: control.StateSpace | control.TransferFunction, point: complex) -> float:
+    """Gain of a system at one point: the largest singular value of ``G(point)``.
+
+    ``point`` is ``s`` for a continuous system and ``z`` for a discrete one:
+    e.g. ``gain_at(Kd, 1.0)`` is the DC gain of a discrete controller and
+    ``gain_at(Kd, -1.0)`` (``z = exp(j pi)``) its gain at the Nyquist
+    frequency, where the one-sample computation delay of the 200 Hz CFS
+    computer (7.2.2) makes a large controller gain dangerous.
+
+    Parameters
+    ----------
+    sys : control.StateSpace or control.TransferFunction
+    point : complex
+        Where to evaluate the response (``s`` or ``z``).
+
+    Returns
+    -------
+    float
+        ``||G(point)||_2``.
+
+    Raises
+    ------
+    TypeError
+        ``sys`` is not a system.
+    ValueError
+        ``point`` not a finite number.
+    """
+    if not isinstance(sys, (control.StateSpace, control.TransferFunction)):
+        raise TypeError(f"sys must be a control.StateSpace, got {type(sys).__name__}")
+    if not np.isscalar(point) or not np.isfinite(point):
+        raise ValueError(f"point must be a finite complex number, got {point!r}")
+    G = np.asarray(sys(point))
+    return float(np.linalg.norm(np.atleast_2d(G), 2))
+
+
+def smallest_poles(sys: control.StateSpace, n: int) -> np.ndarray:
+    """The ``n`` poles of smallest modulus (eigenvalues of ``A``), nearest the origin first.
+
+    In a connection of two structures by the constraint of Fig. 4.13, one
+    pair per connected degree of freedom drops to ``s = 0``; a residual in
+    the attachment channels moves it to a spurious mode or a real unstable
+    pole (5.7).  This returns that pair for inspection.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+    n : int
+        How many poles (1 <= n <= number of states).
+
+    Returns
+    -------
+    (n,) complex array
+
+    Raises
+    ------
+    TypeError
+        ``sys`` is not a state-space system.
+    ValueError
+        ``n`` out of range.
+    """
+    if not isinstance(sys, control.StateSpace):
+        raise TypeError(f"sys must be a control.StateSpace, got {type(sys).__name__}")
+    if int(n) != n or not 1 <= n <= sys.nstates:
+        raise ValueError(f"n must be an integer in 1..{sys.nstates}, got {n!r}")
+    lam = np.linalg.eigvals(sys.A)
+    return lam[np.argsort(np.abs(lam))[: int(n)]]
