@@ -65,6 +65,9 @@ __all__ = [
     "metric_along",
     "improvement_start",
     "improvement_variant",
+    "static_port_compliance",
+    "residual_spurious_pole",
+    "shifted_mode",
 ]
 
 
@@ -610,6 +613,42 @@ def frequencies_in_band(f: ArrayLike, band: tuple[float, float] = (0.5, 150.0)) 
     return fa[(fa >= lo) & (fa <= hi)]
 
 
+def shifted_mode(f_modified: ArrayLike, f_original: float, min_ratio: float = 0.5) -> float:
+    """The frequency a mode moves to when a mass is attached (Table 5.5).
+
+    An added mass lowers every frequency, but not below ``min_ratio`` times
+    its original value for a test mass small against the structure: the
+    mode ``f_original`` is matched with the lowest modified frequency above
+    ``min_ratio * f_original`` (or the highest modified one if none is).
+
+    Parameters
+    ----------
+    f_modified : array_like
+        Sorted frequencies of the modified model (e.g.
+        :func:`frequencies_in_band` of :func:`modified_frequencies`).
+    f_original : float
+        The original mode's frequency (> 0).
+    min_ratio : float
+        Lowest plausible ratio modified/original, in (0, 1].
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ValueError
+        No modified frequency, or bad ``f_original`` / ``min_ratio``.
+    """
+    fm = np.atleast_1d(np.asarray(f_modified, float))
+    if fm.ndim != 1 or fm.size == 0 or np.any(np.isnan(fm)):
+        raise ValueError("f_modified must be a non-empty 1-D array of frequencies")
+    if not (np.isfinite(f_original) and f_original > 0 and 0 < min_ratio <= 1):
+        raise ValueError(f"need f_original > 0 and 0 < min_ratio <= 1, got {f_original!r}, {min_ratio!r}")
+    above = fm > min_ratio * f_original
+    return fm[above][0] if np.any(above) else fm[-1]
+
+
 def modified_frequencies(base: ModalModel, weights: AttachmentWeights, sensor_map: ArrayLike) -> np.ndarray:
     """Natural frequencies of an identified model with its test mass attached (Table 5.5).
 
@@ -917,3 +956,68 @@ def improvement_variant(models: Sequence[ModalModel], weights: Sequence[Attachme
                                        message="a posteriori", location=wk.location, mass=wk.mass,
                                        mass_unit=wk.mass_unit, identifiable=wk.identifiable))
     return models, out_w
+
+
+# ============================================================ the dropped pair and a residual (5.7)
+def static_port_compliance(model: ModalModel, port_input: int, port_output: int) -> float:
+    """Summed static compliance of the modes at a port, ``G = sum_m b^(m)_x c^(m)_x / f_m^2`` (5.7).
+
+    Near ``s = 0`` the modal part of an inertance port channel is ``s^2 G``
+    (each mode ``c b (-w^2)/(f^2 - w^2 + ...)`` tends to ``c b s^2 / f^2``),
+    so the port of a connection is ``r + s^2 G`` with ``r`` the attachment
+    residuals: the dropped pair moves to ``s^2 = -r/G``
+    (:func:`residual_spurious_pole`).
+
+    Parameters
+    ----------
+    model : ModalModel
+        Inertance attachment model.
+    port_input, port_output : int
+        The port's input (force) and output (acceleration) channels.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ValueError
+        Out-of-range channels.
+    """
+    if not 0 <= int(port_input) < model.nu or not 0 <= int(port_output) < model.ny:
+        raise ValueError(f"port ({port_input}, {port_output}) out of range for a model with {model.nu} inputs "
+                         f"and {model.ny} outputs")
+    return float(np.sum(model.b[:, int(port_input)] * model.c[int(port_output)] / model.f ** 2))
+
+
+def residual_spurious_pole(residual: float, compliance: float) -> complex:
+    """Where a residual ``r`` in the port moves the dropped pair: ``s = sqrt(-r/G)`` (5.7).
+
+    With port channels ``r + s^2 G`` (:func:`static_port_compliance`) the
+    pair that drops out of the connection constraint (a double pole at 0
+    without residual) goes to the zeros ``s^2 = -r/G``: a spurious undamped
+    mode ``+-j sqrt(r/G)`` for ``r > 0``, and a real unstable pole
+    ``+sqrt(|r|/G)`` for ``r < 0`` -- the thesis's unstable predictions from
+    a negative ``alpha^(r)``.  Valid while ``sqrt(|r|/G)`` is far below the
+    first mode (small-s expansion).
+
+    Parameters
+    ----------
+    residual : float
+        Summed attachment residual ``r`` of both structures at the port.
+    compliance : float
+        Summed static compliance ``G`` (nonzero).
+
+    Returns
+    -------
+    complex
+        The principal square root of ``-r/G``.
+
+    Raises
+    ------
+    ValueError
+        A zero or non-finite ``compliance``, or a non-finite ``residual``.
+    """
+    if not (np.isfinite(residual) and np.isfinite(compliance)) or compliance == 0:
+        raise ValueError(f"need a finite residual and a finite nonzero compliance, got {residual!r}, {compliance!r}")
+    return complex(np.sqrt(complex(-residual / compliance)))

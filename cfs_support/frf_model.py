@@ -38,6 +38,11 @@ __all__ = [
     "channel_errors",
     "total_error",
     "rms_response",
+    "inverse_rms_weight",
+    "input_relative_errors",
+    "relative_misfit",
+    "relative_total_error",
+    "relative_error_power",
     "window_relative_errors",
     "hold_period",
     "zoh_factor",
@@ -108,6 +113,164 @@ def rms_response(H: ArrayLike) -> np.ndarray:
     """
     A = as_frd_array(H)
     return np.sqrt(np.sum(np.abs(A) ** 2, axis=(1, 2)))
+
+
+def inverse_rms_weight(H: ArrayLike) -> np.ndarray:
+    """Per-channel fit weights ``1 / RMS_k |H_ij(w_k)|`` (3.4.4, 6.4).
+
+    Weighting each channel of a fit by the inverse of its RMS magnitude over
+    the frequencies makes channels of very different size count alike in the
+    error of eq. 3.5: the nominal model of Chapter 6 is fitted to voice-coil
+    columns (force input) and a proof-mass column (displacement input, much
+    larger numbers) together, "columns weighted by their RMS".
+
+    Parameters
+    ----------
+    H : (nf, ny, nu) array
+        Measured FRF.
+
+    Returns
+    -------
+    (ny, nu) array
+        ``1 / sqrt(mean_k |H_ij(w_k)|^2)``, for the ``weight`` argument of
+        :func:`cfs_support.identification.fit_modal`.
+
+    Raises
+    ------
+    ValueError
+        Not FRF data, or a channel that is identically zero (no weight).
+    """
+    A = as_frd_array(H)
+    rms = np.sqrt(np.mean(np.abs(A) ** 2, axis=0))
+    if np.any(rms == 0):
+        raise ValueError("a channel of H is identically zero: its inverse-RMS weight is undefined")
+    return 1.0 / rms
+
+
+def input_relative_errors(model: ModalModel, omega: ArrayLike, H: ArrayLike) -> np.ndarray:
+    """Relative error of a model per input column, ``||T_:j - gamma_:j|| / ||gamma_:j||`` (3.4.4).
+
+    The 2-norm over all frequencies and outputs of the misfit of one input
+    column (one excitation of the modal test), relative to the data of that
+    column: one number per actuator, e.g. per voice coil and proof mass of
+    the nominal model of 6.4.
+
+    Parameters
+    ----------
+    model : ModalModel
+    omega : (nf,) array
+    H : (nf, ny, nu) array
+        Measured FRF.
+
+    Returns
+    -------
+    (nu,) array
+
+    Raises
+    ------
+    ValueError
+        Data that do not match the grid or the model's channels, or an input
+        column that is identically zero.
+    """
+    w, A = as_frd_data(omega, H, shape=(model.ny, model.nu))
+    scale = np.linalg.norm(A, axis=(0, 1))
+    if np.any(scale == 0):
+        raise ValueError("an input column of H is identically zero: its relative error is undefined")
+    E = model.frd(w) - A
+    return np.linalg.norm(E, axis=(0, 1)) / scale
+
+
+def relative_misfit(model: ModalModel, omega: ArrayLike, H: ArrayLike) -> np.ndarray:
+    """Pointwise relative misfit ``|T_ij(w_k) - gamma_ij(w_k)| / |gamma_ij(w_k)|`` of a model (3.4.4).
+
+    Every frequency and channel on its own, so the median and the largest
+    misfit (e.g. at an anti-resonance, where the data are small) can be
+    read off.
+
+    Parameters
+    ----------
+    model : ModalModel
+    omega : (nf,) array
+    H : (nf, ny, nu) array
+        Measured FRF, no zero entries.
+
+    Returns
+    -------
+    (nf, ny, nu) array
+
+    Raises
+    ------
+    ValueError
+        Data that do not match the grid or the model's channels, or a zero
+        data value.
+    """
+    w, A = as_frd_data(omega, H, shape=(model.ny, model.nu))
+    mag = np.abs(A)
+    if np.any(mag == 0):
+        raise ValueError("H has zero entries: the relative misfit is undefined there")
+    return np.abs(model.frd(w) - A) / mag
+
+
+def relative_total_error(model: ModalModel, omega: ArrayLike, H: ArrayLike, hold_fs: float | None = None) -> float:
+    """The error of eq. 3.5 relative to the data, ``sum |T - gamma|^2 / sum |gamma|^2`` (3.4.4).
+
+    :func:`total_error` divided by the energy of the data over all
+    frequencies and channels: a fit at the noise level gives about the
+    noise power (e.g. ``noise^2`` for relative sensor noise).
+
+    Parameters
+    ----------
+    model : ModalModel
+    omega : (nf,) array
+    H : (nf, ny, nu) array
+        Measured FRF.
+    hold_fs : float, optional
+        As in :func:`total_error`.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ValueError
+        Bad data (see :func:`total_error`), or data identically zero.
+    """
+    energy = float(np.sum(np.abs(np.asarray(H)) ** 2))
+    if energy == 0:
+        raise ValueError("H is identically zero: a relative error is undefined")
+    return total_error(model, omega, H, hold_fs=hold_fs) / energy
+
+
+def relative_error_power(H_model: ArrayLike, H: ArrayLike) -> float:
+    """``sum |H_model - H|^2 / sum |H|^2`` over all frequencies and channels (3.4.4).
+
+    The relative error power of any model's FRF (e.g. a state-space model
+    through the exact hold, :func:`cfs_support.experiment.exact_frf`)
+    against data; for relative sensor noise of level ``sigma`` averaged
+    ``n`` times, a perfect model gives about ``sigma^2 / n``.
+
+    Parameters
+    ----------
+    H_model, H : array_like
+        Same shape.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ValueError
+        Shapes that differ, or ``H`` identically zero.
+    """
+    Hm, A = np.asarray(H_model), np.asarray(H)
+    if Hm.shape != A.shape:
+        raise ValueError(f"cannot compare FRFs of shapes {Hm.shape} and {A.shape}")
+    energy = np.sum(np.abs(A) ** 2)
+    if energy == 0:
+        raise ValueError("H is identically zero: a relative error is undefined")
+    return float(np.sum(np.abs(Hm - A) ** 2) / energy)
 
 
 def window_relative_errors(model: ModalModel, omega: ArrayLike, H: ArrayLike, band: tuple[float, float],

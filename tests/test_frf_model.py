@@ -199,3 +199,61 @@ def test_free_parameter_mask_blocks_and_errors():
         free_parameter_mask(lay, np.ones(3, bool))
     with pytest.raises(ValueError, match="residual must be"):
         ModalParameterLayout(2, 3, 2, "inertance", "bogus", ())
+
+
+def test_inverse_rms_weight_and_input_relative_errors():
+    from cfs_support.frf_model import input_relative_errors, inverse_rms_weight
+
+    w = np.linspace(1.0, 10.0, 40)
+    model = ModalModel(f=[3.0, 7.0], zeta=[0.02, 0.03], c=[[1.0, 0.5], [0.2, -1.0]], b=[[1.0, 0.3], [0.4, 2.0]])
+    H = model.frd(w)
+    W = inverse_rms_weight(H)
+    assert W.shape == (2, 2)
+    # the weighted data have unit RMS in every channel
+    assert np.allclose(np.sqrt(np.mean(np.abs(H * W) ** 2, axis=0)), 1.0, rtol=1e-13)
+    assert np.allclose(input_relative_errors(model, w, H), 0.0)
+    # a 10 % error in input column 1 only
+    H2 = H.copy()
+    H2[:, :, 1] *= 1.1
+    e = input_relative_errors(model, w, H2)
+    assert e[0] == pytest.approx(0.0, abs=1e-15)
+    assert e[1] == pytest.approx(0.1 / 1.1, rel=1e-12)
+    with pytest.raises(ValueError, match="identically zero"):
+        inverse_rms_weight(np.zeros((4, 1, 1)))
+    with pytest.raises(ValueError):
+        input_relative_errors(model, w, H[:, :1])
+
+
+def test_relative_misfit_is_pointwise():
+    from cfs_support.frf_model import relative_misfit
+
+    w = np.linspace(1.0, 10.0, 25)
+    model = ModalModel(f=[3.0], zeta=[0.05], c=[[1.0], [0.5]], b=[[1.0, 2.0]])
+    H = model.frd(w)
+    assert np.all(relative_misfit(model, w, H) == 0)
+    H2 = H.copy()
+    H2[4, 1, 0] *= 1.25          # one value 25 % high: misfit 0.2 there only
+    mis = relative_misfit(model, w, H2)
+    assert mis[4, 1, 0] == pytest.approx(0.2, rel=1e-12)
+    assert np.count_nonzero(mis) == 1
+    H2[0, 0, 0] = 0.0
+    with pytest.raises(ValueError, match="zero entries"):
+        relative_misfit(model, w, H2)
+
+
+def test_relative_total_error_and_error_power():
+    from cfs_support.frf_model import relative_error_power, relative_total_error, total_error
+
+    w = np.linspace(1.0, 10.0, 30)
+    model = ModalModel(f=[3.0, 7.0], zeta=[0.02, 0.03], c=[[1.0, 0.5]], b=[[1.0], [0.4]])
+    H = model.frd(w)
+    assert relative_total_error(model, w, H) == 0.0
+    # data 10 % larger everywhere: relative error power (0.1/1.1)^2
+    assert relative_total_error(model, w, 1.1 * H) == pytest.approx((0.1 / 1.1) ** 2, rel=1e-12)
+    assert relative_total_error(model, w, 1.1 * H) == pytest.approx(
+        total_error(model, w, 1.1 * H) / np.sum(np.abs(1.1 * H) ** 2), rel=1e-14)
+    assert relative_error_power(H, 1.1 * H) == pytest.approx((0.1 / 1.1) ** 2, rel=1e-12)
+    with pytest.raises(ValueError, match="identically zero"):
+        relative_error_power(H, np.zeros_like(H))
+    with pytest.raises(ValueError, match="shapes"):
+        relative_error_power(H, H[:3])
