@@ -379,6 +379,15 @@ def log_magnitude_rms_error(omega: ArrayLike, H_pred: ArrayLike, H_exp: ArrayLik
 def match_modes(predicted: ArrayLike, reference: ArrayLike) -> tuple[list[tuple[int, int]], np.ndarray]:
     """Pair predicted with reference frequencies (min total |log ratio|, Table 5.6).
 
+    The total ``sum |log(f_pred / f_ref)|`` is the same for every pairing of
+    modes that lie on one side of each other (predicted ``p1 < p2`` both
+    above references ``r1 < r2``: ``log(p1/r1) + log(p2/r2) = log(p2/r1) +
+    log(p1/r2)``), an exact tie that round-off would decide (a different
+    pairing under another BLAS kernel).  Ties are broken toward the closest
+    pairs by a strictly concave term ``1e-8 sqrt|log ratio|`` (a clean match
+    stays a match, a miss is reported as one), far below any difference of
+    the totals that is not a tie.
+
     Parameters
     ----------
     predicted, reference : array_like
@@ -395,7 +404,7 @@ def match_modes(predicted: ArrayLike, reference: ArrayLike) -> tuple[list[tuple[
     if p.size == 0 or r.size == 0 or np.any(p <= 0) or np.any(r <= 0):
         raise ValueError("predicted and reference must be non-empty positive frequencies")
     C = np.abs(np.log(p[:, None] / r[None, :]))
-    ip, ir = linear_sum_assignment(C)
+    ip, ir = linear_sum_assignment(C + 1e-8 * np.sqrt(C))
     o = np.argsort(ir)
     pairs = [(int(ip[k]), int(ir[k])) for k in o]
     return pairs, np.array([p[i] / r[j] - 1 for i, j in pairs])

@@ -381,3 +381,20 @@ def test_shifted_mode_picks_the_moved_mode():
         cn.shifted_mode([], 10.0)
     with pytest.raises(ValueError, match="min_ratio"):
         cn.shifted_mode([1.0], 10.0, min_ratio=0.0)
+
+
+def test_match_modes_breaks_exact_ties_toward_the_closest_pair():
+    """Notebook 05b, Case 2: predicted 10.2557 and 11.0884 rad/s for the truth modes 4.6792 and
+    10.2264.  Both pairings have the same total |log ratio| (an exact tie), so round-off used to
+    pick one (1.3697 / 0.0029 under Haswell kernels, 1.1918 / 0.0843 under Sandybridge); the
+    clean 0.29 % match is kept for any perturbation of the inputs at the 1e-13 level."""
+    p0, r0 = np.array([10.2557, 11.0884]), np.array([4.6792, 10.2264])
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        p = p0 * (1 + 1e-13 * rng.standard_normal(2))
+        r = r0 * (1 + 1e-13 * rng.standard_normal(2))
+        pairs, err = cn.match_modes(p, r)
+        assert pairs == [(1, 0), (0, 1)]
+        assert np.allclose(err, [11.0884 / 4.6792 - 1, 10.2557 / 10.2264 - 1], rtol=1e-9)
+    # not a tie: the minimum total still decides
+    assert cn.match_modes([4.0, 11.0], [4.2, 10.0])[0] == [(0, 0), (1, 1)]
