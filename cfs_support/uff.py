@@ -12,9 +12,21 @@ other modal-analysis tools can read the simulated measurements of thesis
   uniaxial accelerometer or a strut actuator is given direction 1 of a node
   whose local x-axis is its sensitive axis - the node/direction metadata is
   for other tools, the reader identifies channels by name);
-* the abscissa in Hz (UFF convention; converted from and to rad/s), the
-  ordinate as complex double precision;
+* the abscissa in Hz (UFF convention; converted from and to rad/s) or in
+  rad/s, stated in the abscissa units label (record 8), the ordinate as
+  complex double precision;
+* the response form in the ordinate (numerator) specific data type of
+  record 9: displacement (8), velocity (11) or acceleration (12), i.e.
+  receptance, mobility or accelerance (``'inertance'`` in
+  :mod:`cfs_support.modal`), and the input quantity in the ordinate
+  denominator type of record 10 (force 13, ...);
 * ``id1`` = description, ``id2`` = ``"<output>/<input>"``, ``id4`` = units.
+
+:func:`read_frf_uff` reads the form and the abscissa units back
+(``return_meta=True``), so a file written by another tool is read in rad/s
+with its response form known.  Arrays stored as ``(n_out, n_freq, n_in)``
+are accepted and returned through an explicit ``layout`` argument
+(:func:`cfs_support.validation.frd_layout`).
 
 By default files are written in the binary variant ("58b"), which stores
 doubles exactly; ``binary=False`` writes ASCII (pyuff writes the abscissa
@@ -27,12 +39,22 @@ from pathlib import Path
 
 import numpy as np
 
-from .validation import as_frequency_grid, as_frd_array
+from .validation import FRD_LAYOUT, as_frd_array, as_frequency_grid, frd_layout
 
-__all__ = ["write_frf_uff", "read_frf_uff"]
+__all__ = ["write_frf_uff", "read_frf_uff", "FORM_OF_QUANTITY", "QUANTITY_OF_FORM"]
 
 _SPEC = {"acceleration": 12, "force": 13, "displacement": 8, "velocity": 11,
          "moment": 13, "unknown": 0}
+_QUANTITY_OF_CODE = {8: "displacement", 11: "velocity", 12: "acceleration", 13: "force", 0: "unknown",
+                     1: "general", 9: "reaction force"}
+#: response form (:data:`cfs_support.modal.FORMS`) of an FRF whose ordinate numerator is this quantity
+FORM_OF_QUANTITY = {"displacement": "receptance", "velocity": "mobility", "acceleration": "inertance"}
+#: ordinate quantity written for a response form, with the usual aliases of the forms
+QUANTITY_OF_FORM = {"receptance": "displacement", "compliance": "displacement",
+                    "dynamic flexibility": "displacement", "dynamic_flexibility": "displacement",
+                    "mobility": "velocity", "inertance": "acceleration", "accelerance": "acceleration"}
+_HZ_LABELS = {"hz", "hertz", "1/s", "cps"}
+_RAD_LABELS = {"rad/s", "rad/sec", "rad s^-1", "rad/s.", "radians/s", "radian/s", "rps(rad)"}
 _IGNORED_TYPES = (151, 164)       # header and units records may precede the data
 
 
@@ -67,9 +89,31 @@ def _check_nodes(nodes, n, default_start, what):
     return out
 
 
+def _output_quantity(output_quantity, form):
+    if form is None:
+        return "acceleration" if output_quantity is None else output_quantity
+    key = str(form).strip().lower()
+    if key not in QUANTITY_OF_FORM:
+        raise ValueError(f"unknown response form {form!r}; use one of {sorted(QUANTITY_OF_FORM)}")
+    q = QUANTITY_OF_FORM[key]
+    if output_quantity is not None and output_quantity != q:
+        raise ValueError(f"form={form!r} means output quantity {q!r}, but output_quantity={output_quantity!r}")
+    return q
+
+
+def _abscissa_units(units):
+    key = str(units).strip().lower()
+    if key in _HZ_LABELS:
+        return "Hz"
+    if key in _RAD_LABELS:
+        return "rad/s"
+    raise ValueError(f"abscissa_units must be 'Hz' or 'rad/s', got {units!r}")
+
+
 def write_frf_uff(path, omega, H, input_names, output_names, input_nodes=None,
-                  output_nodes=None, input_quantities=None, output_quantity="acceleration",
-                  description="CFS simulated FRF", binary=True):
+                  output_nodes=None, input_quantities=None, output_quantity=None,
+                  description="CFS simulated FRF", binary=True, *, form=None, abscissa_units="Hz",
+                  layout=None):
     """Write a MIMO FRF set as UFF type-58 records (one per channel pair).
 
     Parameters
@@ -88,17 +132,29 @@ def write_frf_uff(path, omega, H, input_names, output_names, input_nodes=None,
     input_quantities : sequence of str, optional
         Per input: ``"force"`` (default), ``"displacement"``, ``"moment"``...
         (ordinate-denominator specific data type).
-    output_quantity : str
-        Ordinate-numerator data type (default ``"acceleration"``).
+    output_quantity : str, optional
+        Ordinate-numerator data type: ``"acceleration"`` (the default when
+        ``form`` is not given either), ``"velocity"``, ``"displacement"``.
     description : str
         Written to ``id1`` (at most 80 characters).
     binary : bool
         Binary 58b (exact doubles, default) or ASCII.
+    form : str, optional
+        Response form instead of ``output_quantity``: ``'receptance'``
+        (aliases ``'compliance'``, ``'dynamic flexibility'``),
+        ``'mobility'``, ``'inertance'`` (alias ``'accelerance'``).
+    abscissa_units : {'Hz', 'rad/s'}
+        Units of the abscissa written to the file (label of record 8).
+    layout : str, optional
+        Axis order of ``H`` (:func:`cfs_support.validation.frd_layout`),
+        e.g. ``'ny,nf,nu'`` for an ``(n_out, n_freq, n_in)`` array.
     """
     import pyuff
 
     w = as_frequency_grid(omega)
-    H = as_frd_array(H, nf=w.size)
+    H = as_frd_array(H, nf=w.size, layout=layout)
+    output_quantity = _output_quantity(output_quantity, form)
+    units = _abscissa_units(abscissa_units)
     if w.size < 2:
         raise ValueError("a UFF 58 record needs at least 2 frequencies")
     nf, ny, nu = H.shape
@@ -119,7 +175,7 @@ def write_frf_uff(path, omega, H, input_names, output_names, input_nodes=None,
     path = Path(path)
     if path.exists():
         path.unlink()
-    f_hz = w / (2 * np.pi)
+    x = w / (2 * np.pi) if units == "Hz" else w
     uf = pyuff.UFF(str(path))
     sets = []
     for j in range(nu):
@@ -131,10 +187,10 @@ def write_frf_uff(path, omega, H, input_names, output_names, input_nodes=None,
                 "rsp_ent_name": output_names[i], "ref_ent_name": input_names[j],
                 "id1": description, "id2": f"{output_names[i]}/{input_names[j]}",
                 "id3": "cfs_support.uff", "id4": f"{output_quantity}/{input_quantities[j]} SI",
-                "id5": "abscissa Hz",
-                "x": f_hz, "data": H[:, i, j].astype(complex),
+                "id5": f"abscissa {units}",
+                "x": x, "data": H[:, i, j].astype(complex),
                 "abscissa_spacing": 0, "abscissa_spec_data_type": 18,
-                "abscissa_axis_units_lab": "Hz",
+                "abscissa_axis_units_lab": units,
                 "ordinate_spec_data_type": _SPEC[output_quantity],
                 "orddenom_spec_data_type": _SPEC[input_quantities[j]],
             })
@@ -142,26 +198,46 @@ def write_frf_uff(path, omega, H, input_names, output_names, input_nodes=None,
     return path
 
 
-def read_frf_uff(path):
+def read_frf_uff(path, *, layout=None, return_meta=False):
     """Read a MIMO FRF set written as UFF type-58 records.
+
+    Parameters
+    ----------
+    path : str or Path
+    layout : str, optional
+        Axis order of the returned ``H`` (:func:`cfs_support.validation.frd_layout`);
+        default ``'nf,ny,nu'``; ``'ny,nf,nu'`` returns ``(n_out, n_freq, n_in)``.
+    return_meta : bool
+        Also return a dict of what the headers state (see below).
 
     Returns
     -------
     omega : ndarray, shape (nf,)
-        Frequencies in rad/s.
-    H : ndarray, shape (nf, ny, nu)
+        Frequencies in rad/s (converted from Hz unless the abscissa units
+        label of the records says rad/s).
+    H : ndarray, shape (nf, ny, nu) (or as ``layout``)
     input_names, output_names : list of str
         In order of first appearance in the file.
+    meta : dict, only if ``return_meta``
+        ``form`` (``'receptance'``, ``'mobility'``, ``'inertance'``, or
+        ``None`` when the ordinate type is not a displacement, velocity or
+        acceleration), ``output_quantity``, ``input_quantities`` (per input),
+        ``abscissa_units`` (``'Hz'`` or ``'rad/s'``), ``abscissa_units_stated``
+        (False when the label was blank and the UFF convention, Hz, was
+        assumed), ``description`` (id1 of the first record).
 
     Raises
     ------
     ValueError
         Missing file, a record that is not a type-58 FRF (other than UFF
         151/164 header/units records), a duplicated or missing channel pair,
-        records with different frequency grids or lengths.
+        records with different frequency grids or lengths, records whose
+        ordinate types or abscissa units disagree, an abscissa that is not a
+        frequency in Hz or rad/s.
     """
     import pyuff
 
+    axes = frd_layout(layout)
     path = Path(path)
     if not path.exists():
         raise ValueError(f"UFF file {path} does not exist")
@@ -196,6 +272,7 @@ def read_frf_uff(path):
 
     inputs, outputs, table = [], [], {}
     x0 = None
+    out_q, in_q, units = {}, {}, {}
     for k, s in recs:
         i_nm, o_nm = name(s, "ref"), name(s, "rsp")
         x = np.asarray(s["x"], float)
@@ -218,13 +295,46 @@ def read_frf_uff(path):
             inputs.append(i_nm)
         if o_nm not in outputs:
             outputs.append(o_nm)
+        out_q[k] = _QUANTITY_OF_CODE.get(int(s.get("ordinate_spec_data_type", 0) or 0), "unknown")
+        in_q.setdefault(i_nm, _QUANTITY_OF_CODE.get(int(s.get("orddenom_spec_data_type", 0) or 0), "unknown"))
+        units[k] = _record_units(s, k, path)
     missing = [f"{o}/{i}" for i in inputs for o in outputs if (o, i) not in table]
     if missing:
         raise ValueError(f"{path} lacks the channel pair(s) {', '.join(missing)} "
                          f"(outputs {outputs} x inputs {inputs} expected)")
+    if len(set(out_q.values())) > 1:
+        kinds = sorted(set(out_q.values()))
+        raise ValueError(f"the records of {path} mix ordinate types {kinds}: one FRF set must have one "
+                         f"response form (receptance, mobility or accelerance)")
+    if len({u for u, _ in units.values()}) > 1:
+        raise ValueError(f"the records of {path} mix abscissa units {sorted({u for u, _ in units.values()})}")
+    unit, stated = units[recs[0][0]]
     H = np.empty((x0.size, len(outputs), len(inputs)), complex)
     for (o, i), (_, data) in table.items():
         H[:, outputs.index(o), inputs.index(i)] = data
-    omega = as_frequency_grid(2 * np.pi * x0, name="frequency grid of the file")
+    omega = as_frequency_grid(2 * np.pi * x0 if unit == "Hz" else x0, name="frequency grid of the file")
     H = as_frd_array(H, nf=omega.size, name="FRF data of the file")
-    return omega, H, inputs, outputs
+    if axes != FRD_LAYOUT:
+        H = np.transpose(H, [FRD_LAYOUT.index(a) for a in axes])
+    if not return_meta:
+        return omega, H, inputs, outputs
+    q = out_q[recs[0][0]]
+    meta = {"form": FORM_OF_QUANTITY.get(q), "output_quantity": q,
+            "input_quantities": [in_q[i] for i in inputs], "abscissa_units": unit,
+            "abscissa_units_stated": stated, "description": str(recs[0][1].get("id1", "")).strip(),
+            "layout": ",".join(axes)}
+    return omega, H, inputs, outputs, meta
+
+
+def _record_units(s, k, path):
+    """``('Hz' | 'rad/s', stated)`` of a record's abscissa (record 8)."""
+    spec = int(s.get("abscissa_spec_data_type", 18) or 0)
+    if spec not in (0, 18):
+        raise ValueError(f"record {k} of {path} has abscissa data type {spec}, expected 18 (frequency)")
+    label = str(s.get("abscissa_axis_units_lab", "") or "").strip()
+    if not label or label.upper() == "NONE":
+        return "Hz", False
+    try:
+        return _abscissa_units(label), True
+    except ValueError:
+        raise ValueError(f"record {k} of {path} has abscissa units {label!r}; expected Hz or rad/s") from None

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-__all__ = ["as_frequency_grid", "as_frd_array", "as_finite_matrix", "as_rng"]
+__all__ = ["as_frequency_grid", "as_frd_array", "frd_layout", "FRD_LAYOUT", "as_finite_matrix", "as_rng"]
 
 
 def as_frequency_grid(omega: ArrayLike, name: str = "omega") -> np.ndarray:
@@ -57,8 +57,41 @@ def as_frequency_grid(omega: ArrayLike, name: str = "omega") -> np.ndarray:
     return w
 
 
+FRD_LAYOUT = ("nf", "ny", "nu")
+_AXIS_ALIASES = {"nf": "nf", "n_freq": "nf", "freq": "nf", "frequency": "nf", "frequencies": "nf",
+                 "ny": "ny", "n_out": "ny", "out": "ny", "output": "ny", "outputs": "ny",
+                 "nu": "nu", "n_in": "nu", "in": "nu", "input": "nu", "inputs": "nu"}
+
+
+def frd_layout(layout: str | tuple | list | None) -> tuple[str, str, str]:
+    """The axis order of an FRF array as a tuple of ``'nf'``, ``'ny'``, ``'nu'``.
+
+    ``layout`` names the three axes in storage order, e.g. ``"nf,ny,nu"``
+    (the package's convention, also ``None``), ``"(n_out, n_freq, n_in)"``
+    or ``("ny", "nf", "nu")``; ``n_freq``/``n_out``/``n_in`` are aliases.
+
+    Raises
+    ------
+    ValueError
+        If ``layout`` is not a permutation of the three axes.
+    """
+    if layout is None:
+        return FRD_LAYOUT
+    if isinstance(layout, str):
+        parts = [p for p in layout.replace("(", " ").replace(")", " ").replace(",", " ").split() if p]
+    else:
+        parts = [str(p) for p in layout]
+    axes = tuple(_AXIS_ALIASES.get(p.strip().lower(), p) for p in parts)
+    if sorted(axes) != sorted(FRD_LAYOUT):
+        raise ValueError(
+            f"layout must name the axes nf (frequencies), ny (outputs), nu (inputs) in storage order, "
+            f"e.g. 'nf,ny,nu' (default) or 'ny,nf,nu' (= (n_out, n_freq, n_in)); got {layout!r}")
+    return axes
+
+
 def as_frd_array(H: ArrayLike, nf: int | None = None, name: str = "H",
-                 shape: tuple[int | None, int | None] | None = None) -> np.ndarray:
+                 shape: tuple[int | None, int | None] | None = None,
+                 layout: str | tuple | None = None) -> np.ndarray:
     """Return frequency-response data as a complex ``(nf, ny, nu)`` array.
 
     A 1-D array of length ``nf`` is read as a SISO response ``(nf, 1, 1)``.
@@ -73,30 +106,52 @@ def as_frd_array(H: ArrayLike, nf: int | None = None, name: str = "H",
         Name used in error messages.
     shape : tuple of (int or None), optional
         Expected ``(ny, nu)``; ``None`` entries are not checked.
+    layout : str or tuple, optional
+        Storage order of the axes of ``H`` (:func:`frd_layout`); default
+        ``'nf,ny,nu'``.  E.g. ``layout='ny,nf,nu'`` accepts an
+        ``(n_out, n_freq, n_in)`` array, returned transposed to ``(nf, ny, nu)``.
 
     Raises
     ------
     ValueError
         Wrong number of dimensions, a length that does not match the grid,
         a channel count that does not match ``shape``, or NaN/inf entries.
+        The messages state the layout expected and, when another axis of
+        ``H`` matches the frequency grid, the ``layout`` that reads it.
     """
+    axes = frd_layout(layout)
     A = np.asarray(H)
     if A.ndim == 1:
         A = A[:, None, None]
+        axes = FRD_LAYOUT
+    shown = "(" + ", ".join(axes) + ")"
     if A.ndim != 3:
         raise ValueError(
-            f"{name} must be frequency-response data of shape (nf, ny, nu), got shape {A.shape}"
+            f"{name} must be frequency-response data of shape {shown} (nf frequencies, ny outputs, "
+            f"nu inputs), got shape {A.shape}"
         )
+    if axes != FRD_LAYOUT:
+        A = np.transpose(A, [axes.index(a) for a in FRD_LAYOUT])
     A = A.astype(complex)
     if nf is not None and A.shape[0] != nf:
+        hint = ""
+        stored = np.asarray(H).shape
+        fits = [k for k in range(3) if stored[k] == nf and k != axes.index("nf")]
+        if fits:
+            k = fits[0]
+            rest = [a for a in FRD_LAYOUT if a != "nf"]
+            alt = rest[:k] + ["nf"] + rest[k:]
+            hint = (f"; its axis {k} has {nf} entries: if H is stored as ({', '.join(alt)}), "
+                    f"pass layout='{','.join(alt)}'")
         raise ValueError(
-            f"{name} has {A.shape[0]} frequencies but the frequency grid has {nf}"
+            f"{name} has {A.shape[0]} frequencies but the frequency grid has {nf}: {name} must have shape "
+            f"{shown} with the frequencies along axis {axes.index('nf')} (got shape {stored}){hint}"
         )
     if shape is not None:
         for axis, (want, got) in enumerate(zip(shape, A.shape[1:])):
             if want is not None and want != got:
                 what = "outputs (ny)" if axis == 0 else "inputs (nu)"
-                raise ValueError(f"{name} has {got} {what}, expected {want}")
+                raise ValueError(f"{name} has {got} {what}, expected {want} (layout {shown})")
     if not np.all(np.isfinite(A)):
         raise ValueError(f"{name} contains NaN or inf")
     return A

@@ -138,3 +138,112 @@ def test_writer_input_errors(tmp_path, frf):
         write_frf_uff(tmp_path / "x.uff", w, H, INS, OUTS, input_nodes=[(1, 9), (2, 1), (3, 1)])
     with pytest.raises(ValueError, match="frequencies but the frequency grid"):
         write_frf_uff(tmp_path / "x.uff", w[:-1], H, INS, OUTS)
+
+
+def _two_dof_receptance(w):
+    """Receptance of a 2-DOF spring-mass chain (k = 400, 200 N/m, m = 1 kg) with modal damping 2 %."""
+    K = np.array([[600.0, -200.0], [-200.0, 200.0]])
+    lam, V = np.linalg.eigh(K)
+    f = np.sqrt(lam)
+    den = f[None, :] ** 2 - w[:, None] ** 2 + 2j * 0.02 * f[None, :] * w[:, None]
+    return np.einsum("im,km,jm->kij", V, 1 / den, V)
+
+
+@pytest.mark.parametrize("form, quantity, code", [
+    ("receptance", "displacement", 8), ("compliance", "displacement", 8),
+    ("dynamic flexibility", "displacement", 8), ("mobility", "velocity", 11),
+    ("accelerance", "acceleration", 12), ("inertance", "acceleration", 12)])
+def test_form_is_written_and_read_back(tmp_path, frf, form, quantity, code):
+    w, H = frf
+    p = write_frf_uff(tmp_path / "f.uff", w, H, INS, OUTS, form=form)
+    assert pyuff.UFF(str(p)).read_sets()[0]["ordinate_spec_data_type"] == code
+    *_, meta = read_frf_uff(p, return_meta=True)
+    canonical = {"displacement": "receptance", "velocity": "mobility", "acceleration": "inertance"}[quantity]
+    assert meta["form"] == canonical and meta["output_quantity"] == quantity
+    assert meta["input_quantities"] == ["force"] * 3
+
+
+def test_rad_per_s_abscissa_round_trip(tmp_path, frf):
+    w, H = frf
+    p = write_frf_uff(tmp_path / "r.uff", w, H, INS, OUTS, abscissa_units="rad/s")
+    s = pyuff.UFF(str(p)).read_sets()[0]
+    assert s["abscissa_axis_units_lab"].strip() == "rad/s"
+    assert np.array_equal(s["x"], w)                       # stored in rad/s, not converted
+    w2, H2, _, _, meta = read_frf_uff(p, return_meta=True)
+    assert np.array_equal(w2, w) and np.array_equal(H2, H)
+    assert meta["abscissa_units"] == "rad/s" and meta["abscissa_units_stated"]
+
+
+def test_file_written_by_pyuff_directly_gives_form_and_units(tmp_path):
+    """A receptance file as another tool would write it: pyuff records, rad/s label, ordinate 8."""
+    w = np.linspace(2.0, 40.0, 300)
+    H = _two_dof_receptance(w)
+    sets = []
+    for j in range(2):
+        for i in range(2):
+            sets.append({"type": 58, "binary": 0, "func_type": 4, "rsp_node": i + 1, "rsp_dir": 3,
+                         "ref_node": j + 1, "ref_dir": 3, "rsp_ent_name": "NONE", "ref_ent_name": "NONE",
+                         "x": w, "data": H[:, i, j], "abscissa_spacing": 0,
+                         "abscissa_spec_data_type": 18, "abscissa_axis_units_lab": "rad/s",
+                         "ordinate_spec_data_type": 8, "orddenom_spec_data_type": 13})
+    p = tmp_path / "peer.uff"
+    _write_sets(p, sets)
+    w2, H2, ins, outs, meta = read_frf_uff(p, return_meta=True)
+    assert ins == ["n1d3", "n2d3"] and outs == ["n1d3", "n2d3"]
+    assert meta["form"] == "receptance" and meta["abscissa_units"] == "rad/s"
+    # ASCII: pyuff writes the abscissa with 6 and the data with 12 significant digits
+    assert np.allclose(w2, w, rtol=1e-5)
+    assert np.allclose(H2, H, rtol=1e-9, atol=1e-11 * np.abs(H).max())
+
+
+def test_blank_abscissa_label_is_read_as_hz(tmp_path):
+    f = np.linspace(1, 5, 10)
+    rec = _record(f, np.ones(10, complex), "a1", "u1")
+    p = tmp_path / "b.uff"
+    _write_sets(p, [rec])
+    w, _, _, _, meta = read_frf_uff(p, return_meta=True)
+    assert np.allclose(w, 2 * np.pi * f)
+    assert meta["abscissa_units"] == "Hz" and not meta["abscissa_units_stated"]
+    assert meta["form"] == "inertance"                    # ordinate type 12 of _record
+
+
+def test_mixed_forms_and_bad_units_raise(tmp_path):
+    f = np.linspace(1, 5, 10)
+    d = np.ones(10, complex)
+    r2 = _record(f, d, "a2", "u1")
+    r2["ordinate_spec_data_type"] = 8
+    p = tmp_path / "x.uff"
+    _write_sets(p, [_record(f, d, "a1", "u1"), r2])
+    with pytest.raises(ValueError, match="mix ordinate types"):
+        read_frf_uff(p)
+    r3 = _record(f, d, "a1", "u1")
+    r3["abscissa_axis_units_lab"] = "RPM"
+    p3 = tmp_path / "u.uff"
+    _write_sets(p3, [r3])
+    with pytest.raises(ValueError, match="abscissa units 'RPM'; expected Hz or rad/s"):
+        read_frf_uff(p3)
+
+
+def test_output_first_layout_and_its_error_message(tmp_path, frf):
+    w, H = frf
+    Hy = np.transpose(H, (1, 0, 2))                        # (n_out, n_freq, n_in)
+    with pytest.raises(ValueError, match=r"must have shape \(nf, ny, nu\).*pass layout='ny,nf,nu'"):
+        write_frf_uff(tmp_path / "l.uff", w, Hy, INS, OUTS)
+    # the remedy the message names works
+    p = write_frf_uff(tmp_path / "l.uff", w, Hy, INS, OUTS, layout="ny,nf,nu")
+    _, H2, _, _ = read_frf_uff(p)
+    assert np.array_equal(H2, H)
+    _, Hy2, _, _ = read_frf_uff(p, layout="(n_out, n_freq, n_in)")
+    assert np.array_equal(Hy2, Hy)
+    with pytest.raises(ValueError, match="layout must name the axes"):
+        read_frf_uff(p, layout="nf,ny")
+
+
+def test_form_conflicts_raise(tmp_path, frf):
+    w, H = frf
+    with pytest.raises(ValueError, match="unknown response form 'impedance'"):
+        write_frf_uff(tmp_path / "c.uff", w, H, INS, OUTS, form="impedance")
+    with pytest.raises(ValueError, match="means output quantity 'displacement'"):
+        write_frf_uff(tmp_path / "c.uff", w, H, INS, OUTS, form="receptance", output_quantity="velocity")
+    with pytest.raises(ValueError, match="abscissa_units must be"):
+        write_frf_uff(tmp_path / "c.uff", w, H, INS, OUTS, abscissa_units="rpm")

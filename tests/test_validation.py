@@ -89,3 +89,20 @@ def test_save_parameter_file_round_trip(tmp_path):
     out = save_parameter_file(p, tmp_path / "sub" / "p.json")
     assert out.read_text().endswith("\n") and out.read_text().index('"a"') < out.read_text().index('"b"')
     assert load_parameter_file(out, ("a", "b"), "demo") == p
+
+
+def test_frd_layout_transposes_and_the_error_names_the_remedy():
+    import numpy as np
+    import pytest
+
+    from cfs_support.validation import as_frd_array, frd_layout
+
+    H = np.arange(5 * 3 * 2).reshape(5, 3, 2) + 0j        # (nf, ny, nu)
+    Hy = np.transpose(H, (1, 0, 2))                       # (n_out, n_freq, n_in)
+    assert frd_layout("(n_out, n_freq, n_in)") == ("ny", "nf", "nu")
+    with pytest.raises(ValueError, match=r"frequencies along axis 0 \(got shape \(3, 5, 2\)\).*layout='ny,nf,nu'"):
+        as_frd_array(Hy, nf=5)
+    assert np.array_equal(as_frd_array(Hy, nf=5, layout="ny,nf,nu"), H)
+    assert np.array_equal(as_frd_array(np.transpose(H, (1, 2, 0)), nf=5, layout="ny,nu,nf"), H)
+    with pytest.raises(ValueError, match="layout must name the axes"):
+        frd_layout("nf,ny,ny")
