@@ -142,7 +142,8 @@ def main(argv=None):
                          "ours": ours, "sdypy": ema})
             print(f"sep {sep:5.2f} seed {seed}: ours f {ours.get('max_freq_rel_err', float('nan')):.1e} "
                   f"z {ours.get('max_zeta_rel_err', float('nan')):.1e} "
-                  f"MAC {ours.get('min_mac_shapes', float('nan')):.4f}/{ours.get('min_mac_participation', float('nan')):.4f} "
+                  f"MAC {ours.get('min_mac_shapes', float('nan')):.4f}/"
+                  f"{ours.get('min_mac_participation', float('nan')):.4f} "
                   f"{ours['wall_time_s']:.1f}s | sdypy f {ema['max_freq_rel_err']:.1e} z {ema['max_zeta_rel_err']:.1e} "
                   f"MAC {ema['min_mac_shapes']:.4f}/{ema['min_mac_participation']:.4f} {ema['wall_time_s']:.1f}s",
                   flush=True)

@@ -53,7 +53,7 @@ from .frf_model import (
     zoh_actuator_terms,
 )
 from .initial_estimation import fit_residues, initial_estimates, rank_one_split
-from .modal import ModalModel, modal_factor
+from .modal import ModalModel, canonical_form, modal_factor
 from .validation import (
     as_damping_bounds,
     as_finite_matrix,
@@ -69,6 +69,7 @@ __all__ = [
     "fit_thesis",
     "fit_modal",
     "fit_staged",
+    "residual_noise_floor",
 ]
 
 
@@ -562,6 +563,8 @@ def fit_modal(
     allow_unstable: bool = False,
     hold_fs: float | None = None,
     progress: bool = True,
+    layout: str | None = None,
+    noise_ratio_limit: float = 5.0,
 ) -> IdentificationResult:
     """Best-practice modal fit: variable projection + Levenberg-Marquardt polish.
 
@@ -632,12 +635,27 @@ def fit_modal(
         25-45 %).
     progress : bool
         tqdm progress bar.
+    layout : str, optional
+        Axis order of ``H`` (:func:`cfs_support.validation.frd_layout`), e.g.
+        ``'ny,nf,nu'`` for ``(n_out, n_freq, n_in)`` data.
+    noise_ratio_limit : float
+        The fit is reported converged only if its final error is at most this
+        many times the noise floor estimated from the residual's roughness
+        (:func:`residual_noise_floor`); a model that leaves a smooth misfit
+        (a mode missing, a wrong form or pole) is many times above it.
 
     Returns
     -------
     IdentificationResult
+        ``converged`` only if every stage met its own criterion (none stopped
+        at its evaluation limit) and the error is near the noise floor;
+        ``message`` says which stage stopped and why, with the remedy;
+        ``info['stages']`` holds per stage ``nfev``, ``status``,
+        ``converged`` and ``stopped``; ``info['noise_floor']`` and
+        ``info['noise_ratio']`` the noise-floor check.
     """
-    w, A = as_frd_data(omega, H)
+    w, A = as_frd_data(omega, H, layout=layout)
+    form = canonical_form(form)
     nf, ny, nu = A.shape
     zlo, zhi = as_damping_bounds(zeta_bounds)
     Wc = _check_channel_weight(weight, ny, nu)
@@ -666,6 +684,7 @@ def fit_modal(
     model = initial
     interrupted = False
     message = ""
+    floor = ratio = None
     try:
         hist.append(_weighted_cost(initial, w, A, Wc, hold_fs))
         if varpro and free is None:
@@ -698,8 +717,14 @@ def fit_modal(
         stages.append({"stage": "Levenberg-Marquardt (all parameters)", "nfev": sol2.nfev, "status": sol2.status,
                        "message": sol2.message, "cost": float(sol2.cost)})
         model = lay.model(x_best, info={"method": "fit_modal"})
-        converged = sol2.status > 0
         message = f"Levenberg-Marquardt: {sol2.message}"
+        E = (sampled_frd(model, w, hold_fs) - A) * Wc[None]
+        floor = residual_noise_floor(E)
+        converged, problems, ratio = _verdict(stages, float(np.sum(E.real**2 + E.imag**2)), floor,
+                                              float(np.sum(np.abs(A * Wc[None]) ** 2)), noise_ratio_limit,
+                                              max_nfev, M)
+        if problems:
+            message = "; ".join(problems)
     except KeyboardInterrupt:
         interrupted = True
         converged = False
@@ -718,11 +743,59 @@ def fit_modal(
         converged=converged,
         message=message,
         method="variable projection + Levenberg-Marquardt" if (varpro and free is None) else "Levenberg-Marquardt",
-        info={"stages": stages, "final_error": final},
+        info={"stages": stages, "final_error": final, "noise_floor": floor, "noise_ratio": ratio},
     )
 
 
 _INTERRUPT_BEST = {}
+
+
+def residual_noise_floor(E: ArrayLike) -> float:
+    """Noise floor of a fit: the cost the true model would have, estimated from the residual's roughness.
+
+    ``E = model - data`` of shape ``(nf, ny, nu)``.  Measurement noise is
+    independent from one frequency line to the next while a model error
+    (a missing or wrong mode, a wrong form) is smooth on the line spacing, so
+    the second difference ``E_{k-1} - 2 E_k + E_{k+1}`` keeps the noise
+    (variance ``6 sigma_k^2``) and removes the error:
+    ``floor = nf / (nf - 2) * sum |E_{k-1} - 2 E_k + E_{k+1}|^2 / 6``.
+    For noise whose variance changes slowly with frequency this is the
+    expected ``sum |noise|^2``; a fit whose cost ``sum |E|^2`` is many times
+    the floor does not explain the data.
+    """
+    A = np.asarray(E)
+    if A.ndim == 1:
+        A = A[:, None, None]
+    nf = A.shape[0]
+    if nf < 3:
+        return float("nan")
+    d2 = A[:-2] - 2 * A[1:-1] + A[2:]
+    return float(np.sum(d2.real**2 + d2.imag**2) / 6 * nf / (nf - 2))
+
+
+def _verdict(stages, final, floor, scale, noise_ratio_limit, max_nfev, n_modes):
+    """Converged or not, and why: every stage met its own criterion and the cost is near the noise floor."""
+    problems = []
+    for st in stages:
+        st["converged"] = bool(st["status"] > 0)
+        if st["status"] == 0:
+            st["stopped"] = f"evaluation limit (max_nfev={max_nfev})"
+            problems.append(f"{st['stage']} stopped at its evaluation limit ({st['nfev']} evaluations, "
+                            f"max_nfev={max_nfev}); pass max_nfev={4 * max_nfev} to let it finish")
+        elif st["status"] < 0:
+            st["stopped"] = st["message"]
+            problems.append(f"{st['stage']} stopped without converging: {st['message']}")
+        else:
+            st["stopped"] = f"converged: {st['message']}"
+    ratio = final / floor if floor > 0 else (1.0 if final <= 0 else float("inf"))
+    noise_limited = not (final > 1e-16 * scale and ratio > noise_ratio_limit)
+    if not noise_limited:
+        problems.append(
+            f"the final error {final:.4g} is {ratio:.3g} times the noise floor {floor:.4g} estimated from the "
+            f"residual's roughness (limit noise_ratio_limit={noise_ratio_limit:g}): the model does not explain "
+            f"the data - a mode missing or spurious, a wrong response form or a wrong pole; try "
+            f"n_modes={n_modes + 1}, another band or the form the data have")
+    return not problems, problems, ratio
 
 
 def _weighted_cost(model, w, A, Wc, hold_fs=None):

@@ -8,7 +8,11 @@ are automatic:
   (:func:`peak_pick`), and the stepped-sine zoom that resolves lightly
   damped peaks (:func:`refine_resonance_grid`);
 * a least-squares complex-frequency (LSCF) common-denominator fit with a
-  stabilisation check (:func:`lscf_poles`);
+  stabilisation check (:func:`lscf_poles`), and its poly-reference form
+  with a matrix denominator (:func:`plscf_poles`) that separates close modes
+  the inputs excite differently; the stabilisation diagram of either
+  (:func:`stabilisation`);
+* a check of the stated response form against the data (:func:`check_form`);
 * linear least squares for the residues at fixed poles (:func:`fit_residues`)
   and their rank-one split into output and input weights
   (:func:`rank_one_split`);
@@ -27,13 +31,16 @@ from numpy.typing import ArrayLike
 from tqdm import tqdm
 
 from .frf_model import hold_period, hold_terms, modal_basis, rms_response
-from .modal import FORMS, ModalModel
+from .modal import FORMS, FormMismatchWarning, ModalModel, canonical_form
 from .validation import as_frd_array, as_frd_data, as_frequency_grid, check_mode_count
 
 __all__ = [
     "peak_pick",
     "refine_resonance_grid",
     "lscf_poles",
+    "plscf_poles",
+    "stabilisation",
+    "check_form",
     "fit_residues",
     "rank_one_split",
     "initial_estimates",
@@ -233,8 +240,8 @@ def refine_resonance_grid(measure: Callable[[np.ndarray], ArrayLike], omega: Arr
 
 # ====================================================== residue estimation
 def fit_residues(omega: ArrayLike, H: ArrayLike, f: ArrayLike, zeta: ArrayLike, *, form: str = "inertance",
-                 residual: bool = True, actuator: ModalModel | None = None, hold_fs: float | None = None
-                 ) -> tuple[np.ndarray, np.ndarray]:
+                 residual: bool = True, actuator: ModalModel | None = None, hold_fs: float | None = None,
+                 return_error: bool = False) -> tuple[np.ndarray, np.ndarray] | tuple[np.ndarray, np.ndarray, float]:
     """Linear least squares for the residue matrices at fixed poles.
 
     For fixed ``f`` and ``zeta`` eq. 3.1 is linear in the residues
@@ -253,6 +260,8 @@ def fit_residues(omega: ArrayLike, H: ArrayLike, f: ArrayLike, zeta: ArrayLike, 
     hold_fs : float, optional
         Data measured through a zero-order hold at this rate (Hz):
         the basis is that of :func:`sampled_frd`.
+    return_error : bool
+        Also return the least-squares error ``sum |H - fit|^2``.
 
     Returns
     -------
@@ -260,6 +269,7 @@ def fit_residues(omega: ArrayLike, H: ArrayLike, f: ArrayLike, zeta: ArrayLike, 
         Residue matrices.
     D : (ny, nu) array
         Residual (zeros if not fitted).
+    err : float, only if ``return_error``
     """
     w, A = as_frd_data(omega, H)
     f = np.atleast_1d(np.asarray(f, float))
@@ -277,6 +287,7 @@ def fit_residues(omega: ArrayLike, H: ArrayLike, f: ArrayLike, zeta: ArrayLike, 
     M = f.size
     R = np.zeros((M, ny, nu))
     D = np.zeros((ny, nu))
+    err = 0.0
     for j in range(nu):
         Phi = modal_basis(w, f, z, form, Af[:, j], res, None if Th is None else (Zh, Kh[:, j]))
         Pr = np.vstack([Phi.real, Phi.imag])
@@ -285,6 +296,10 @@ def fit_residues(omega: ArrayLike, H: ArrayLike, f: ArrayLike, zeta: ArrayLike, 
         R[:, :, j] = X[:M]
         if res:
             D[:, j] = X[M]
+        if return_error:
+            err += float(np.sum((Y - Pr @ X) ** 2))
+    if return_error:
+        return R, D, err
     return R, D
 
 
@@ -382,6 +397,212 @@ def lscf_poles(omega: ArrayLike, H: ArrayLike, order: int | Sequence[int], zeta_
     return out
 
 
+def plscf_poles(omega: ArrayLike, H: ArrayLike, order: int | Sequence[int], zeta_max: float = 0.2
+                ) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Physical poles of a poly-reference least-squares complex-frequency (pLSCF, PolyMAX) fit.
+
+    Right matrix-fraction model ``H(w) = N(z) D(z)^{-1}`` with an
+    ``nu x nu`` matrix denominator ``D(z) = sum_r alpha_r z^r``,
+    ``alpha_p = I``, ``z = exp(j w Ts)``, ``Ts = pi / max(w)``; the numerator
+    rows of every output are eliminated in the reduced normal equations, as
+    in :func:`lscf_poles`, and the poles are the eigenvalues of the block
+    companion matrix of ``D``.  An order ``p`` gives ``p nu`` poles, each
+    with its own participation (input) direction, so two modes closer than
+    their bandwidth but excited differently by the inputs are two poles -
+    where the scalar common denominator of :func:`lscf_poles` sees one
+    (Guillaume, Verboven, Vanlanduit, Van der Auweraer, Peeters, "A
+    poly-reference implementation of the least-squares complex
+    frequency-domain estimator", IMAC XXI, 2003).
+
+    Parameters
+    ----------
+    omega : (nf,) array
+    H : (nf, ny, nu) array
+        Each output row and input column is scaled to unit RMS first (the
+        poles do not depend on the scaling of exact data).
+    order : int or sequence of int
+        Matrix-polynomial order(s) ``p`` (``p nu`` poles each).
+    zeta_max : float
+        Poles with damping outside ``(0, zeta_max)`` or frequency outside the
+        grid's range are discarded.
+
+    Returns
+    -------
+    list of (f, zeta) array pairs, one per order (sorted by frequency).
+    """
+    w, A = as_frd_data(omega, H)
+    nf, ny, nu = A.shape
+    orders = [int(order)] if np.ndim(order) == 0 else [int(n) for n in order]
+    pmax = max(orders)
+    if min(orders) < 1 or (pmax + 1) * nu >= nf:
+        raise ValueError(f"pLSCF orders must be between 1 and {nf // nu - 2} for {nf} frequencies and {nu} inputs, "
+                         f"got {orders}")
+    so = np.sqrt(np.mean(np.abs(A) ** 2, axis=(0, 2)))
+    Hs = A / np.where(so > 0, so, 1.0)[None, :, None]
+    si = np.sqrt(np.mean(np.abs(Hs) ** 2, axis=(0, 1)))
+    Hs = Hs / np.where(si > 0, si, 1.0)[None, None, :]
+    Ts = np.pi / w[-1]
+    Om = np.exp(1j * w[:, None] * Ts * np.arange(pmax + 1)[None, :])
+    R = np.real(Om.conj().T @ Om)
+    S = -np.real(np.einsum("kr,ks,kol->orsl", Om.conj(), Om, Hs, optimize=True))
+    G = np.einsum("koj,kol->kjl", Hs.conj(), Hs, optimize=True)
+    T = np.real(np.einsum("kr,ks,kjl->rjsl", Om.conj(), Om, G, optimize=True))
+    out = []
+    for p in orders:
+        n = (p + 1) * nu
+        Sp = S[:, : p + 1, : p + 1, :].reshape(ny, p + 1, n)
+        X = np.linalg.solve(R[: p + 1, : p + 1], Sp)          # R^-1 S_o, batched over outputs
+        Mr = T[: p + 1, :, : p + 1, :].reshape(n, n) - np.einsum("ora,orb->ab", Sp, X, optimize=True)
+        m = p * nu
+        try:
+            alpha = np.linalg.solve(Mr[:m, :m], -Mr[:m, m:])
+        except np.linalg.LinAlgError:
+            alpha = np.linalg.lstsq(Mr[:m, :m], -Mr[:m, m:], rcond=None)[0]
+        C = np.zeros((m, m))
+        C[: m - nu, nu:] = np.eye(m - nu)
+        C[m - nu:, :] = -np.hstack([alpha[r * nu:(r + 1) * nu] for r in range(p)])   # D(z) u = 0
+        z = np.linalg.eigvals(C).astype(complex)
+        z = z[np.abs(z) > 0]
+        s = np.log(z) / Ts
+        s = s[s.imag > 0]
+        fm = np.abs(s)
+        zm = -s.real / fm
+        keep = (zm > 0) & (zm < zeta_max) & (fm >= w[0]) & (fm <= w[-1])
+        o = np.argsort(fm[keep])
+        out.append((fm[keep][o], zm[keep][o]))
+    return out
+
+
+def _stabilisation_flags(pole_sets, tol_f, tol_z):
+    """Per order: which poles agree (frequency within tol_f, damping within tol_z, relative) with one of the
+    order before (the marks of a stabilisation diagram)."""
+    flags = [np.zeros(pole_sets[0][0].size, bool)]
+    for (fp, zp), (fc, zc) in zip(pole_sets[:-1], pole_sets[1:]):
+        fl = np.zeros(fc.size, bool)
+        if fp.size:
+            for k in range(fc.size):
+                i = np.argmin(np.abs(fp - fc[k]))
+                fl[k] = abs(fp[i] - fc[k]) <= tol_f * fc[k] and abs(zp[i] - zc[k]) <= tol_z * zc[k]
+        flags.append(fl)
+    return flags
+
+
+def stabilisation(omega: ArrayLike, H: ArrayLike, n_modes: int | None = None, *, method: str = "auto",
+                  orders: Sequence[int] | None = None, zeta_max: float = 0.2, tol_f: float = 2e-3,
+                  tol_zeta: float = 0.15, min_stable: int = 3) -> dict:
+    """Stabilisation diagram: poles over a range of model orders and the ones that persist.
+
+    Parameters
+    ----------
+    omega, H : frequency grid (rad/s) and FRF data (nf, ny, nu)
+    n_modes : int, optional
+        Modes wanted (sets the default orders, and ``method='auto'``).
+    method : {'auto', 'lscf', 'plscf'}
+        ``'lscf'``: the scalar common denominator (:func:`lscf_poles`),
+        orders ``2 .. max(4M, 2M + 24)`` (capped by the data; ``M = 12``
+        without ``n_modes``).  ``'plscf'``: the poly-reference matrix
+        denominator (:func:`plscf_poles`, several inputs), orders
+        ``1 .. ceil(that / nu)`` (the same numbers of poles).  ``'auto'``:
+        LSCF, and with two or more inputs pLSCF as well when LSCF finds fewer
+        than ``n_modes`` stable poles (or, without ``n_modes``, whenever it
+        finds more stable poles): close modes that the inputs excite
+        differently are two poles of the matrix denominator but one of the
+        scalar one.
+    orders : sequence of int, optional
+        Orders for the chosen method.
+    zeta_max, tol_f, tol_zeta, min_stable :
+        Poles with damping outside ``(0, zeta_max)`` are discarded; a pole of
+        the highest order is *stable* when it persists through at least
+        ``min_stable`` lower orders (frequency within ``tol_f``, damping
+        within ``tol_zeta``, relative).
+
+    Returns
+    -------
+    dict
+        ``method`` (used), ``orders``, ``pole_sets`` (``(f, zeta)`` per
+        order), ``stable_flags`` (per order, poles that agree with the order
+        before), ``f``, ``zeta``, ``counts`` (candidates: the poles of the
+        highest order, with the number of lower orders they persist through),
+        ``stable`` (``counts >= min_stable``), ``n_stable``, and
+        ``n_stable_lscf`` when ``'auto'`` tried both.
+    """
+    w, A = as_frd_data(omega, H)
+    nf, ny, nu = A.shape
+    if method not in ("auto", "lscf", "plscf"):
+        raise ValueError(f"method must be 'auto', 'lscf' or 'plscf', got {method!r}")
+    if method == "plscf" and nu < 2:
+        raise ValueError("the poly-reference LSCF (method='plscf') needs at least 2 inputs")
+    M = 12 if n_modes is None else int(n_modes)
+    nmax = min(max(4 * M, 2 * M + 24), nf - 1)
+
+    def run(kind, ords):
+        if kind == "lscf":
+            ords = list(range(2, nmax + 1, 2)) if ords is None else [int(o) for o in ords]
+            sets = lscf_poles(w, A, ords, zeta_max=zeta_max)
+        else:
+            pmax = min(int(np.ceil(nmax / nu)), nf // nu - 2)
+            ords = list(range(1, pmax + 1)) if ords is None else [int(o) for o in ords]
+            sets = plscf_poles(w, A, ords, zeta_max=zeta_max)
+        f_c, z_c, counts = _stable_candidates(sets, tol_f, tol_zeta)
+        stable = counts >= min_stable
+        return {"method": kind, "orders": ords, "pole_sets": sets,
+                "stable_flags": _stabilisation_flags(sets, tol_f, tol_zeta), "f": f_c, "zeta": z_c,
+                "counts": counts, "stable": stable, "n_stable": int(stable.sum())}
+
+    if method != "auto":
+        return run(method, orders)
+    out = run("lscf", orders)
+    if nu >= 2 and (n_modes is None or out["n_stable"] < M):
+        alt = run("plscf", None)
+        if alt["n_stable"] > out["n_stable"]:
+            alt["n_stable_lscf"] = out["n_stable"]
+            return alt
+    return out
+
+
+def check_form(omega: ArrayLike, H: ArrayLike, f: ArrayLike, zeta: ArrayLike, form: str, *,
+               residual: bool = True, actuator: ModalModel | None = None, hold_fs: float | None = None,
+               ratio: float = 2.0) -> dict:
+    """Does the stated response form fit the data's frequency dependence?  Warns if not.
+
+    The forms differ by the numerator of eq. 3.1, ``1``, ``j w`` or
+    ``-w^2``, i.e. by the slope of the data below and between the
+    resonances (the low-frequency slope of a receptance is 0, of a mobility
+    1, of an accelerance 2 decades per decade, for a structure without
+    rigid-body modes).  With the poles fixed, the residues of each form are
+    fitted by linear least squares (:func:`fit_residues`); if the stated
+    form's error exceeds ``ratio`` times the best form's, a
+    :class:`~cfs_support.modal.FormMismatchWarning` names the form the data fit.
+
+    Returns
+    -------
+    dict
+        ``{form: least-squares error}`` for the three forms, and ``best``.
+    """
+    w, A = as_frd_data(omega, H)
+    form = canonical_form(form)
+    errs = {}
+    for fm in FORMS:
+        tmpl = None
+        if actuator is not None and actuator.actuator_inputs:
+            tmpl = ModalModel(f=np.ones(1), zeta=np.full(1, 0.01), c=np.zeros((A.shape[1], 1)),
+                              b=np.zeros((1, A.shape[2])), form=fm, actuator_inputs=actuator.actuator_inputs,
+                              actuator_gain=actuator.actuator_gain, actuator_poles=actuator.actuator_poles)
+        *_, err = fit_residues(w, A, f, zeta, form=fm, residual=residual, actuator=tmpl, hold_fs=hold_fs,
+                               return_error=True)
+        errs[fm] = float(err)
+    best = min(errs, key=errs.get)
+    if best != form and errs[form] > ratio * errs[best]:
+        warnings.warn(FormMismatchWarning(
+            f"form={form!r} does not fit the data's frequency dependence (their slope off resonance): with the "
+            f"same poles the least-squares error is {errs[form]:.3g} for {form!r} but {errs[best]:.3g} for "
+            f"{best!r}; if the data are {_RESPONSE_OF_FORM[best]} per force, pass form={best!r}"), stacklevel=3)
+    return {**errs, "best": best}
+
+
+_RESPONSE_OF_FORM = {"receptance": "displacement", "mobility": "velocity", "inertance": "acceleration"}
+
+
 def _stable_candidates(pole_sets, tol_f, tol_z):
     """Poles of the highest order with the number of lower orders that agree (stabilisation)."""
     f_top, z_top = pole_sets[-1]
@@ -418,6 +639,9 @@ def initial_estimates(
     allow_unstable: bool = False,
     return_info: bool = False,
     hold_fs: float | None = None,
+    pole_method: str = "auto",
+    form_check: bool = True,
+    layout: str | None = None,
 ) -> ModalModel | tuple[ModalModel, dict]:
     """Fully automatic initial estimates of a modal model (no hand tuning).
 
@@ -426,7 +650,10 @@ def initial_estimates(
        poles of the highest order that persist through at least
        ``min_stable`` lower orders (frequency within ``tol_f``, damping within
        ``tol_zeta``, relative) are the stable candidates (a stabilisation
-       diagram).
+       diagram, :func:`stabilisation`).  With two or more inputs and fewer
+       than ``n_modes`` stable LSCF poles, the poly-reference LSCF
+       (:func:`plscf_poles`) is used instead when it finds more: it resolves
+       modes closer than their bandwidth that the inputs excite differently.
     2. Residues of all candidates by linear least squares
        (:func:`fit_residues`); the ``n_modes`` candidates with the largest
        peak contribution ``||R^(m)||_F / (2 zeta_m)`` are kept (stable ones
@@ -435,7 +662,10 @@ def initial_estimates(
        stable poles / peaks exist, a ``ValueError`` says the data do not
        support that many modes (``allow_unstable=True`` fills up with the
        strongest unstable poles instead).
-    3. Residues for the chosen poles by linear least squares, each split into
+    3. The stated ``form`` is checked against the data's frequency
+       dependence (:func:`check_form`, a :class:`~cfs_support.modal.FormMismatchWarning`
+       if another form fits much better).
+    4. Residues for the chosen poles by linear least squares, each split into
        ``c^(m)`` and ``b^(m)`` by its dominant singular pair (rank one).
 
     Parameters
@@ -456,15 +686,21 @@ def initial_estimates(
     hold_fs : float, optional
         Data measured through a zero-order hold at this rate (Hz); the
         residues are fitted with the basis of :func:`sampled_frd`.
+    pole_method : {'auto', 'lscf', 'plscf'}
+        Stabilisation diagram of :func:`stabilisation`.
+    form_check : bool
+        Run :func:`check_form` on the chosen poles.
+    layout : str, optional
+        Axis order of ``H`` (:func:`cfs_support.validation.frd_layout`), e.g.
+        ``'ny,nf,nu'`` for ``(n_out, n_freq, n_in)``.
 
     Returns
     -------
     ModalModel (and dict if ``return_info``)
     """
-    w, A = as_frd_data(omega, H)
+    w, A = as_frd_data(omega, H, layout=layout)
     ny, nu = A.shape[1:]
-    if form not in FORMS:
-        raise ValueError(f"form must be one of {FORMS}, got {form!r}")
+    form = canonical_form(form)
     check_mode_count(n_modes, w.size, ny * nu, n_unknowns=n_modes * (ny + nu + 2))
     M = int(n_modes)
     if len(tuple(np.atleast_1d(actuator_inputs))) and actuator_poles is None:
@@ -473,12 +709,11 @@ def initial_estimates(
     template = ModalModel(f=np.ones(1), zeta=np.full(1, 0.01), c=np.zeros((ny, 1)), b=np.zeros((1, nu)),
                           form=form, actuator_inputs=actuator_inputs, actuator_gain=actuator_gain,
                           actuator_poles=actuator_poles)
-    if orders is None:
-        nmax = min(max(4 * M, 2 * M + 24), w.size - 1)
-        orders = list(range(2, nmax + 1, 2))
-    pole_sets = lscf_poles(w, A, orders, zeta_max=zeta_max)
-    f_c, z_c, counts = _stable_candidates(pole_sets, tol_f, tol_zeta)
-    source = ["lscf"] * f_c.size
+    stab = stabilisation(w, A, M, method=pole_method, orders=orders, zeta_max=zeta_max, tol_f=tol_f,
+                         tol_zeta=tol_zeta, min_stable=min_stable)
+    pole_sets, orders = stab["pole_sets"], stab["orders"]
+    f_c, z_c, counts = stab["f"], stab["zeta"], stab["counts"]
+    source = [stab["method"]] * f_c.size
     stable = counts >= min_stable
     fp, zp = peak_pick(w, A, M, zeta_max=zeta_max)
     for fk, zk in zip(fp, zp):
@@ -500,7 +735,7 @@ def initial_estimates(
     Rc, _ = fit_residues(w, A, f_c, z_c, form=form, residual=residual, actuator=template, hold_fs=hold_fs)
     score = np.linalg.norm(Rc.reshape(f_c.size, -1), axis=1) / (2 * z_c)
     # stable LSCF poles first, then resonance peaks no stable pole explains, then the rest
-    tier = np.where(stable, np.where(np.asarray(source) == "lscf", 0, 1), 2)
+    tier = np.where(stable, np.where(np.asarray(source) != "peak", 0, 1), 2)
     rank = np.lexsort((-score, tier))
     chosen = np.sort(rank[:M])
     f0, z0 = f_c[chosen], z_c[chosen]
@@ -508,13 +743,16 @@ def initial_estimates(
         raise ValueError(
             f"more modes than the data can support: only {f0.size} distinct modes were found for n_modes={M}"
         )
+    if form_check:
+        check_form(w, A, f0, z0, form, residual=residual, actuator=template, hold_fs=hold_fs)
     R, D = fit_residues(w, A, f0, z0, form=form, residual=residual, actuator=template, hold_fs=hold_fs)
     c, b = rank_one_split(R)
     model = ModalModel(f=f0, zeta=z0, c=c, b=b, residual=D if form == "inertance" else None, form=form,
                        actuator_inputs=template.actuator_inputs, actuator_gain=template.actuator_gain,
                        actuator_poles=template.actuator_poles, info={"method": "initial_estimates"})
     if return_info:
-        return model, {"pole_sets": pole_sets, "orders": list(orders), "candidates_f": f_c,
+        return model, {"pole_sets": pole_sets, "orders": list(orders), "pole_method": stab["method"],
+                       "candidates_f": f_c,
                        "candidates_zeta": z_c, "stability_count": counts, "score": score,
                        "chosen": chosen, "source": [source[k] for k in chosen]}
     return model

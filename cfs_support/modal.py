@@ -43,6 +43,9 @@ from .validation import as_finite_matrix, as_frequency_grid
 __all__ = [
     "ModalModel",
     "FORMS",
+    "FORM_ALIASES",
+    "FormMismatchWarning",
+    "canonical_form",
     "modal_factor",
     "actuator_factor",
     "synthesised_attachment_model",
@@ -51,6 +54,40 @@ __all__ = [
 ]
 
 FORMS = ("inertance", "mobility", "receptance")
+#: usual names of the response forms (5.3): accelerance = inertance (acceleration / force); compliance =
+#: dynamic flexibility = receptance (displacement / force); mobility (velocity / force)
+FORM_ALIASES = {"inertance": "inertance", "accelerance": "inertance", "mobility": "mobility",
+                "receptance": "receptance", "compliance": "receptance", "dynamic flexibility": "receptance"}
+
+
+class FormMismatchWarning(UserWarning):
+    """The stated response form disagrees with the data's frequency dependence (their slope off resonance).
+
+    Raised by :func:`cfs_support.initial_estimation.check_form`.
+    """
+
+
+def canonical_form(form: str) -> str:
+    """The package's name of a response form (5.3): ``'inertance'``, ``'mobility'`` or ``'receptance'``.
+
+    Accepts the usual aliases, case-insensitive, with ``-`` or ``_`` for blanks:
+    ``'accelerance'`` for inertance (acceleration / force), ``'compliance'`` and
+    ``'dynamic flexibility'`` for receptance (displacement / force).
+
+    Raises
+    ------
+    TypeError
+        If ``form`` is not a string.
+    ValueError
+        For any other name; the message lists the accepted ones.
+    """
+    if not isinstance(form, str):
+        raise TypeError(f"form must be a string, got {type(form).__name__}")
+    key = " ".join(form.strip().lower().replace("-", " ").replace("_", " ").split())
+    if key not in FORM_ALIASES:
+        aliases = ", ".join(repr(a) for a in sorted(set(FORM_ALIASES) - set(FORMS)))
+        raise ValueError(f"form must be one of {FORMS} or an alias ({aliases}), got {form!r}")
+    return FORM_ALIASES[key]
 
 
 def _numerator(omega, form):
@@ -171,8 +208,7 @@ class ModalModel:
         b = as_finite_matrix(np.asarray(self.b, dtype=float).reshape(M, -1) if np.ndim(self.b) < 2 else self.b,
                              name="b", shape=(M, None)).astype(float)
         ny, nu = c.shape[0], b.shape[1]
-        if self.form not in FORMS:
-            raise ValueError(f"form must be one of {FORMS}, got {self.form!r}")
+        self.form = canonical_form(self.form)
         if self.residual is None:
             R = np.zeros((ny, nu))
         else:

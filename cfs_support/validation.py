@@ -193,7 +193,7 @@ def as_rng(rng: np.random.Generator | int | None) -> np.random.Generator:
 
 
 def as_frd_data(omega: ArrayLike, H: ArrayLike, shape: tuple[int, int] | None = None,
-                name: str = "H") -> tuple[np.ndarray, np.ndarray]:
+                name: str = "H", layout: str | tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Validated frequency grid and FRF data on it: ``(as_frequency_grid(omega), as_frd_array(H))``.
 
     Parameters
@@ -206,6 +206,9 @@ def as_frd_data(omega: ArrayLike, H: ArrayLike, shape: tuple[int, int] | None = 
         Required channel shape.
     name : str
         Name of ``H`` in error messages.
+    layout : str, optional
+        Storage order of the axes of ``H`` (:func:`frd_layout`), e.g.
+        ``'ny,nf,nu'`` for ``(n_out, n_freq, n_in)``; ``A`` is always ``(nf, ny, nu)``.
 
     Returns
     -------
@@ -213,7 +216,7 @@ def as_frd_data(omega: ArrayLike, H: ArrayLike, shape: tuple[int, int] | None = 
     A : (nf, ny, nu) complex array
     """
     w = as_frequency_grid(omega)
-    A = as_frd_array(H, nf=w.size, name=name, shape=shape)
+    A = as_frd_array(H, nf=w.size, name=name, shape=shape, layout=layout)
     return w, A
 
 
