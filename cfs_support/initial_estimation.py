@@ -241,7 +241,7 @@ def refine_resonance_grid(measure: Callable[[np.ndarray], ArrayLike], omega: Arr
 # ====================================================== residue estimation
 def fit_residues(omega: ArrayLike, H: ArrayLike, f: ArrayLike, zeta: ArrayLike, *, form: str = "inertance",
                  residual: bool = True, actuator: ModalModel | None = None, hold_fs: float | None = None,
-                 return_error: bool = False) -> tuple[np.ndarray, np.ndarray] | tuple[np.ndarray, np.ndarray, float]:
+                 return_fit: bool = False) -> tuple[np.ndarray, np.ndarray] | tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Linear least squares for the residue matrices at fixed poles.
 
     For fixed ``f`` and ``zeta`` eq. 3.1 is linear in the residues
@@ -260,8 +260,8 @@ def fit_residues(omega: ArrayLike, H: ArrayLike, f: ArrayLike, zeta: ArrayLike, 
     hold_fs : float, optional
         Data measured through a zero-order hold at this rate (Hz):
         the basis is that of :func:`sampled_frd`.
-    return_error : bool
-        Also return the least-squares error ``sum |H - fit|^2``.
+    return_fit : bool
+        Also return the fitted FRF (nf, ny, nu).
 
     Returns
     -------
@@ -269,7 +269,7 @@ def fit_residues(omega: ArrayLike, H: ArrayLike, f: ArrayLike, zeta: ArrayLike, 
         Residue matrices.
     D : (ny, nu) array
         Residual (zeros if not fitted).
-    err : float, only if ``return_error``
+    fit : (nf, ny, nu) array, only if ``return_fit``
     """
     w, A = as_frd_data(omega, H)
     f = np.atleast_1d(np.asarray(f, float))
@@ -287,7 +287,7 @@ def fit_residues(omega: ArrayLike, H: ArrayLike, f: ArrayLike, zeta: ArrayLike, 
     M = f.size
     R = np.zeros((M, ny, nu))
     D = np.zeros((ny, nu))
-    err = 0.0
+    fit = np.zeros(A.shape, complex) if return_fit else None
     for j in range(nu):
         Phi = modal_basis(w, f, z, form, Af[:, j], res, None if Th is None else (Zh, Kh[:, j]))
         Pr = np.vstack([Phi.real, Phi.imag])
@@ -296,10 +296,10 @@ def fit_residues(omega: ArrayLike, H: ArrayLike, f: ArrayLike, zeta: ArrayLike, 
         R[:, :, j] = X[:M]
         if res:
             D[:, j] = X[M]
-        if return_error:
-            err += float(np.sum((Y - Pr @ X) ** 2))
-    if return_error:
-        return R, D, err
+        if return_fit:
+            fit[:, :, j] = Phi @ X
+    if return_fit:
+        return R, D, fit
     return R, D
 
 
@@ -562,25 +562,47 @@ def stabilisation(omega: ArrayLike, H: ArrayLike, n_modes: int | None = None, *,
 
 def check_form(omega: ArrayLike, H: ArrayLike, f: ArrayLike, zeta: ArrayLike, form: str, *,
                residual: bool = True, actuator: ModalModel | None = None, hold_fs: float | None = None,
-               ratio: float = 2.0) -> dict:
-    """Does the stated response form fit the data's frequency dependence?  Warns if not.
+               ratio: float = 4.0, below: float = 0.7) -> dict:
+    """Does the stated response form agree with the data's low-frequency slope?  Warns if not.
 
     The forms differ by the numerator of eq. 3.1, ``1``, ``j w`` or
-    ``-w^2``, i.e. by the slope of the data below and between the
-    resonances (the low-frequency slope of a receptance is 0, of a mobility
-    1, of an accelerance 2 decades per decade, for a structure without
-    rigid-body modes).  With the poles fixed, the residues of each form are
-    fitted by linear least squares (:func:`fit_residues`); if the stated
-    form's error exceeds ``ratio`` times the best form's, a
-    :class:`~cfs_support.modal.FormMismatchWarning` names the form the data fit.
+    ``-w^2``, so below the first mode of a structure without rigid-body modes
+    a receptance is flat, a mobility rises one decade per decade and an
+    accelerance two.  With the poles fixed, the residues of each form are
+    fitted to all the data by linear least squares (:func:`fit_residues`)
+    and compared with the data below ``below`` times the lowest natural
+    frequency (residues only: a quasi-static residual would let an
+    accelerance model mimic a receptance, since ``-w^2 / (f^2 - w^2) = 1 - f^2 / (f^2 - w^2)``);
+    if the stated form's relative error there exceeds ``ratio``
+    times the best form's (and 1 %), a :class:`~cfs_support.modal.FormMismatchWarning`
+    names the form the data fit.  Not checked (no warning) when fewer than 5
+    frequencies spanning 20 % lie below the first mode, or when the data
+    there are mostly noise (their roughness, as in
+    :func:`cfs_support.identification.residual_noise_floor`, above 1 % of their energy).
 
     Returns
     -------
     dict
-        ``{form: least-squares error}`` for the three forms, and ``best``.
+        ``checked`` (bool), ``slope`` (of the RMS over channels, log-log,
+        below the first mode), the relative low-frequency error of each form,
+        ``best``; or ``reason`` when not checked.
     """
     w, A = as_frd_data(omega, H)
     form = canonical_form(form)
+    f = np.atleast_1d(np.asarray(f, float))
+    z = np.atleast_1d(np.asarray(zeta, float))
+    low = w < below * np.min(f)
+    out = {"checked": False, "form": form}
+    if low.sum() < 5 or w[low][-1] < 1.2 * w[low][0]:
+        out["reason"] = "fewer than 5 frequencies spanning 20 % below the first mode"
+        return out
+    Al = A[low]
+    d2 = Al[:-2] - 2 * Al[1:-1] + Al[2:]
+    energy = float(np.sum(np.abs(Al) ** 2))
+    rough = float(np.sum(np.abs(d2) ** 2)) / 6 * Al.shape[0] / (Al.shape[0] - 2)
+    if not energy > 0 or rough > 1e-2 * energy:
+        out["reason"] = "the data below the first mode are mostly noise"
+        return out
     errs = {}
     for fm in FORMS:
         tmpl = None
@@ -588,16 +610,21 @@ def check_form(omega: ArrayLike, H: ArrayLike, f: ArrayLike, zeta: ArrayLike, fo
             tmpl = ModalModel(f=np.ones(1), zeta=np.full(1, 0.01), c=np.zeros((A.shape[1], 1)),
                               b=np.zeros((1, A.shape[2])), form=fm, actuator_inputs=actuator.actuator_inputs,
                               actuator_gain=actuator.actuator_gain, actuator_poles=actuator.actuator_poles)
-        *_, err = fit_residues(w, A, f, zeta, form=fm, residual=residual, actuator=tmpl, hold_fs=hold_fs,
-                               return_error=True)
-        errs[fm] = float(err)
+        *_, fit = fit_residues(w, A, f, z, form=fm, residual=False, actuator=tmpl, hold_fs=hold_fs,
+                               return_fit=True)
+        errs[fm] = float(np.sum(np.abs(fit[low] - Al) ** 2)) / energy
+    rms = np.sqrt(np.mean(np.abs(Al) ** 2, axis=(1, 2)))
+    slope = float(np.polyfit(np.log(w[low]), np.log(rms), 1)[0])
     best = min(errs, key=errs.get)
-    if best != form and errs[form] > ratio * errs[best]:
+    out.update(checked=True, slope=slope, best=best, **{f"error_{k}": v for k, v in errs.items()})
+    if best != form and errs[form] > ratio * errs[best] and errs[form] > 1e-2:
         warnings.warn(FormMismatchWarning(
-            f"form={form!r} does not fit the data's frequency dependence (their slope off resonance): with the "
-            f"same poles the least-squares error is {errs[form]:.3g} for {form!r} but {errs[best]:.3g} for "
-            f"{best!r}; if the data are {_RESPONSE_OF_FORM[best]} per force, pass form={best!r}"), stacklevel=3)
-    return {**errs, "best": best}
+            f"form={form!r} disagrees with the data's low-frequency slope ({slope:.2f} decades per decade below "
+            f"the first mode at {np.min(f):.4g} rad/s; receptance 0, mobility 1, accelerance 2): there the "
+            f"{form} fit misses the data by {np.sqrt(errs[form]):.1%} RMS, the {best} fit by "
+            f"{np.sqrt(errs[best]):.1%}; if the data are {_RESPONSE_OF_FORM[best]} per force, pass form={best!r}"),
+            stacklevel=3)
+    return out
 
 
 _RESPONSE_OF_FORM = {"receptance": "displacement", "mobility": "velocity", "inertance": "acceleration"}
@@ -639,7 +666,7 @@ def initial_estimates(
     allow_unstable: bool = False,
     return_info: bool = False,
     hold_fs: float | None = None,
-    pole_method: str = "auto",
+    pole_method: str | None = None,
     form_check: bool = True,
     layout: str | None = None,
 ) -> ModalModel | tuple[ModalModel, dict]:
@@ -653,7 +680,8 @@ def initial_estimates(
        diagram, :func:`stabilisation`).  With two or more inputs and fewer
        than ``n_modes`` stable LSCF poles, the poly-reference LSCF
        (:func:`plscf_poles`) is used instead when it finds more: it resolves
-       modes closer than their bandwidth that the inputs excite differently.
+       modes closer than their bandwidth that the inputs excite differently
+       (not with ``allow_unstable=True``, see ``pole_method``).
     2. Residues of all candidates by linear least squares
        (:func:`fit_residues`); the ``n_modes`` candidates with the largest
        peak contribution ``||R^(m)||_F / (2 zeta_m)`` are kept (stable ones
@@ -686,8 +714,11 @@ def initial_estimates(
     hold_fs : float, optional
         Data measured through a zero-order hold at this rate (Hz); the
         residues are fitted with the basis of :func:`sampled_frd`.
-    pole_method : {'auto', 'lscf', 'plscf'}
-        Stabilisation diagram of :func:`stabilisation`.
+    pole_method : {'auto', 'lscf', 'plscf'}, optional
+        Stabilisation diagram of :func:`stabilisation`; default ``'auto'``,
+        or ``'lscf'`` with ``allow_unstable=True`` (the scalar diagram whose
+        unstable poles fill up the modes, as callers that force a number of
+        modes have relied on).
     form_check : bool
         Run :func:`check_form` on the chosen poles.
     layout : str, optional
@@ -709,6 +740,8 @@ def initial_estimates(
     template = ModalModel(f=np.ones(1), zeta=np.full(1, 0.01), c=np.zeros((ny, 1)), b=np.zeros((1, nu)),
                           form=form, actuator_inputs=actuator_inputs, actuator_gain=actuator_gain,
                           actuator_poles=actuator_poles)
+    if pole_method is None:
+        pole_method = "lscf" if allow_unstable else "auto"
     stab = stabilisation(w, A, M, method=pole_method, orders=orders, zeta_max=zeta_max, tol_f=tol_f,
                          tol_zeta=tol_zeta, min_stable=min_stable)
     pole_sets, orders = stab["pole_sets"], stab["orders"]
