@@ -49,6 +49,9 @@ excitation_inputs = ["vc1", "pm1"]      # truth inputs used in the excitation st
 long_record = 163.84                    # s, chirp followed by silence (the remedy)
 seed = 0
 bench_json = "../benchmarks/results_identification.json"
+own_frf_file = ""                       # your own UFF-58 FRF file, identified in "Your own data" ("": skip)
+own_n_modes = None                      # modes of your file (None: the stable poles of its diagram)
+own_band_hz = None                      # (low, high) Hz band of your file to fit (None: all of it)
 
 # %%
 import json
@@ -64,6 +67,7 @@ from cfs_support.initial_estimation import initial_estimates
 from cfs_support import experiment as ex
 from cfs_support.modal import ModalModel
 from cfs_support.uff import read_frf_uff
+from cfs_support.modal_test import identify_uff, write_results
 from cfs_support.plotting import plot_frf_magnitude, plot_frf_phase, plot_rms_sums, show_table
 from cfs_support.results import Results, thesis_values
 from cfs_support import truth   # ONLY for simulating measurements and labelled truth references
@@ -643,6 +647,27 @@ if bench_path.exists():
                caption="Benchmark result (from the JSON file, not this run)")
 else:
     print(f"{bench_path} not found: run `.venv/bin/python benchmarks/bench_identification.py`")
+
+# %% [markdown]
+# ## Your own data
+#
+# The same automatic path on your own UFF-58 FRF file (parameter `own_frf_file`;
+# `papermill ... -p own_frf_file my.uff`): stabilisation diagram (with two or more
+# inputs the poly-reference LSCF, which separates close modes the inputs excite
+# differently), automatic initial estimates, variable projection and
+# Levenberg-Marquardt, with the response form and the frequency units read from
+# the file's headers.  It is what `python -m cfs_support identify my.uff` runs; the
+# model (UFF-55, JSON), the stabilisation diagram, the fit report and the FRF
+# overlays go to `results_dir/own_data/`.  No claim is made from it.
+
+# %%
+if own_frf_file:
+    own = identify_uff(own_frf_file, own_n_modes, band_hz=own_band_hz)
+    own_paths = write_results(own, Path(results_dir) / "own_data")
+    print(own.report_text())
+    print("written:", ", ".join(str(p) for p in own_paths.values()))
+else:
+    print("own_frf_file not set: nothing to identify")
 
 # %% [markdown]
 # ## Claims of this page
