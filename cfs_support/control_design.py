@@ -432,3 +432,104 @@ def residualize_fast_modes(sys: control.StateSpace, f_max_hz: float) -> tuple[co
         out = control.ss(red.A, red.B, red.C, red.D, inputs=list(sys.input_labels),
                          outputs=list(sys.output_labels))
     return out, np.sort(removed)
+
+
+# ---------------------------------------------------------------------------
+# One controller on several plants, several controllers near one mode
+# (kept self-contained at the end of the file; appended for notebook 07)
+# ---------------------------------------------------------------------------
+__all__ += ["implement_on_plants", "stability_near_mode"]
+
+
+def implement_on_plants(K: control.StateSpace, plants: Sequence[control.StateSpace], *, fs: float = 200.0,
+                        hsv_threshold: float = 1e-4, Kd: control.StateSpace | None = None,
+                        **loop_kw: object) -> list[Implemented]:
+    """The same implemented controller on several plants (7.3.2: original and docked CFS; Fig. 7.10's masses).
+
+    ``K`` is implemented once (7.2.2: reduction, modal form, ZOH at ``fs``;
+    :func:`implement_and_evaluate`) on the first plant, or not at all if
+    ``Kd`` is given; the discrete controller is then reused on every other
+    plant, so all loops run the very same computer program.
+
+    Parameters
+    ----------
+    K : control.StateSpace
+        Continuous controller.
+    plants : sequence of control.StateSpace
+        Continuous plants (passed in; the truth in the notebooks).
+    fs, hsv_threshold, Kd
+        As in :func:`implement_and_evaluate`.
+    **loop_kw
+        Passed to :func:`cfs_support.implementation.closed_loop_discrete`.
+
+    Returns
+    -------
+    list of Implemented
+        One per plant, in order; all share one ``Kd`` (the first entry's
+        ``reduction`` is the reduction's report when ``Kd`` was not given).
+
+    Raises
+    ------
+    ValueError
+        If ``plants`` is empty.
+    """
+    plants = list(plants)
+    if not plants:
+        raise ValueError("plants is empty: nothing to evaluate the controller on")
+    out = []
+    for plant in plants:
+        imp = implement_and_evaluate(K, plant, fs=fs, hsv_threshold=hsv_threshold, Kd=Kd, **loop_kw)
+        Kd = imp.Kd
+        out.append(imp)
+    return out
+
+
+def stability_near_mode(case: tuple[control.StateSpace, float], controllers: Sequence[control.StateSpace], *,
+                        fs: float = 200.0, halfwidth: float = 1.5,
+                        **loop_kw: object) -> list[tuple[bool, float]]:
+    """Stability and damping of one mode for several implemented controllers on one plant.
+
+    The case of the docking sensitivity study of Chapter 7 (7.3.2, Fig.
+    7.11: did the nominal controller destabilise the Str2 mode?): every
+    discrete controller closes the loop on the plant
+    (:func:`cfs_support.implementation.closed_loop_discrete`), and the
+    least-damped closed-loop pole near the mode
+    (:func:`cfs_support.evaluation.least_damped_near`) is reported.  Its
+    signature fits :func:`cfs_support.sweep.sweep` over cases
+    ``(plant, mode_frequency)``.
+
+    Parameters
+    ----------
+    case : (control.StateSpace, float)
+        Continuous plant (passed in; a truth in the notebooks) and the
+        frequency [rad/s] of the mode looked at.
+    controllers : sequence of control.StateSpace
+        Discrete controllers (e.g. the ``Kd`` of :func:`implement_and_evaluate`).
+    fs : float
+        Sampling rate [Hz] used to map the discrete poles to ``s = fs ln z``.
+    halfwidth : float
+        Window half-width [rad/s] around the mode.
+    **loop_kw
+        Passed to :func:`cfs_support.implementation.closed_loop_discrete`.
+
+    Returns
+    -------
+    list of (bool, float)
+        ``(stable, damping ratio near the mode)`` per controller.
+
+    Raises
+    ------
+    TypeError
+        If ``case`` is not a ``(plant, frequency)`` pair.
+    """
+    from .evaluation import least_damped_near
+
+    if not (isinstance(case, tuple) and len(case) == 2 and isinstance(case[0], control.StateSpace)):
+        raise TypeError("case must be a (control.StateSpace plant, mode frequency in rad/s) pair")
+    plant, omega_mode = case
+    out = []
+    for Kd in controllers:
+        loop = closed_loop_discrete(plant, Kd, **loop_kw)
+        out.append((bool(loop.stable), least_damped_near(loop.poles, float(omega_mode), dt=1 / fs,
+                                                         halfwidth=halfwidth)[1]))
+    return out

@@ -498,3 +498,108 @@ def docking_simulation(plant_free: control.StateSpace, plant_docked: control.Sta
         closed_loop_free=cls[0], closed_loop_docked=cls[1],
         stable_free=stab[0].is_stable, stable_docked=stab[1].is_stable,
         stability_free=stab[0], stability_docked=stab[1])
+
+
+# ---------------------------------------------------------------------------
+# The free secondary at rest and the docking switch of an appended plant
+# (kept self-contained at the end of the file; appended for notebook 07)
+# ---------------------------------------------------------------------------
+__all__ += ["resting_secondary", "appended_switch_map"]
+
+
+def resting_secondary(M: npt.ArrayLike, D: npt.ArrayLike, K: npt.ArrayLike, n_outputs: int) -> control.StateSpace:
+    """The secondary structure before docking: free, undriven and unobserved (7.3.2, the resting Str2).
+
+    The second-order model ``M q'' + D q' + K q = 0`` as a state-space system
+    with states ``(q, q')``, one (zero) input and ``n_outputs`` zero outputs
+    (its sensors read zero while it rests), ready for
+    :func:`append_secondary`.
+
+    Parameters
+    ----------
+    M, D, K : array_like (n, n)
+        Mass, damping and stiffness matrices (``M`` invertible).
+    n_outputs : int
+        Number of sensor outputs of the secondary in the docked model.
+
+    Returns
+    -------
+    control.StateSpace
+        ``A = [[0, I], [-M^-1 K, -M^-1 D]]``, ``B``, ``C``, ``D`` zero.
+
+    Raises
+    ------
+    ValueError
+        Matrices that are not square of one size or not finite, a singular
+        ``M`` or a negative ``n_outputs``.
+    """
+    M = as_finite_matrix(np.asarray(M, dtype=float), name="M")
+    n = M.shape[0]
+    if M.shape != (n, n):
+        raise ValueError(f"M must be square, got shape {M.shape}")
+    D = as_finite_matrix(np.asarray(D, dtype=float), name="D", shape=(n, n))
+    K = as_finite_matrix(np.asarray(K, dtype=float), name="K", shape=(n, n))
+    if int(n_outputs) != n_outputs or n_outputs < 0:
+        raise ValueError(f"n_outputs must be a non-negative integer, got {n_outputs!r}")
+    n_outputs = int(n_outputs)
+    try:
+        A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, K), -np.linalg.solve(M, D)]])
+    except np.linalg.LinAlgError:
+        raise ValueError("M is singular: the secondary's mass matrix must be invertible") from None
+    return control.ss(A, np.zeros((2 * n, 1)), np.zeros((n_outputs, 2 * n)), np.zeros((n_outputs, 1)))
+
+
+def appended_switch_map(L: npt.ArrayLike, M_full: npt.ArrayLike, *, n_primary_dof: int, primary_nstates: int,
+                        n_secondary_dof: int, n_docked: int) -> np.ndarray:
+    """Docking switch map for a free plant ``append_secondary(primary, resting_secondary(...))`` (7.3.2).
+
+    State layouts assumed (those of the CFS truth with Str2 appended):
+
+    * free plant: ``(q_p, q_p', e, q_s, q_s')`` -- the primary's
+      ``n_primary_dof`` coordinates and velocities, its
+      ``primary_nstates - 2 n_primary_dof`` other states ``e`` (e.g. the
+      proof-mass loops), then the secondary's coordinates and velocities;
+    * docked plant: ``(q_r, q_r', e, ...)`` with ``q = L q_r``
+      (``L.shape[1]`` reduced coordinates).
+
+    The coordinates and velocities go through the perfectly inelastic impact
+    (:func:`mdk_switch_map`, generalised momentum conserved), ``e`` is carried
+    over unchanged (:func:`assemble_state_map`).
+
+    Parameters
+    ----------
+    L : array_like (n_primary_dof + n_secondary_dof, nr)
+        Constraint basis of the assembly.
+    M_full : array_like
+        Mass matrix of the unconstrained assembly (``q_p`` then ``q_s``).
+    n_primary_dof, primary_nstates, n_secondary_dof : int
+        Dimensions of the free plant (see above).
+    n_docked : int
+        State dimension of the docked plant.
+
+    Returns
+    -------
+    ndarray (n_docked, primary_nstates + 2 n_secondary_dof)
+
+    Raises
+    ------
+    ValueError
+        Dimensions that do not fit together.
+    """
+    L = as_finite_matrix(np.asarray(L, dtype=float), name="L")
+    nq, ns, n_p = int(n_primary_dof), int(n_secondary_dof), int(primary_nstates)
+    nr = L.shape[1]
+    n_extra = n_p - 2 * nq
+    if nq < 1 or ns < 0 or n_extra < 0:
+        raise ValueError(f"need 1 <= n_primary_dof <= primary_nstates / 2 and n_secondary_dof >= 0, got "
+                         f"{n_primary_dof}, {primary_nstates}, {n_secondary_dof}")
+    if L.shape[0] != nq + ns:
+        raise ValueError(f"L has {L.shape[0]} rows for {nq} + {ns} coordinates")
+    if n_docked < 2 * nr + n_extra:
+        raise ValueError(f"n_docked = {n_docked} cannot hold 2 x {nr} coordinates and {n_extra} other states")
+    q_cols = list(range(nq)) + list(range(n_p, n_p + ns))
+    v_cols = list(range(nq, 2 * nq)) + list(range(n_p + ns, n_p + 2 * ns))
+    pieces = [(list(range(2 * nr)), q_cols + v_cols, mdk_switch_map(L, M_full))]
+    if n_extra:
+        pieces.append((list(range(2 * nr, 2 * nr + n_extra)), list(range(2 * nq, 2 * nq + n_extra)), "identity"))
+    return assemble_state_map(n_docked, n_p + 2 * ns, pieces)

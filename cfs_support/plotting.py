@@ -348,3 +348,131 @@ def plot_compensator_sweep(axes: Sequence[Axes], sweep: Any, gamma_opt: float, g
     ax.set_ylabel(r"$\rho(X_\infty Y_\infty)/\gamma^2$")
     ax.grid(True, which="both", alpha=0.3)
     return axes
+
+
+# ---------------------------------------------------------------------------
+# Chapter 7 figures: magnitude on a log frequency axis, mu curves, time series
+# (kept self-contained at the end of the file; appended for notebook 07)
+# ---------------------------------------------------------------------------
+__all__ += ["plot_log_magnitude", "plot_mu_curves", "plot_time_series"]
+
+
+def plot_log_magnitude(ax: Axes, omega: npt.ArrayLike, curves: Mapping[str, npt.ArrayLike], title: str | None = None,
+                       styles: Mapping[str, dict[str, Any]] | None = None, ylabel: str = "magnitude",
+                       xlim: tuple[float, float] | None = None) -> Axes:
+    """Log-log magnitude plot in the style of the Chapter 7 figures (Figs. 7.1-7.13).
+
+    :func:`plot_frf_magnitude` followed by :func:`log_frequency_axis`.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    omega : array_like, shape (nf,)
+        Frequencies in rad/s.
+    curves : dict
+        ``{label: complex or real array of shape (nf,)}``.
+    title : str, optional
+    styles : dict, optional
+        ``{label: dict of matplotlib keyword arguments}``.
+    ylabel : str
+    xlim : (float, float), optional
+        Frequency range [rad/s] to show.
+
+    Returns
+    -------
+    matplotlib Axes
+        ``ax``.
+    """
+    plot_frf_magnitude(ax, omega, curves, title=title, styles=styles, ylabel=ylabel)
+    return log_frequency_axis(ax, xlim=xlim)
+
+
+def plot_mu_curves(ax: Axes, omega: npt.ArrayLike, curves: Mapping[str, npt.ArrayLike], title: str | None = None,
+                   styles: Mapping[str, dict[str, Any]] | None = None, ylabel: str = "μ upper bound") -> Axes:
+    """μ bounds against frequency on a log frequency axis (6.5.4; the docking-block comparison of 7.3.2).
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    omega : array_like, shape (nf,)
+        Frequencies in rad/s.
+    curves : dict
+        ``{label: real array of shape (nf,)}`` (linear scale).
+    title : str, optional
+    styles : dict, optional
+        ``{label: dict of matplotlib keyword arguments}``.
+    ylabel : str
+
+    Returns
+    -------
+    matplotlib Axes
+        ``ax``.
+    """
+    w, cs = _curves(omega, curves)
+    styles = styles or {}
+    for label, h in cs.items():
+        ax.semilogx(w, np.real(h), label=label, **styles.get(label, {}))
+    ax.set_xlabel("frequency (rad/s)")
+    ax.set_ylabel(ylabel)
+    ax.grid(True, which="both", alpha=0.3)
+    if title:
+        ax.set_title(title)
+    ax.legend(fontsize="small")
+    return ax
+
+
+def plot_time_series(axes: Sequence[Axes], series: Mapping[str, tuple[npt.ArrayLike, npt.ArrayLike]],
+                     ylabels: Sequence[str], title: str | None = None, event_time: float | None = None,
+                     lw: float = 0.7) -> Sequence[Axes]:
+    """Time histories of several runs, one channel per axis (the docking simulation of 7.3.2).
+
+    Parameters
+    ----------
+    axes : sequence of matplotlib Axes
+        One per channel, top to bottom (the last one gets the time label).
+    series : dict
+        ``{label: (t, Y)}`` with ``t`` of shape (nt,) and ``Y`` of shape
+        (nt, len(axes)): column ``k`` is drawn on ``axes[k]``.
+    ylabels : sequence of str
+        One per axis.
+    title : str, optional
+        Title of the first axis.
+    event_time : float, optional
+        Time [s] marked by a dashed vertical line on every axis (e.g. the docking).
+    lw : float
+        Line width.
+
+    Returns
+    -------
+    sequence of matplotlib Axes
+        ``axes``.
+
+    Raises
+    ------
+    ValueError
+        No series, a ``ylabels`` of the wrong length, or a series whose
+        shape does not fit.
+    """
+    axes = list(axes)
+    if not series:
+        raise ValueError("no time series to plot")
+    if len(ylabels) != len(axes):
+        raise ValueError(f"{len(ylabels)} y labels for {len(axes)} axes")
+    for label, (t, Y) in series.items():
+        t, Y = np.asarray(t, dtype=float), np.asarray(Y)
+        if Y.ndim == 1:
+            Y = Y[:, None]
+        if t.ndim != 1 or Y.shape != (t.size, len(axes)):
+            raise ValueError(f"series {label!r}: Y has shape {Y.shape}; expected ({t.size}, {len(axes)})")
+        for k, ax in enumerate(axes):
+            ax.plot(t, Y[:, k], lw=lw, label=label)
+    for ax, name in zip(axes, ylabels):
+        if event_time is not None:
+            ax.axvline(event_time, color="k", ls="--", lw=0.8)
+        ax.set_ylabel(name)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize="small", loc="upper left")
+    axes[-1].set_xlabel("time (s)")
+    if title:
+        axes[0].set_title(title)
+    return axes

@@ -35,38 +35,54 @@
 # controller can remove and that a real actuator's roll-off would not have.
 
 # %% parameters
+# --- run and output
 profile = "full"
 results_dir = "../results"
+seed = 7
+# --- identification of the nominal CFS model (Chapter 3, notebook 06)
 id_w_max = 45.0          # rad/s: identification band (modes up to 40 rad/s)
 id_step = 1              # every id_step-th measured frequency
 id_max_nfev = 60         # function evaluations per identification stage
 n_modes = 9              # Table 3.3
+# --- voice-coil synthesis setup (Figs. 6.9-6.10, 7.2.3)
 disturbance_gain = 6.0   # Fig. 6.4 weight gain (performance level)
 additive_level = 0.06    # eq. 6.7
 multiplicative_level = 0.06
 noise_level = 0.01
 max_controller_gain = 10.0
+emphasis_gains = [3.0, 8.0]    # band emphasis on the 14 rad/s pair (performance-weight shape), see 7.2.3 below
+emphasis_width = 0.3           # its relative width
+fig74_disturbance_gain = 2.0   # Fig. 7.4: less performance specified ...
+fig74_uncertainty = 0.15       # ... and more (additive and multiplicative) uncertainty
+# --- D-K iteration and mu grid (6.5)
 rho_max = 0.45           # 6.5.3
 n_freq_mu = 200          # mu / D-scale grid
 w_mu = (1.0, 300.0)      # rad/s
 n_iter = 2               # K-steps of the D-K iteration; 1: plain sub-optimal H-inf
 dscale_order = 0         # D-scale fit order
+# --- implementation and discrete evaluation (7.2.2)
 hsv_threshold = 1e-4     # 7.2.2
 fs = 200.0               # Hz
 n_eval = 3000            # frequencies of the discrete closed-loop evaluation
+disturbance_entry = "analog"   # "analog" (continuous disturbance) or "held" (through the D/A hold), see text
+# --- targets (7.2.3, 7.3.2)
 peak_target = 10.0       # 7.2.3: "modal peak reduction of at least 10:1 for the first few modes"
 n_first = 5              # "the first five modes" (7.3.2)
+# --- CFS attachment model from the mass-modified set (5.5.3)
 mass_mod_file = "../data/cfs_frf_massmod_0953.uff"   # 5.5.3: 0.953 kg at the bottom-plate centre
 cfs_geometry_file = "../data/cfs_truth.json"        # known sensor geometry only (positions, axes)
 lss_mass = 0.953         # kg (5.5.3)
 alpha_band = (3.0, 45.0) # rad/s, band of the partial identification
 alpha_stride = 2         # every n-th frequency of the mass-modified set
+# --- Str2 attachment model from the fixture (5.7)
 str2_noise = 0.01        # relative noise on the Str2 fixture FRFs
 str2_n_freq = 400        # frequencies of the Str2 fixture FRFs
 str2_band = (1.0, 60.0)  # rad/s
+# --- docking controllers and the docked truth (7.3.2)
 robust_levels = 0.10     # 7.3.2, Fig. 7.13: 10 % additive and 10 % multiplicative
 f_nyquist_keep = 90.0    # Hz: truth modes above are residualised for the 200 Hz loop (see text)
-seed = 7
+str2_strip_factors = [0.88, 0.92, 1.0, 1.04]   # Str2 strip thickness factors of the docking sensitivity study
+# --- proof-mass control (7.2.4)
 pm_id_max_nfev = 20      # evaluations to add the proof-mass columns 2-3 to the identified model
 pm_noise_level = 1.0     # sensor-noise weight of the proof-mass design (see text: the roll-off it buys)
 pm_max_controller_gain = 0.1   # effort weight 1/0.1 (command in m per m/s^2)
@@ -74,48 +90,51 @@ pm_amplitudes = [0.05, 2.0, 13.0]   # N, peak voice-coil-1 chirp: small, medium,
 pm_stroke = 0.0127       # m, finite travel used with the large disturbance (assumption: +-1/2 inch)
 pm_duration = 40.96      # s, chirp record of the nonlinear experiments
 pm_n_avg = 3             # averages of the Fig. 7.6 experiment
+# --- docking in the time domain (beyond the thesis)
 sim_t_dock = 8.0         # s, docking instant of the time-domain simulation
 sim_duration = 40.96     # s
 sim_band = (0.5, 8.0)    # Hz, band of the pseudo-random proof-mass-1 disturbance
 sim_level = 1e-3         # m, RMS scale of the proof-mass-1 displacement disturbance
-disturbance_entry = "analog"   # "analog" (continuous disturbance) or "held" (through the D/A hold), see text
-fig74_disturbance_gain = 2.0   # Fig. 7.4: less performance specified ...
-fig74_uncertainty = 0.15       # ... and more (additive and multiplicative) uncertainty
-str2_strip_factors = [0.88, 0.92, 1.0, 1.04]   # Str2 strip thickness factors of the docking sensitivity study
-emphasis_gains = [3.0, 8.0]    # band emphasis on the 14 rad/s pair (performance-weight shape), see 7.2.3 below
-emphasis_width = 0.3           # its relative width
 
 # %%
+import json
 import time
 import warnings
-import numpy as np
-import matplotlib.pyplot as plt
+from functools import partial
+
 import control
-
-from cfs_support import control_design as cd
-from cfs_support import synthesis as sp
-from cfs_support.synthesis import synthesis_setup
-from cfs_support.evaluation import least_damped_near, nearest_axis_poles, peak_reduction
-from cfs_support.uff import read_frf_uff
-from cfs_support.dk import closed_loop_frd, to_mu_structure
-from cfs_support.mu import mu_bounds, mu_upper_bound
-from cfs_support.plotting import log_frequency_axis, plot_frf_magnitude, plot_frf_phase, rms_sum, show_table
-from cfs_support.results import Results, thesis_values
-import json
-from cfs_support import connection as cn
-from cfs_support import modal_weights as mw
-from cfs_support import docking as dkg
-from cfs_support import docking_simulation as dsim
-from cfs_support.systems import subsystem
-from cfs_support.assembly import Port, connect_lft, modal_properties, add_mass
-from cfs_support.identification import fit_modal
-
+import matplotlib.pyplot as plt
+import numpy as np
 from slycot.exceptions import SlycotResultWarning
 
+from cfs_support import connection as cn
+from cfs_support import control_design as cd
+from cfs_support import docking as dkg
+from cfs_support import docking_simulation as dsim
+from cfs_support import modal_weights as mw
+from cfs_support import synthesis as sp
+from cfs_support.assembly import Port, add_mass, connect_lft, modal_properties
+from cfs_support.dk import closed_loop_frd, to_mu_structure
+from cfs_support.evaluation import least_damped_near, nearest_axis_poles, peak_reduction
+from cfs_support.experiment import exact_frf, pseudo_random, with_relative_noise
+from cfs_support.identification import fit_modal
+from cfs_support.mu import mu_bounds, mu_upper_bound
+from cfs_support.plotting import (plot_frf_phase, plot_log_magnitude, plot_mu_curves, plot_time_series, rms_sum,
+                                  show_table)
+from cfs_support.results import Results, rel_norm_diff, thesis_values
+from cfs_support.sweep import sweep
+from cfs_support.synthesis import synthesis_setup
+from cfs_support.systems import subsystem
+from cfs_support.uff import read_frf_uff
+# truth side, evaluation only (the designs never see them): the CFS, Str2 and the nonlinear proof masses
+from cfs_support.truth import cfs_truth, proofmass as pmod, str2
+
+# %%
 warnings.simplefilter("ignore", SlycotResultWarning)   # AB09MD notes non-minimal controllers (kept minimal)
 res = Results("07_docked_control", profile)
 VC, PM1 = [0, 1, 2], 3
 ACC456 = [3, 4, 5]
+ALL_ACC = list(range(6))
 t_start = time.perf_counter()
 rng = np.random.default_rng(seed)
 
@@ -164,11 +183,8 @@ print(f"design: {time.perf_counter() - t0:.1f} s; μ peak {des_nom.mu_peak:.3f};
 # Fig. 7.3 (the unsensed mid-bay sensors 1–3) can be drawn from the same loop.
 
 # %%
-from cfs_support.truth import cfs_truth   # evaluation only: the designs never see it
-
-truth = cfs_truth()
+truth = cfs_truth()   # evaluation only: the designs never see it
 w_eval = np.linspace(2.0, 60.0, n_eval)
-ALL_ACC = list(range(6))
 loop_kw = dict(control_inputs=VC, measured_outputs=ACC456, disturbance_inputs=[PM1],
                performance_outputs=ALL_ACC, omega=w_eval, disturbance=disturbance_entry)
 imp_nom = cd.implement_and_evaluate(des_nom.K, truth, fs=fs, hsv_threshold=hsv_threshold, **loop_kw)
@@ -184,15 +200,21 @@ print(f"implemented loop on the truth: stable = {cl.stable}, spectral radius {cl
 # %%
 r_ol, r_cl = rms_sum(H_ol), rms_sum(H_cl)
 fig, ax = plt.subplots(figsize=(7.5, 4.2))
-plot_frf_magnitude(ax, w_eval, {"open loop (truth)": r_ol, "closed loop (truth, 200 Hz)": r_cl},
+plot_log_magnitude(ax, w_eval, {"open loop (truth)": r_ol, "closed loop (truth, 200 Hz)": r_cl},
                    styles={"open loop (truth)": {"ls": "--"}}, ylabel="RMS sum, acc 4–6 / pm 1",
                    title="Fig. 7.1 — best voice-coil controller (truth CFS)")
-log_frequency_axis(ax)
 plt.show()
+
+# %%
 show_table([[m + 1, pr_nom.mode_freqs[m], pr_nom.open_peak[m], pr_nom.closed_peak[m], pr_nom.ratio[m],
              pr_nom.ratio_db[m]] for m in range(n_modes)],
            ["mode", "ω identified (rad/s)", "open-loop peak", "closed-loop peak", "reduction (open:closed)", "dB"],
            caption="Peak reduction per mode (window ±10 % around each identified mode), truth, acc 4–6")
+
+# %% [markdown]
+# The claims: 10:1 on the first five modes (7.2.3), any reduction above them.
+
+# %%
 for m in range(n_modes):
     tgt = peak_target if m < n_first else 1.0
     res.claim(f"fig_7_1.peak_reduction.mode_{m + 1}", tgt / float(pr_nom.ratio[m]), tol=1.0,
@@ -269,13 +291,16 @@ res.claim("sec_7_2_3.shortfall_within_rigid_body_line", bool(all(headroom[m] < p
 
 # %%
 emph_center = float(np.mean(f_id[3:5]))
+emph = []   # (gain, design, implemented loop)
+for g_e in emphasis_gains:
+    w_e = sp.band_emphasis_weight(emph_center, g_e, emphasis_width)
+    des_e = cd.design_controller(G_nom, w_mu_grid, **design_kw, **{**setup_kw, "performance_weight": w_e})
+    emph.append((g_e, des_e, cd.implement_and_evaluate(des_e.K, truth, fs=fs, hsv_threshold=hsv_threshold, **loop_kw)))
+
+# %%
 rows = [["none (the design above)", des_nom.mu_peak, *pr_nom.ratio[:n_first]]]
 emph_ratios = []
-for g_e in emphasis_gains:
-    des_e = cd.design_controller(G_nom, w_mu_grid, **design_kw,
-                                 **{**setup_kw, "performance_weight": sp.band_emphasis_weight(emph_center, g_e,
-                                                                                              emphasis_width)})
-    imp_e = cd.implement_and_evaluate(des_e.K, truth, fs=fs, hsv_threshold=hsv_threshold, **loop_kw)
+for g_e, des_e, imp_e in emph:
     pr_e = peak_reduction(w_eval, imp_e.loop.frd_open[:, 3:6], imp_e.loop.frd[:, 3:6], f_id)
     emph_ratios.append(pr_e.ratio)
     rows.append([f"×{g_e:g} at {emph_center:.2f} rad/s" + ("" if imp_e.loop.stable else " (UNSTABLE)"), des_e.mu_peak,
@@ -301,9 +326,8 @@ res.claim("sec_7_2_3.band_emphasis_tradeoff",
 fig, axs = plt.subplots(2, 1, figsize=(7.5, 6), sharex=True)
 c62 = {"open loop (truth)": cl.frd_open[:, 5, 0], "closed loop (truth)": cl.frd[:, 5, 0]}
 sty = {"open loop (truth)": {"ls": "--"}}
-plot_frf_magnitude(axs[0], w_eval, c62, styles=sty, title="Fig. 7.2 — proof mass 1 to accelerometer 6")
+plot_log_magnitude(axs[0], w_eval, c62, styles=sty, title="Fig. 7.2 — proof mass 1 to accelerometer 6")
 plot_frf_phase(axs[1], w_eval, c62, styles=sty)
-log_frequency_axis(axs[0])
 plt.show()
 
 # %% [markdown]
@@ -316,12 +340,13 @@ plt.show()
 r_ol6, r_cl6 = rms_sum(cl.frd_open), rms_sum(cl.frd)
 r_ol13, r_cl13 = rms_sum(cl.frd_open[:, :3]), rms_sum(cl.frd[:, :3])
 fig, ax = plt.subplots(figsize=(7.5, 4.2))
-plot_frf_magnitude(ax, w_eval, {"open loop, all six": r_ol6, "closed loop, all six": r_cl6,
+plot_log_magnitude(ax, w_eval, {"open loop, all six": r_ol6, "closed loop, all six": r_cl6,
                                 "closed loop, acc 1–3 only": r_cl13},
                    styles={"open loop, all six": {"ls": "--"}, "closed loop, acc 1–3 only": {"ls": ":"}},
                    ylabel="RMS sum / pm 1", title="Fig. 7.3 — response at all accelerometers (truth)")
-log_frequency_axis(ax)
 plt.show()
+
+# %%
 pr6 = peak_reduction(w_eval, cl.frd_open, cl.frd, f_id)
 pr13 = peak_reduction(w_eval, cl.frd_open[:, :3], cl.frd[:, :3], f_id)
 show_table([[m + 1, pr_nom.ratio[m], pr6.ratio[m], pr13.ratio[m]] for m in range(n_modes)],
@@ -351,14 +376,15 @@ des_74 = cd.design_controller(G_nom, w_mu_grid, **design_kw, **{**setup_kw, "dis
 imp_74 = cd.implement_and_evaluate(des_74.K, truth, fs=fs, hsv_threshold=hsv_threshold, **loop_kw)
 cl74 = imp_74.loop
 fig, ax = plt.subplots(figsize=(7.5, 4.2))
-plot_frf_magnitude(ax, w_eval, {"open loop, all six": r_ol6, "closed loop, all six": rms_sum(cl74.frd),
+plot_log_magnitude(ax, w_eval, {"open loop, all six": r_ol6, "closed loop, all six": rms_sum(cl74.frd),
                                 "closed loop, acc 1–3 only": rms_sum(cl74.frd[:, :3]),
                                 "best controller, acc 1–3 only": r_cl13},
                    styles={"open loop, all six": {"ls": "--"}, "closed loop, acc 1–3 only": {"ls": ":"},
                            "best controller, acc 1–3 only": {"ls": "-.", "lw": 0.8}},
                    ylabel="RMS sum / pm 1", title="Fig. 7.4 — less performance specified (truth)")
-log_frequency_axis(ax)
 plt.show()
+
+# %%
 pr74 = peak_reduction(w_eval, cl74.frd_open[:, 3:6], cl74.frd[:, 3:6], f_id)
 amp_13_74 = float(np.max(rms_sum(cl74.frd[:, :3]) / r_ol13))
 show_table([["best (Figs. 7.1–7.3)", des_nom.mu_peak, *pr_nom.ratio[:3], amp_13],
@@ -455,17 +481,18 @@ P_att, port_att = cn.attachment_model(model, cfs_w1, S_bc)  # inputs vc1-3, pm1,
 print(f"CFS modal weights at the bottom centre: {time.perf_counter() - t0:.1f} s, converged {cfs_w.converged}, "
       f"relative error {cfs_w.relative_error:.3g}")
 
-from cfs_support.truth import str2   # truth side: only to simulate the Str2 fixture measurement (labelled)
-from cfs_support.experiment import exact_frf
+# %% [markdown]
+# Str2's fixture measurement (truth side, labelled: only to simulate the
+# experiment), the bolt's Schur complement and the one-mode fit:
 
+# %%
 w_s2 = np.linspace(str2_band[0], str2_band[1], str2_n_freq)
-H_fix = exact_frf(str2.str2_case_truth(3, direction="both"), w_s2)
-H_fix = H_fix * (1 + str2_noise * (rng.standard_normal(H_fix.shape) + 1j * rng.standard_normal(H_fix.shape)) / np.sqrt(2))
+H_fix = with_relative_noise(exact_frf(str2.str2_case_truth(3, direction="both"), w_s2), str2_noise, rng)
 # port: inputs force_d1, torque_r2, force_d2, torque_r1 ; colocated outputs acc_d1_m1, rotacc_r2_m1, acc_d2_m1, rotacc_r1_m1
 H_bolt = cd.clamp_channels_frd(H_fix[:, [2, 3, 6, 7]][:, :, [0, 1, 2, 3]], keep=[0, 2], clamp=[1, 3])
 fit_s2 = fit_modal(w_s2, H_bolt, 1, allow_unstable=True, max_nfev=100, progress=False)
 K_str2 = fit_s2.model.to_statespace()
-err_s2 = float(np.linalg.norm(fit_s2.model.frd(w_s2) - H_bolt) / np.linalg.norm(H_bolt))
+err_s2 = rel_norm_diff(fit_s2.model.frd(w_s2), H_bolt)
 print(f"Str2 attachment model: mode {fit_s2.model.f[0]:.3f} rad/s, ζ {fit_s2.model.zeta[0]:.4f}, "
       f"mass line {np.round(np.diag(fit_s2.model.residual), 4)} (1/kg), relative fit error {err_s2:.3f}")
 res.claim("sec_7_3.str2_model.fit_error", err_s2, tol=0.15,
@@ -485,6 +512,8 @@ f_dock_id = f_dock_id[f_dock_id < id_w_max]
 truth_docked_full = str2.str2_bolted_to_cfs()                    # evaluation only
 f_dock_truth = np.sort(modal_properties(truth_docked_full)[0])
 f_dock_truth = f_dock_truth[f_dock_truth < id_w_max]
+
+# %%
 nrow = max(f_dock_id.size, f_dock_truth.size)
 pad = lambda a, k: a[k] if k < a.size else np.nan   # noqa: E731
 show_table([[k + 1, pad(f_dock_id, k), pad(f_dock_truth, k)] for k in range(nrow)],
@@ -513,13 +542,14 @@ w_chk = np.linspace(2.0, 60.0, 400)
 P11 = subsystem(P_cfs, range(3), range(4))
 H11 = closed_loop_frd(P11, w_chk)
 Hdock = closed_loop_frd(P_docked_id, w_chk)[:, :3, :4]
-rel = lambda a, b: float(np.linalg.norm(a - b) / np.linalg.norm(b))   # noqa: E731
 rows = []
 for d in (+1.0, -1.0):
     Hd = closed_loop_frd(dkg.docked_family(P_hat, [d])[0], w_chk)
-    rows.append([f"δ = {d:+g}", rel(Hd, H11), rel(Hd, Hdock)])
+    rows.append([f"δ = {d:+g}", rel_norm_diff(Hd, H11), rel_norm_diff(Hd, Hdock)])
 show_table(rows, ["closing P̂ with", "rel. difference from the original P₁₁", "rel. difference from the docked F_l(P, −K⁻¹)"],
            caption="The two ends of the docking family")
+
+# %%
 res.claim("sec_7_3_1.delta_plus1_is_original", rows[0][1], tol=1e-8,
           note="F_l(P_hat, +I) equals the undocked plant P11 (relative FRD difference); the thesis's first sentence "
                "('delta = -1 gives the original plant') has the sign of its printed Fig. 7.9, the map of Fig. 7.7 "
@@ -563,15 +593,19 @@ des_big = cd.design_controller(G_nom, w_mu_grid, **design_kw,
                                **{**setup_kw, "additive": robust_levels, "multiplicative": robust_levels})
 t_c = time.perf_counter() - t0
 print(f"designs: (b) {t_b:.1f} s, (c) {t_c:.1f} s")
+
+# %% [markdown]
+# Each controller implemented once and run on the truth CFS and on the
+# (residualised) bolted truth:
+
+# %%
 truth_docked, removed_hz = cd.residualize_fast_modes(truth_docked_full, f_nyquist_keep)
 print(f"bolted truth: residualised modes at {np.round(removed_hz, 1)} Hz")
 loop46 = {**loop_kw, "performance_outputs": ACC456}
 designs = {"a": ("(a) nominal", des_nom), "b": ("(b) docking block", des_rob), "c": ("(c) 10 % + 10 %", des_big)}
-evals, perf_db = {}, {}
-for key, (label, des) in designs.items():
-    on_orig = cd.implement_and_evaluate(des.K, truth, fs=fs, hsv_threshold=hsv_threshold, **loop46)
-    on_dock = cd.implement_and_evaluate(des.K, truth_docked, Kd=on_orig.Kd, **loop46)
-    evals[key] = (on_orig, on_dock)
+figno = {"a": "7.11", "b": "7.12", "c": "7.13"}
+evals = {key: tuple(cd.implement_on_plants(des.K, [truth, truth_docked], fs=fs, hsv_threshold=hsv_threshold,
+                                           **loop46)) for key, (_, des) in designs.items()}
 ol_dock_poles = nearest_axis_poles(control.sample_system(truth_docked, 1 / fs), n=12)
 i_ol = int(np.argmin(np.abs(ol_dock_poles.frequency - f_dock_truth[i_s2_truth])))
 print(f"open-loop Str2 mode on the bolted truth: {ol_dock_poles.frequency[i_ol]:.3f} rad/s, "
@@ -583,28 +617,45 @@ print(f"open-loop Str2 mode on the bolted truth: {ol_dock_poles.frequency[i_ol]:
 
 # %%
 fig, axs = plt.subplots(3, 2, figsize=(11, 10), sharex=True)
-figno = {"a": "7.11", "b": "7.12", "c": "7.13"}
-for row, (key, (label, des)) in enumerate(designs.items()):
+for row, (key, (label, _)) in enumerate(designs.items()):
     for col, (name, imp) in enumerate((("original CFS", evals[key][0]), ("CFS + Str2", evals[key][1]))):
         lp = imp.loop
-        plot_frf_magnitude(axs[row, col], w_eval, {"open loop": rms_sum(lp.frd_open), "closed loop": rms_sum(lp.frd)},
+        plot_log_magnitude(axs[row, col], w_eval, {"open loop": rms_sum(lp.frd_open), "closed loop": rms_sum(lp.frd)},
                            styles={"open loop": {"ls": "--"}}, ylabel="RMS sum acc 4–6",
                            title=f"Fig. {figno[key]} {label}: {name}" + ("" if lp.stable else " — UNSTABLE"))
-        log_frequency_axis(axs[row, col])
 plt.tight_layout()
 plt.show()
 
-rows = []
+# %% [markdown]
+# Per loop: stability, the poles nearest the imaginary axis and the peak
+# reduction on the plant's own modes (identified CFS, predicted docked):
+
+# %%
+rows, summary, perf_db = [], {}, {}
 for key, (label, des) in designs.items():
     for name, imp, fm in (("original", evals[key][0], f_id), ("docked", evals[key][1], f_dock_id)):
         lp = imp.loop
         ap = nearest_axis_poles(lp.poles, n=3, dt=1 / fs)
         pr = peak_reduction(w_eval, lp.frd_open, lp.frd, fm)
-        js = int(np.argmin(np.abs(nearest_axis_poles(lp.poles, n=40, dt=1 / fs).frequency - f_dock_id[k_s2])))
+        summary[key, name] = (lp, ap, pr, fm)
+        perf_db[key, name] = float(np.mean(pr.ratio_db[:n_first]))
         rows.append([label, name, lp.stable, float(np.max(ap.s.real)),
                      ", ".join(f"{z.real:.3f}{z.imag:+.2f}j" for z in ap.s), float(np.min(pr.ratio[:n_first])),
                      float(pr.ratio[0]), des.mu_peak, imp.n_states_before, imp.n_states_after])
-        fig_id = f"fig_{figno[key].replace('.', '_')}"
+show_table(rows, ["controller", "plant", "stable", "max Re s (1/s)", "3 poles nearest the axis (s = fs ln z)",
+                  "min peak reduction, first 5 modes", "mode 1 reduction", "μ peak (design)", "states", "after reduction"],
+           caption="The three docking controllers on the truth (200 Hz, one-sample delay)")
+
+# %% [markdown]
+# The claims: stability as the thesis found it (Fig. 7.11(b): the nominal
+# controller on the docked structure "is unstable"), 10:1 for (a) on the CFS,
+# any reduction elsewhere, and each design's μ peak.
+
+# %%
+for key, (label, des) in designs.items():
+    fig_id = f"fig_{figno[key].replace('.', '_')}"
+    for name in ("original", "docked"):
+        lp, ap, pr, fm = summary[key, name]
         thesis_unstable = key == "a" and name == "docked"     # Fig. 7.11(b): "the closed loop performance is unstable"
         res.claim(f"{fig_id}.{name}.stable", bool(lp.stable), expected=not thesis_unstable,
                   note=f"{label} on the {name} truth at 200 Hz; expected = the thesis's outcome "
@@ -615,7 +666,6 @@ for key, (label, des) in designs.items():
                            "passes if <= 0 (stable)")
         else:
             print(f"{label} on the docked truth: largest Re s = {np.max(ap.s.real):.4f} 1/s")
-        perf_db[key, name] = float(np.mean(pr.ratio_db[:n_first]))
         for m in range(n_first):
             if key == "a" and name == "original":     # the best nominal controller on the CFS: 7.2.3's 10:1
                 res.claim(f"{fig_id}.{name}.peak_reduction.mode_{m + 1}", peak_target / float(pr.ratio[m]), tol=1.0,
@@ -624,11 +674,8 @@ for key, (label, des) in designs.items():
                 res.claim(f"{fig_id}.{name}.peak_reduction.mode_{m + 1}", 1.0 / float(pr.ratio[m]), tol=1.0,
                           note=f"closed:open peak, ratio {pr.ratio[m]:.3g}:1 at {fm[m]:.2f} rad/s; passes if the "
                                "controller reduces the peak at all (no 10:1 target for this configuration)")
-    res.claim(f"fig_{figno[key].replace('.', '_')}.mu_peak", des.mu_peak, tol=1.0,
+    res.claim(f"{fig_id}.mu_peak", des.mu_peak, tol=1.0,
               note="mu upper-bound peak of the design's closed loop on its own setup (<= 1: robust performance)")
-show_table(rows, ["controller", "plant", "stable", "max Re s (1/s)", "3 poles nearest the axis (s = fs ln z)",
-                  "min peak reduction, first 5 modes", "mode 1 reduction", "μ peak (design)", "states", "after reduction"],
-           caption="The three docking controllers on the truth (200 Hz, one-sample delay)")
 
 # %% [markdown]
 # The thesis's statements about the three controllers are comparative, so
@@ -659,7 +706,7 @@ res.claim("fig_7_13.docked.less_than_docking_block", bool(perf_db["c", "docked"]
 
 # %%
 rows = [["open loop", ol_dock_poles.frequency[i_ol], ol_dock_poles.damping[i_ol]]]
-for key, (label, des) in designs.items():
+for key, (label, _) in designs.items():
     f_j, z_j = least_damped_near(evals[key][1].loop.poles, f_dock_truth[i_s2_truth], dt=1 / fs)
     rows.append([label, f_j, z_j])
     res.claim(f"fig_{figno[key].replace('.', '_')}.docked.str2_mode_unstable", bool(z_j < 0), expected=(key == "a"),
@@ -677,17 +724,16 @@ show_table(rows, ["loop", "ω (rad/s)", "ζ"], caption="Least-damped pole near t
 # the thesis's value), labelled truth-side evaluations:
 
 # %%
-rows, sens_modes = [], []
-for fac in str2_strip_factors:
-    p_s = str2.scaled_strips(thickness_factor=fac)                      # truth side (evaluation only)
-    w_s = str2.bolted_flexible_mode(p_s)[0]
-    sens_modes.append(w_s)
-    T_s, _ = cd.residualize_fast_modes(str2.str2_bolted_to_cfs(params=p_s), f_nyquist_keep)
-    row = [fac, w_s]
-    for key in designs:
-        lp = cd.implement_and_evaluate(designs[key][1].K, T_s, Kd=evals[key][0].Kd, **{**loop46, "omega": None}).loop
-        row += [lp.stable, least_damped_near(lp.poles, w_s, dt=1 / fs)[1]]
-    rows.append(row)
+strips = [str2.scaled_strips(thickness_factor=fac) for fac in str2_strip_factors]   # truth side (evaluation only)
+sens_modes = [str2.bolted_flexible_mode(p_s)[0] for p_s in strips]
+sens_truths = [cd.residualize_fast_modes(str2.str2_bolted_to_cfs(params=p_s), f_nyquist_keep)[0] for p_s in strips]
+case = partial(cd.stability_near_mode, controllers=[evals[key][0].Kd for key in designs], fs=fs,
+               **{**loop46, "omega": None})
+sens = sweep(case, list(zip(sens_truths, sens_modes)), names=[f"strips x{fac:g}" for fac in str2_strip_factors],
+             desc="docking sensitivity")
+rows = [[fac, w_s, *[v for pair in out for v in pair]] for fac, w_s, out in zip(str2_strip_factors, sens_modes, sens)]
+
+# %%
 t56_experiment_str2 = thesis_values("table_5_6")["experiment"]["str2_flexible_mode"]   # target (5.6)
 show_table(rows, ["strip thickness factor", "bolted Str2 mode (rad/s)", "(a) stable", "(a) ζ near Str2 mode",
                   "(b) stable", "(b) ζ", "(c) stable", "(c) ζ"],
@@ -742,25 +788,22 @@ G_mass_full = add_mass(P_att, lss_mass, port_att)
 G_mass = subsystem(G_mass_full, ACC456, range(4))
 des_mass = cd.design_controller(G_mass, w_mu_grid, **design_kw, **setup_kw)
 masses = (0.0, 0.430, lss_mass)
-mass_eval = {}
-Kd_mass = None
-for mkg in masses:
-    tm = cfs_truth(mass_at_bottom_centre=mkg)            # evaluation only
-    imp = cd.implement_and_evaluate(des_mass.K, tm, fs=fs, hsv_threshold=hsv_threshold, Kd=Kd_mass, **loop46)
-    Kd_mass = imp.Kd
-    mass_eval[mkg] = imp
+mass_truths = [cfs_truth(mass_at_bottom_centre=mkg) for mkg in masses]   # evaluation only
+mass_eval = dict(zip(masses, cd.implement_on_plants(des_mass.K, mass_truths, fs=fs, hsv_threshold=hsv_threshold,
+                                                    **loop46)))
 fig, ax = plt.subplots(figsize=(7.5, 4.2))
 curves = {"open loop, unmodified (truth)": rms_sum(mass_eval[0.0].loop.frd_open)}
 curves.update({f"closed loop, {1000 * mkg:.0f} g": rms_sum(mass_eval[mkg].loop.frd) for mkg in masses})
-plot_frf_magnitude(ax, w_eval, curves, styles={"open loop, unmodified (truth)": {"ls": "--"}},
+plot_log_magnitude(ax, w_eval, curves, styles={"open loop, unmodified (truth)": {"ls": "--"}},
                    ylabel="RMS sum acc 4–6 / pm 1", title="Fig. 7.10 — controller designed with 953 g, mass-modified truth")
-log_frequency_axis(ax)
 plt.show()
+
+# %%
 band_hi = (w_eval >= 15.0) & (w_eval <= 45.0)
 rows = []
-for mkg in masses:
+for mkg, tm in zip(masses, mass_truths):
     lp = mass_eval[mkg].loop
-    f_m = np.sort(modal_properties(cfs_truth(mass_at_bottom_centre=mkg))[0])[:n_first]   # truth modes: window centres
+    f_m = np.sort(modal_properties(tm)[0])[:n_first]   # truth modes: window centres
     pr = peak_reduction(w_eval, lp.frd_open, lp.frd, f_m)
     hi = float(np.sqrt(np.mean(rms_sum(lp.frd)[band_hi] ** 2)))
     rows.append([1000 * mkg, lp.stable, lp.spectral_radius, float(np.min(pr.ratio)), hi])
@@ -815,8 +858,11 @@ print(f"proof-mass controller: μ {des_pm.mu_peak:.3f}, {imp_pm.n_states_before}
       f"linear truth loop stable = {imp_pm.loop.stable}")
 res.claim("fig_7_5.linear.stable", bool(imp_pm.loop.stable), note="proof-mass controller on the linear truth, 200 Hz")
 
-from cfs_support.truth import proofmass as pmod    # truth side: the nonlinear actuators (evaluation only)
+# %% [markdown]
+# The same implemented controller through the nonlinear proof masses (truth
+# side, evaluation only), one chirp record per disturbance level:
 
+# %%
 pm_model = pmod.proof_mass_model()
 t0 = time.perf_counter()
 pm_runs = {}
@@ -824,20 +870,22 @@ for amp in pm_amplitudes:
     extra = {"stroke": pm_stroke} if amp == max(pm_amplitudes) else {}
     pm_runs[amp] = pmod.disturbance_frf(imp_pm.Kd, amp, model=pm_model, rng=seed, duration=pm_duration, **extra)
 print(f"nonlinear experiments: {time.perf_counter() - t0:.1f} s")
+
+# %%
 fig, axs = plt.subplots(1, 2, figsize=(12, 4.2))
-plot_frf_magnitude(axs[0], w_eval, {"open loop (linear truth)": rms_sum(imp_pm.loop.frd_open),
+plot_log_magnitude(axs[0], w_eval, {"open loop (linear truth)": rms_sum(imp_pm.loop.frd_open),
                                     "closed loop (linear truth)": rms_sum(imp_pm.loop.frd)},
                    styles={"open loop (linear truth)": {"ls": "--"}}, ylabel="RMS sum, all six acc / vc 1",
-                   title="Fig. 7.5 — proof-mass controller, linear truth")
+                   title="Fig. 7.5 — proof-mass controller, linear truth", xlim=(2.0, 60.0))
 r_mid = pm_runs[pm_amplitudes[1]]
 curves = {"open loop": r_mid.rms_open}
 curves.update({f"closed, {a:g} N" + (" (stroke limit)" if a == max(pm_amplitudes) else ""): pm_runs[a].rms_closed
                for a in pm_amplitudes if not pm_runs[a].diverged})
-plot_frf_magnitude(axs[1], r_mid.omega, curves, styles={"open loop": {"ls": "--"}}, ylabel="RMS sum, all six acc / vc 1",
-                   title="Fig. 7.5 — through the nonlinear proof masses (chirp)")
-for ax in axs:
-    log_frequency_axis(ax, xlim=(2.0, 60.0))
+plot_log_magnitude(axs[1], r_mid.omega, curves, styles={"open loop": {"ls": "--"}}, ylabel="RMS sum, all six acc / vc 1",
+                   title="Fig. 7.5 — through the nonlinear proof masses (chirp)", xlim=(2.0, 60.0))
 plt.show()
+
+# %%
 rows = [["linear truth", "—", "—", float(np.min(pr_pm_lin.ratio[:3])), float(pr_pm_lin.ratio[0]), False]]
 for amp, r in pm_runs.items():
     if r.diverged:
@@ -884,12 +932,11 @@ fr76 = pmod.measure_proof_mass_frf(5e-3, actuator=0, n_avg=pm_n_avg, model=pm_mo
 w76 = fr76.omega
 H_mod76 = model_pm.frd(w76)[:, 3, 3]
 fig, ax = plt.subplots(figsize=(7.5, 4.2))
-plot_frf_magnitude(ax, w76, {"experiment (nonlinear, bearing noise)": fr76.H[:, 3, 0],
+plot_log_magnitude(ax, w76, {"experiment (nonlinear, bearing noise)": fr76.H[:, 3, 0],
                              "friction/noise-free reference": fr76.H_ref[:, 3, 0],
                              "identified model": H_mod76},
                    styles={"friction/noise-free reference": {"ls": ":"}, "identified model": {"ls": "--"}},
-                   title="Fig. 7.6 — proof mass 1 to accelerometer 4 (colocated)")
-log_frequency_axis(ax, xlim=(1.0, 60.0))
+                   title="Fig. 7.6 — proof mass 1 to accelerometer 4 (colocated)", xlim=(1.0, 60.0))
 plt.show()
 lo = (w76 >= 1.0) & (w76 <= 5.0)
 dev = float(np.median(np.abs(fr76.H[lo, 3, 0] / fr76.H_ref[lo, 3, 0] - 1)))
@@ -923,13 +970,17 @@ mu_full = mu_upper_bound(M_b_frd, to_mu_structure(des_rob.setup.blocks), progres
 mu_rc = mu_upper_bound(M_b_frd, to_mu_structure(setup_rr.blocks), progress=False, mixed=False)
 mu_rr = mu_bounds(M_b_frd, to_mu_structure(setup_rr.blocks), progress=False)
 print(f"μ analyses: {time.perf_counter() - t0:.1f} s")
+
+# %%
 fig, ax = plt.subplots(figsize=(7.5, 4))
-ax.semilogx(w_mu_grid, mu_full.upper, label="full complex 2×2 docking block (thesis)")
-ax.semilogx(w_mu_grid, mu_rc.upper, "--", label="complex repeated scalar δI")
-ax.semilogx(w_mu_grid, mu_rr.upper, ":", lw=2, label="real repeated scalar δI (mixed μ, upper)")
-ax.semilogx(w_mu_grid, mu_rr.lower, "-.", lw=1, label="real repeated scalar δI (mixed μ, lower)")
-ax.set_xlabel("frequency (rad/s)"); ax.set_ylabel("μ upper bound"); ax.grid(True, which="both", alpha=0.3)
-ax.set_title("Controller (b): μ with three docking-block structures"); ax.legend(fontsize="small")
+plot_mu_curves(ax, w_mu_grid, {"full complex 2×2 docking block (thesis)": mu_full.upper,
+                               "complex repeated scalar δI": mu_rc.upper,
+                               "real repeated scalar δI (mixed μ, upper)": mu_rr.upper,
+                               "real repeated scalar δI (mixed μ, lower)": mu_rr.lower},
+               styles={"complex repeated scalar δI": {"ls": "--"},
+                       "real repeated scalar δI (mixed μ, upper)": {"ls": ":", "lw": 2},
+                       "real repeated scalar δI (mixed μ, lower)": {"ls": "-.", "lw": 1}},
+               title="Controller (b): μ with three docking-block structures")
 plt.show()
 show_table([["full complex (thesis)", mu_full.upper.max()], ["complex repeated scalar", mu_rc.upper.max()],
             ["real repeated scalar (mixed)", mu_rr.upper.max()],
@@ -943,6 +994,12 @@ res.claim("sec_7_3_2.full_block_conservatism", float(mu_full.upper.max() / mu_rr
           note="relative excess of the full-complex mu peak over the mixed-mu peak (informative)")
 res.claim("sec_7_3_2.mixed_mu_gap", float((mu_rr.upper.max() - mu_rr.lower.max()) / mu_rr.upper.max()), tol=0.1,
           note="relative gap between the mixed-mu upper and lower bound peaks (thesis, 6.5.4: within 10 % on structures)")
+
+# %% [markdown]
+# The design with the real repeated docking block (needs a D-step, so more
+# than one K-step), on the truth with and without Str2:
+
+# %%
 if n_iter > 1:
     t0 = time.perf_counter()
     des_rr = cd.design_controller(P_hat, w_mu_grid, structural=spec_rr, **design_kw, **hat_kw)
@@ -984,23 +1041,19 @@ else:
 # discretisation, `alias_check="off"`).
 
 # %%
-from cfs_support.experiment import pseudo_random
-
 bolt = str2.str2_bolted_mdk()                      # truth side: constraint basis and mass matrix (evaluation only)
-L_b, M_b_full, keep_b = bolt["L"], bolt["M_full"], bolt["keep"]
-n2, nr = len(keep_b), L_b.shape[1]
-ix2 = np.ix_(keep_b, keep_b)
-M2, D2, K2 = bolt["str2"]["M"][ix2], bolt["str2"]["D"][ix2], bolt["str2"]["K"][ix2]
-A2 = np.block([[np.zeros((n2, n2)), np.eye(n2)], [-np.linalg.solve(M2, K2), -np.linalg.solve(M2, D2)]])
-n_s2_out = truth_docked_full.noutputs - truth.noutputs
-str2_rest = control.ss(A2, np.zeros((2 * n2, 1)), np.zeros((n_s2_out, 2 * n2)), np.zeros((n_s2_out, 1)))
+ix2 = np.ix_(bolt["keep"], bolt["keep"])
+str2_rest = dsim.resting_secondary(bolt["str2"]["M"][ix2], bolt["str2"]["D"][ix2], bolt["str2"]["K"][ix2],
+                                   truth_docked_full.noutputs - truth.noutputs)
 plant_free = dsim.append_secondary(truth, str2_rest)  # Str2 at rest before docking: its sensors read zero
 nq = 9                                               # CFS truth DOFs; states [q, q', proof-mass loops]
-q_cols = list(range(nq)) + list(range(truth.nstates, truth.nstates + n2))
-v_cols = list(range(nq, 2 * nq)) + list(range(truth.nstates + n2, truth.nstates + 2 * n2))
-switch = dsim.assemble_state_map(truth_docked_full.nstates, plant_free.nstates,
-                                [(list(range(2 * nr)), q_cols + v_cols, dsim.mdk_switch_map(L_b, M_b_full)),
-                                 (list(range(2 * nr, 2 * nr + 6)), list(range(2 * nq, 2 * nq + 6)), "identity")])
+switch = dsim.appended_switch_map(bolt["L"], bolt["M_full"], n_primary_dof=nq, primary_nstates=truth.nstates,
+                                  n_secondary_dof=len(bolt["keep"]), n_docked=truth_docked_full.nstates)
+
+# %% [markdown]
+# Open loop, controller (a) and controller (b), the same disturbance record:
+
+# %%
 _, u_dist = pseudo_random(fs, sim_duration, sim_band, rng=seed)
 n_sim = u_dist.size
 dist = (sim_level * u_dist)[:, None]
@@ -1010,17 +1063,16 @@ for label, Kd_ in (("open loop", Kzero), ("(a) nominal", evals["a"][0].Kd), ("(b
     sims[label] = dsim.docking_simulation(plant_free, truth_docked_full, Kd_, fs, t0=sim_t_dock, t_end=(n_sim - 1) / fs,
                                          disturbance=dist, disturbance_inputs=[PM1], control_inputs=VC,
                                          measured_outputs=ACC456, switch_map=switch, alias_check="off")
+
+# %%
 i_s2 = list(truth_docked_full.output_labels).index("str2_acc2_d1")
 fig, axs = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
-for label, sm in sims.items():
-    axs[0].plot(sm.t, sm.y[:, i_s2], lw=0.7, label=label)
-    axs[1].plot(sm.t, sm.y[:, 4], lw=0.7, label=label)
-for ax, nm in zip(axs, ("Str2 accelerometer 2, direction 1 (m/s²)", "CFS accelerometer 5 (m/s²)")):
-    ax.axvline(sims["open loop"].t_switch, color="k", ls="--", lw=0.8)
-    ax.set_ylabel(nm); ax.grid(True, alpha=0.3); ax.legend(fontsize="small", loc="upper left")
-axs[1].set_xlabel("time (s)")
-axs[0].set_title("Str2 docks at the dashed line; 200 Hz loop on the truth")
+plot_time_series(axs, {label: (sm.t, sm.y[:, [i_s2, 4]]) for label, sm in sims.items()},
+                 ("Str2 accelerometer 2, direction 1 (m/s²)", "CFS accelerometer 5 (m/s²)"),
+                 title="Str2 docks at the dashed line; 200 Hz loop on the truth", event_time=sims["open loop"].t_switch)
 plt.show()
+
+# %%
 rows = []
 for label, sm in sims.items():
     s2 = float(np.sqrt(np.mean(sm.rms(t_start=sim_t_dock + 5.0, channels=[i_s2]) ** 2)))
