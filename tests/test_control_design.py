@@ -175,3 +175,53 @@ def test_rigid_body_headroom_bad_input():
         cd.rigid_body_headroom(w, np.ones(50), 1.0, [50.0])
     with pytest.raises(ValueError, match="shape"):
         cd.rigid_body_headroom(w, np.ones(49), 1.0, [5.0])
+
+
+# ---------------------------------------------------------------- implement_on_plants, stability_near_mode
+def _chain_design():
+    G = flex_plant(3, accel=False)
+    w = np.geomspace(0.5, 100.0, 40)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        des = cd.design_controller(G, w, n_iter=1, control_inputs=[0, 1], disturbance_inputs=[2],
+                                   measured_outputs=[0, 1], performance_outputs=[0, 1],
+                                   additive=0.06, multiplicative=0.06, delay=1.5 / 200.0)
+    return G, des
+
+
+_LOOP = dict(control_inputs=[0, 1], measured_outputs=[0, 1], disturbance_inputs=[2], performance_outputs=[0, 1])
+
+
+def test_implement_on_plants_is_one_implementation_reused():
+    """The first plant implements the controller; every loop equals implement_and_evaluate with that Kd."""
+    G, des = _chain_design()
+    G2 = flex_plant(3, accel=False) * 1.0
+    G2 = control.ss(G2.A * 1.1, G2.B, G2.C, G2.D)          # a stiffer variant of the same chain
+    imps = cd.implement_on_plants(des.K, [G, G2], fs=200.0, **_LOOP)
+    ref0 = cd.implement_and_evaluate(des.K, G, fs=200.0, **_LOOP)
+    ref1 = cd.implement_and_evaluate(des.K, G2, Kd=ref0.Kd, **_LOOP)
+    assert imps[0].Kd is imps[1].Kd
+    np.testing.assert_array_equal(imps[0].Kd.A, ref0.Kd.A)
+    np.testing.assert_array_equal(np.sort_complex(imps[1].loop.poles), np.sort_complex(ref1.loop.poles))
+    assert imps[1].reduction is None and imps[0].reduction is not None
+    with pytest.raises(ValueError, match="plants is empty"):
+        cd.implement_on_plants(des.K, [])
+
+
+def test_stability_near_mode_matches_the_loop_and_least_damped_pole():
+    from cfs_support.evaluation import least_damped_near
+    from cfs_support.implementation import closed_loop_discrete
+
+    G, des = _chain_design()
+    Kd = cd.implement_and_evaluate(des.K, G, fs=200.0, **_LOOP).Kd
+    w_mode = float(np.sort(np.abs(np.linalg.eigvals(G.A)))[0])
+    zero = control.ss(np.zeros((1, 1)), np.zeros((1, 2)), np.zeros((2, 1)), np.zeros((2, 2)), 1 / 200.0)
+    with np.errstate(divide="ignore", invalid="ignore"):   # the delay states of the zero controller sit at z = 0
+        out = cd.stability_near_mode((G, w_mode), [Kd, zero], fs=200.0, **_LOOP)
+    lp = closed_loop_discrete(G, Kd, **_LOOP)
+    assert out[0] == (bool(lp.stable), least_damped_near(lp.poles, w_mode, dt=1 / 200.0)[1])
+    # no controller: the open-loop plant's own damping of that mode (Rayleigh damping, positive)
+    z_open = least_damped_near(np.linalg.eigvals(G.A), w_mode)[1]
+    assert out[1][0] and out[1][1] == pytest.approx(z_open, rel=1e-6)
+    with pytest.raises(TypeError, match="pair"):
+        cd.stability_near_mode(G, [Kd])

@@ -176,3 +176,41 @@ def test_assemble_state_map():
         ds.assemble_state_map(2, 2, [([5], [0], [[1.0]])])
     with pytest.raises(ValueError, match="has 1 columns, expected 2"):
         ds.assemble_state_map(2, 2, [([0], [0, 1], [[1.0]])])
+
+
+# ---------------------------------------------------------------- resting_secondary, appended_switch_map
+def test_resting_secondary_is_the_free_mdk_model():
+    from _plants import M2, D2, K2
+    S = ds.resting_secondary(M2, D2, K2, 3)
+    assert S.nstates == 4 and S.noutputs == 3 and S.ninputs == 1
+    assert not np.any(S.B) and not np.any(S.C) and not np.any(S.D)
+    # the same poles as the free-free M, D, K model of assembly (rigid-body pair at 0 included)
+    ref = mdk_statespace(M2, D2, K2)
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(S.A)), np.sort_complex(np.linalg.eigvals(ref.A)),
+                               atol=1e-9 * np.max(np.abs(np.linalg.eigvals(ref.A))))
+    with pytest.raises(ValueError, match="singular"):
+        ds.resting_secondary(np.zeros((2, 2)), D2, K2, 1)
+    with pytest.raises(ValueError, match="n_outputs"):
+        ds.resting_secondary(M2, D2, K2, -1)
+
+
+def test_appended_switch_map_conserves_momentum_and_carries_other_states():
+    from _plants import M1, M2
+    nq, ns, n_extra = 3, 2, 2
+    Mj = np.block([[M1, np.zeros((3, 2))], [np.zeros((2, 3)), M2]])
+    L = np.zeros((5, 4))                                   # mass 3 of I bolted to mass 1 of II
+    L[[0, 1, 2, 4], [0, 1, 2, 3]] = 1.0
+    L[3, 2] = 1.0
+    n_p = 2 * nq + n_extra
+    T = ds.appended_switch_map(L, Mj, n_primary_dof=nq, primary_nstates=n_p, n_secondary_dof=ns,
+                               n_docked=2 * 4 + n_extra)
+    rng = np.random.default_rng(0)
+    q, v, e = rng.standard_normal(nq + ns), rng.standard_normal(nq + ns), rng.standard_normal(n_extra)
+    x_free = np.concatenate([q[:nq], v[:nq], e, q[nq:], v[nq:]])
+    x_d = T @ x_free
+    # velocities: generalised momentum L' M v conserved by the plastic impact
+    np.testing.assert_allclose(L.T @ Mj @ L @ x_d[4:8], L.T @ Mj @ v, rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(x_d[8:], e)
+    np.testing.assert_allclose(x_d[:8], ds.mdk_switch_map(L, Mj) @ np.concatenate([q, v]), rtol=1e-12, atol=1e-12)
+    with pytest.raises(ValueError, match="rows"):
+        ds.appended_switch_map(L[:4], Mj, n_primary_dof=nq, primary_nstates=n_p, n_secondary_dof=ns, n_docked=10)

@@ -97,3 +97,26 @@ def test_fi_gamma_scan_and_compensator_sweep_figures_draw_their_data():
     with pytest.raises(ValueError, match="positive"):
         plot_compensator_sweep(axes, sweep, gamma_opt=0.0, gamma_lo=1.0)
     plt.close(fig)
+
+
+def test_chapter7_figure_helpers_draw_their_data():
+    from cfs_support.plotting import plot_log_magnitude, plot_mu_curves, plot_time_series
+
+    w = np.geomspace(1.0, 100.0, 30)
+    fig, axs = plt.subplots(4, 1)
+    plot_log_magnitude(axs[0], w, {"a": 1 / (1j * w + 1)}, xlim=(2.0, 50.0), title="t")
+    assert axs[0].get_xscale() == "log" and axs[0].get_yscale() == "log"
+    assert axs[0].get_xlim() == pytest.approx((2.0, 50.0))
+    np.testing.assert_allclose(axs[0].lines[0].get_ydata(), np.abs(1 / (1j * w + 1)))
+    plot_mu_curves(axs[1], w, {"mu": np.linspace(0.1, 0.9, 30)}, styles={"mu": {"ls": "--"}})
+    assert axs[1].get_xscale() == "log" and axs[1].lines[0].get_linestyle() == "--"
+    np.testing.assert_allclose(axs[1].lines[0].get_ydata(), np.linspace(0.1, 0.9, 30))
+    t = np.linspace(0.0, 1.0, 11)
+    plot_time_series(axs[2:], {"run": (t, np.column_stack([t, 2 * t]))}, ("y1", "y2"), event_time=0.5)
+    np.testing.assert_allclose(axs[3].lines[0].get_ydata(), 2 * t)
+    assert axs[3].get_xlabel() == "time (s)" and axs[2].get_ylabel() == "y1"
+    with pytest.raises(ValueError, match="expected"):
+        plot_time_series(axs[2:], {"bad": (t, t[:5])}, ("y1", "y2"))
+    with pytest.raises(ValueError, match="y labels"):
+        plot_time_series(axs[2:], {"run": (t, np.column_stack([t, t]))}, ("y1",))
+    plt.close(fig)

@@ -307,6 +307,8 @@ for g_e, des_e, imp_e in emph:
                  *pr_e.ratio[:n_first]])
 show_table(rows, ["band emphasis", "μ peak", *[f"mode {m + 1}" for m in range(n_first)]],
            caption="Peak reduction at acc 4–6 (truth, 200 Hz) with a band emphasis on the 14 rad/s pair")
+
+# %%
 strong = emph_ratios[-1]
 res.claim("sec_7_2_3.band_emphasis_tradeoff",
           bool(np.min(strong[3:5]) > np.min(pr_nom.ratio[3:5]) and np.max(strong[:2]) < np.min(pr_nom.ratio[:2])),
@@ -845,6 +847,8 @@ model_pm = cd.identify_cfs_model(w_data[sel], H_data[sel], n_modes, proof_mass_c
                                  max_nfev=pm_id_max_nfev, stage1=model)
 Gp_id = model_pm.to_statespace()
 G_pmc = subsystem(Gp_id, ACC456)   # vc1-3, pm1-3 -> acc 4-6
+
+# %%
 PMS = [3, 4, 5]
 pm_setup_kw = dict(control_inputs=PMS, disturbance_inputs=[0], disturbance_integrators=0, disturbance_gain=1.0,
                    additive=additive_level, multiplicative=multiplicative_level, noise=pm_noise_level,
@@ -896,6 +900,8 @@ for amp, r in pm_runs.items():
                  np.round(1000 * r.peak_command, 2).tolist(), float(np.min(pr.ratio)), float(pr.ratio[0]), False])
 show_table(rows, ["loop", "fraction of time stuck (pm 1–3)", "peak command (mm)", "min reduction, modes 1–3",
                   "mode-1 reduction", "diverged"], caption="Proof-mass controller: linear and nonlinear actuators")
+
+# %%
 res.claim("fig_7_5.less_than_voice_coils", bool(pr_pm_lin.ratio[0] < pr_nom.ratio[0]),
           note=f"mode-1 reduction with proof masses ({pr_pm_lin.ratio[0]:.3g}:1, all six acc / vc1) below the voice "
                f"coils' ({pr_nom.ratio[0]:.3g}:1): 'performance here is much less' (7.2.4)")
@@ -986,6 +992,8 @@ show_table([["full complex (thesis)", mu_full.upper.max()], ["complex repeated s
             ["real repeated scalar (mixed)", mu_rr.upper.max()],
             ["real repeated scalar, lower bound", mu_rr.lower.max()]], ["docking block", "μ peak"],
            caption="Same closed loop, three structures of the docking block")
+
+# %%
 res.claim("sec_7_3_2.mixed_mu_not_above_complex",
           bool(mu_rr.upper.max() <= mu_rc.upper.max() * (1 + 1e-6) and mu_rc.upper.max() <= mu_full.upper.max() * (1 + 1e-6)),
           note="upper-bound peaks ordered real-repeated <= complex-repeated <= full complex: the thesis's full complex "
@@ -1082,6 +1090,8 @@ for label, sm in sims.items():
 show_table(rows, ["loop", "docked loop stable", "Str2 acc RMS, t0+5 s … end", "Str2 acc RMS, last part",
                   "RMS acc 4–6 after docking", "free loop (before docking)", "docked loop"],
            caption="Docking with the controller on (time domain)")
+
+# %%
 res.claim("sec_7_3_2.docking_sim.free_loop_marginal",
           all(sm.stability_free.is_marginal and sm.stability_free.rigid_body_modes > 0 for sm in sims.values()),
           note="before the docking Str2 floats free: its rigid-body modes (Jordan pairs at z = 1) make every free "
