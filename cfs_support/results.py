@@ -25,7 +25,12 @@ independent method; it then passes when ``value`` agrees with that reference,
 says why the printed number is taken to be wrong.
 
 The scorecard page of the book (:func:`scorecard_markdown`) is generated from
-all results files: one row per claim, grouped by chapter.
+all results files: a summary by chapter (claims, pass, fail), the failing
+claims first with their notes, then one row per claim grouped by chapter.
+Every claim id links to the notebook cell that computed it: when
+:meth:`Results.claim` runs inside a Jupyter kernel it displays an invisible
+anchor ``<span id="claim-...">`` (:func:`claim_anchor`) in that cell's output,
+one output per cell however many claims the cell records.
 """
 from __future__ import annotations
 
@@ -39,7 +44,8 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = ["Claim", "Results", "load_results", "scorecard_markdown", "max_rel_diff", "pole_distance",
-           "thesis_values"]
+           "thesis_values", "claim_anchor", "claim_href", "claim_link_html", "chapter_title", "claims_by_id",
+           "chapter_summary"]
 
 _ID_RE = re.compile(r"^(table|fig|eq|sec|bench)_[0-9A-Za-z]+(_[0-9A-Za-z]+)*\.[A-Za-z0-9_.\-]+$")
 _SIGNIFICANT = 10  # digits kept in results JSON, so runs are byte-identical
@@ -189,7 +195,33 @@ class Results:
         c = Claim(id=id, value=value, thesis=thesis, tol=tol, note=note, expected=expected,
                   reference=reference, thesis_typo=thesis_typo)
         self.claims.append(c)
+        self._show_anchor(c.id)
         return c
+
+    def _show_anchor(self, claim_id: str) -> None:
+        """Display the claim's link target in the running cell (only inside a Jupyter kernel).
+
+        All claims of one cell share one display output, updated in place, so
+        a cell recording many claims gets one invisible line, not many.
+        """
+        try:
+            from IPython import get_ipython
+            from IPython.display import HTML, display, update_display
+        except ImportError:  # pragma: no cover - IPython is a dependency of the book only
+            return
+        shell = get_ipython()
+        if shell is None or not hasattr(shell, "kernel"):
+            return
+        cell = getattr(shell, "execution_count", None)
+        state = getattr(self, "_anchor_state", None)
+        if state is None or state["cell"] != cell:
+            state = {"cell": cell, "ids": [], "display_id": f"claims-{self.notebook}-{cell}-{len(self.claims)}"}
+            self._anchor_state = state
+            state["ids"].append(claim_id)
+            display(HTML(_anchor_html(state["ids"])), display_id=state["display_id"])
+        else:
+            state["ids"].append(claim_id)
+            update_display(HTML(_anchor_html(state["ids"])), display_id=state["display_id"])
 
     def as_dict(self) -> dict:
         """The results file's JSON record (notebook, profile, claims)."""
@@ -209,6 +241,107 @@ class Results:
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(self.as_dict(), indent=1, sort_keys=False) + "\n")
         return path
+
+
+_ANCHOR_BAD = re.compile(r"[^A-Za-z0-9_-]")
+
+
+def claim_anchor(claim_id: str) -> str:
+    """The HTML id of a claim's link target: ``claim-`` + the id with ``.`` as ``-``.
+
+    Only letters, digits, ``_`` and ``-`` remain, so the id is a valid HTML
+    id and also a valid CSS identifier (a URL fragment that a page script may
+    pass to ``querySelector`` never raises).
+
+    Parameters
+    ----------
+    claim_id : str
+        The claim's id, e.g. ``"table_5_1.I.omega_1"``.
+
+    Returns
+    -------
+    str
+        E.g. ``"claim-table_5_1-I-omega_1"``.
+    """
+    return "claim-" + _ANCHOR_BAD.sub("-", str(claim_id))
+
+
+def _anchor_html(ids: list[str]) -> str:
+    spans = "".join(f'<span class="claim-anchor" id="{claim_anchor(i)}"></span>' for i in ids)
+    return f'<div class="claim-anchors" aria-hidden="true">{spans}</div>'
+
+
+def claim_href(stem: str, claim_id: str, prefix: str = "chapters/") -> str:
+    """Link from a book page to the cell of notebook ``stem`` that computed ``claim_id``.
+
+    Parameters
+    ----------
+    stem : str
+        The notebook stem.
+    claim_id : str
+        The claim's id.
+    prefix : str
+        Path from the linking page to the chapter pages (``"chapters/"`` from
+        the book's top level).
+
+    Returns
+    -------
+    str
+        ``"<prefix><stem>.html#<claim_anchor(claim_id)>"``.
+    """
+    return f"{prefix}{stem}.html#{claim_anchor(claim_id)}"
+
+
+def claim_link_html(stem: str, claim_id: str, prefix: str = "chapters/") -> str:
+    """An inline HTML link ``<a class="claim-link" href=...><code>id</code></a>`` to a claim's cell.
+
+    Raw HTML, so that MyST tables carry it without Sphinx resolving the
+    target as a document (the chapter pages are built from notebooks).
+
+    Parameters
+    ----------
+    stem, claim_id, prefix
+        As :func:`claim_href`.
+
+    Returns
+    -------
+    str
+    """
+    import html
+
+    return (f'<a class="claim-link" href="{html.escape(claim_href(stem, claim_id, prefix))}">'
+            f'<code>{html.escape(claim_id)}</code></a>')
+
+
+def claims_by_id(results: list[dict]) -> dict[str, tuple[str, dict]]:
+    """Every claim of the loaded results by id: ``{id: (stem, claim record)}``.
+
+    Parameters
+    ----------
+    results : list of dict
+        As returned by :func:`load_results`.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    ValueError
+        If two notebooks record the same claim id, or two ids map to one anchor.
+    """
+    out: dict[str, tuple[str, dict]] = {}
+    anchors: dict[str, str] = {}
+    for r in results:
+        for c in r["claims"]:
+            if c["id"] in out:
+                raise ValueError(f"claim {c['id']!r} recorded by both {out[c['id']][0]} and {r['notebook']}")
+            a = claim_anchor(c["id"])
+            if a in anchors:
+                raise ValueError(f"claims {anchors[a]!r} and {c['id']!r} share the HTML anchor {a!r}")
+            anchors[a] = c["id"]
+            out[c["id"]] = (r["notebook"], c)
+    return out
 
 
 def load_results(results_dir: str | Path) -> list[dict]:
@@ -243,16 +376,73 @@ _CHAPTER_TITLES = {
     "06": "Chapter 6 - Synthesis setup",
     "07": "Chapter 7 - Docked control",
     "A": "Appendix i - Full information",
+    "02": "The testbed",
 }
 
 
-def scorecard_markdown(results: list[dict]) -> str:
-    """The scorecard page (MyST markdown) from loaded results files.
+def chapter_title(stem: str) -> str:
+    """The scorecard's title of notebook ``stem`` (the stem itself if unknown).
+
+    Parameters
+    ----------
+    stem : str
+        E.g. ``"05a_sdm_coupling"``.
+
+    Returns
+    -------
+    str
+    """
+    return _CHAPTER_TITLES.get(stem.split("_", 1)[0], stem)
+
+
+def chapter_summary(results: list[dict]) -> list[dict]:
+    """Claims, passes and failures of each notebook, in the given order.
 
     Parameters
     ----------
     results : list of dict
         As returned by :func:`load_results`.
+
+    Returns
+    -------
+    list of dict
+        ``{"notebook", "title", "claims", "pass", "fail"}`` per notebook.
+    """
+    out = []
+    for r in results:
+        n = len(r["claims"])
+        p = sum(bool(c["pass"]) for c in r["claims"])
+        out.append({"notebook": r["notebook"], "title": chapter_title(r["notebook"]), "claims": n,
+                    "pass": p, "fail": n - p})
+    return out
+
+
+def _cell(text: object) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def _mark(c: dict) -> str:
+    mark = "pass" if c["pass"] else "**FAIL**"
+    if c.get("thesis_typo"):
+        mark += " (thesis typo)"
+    return mark
+
+
+def scorecard_markdown(results: list[dict]) -> str:
+    """The scorecard page (MyST markdown) from loaded results files.
+
+    A summary by chapter (claims, pass, fail), the failing claims with their
+    notes, then every claim grouped by chapter.  Every claim id links to the
+    cell of its chapter page that computed it (:func:`claim_href`).
+
+    Parameters
+    ----------
+    results : list of dict
+        As returned by :func:`load_results`.
+
+    Returns
+    -------
+    str
     """
     lines = [
         "# Scorecard",
@@ -263,27 +453,41 @@ def scorecard_markdown(results: list[dict]) -> str:
         "run's value, **rel. diff** is |computed - thesis| / |thesis| and **tol** the "
         "tolerance that decides pass/fail.  Where there is no thesis value, the "
         "computed value is an error measure (or a yes/no property) checked against "
-        "the tolerance.",
+        "the tolerance.  Each claim id links to the notebook cell that computed it.",
         "",
     ]
     n_all = sum(len(r["claims"]) for r in results)
-    n_pass = sum(c["pass"] for r in results for c in r["claims"])
-    lines += [f"**{n_pass} of {n_all} claims pass.**", ""]
+    n_pass = sum(bool(c["pass"]) for r in results for c in r["claims"])
+    lines += [f"**{n_pass} of {n_all} claims pass.**", "", "## Summary by chapter", "",
+              "| chapter | notebook | claims | pass | fail |", "|---|---|---:|---:|---:|"]
+    for row in chapter_summary(results):
+        fail = f"**{row['fail']}**" if row["fail"] else "0"
+        lines.append(f"| {row['title']} | `{row['notebook']}` | {row['claims']} | {row['pass']} | {fail} |")
+    lines += [f"| **all** | | {n_all} | {n_pass} | {n_all - n_pass} |", ""]
+    failing = [(r["notebook"], c) for r in results for c in r["claims"] if not c["pass"]]
+    lines += ["## Failing claims", ""]
+    if failing:
+        lines += ["Each failing claim with the explanation its notebook records.", "",
+                  "| claim | chapter | thesis | computed | rel. diff | tol | note |",
+                  "|---|---|---|---|---|---|---|"]
+        for stem, c in failing:
+            lines.append(
+                f"| {claim_link_html(stem, c['id'])} | {chapter_title(stem)} | {_fmt(c['thesis'])} | "
+                f"{_fmt(c['value'])} | {_fmt(c['rel_diff'])} | {_fmt(c['tol'])} | {_cell(c.get('note', ''))} |"
+            )
+    else:
+        lines.append("None: every claim passes.")
+    lines.append("")
+    lines += ["## Every claim, by chapter", ""]
     for r in results:
         stem = r["notebook"]
-        key = stem.split("_", 1)[0]
-        title = _CHAPTER_TITLES.get(key, stem)
-        lines += [f"## {title}", "", f"Notebook `{stem}`, profile `{r['profile']}`.", ""]
+        lines += [f"### {chapter_title(stem)}", "", f"Notebook `{stem}`, profile `{r['profile']}`.", ""]
         lines += ["| claim | thesis | computed | rel. diff | tol | pass | note |",
                   "|---|---|---|---|---|---|---|"]
         for c in r["claims"]:
-            note = str(c.get("note", "")).replace("|", "\\|").replace("\n", " ")
-            mark = "pass" if c["pass"] else "**FAIL**"
-            if c.get("thesis_typo"):
-                mark += " (thesis typo)"
             lines.append(
-                f"| `{c['id']}` | {_fmt(c['thesis'])} | {_fmt(c['value'])} | "
-                f"{_fmt(c['rel_diff'])} | {_fmt(c['tol'])} | {mark} | {note} |"
+                f"| {claim_link_html(stem, c['id'])} | {_fmt(c['thesis'])} | {_fmt(c['value'])} | "
+                f"{_fmt(c['rel_diff'])} | {_fmt(c['tol'])} | {_mark(c)} | {_cell(c.get('note', ''))} |"
             )
         lines.append("")
     return "\n".join(lines) + "\n"

@@ -111,3 +111,91 @@ def test_thesis_typo_claims_are_judged_against_an_independent_reference():
     r.claims.append(c)
     md = scorecard_markdown([r.as_dict()])
     assert "pass (thesis typo)" in md
+
+
+def _two_chapter_results(tmp_path):
+    a = Results("04_lft_modification", "quick")
+    a.claim("fig_4_13.connection.max_err", 1.0, tol=1e-10, note="fails on purpose")
+    a.claim("fig_4_11.mass.max_err", 0.0, tol=1e-10)
+    a.write(tmp_path)
+    b = Results("05a_sdm_coupling", "quick")
+    b.claim("table_5_1.I.omega_1", 0.5365, thesis=0.5365, tol=1e-3)
+    b.write(tmp_path)
+    return load_results(tmp_path)
+
+
+def test_scorecard_summary_by_chapter_then_failing_claims_first(tmp_path):
+    from cfs_support.results import chapter_summary
+
+    loaded = _two_chapter_results(tmp_path)
+    rows = chapter_summary(loaded)
+    assert [(r["notebook"], r["claims"], r["pass"], r["fail"]) for r in rows] == [
+        ("04_lft_modification", 2, 1, 1), ("05a_sdm_coupling", 1, 1, 0)]
+    md = scorecard_markdown(loaded)
+    i_summary, i_fail, i_all = (md.index("## Summary by chapter"), md.index("## Failing claims"),
+                                md.index("## Every claim, by chapter"))
+    assert i_summary < i_fail < i_all
+    failing_section = md[i_fail:i_all]
+    assert "fig_4_13.connection.max_err" in failing_section and "fails on purpose" in failing_section
+    assert "fig_4_11.mass.max_err" not in failing_section and "table_5_1.I.omega_1" not in failing_section
+    assert "| **all** | | 3 | 2 | 1 |" in md
+
+
+def test_every_claim_id_links_to_its_cell_with_a_valid_html_id(tmp_path):
+    import re
+
+    from cfs_support.results import claim_anchor, claim_href, claims_by_id
+
+    loaded = _two_chapter_results(tmp_path)
+    md = scorecard_markdown(loaded)
+    for cid, (stem, _) in claims_by_id(loaded).items():
+        assert f'href="{claim_href(stem, cid)}"' in md
+        # a valid HTML id and CSS identifier: no '.', no spaces, starts with a letter
+        assert re.fullmatch(r"[A-Za-z][A-Za-z0-9_-]*", claim_anchor(cid))
+    assert claim_href("05a_sdm_coupling", "table_5_1.I.omega_1") == (
+        "chapters/05a_sdm_coupling.html#claim-table_5_1-I-omega_1")
+
+
+def test_claims_by_id_refuses_a_duplicate_across_notebooks(tmp_path):
+    from cfs_support.results import claims_by_id
+
+    for stem in ("04_lft_modification", "05a_sdm_coupling"):
+        r = Results(stem, "quick")
+        r.claim("fig_4_13.connection.max_err", 0.0, tol=1.0)
+        r.write(tmp_path)
+    with pytest.raises(ValueError, match="recorded by both"):
+        claims_by_id(load_results(tmp_path))
+
+
+def test_claim_displays_one_anchor_output_per_cell_inside_a_kernel(monkeypatch):
+    """Inside a kernel each cell's claims share one display, updated in place."""
+    pytest.importorskip("IPython")
+    import IPython
+    import IPython.display
+
+    shown, updated = [], []
+
+    class FakeShell:
+        kernel = object()
+        execution_count = 7
+
+    shell = FakeShell()
+    monkeypatch.setattr(IPython, "get_ipython", lambda: shell)
+    monkeypatch.setattr(IPython.display, "display", lambda obj, display_id=None: shown.append((obj.data, display_id)))
+    monkeypatch.setattr(IPython.display, "update_display",
+                        lambda obj, display_id=None: updated.append((obj.data, display_id)))
+    r = Results("04_lft_modification", "quick")
+    r.claim("fig_4_13.a", 0.0, tol=1.0)
+    r.claim("fig_4_13.b", 0.0, tol=1.0)
+    shell.execution_count = 8
+    r.claim("fig_4_13.c", 0.0, tol=1.0)
+    assert len(shown) == 2 and len(updated) == 1
+    assert updated[0][1] == shown[0][1] != shown[1][1]
+    assert 'id="claim-fig_4_13-a"' in updated[0][0] and 'id="claim-fig_4_13-b"' in updated[0][0]
+    assert 'id="claim-fig_4_13-c"' in shown[1][0] and "fig_4_13-a" not in shown[1][0]
+
+
+def test_claim_outside_a_kernel_displays_nothing(capsys):
+    r = Results("04_lft_modification", "quick")
+    r.claim("fig_4_13.a", 0.0, tol=1.0)
+    assert capsys.readouterr().out == ""
