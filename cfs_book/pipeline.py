@@ -22,7 +22,9 @@ Layout
   ``results_dir``).
 * ``book/`` -- the Jupyter Book sources (config, landing page, rerun page).
 * ``build/<profile>/book/`` -- staging copy of the book with the executed
-  notebooks in ``chapters/``, the generated ``scorecard.md`` and ``_toc.yml``;
+  notebooks in ``chapters/``, the generated ``scorecard.md``, ``errata.md`` and
+  ``conclusions.md`` (:mod:`cfs_book.pages`, from ``data/errata.yaml`` and
+  ``data/conclusions.yaml``; when every chapter is in the build) and ``_toc.yml``;
   kept between builds (files are rewritten only when their content changes),
   so Sphinx rebuilds only the pages that changed.
 * ``build/cache/`` -- the executed notebooks and results JSON by content key,
@@ -49,6 +51,7 @@ import yaml
 
 from cfs_support.results import load_results, scorecard_markdown
 
+from . import pages
 from .cache import NotebookCache, copy_if_changed, inputs_digest
 from .runner import ChapterFailures, Job, RunReport, run_jobs
 
@@ -60,6 +63,7 @@ PROFILES = ("quick", "full")
 
 #: Chapter order of the book; a stem appears once its notebook exists.
 CHAPTER_ORDER = (
+    "02_testbed",
     "03_identification",
     "04_lft_modification",
     "05a_sdm_coupling",
@@ -74,10 +78,10 @@ CHAPTER_ORDER = (
 TYPICAL_SECONDS = {
     "03_identification": 130.0, "07_docked_control": 105.0, "06_synthesis_setup": 38.0,
     "05b_connection_cases": 30.0, "05a_sdm_coupling": 17.0, "A_full_information": 14.0,
-    "04_lft_modification": 9.0,
+    "04_lft_modification": 9.0, "02_testbed": 10.0,
 }
 
-_GENERATED = ("_build", "chapters", "scorecard.md", "_toc.yml")
+_GENERATED = ("_build", "chapters", "scorecard.md", "_toc.yml", "errata.md", "conclusions.md")
 
 __all__ = [
     "ROOT", "NOTEBOOKS", "BOOK_SRC", "PROFILES_FILE", "PROFILES", "CHAPTER_ORDER", "TYPICAL_SECONDS",
@@ -218,7 +222,7 @@ def execute_notebook(stem: str, profile: str, out_dir: str | os.PathLike, result
     return out_dir / f"{stem}.ipynb"
 
 
-def write_toc(book_dir: str | os.PathLike, stems: Sequence[str]) -> None:
+def write_toc(book_dir: str | os.PathLike, stems: Sequence[str], generated_pages: bool = False) -> None:
     """Write ``_toc.yml``: landing page, the chapters present, scorecard, rerun.
 
     Parameters
@@ -227,13 +231,21 @@ def write_toc(book_dir: str | os.PathLike, stems: Sequence[str]) -> None:
         The staging directory of the book sources.
     stems : sequence of str
         The chapter notebooks, in book order.
+    generated_pages : bool
+        Also list the pages generated from the results (:mod:`cfs_book.pages`):
+        ``conclusions`` after the chapters and ``errata`` after the scorecard.
     """
+    chapters = [{"file": f"chapters/{s}"} for s in stems]
+    results = [{"file": "scorecard"}, {"file": "rerun"}]
+    if generated_pages:
+        chapters.append({"file": "conclusions"})
+        results.insert(1, {"file": "errata"})
     toc = {
         "format": "jb-book",
         "root": "intro",
         "parts": [
-            {"caption": "Chapters", "chapters": [{"file": f"chapters/{s}"} for s in stems]},
-            {"caption": "Results", "chapters": [{"file": "scorecard"}, {"file": "rerun"}]},
+            {"caption": "Chapters", "chapters": chapters},
+            {"caption": "Results", "chapters": results},
         ],
     }
     _write_if_changed(Path(book_dir) / "_toc.yml", yaml.safe_dump(toc, sort_keys=False))
@@ -391,7 +403,8 @@ def build_book(profile: str = "full", build_dir: str | os.PathLike | None = None
     cfs_book.runner.ChapterFailures
         If a notebook failed (after all have finished; the book is not built).
     RuntimeError
-        If the Jupyter Book build fails (warnings are errors).
+        If the Jupyter Book build fails (warnings are errors), or the errata or
+        conclusions name a claim no notebook recorded.
     """
     build_dir = Path(build_dir or ROOT / "build" / profile)
     if results_dir is None:
@@ -413,7 +426,19 @@ def build_book(profile: str = "full", build_dir: str | os.PathLike | None = None
         execute_chapters(jobs, fresh=fresh, n_jobs=n_jobs, cache=cache, progress=progress)
     results = [r for r in load_results(results_dir) if r["notebook"] in stems]
     _write_if_changed(book_dir / "scorecard.md", scorecard_markdown(results))
-    write_toc(book_dir, stems)
+    # errata and conclusions cite claims of every chapter: generated when the build has them all
+    complete = set(available_notebooks()) <= set(stems)
+    if complete:
+        try:
+            _write_if_changed(book_dir / "errata.md", pages.errata_markdown(pages.load_errata(), results))
+            _write_if_changed(book_dir / "conclusions.md",
+                              pages.conclusions_markdown(pages.load_conclusions(), results))
+        except ValueError as exc:
+            raise RuntimeError(f"generating the errata/conclusions pages failed: {exc}") from exc
+    else:
+        for name in ("errata.md", "conclusions.md"):
+            (book_dir / name).unlink(missing_ok=True)
+    write_toc(book_dir, stems, generated_pages=complete)
     t0 = time.perf_counter()
     cmd = [str(Path(sys.executable).parent / "jupyter-book"), "build", str(book_dir), "-W", "-n", "--keep-going", "-q"]
     proc = subprocess.run(cmd, capture_output=True, text=True)

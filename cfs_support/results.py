@@ -45,7 +45,7 @@ import numpy.typing as npt
 
 __all__ = ["Claim", "Results", "load_results", "scorecard_markdown", "max_rel_diff", "pole_distance",
            "thesis_values", "claim_anchor", "claim_href", "claim_link_html", "chapter_title", "claims_by_id",
-           "chapter_summary"]
+           "chapter_summary", "format_value"]
 
 _ID_RE = re.compile(r"^(table|fig|eq|sec|bench)_[0-9A-Za-z]+(_[0-9A-Za-z]+)*\.[A-Za-z0-9_.\-]+$")
 _SIGNIFICANT = 10  # digits kept in results JSON, so runs are byte-identical
@@ -313,8 +313,12 @@ def claim_link_html(stem: str, claim_id: str, prefix: str = "chapters/") -> str:
             f'<code>{html.escape(claim_id)}</code></a>')
 
 
-def claims_by_id(results: list[dict]) -> dict[str, tuple[str, dict]]:
-    """Every claim of the loaded results by id: ``{id: (stem, claim record)}``.
+def claims_by_id(results: list[dict]) -> dict[str, list[tuple[str, dict]]]:
+    """Every claim of the loaded results by id: ``{id: [(stem, claim record), ...]}``.
+
+    An id may be recorded by more than one notebook (e.g. the implemented
+    controller's state count in Chapters 6 and 7): each record is kept, in
+    notebook order.
 
     Parameters
     ----------
@@ -328,19 +332,19 @@ def claims_by_id(results: list[dict]) -> dict[str, tuple[str, dict]]:
     Raises
     ------
     ValueError
-        If two notebooks record the same claim id, or two ids map to one anchor.
+        If one notebook records an id twice, or two of its ids map to one
+        HTML anchor (:func:`claim_anchor`).
     """
-    out: dict[str, tuple[str, dict]] = {}
-    anchors: dict[str, str] = {}
+    out: dict[str, list[tuple[str, dict]]] = {}
     for r in results:
+        anchors: dict[str, str] = {}
         for c in r["claims"]:
-            if c["id"] in out:
-                raise ValueError(f"claim {c['id']!r} recorded by both {out[c['id']][0]} and {r['notebook']}")
             a = claim_anchor(c["id"])
             if a in anchors:
-                raise ValueError(f"claims {anchors[a]!r} and {c['id']!r} share the HTML anchor {a!r}")
+                what = "records" if anchors[a] == c["id"] else f"maps {anchors[a]!r} and"
+                raise ValueError(f"notebook {r['notebook']} {what} {c['id']!r} to one HTML anchor {a!r}")
             anchors[a] = c["id"]
-            out[c["id"]] = (r["notebook"], c)
+            out.setdefault(c["id"], []).append((r["notebook"], c))
     return out
 
 
@@ -354,6 +358,20 @@ def load_results(results_dir: str | Path) -> list[dict]:
                 raise ValueError(f"results file {p} lacks the '{key}' field")
         out.append(data)
     return out
+
+
+def format_value(x: float | bool | None) -> str:
+    """A claim's number as the scorecard prints it (``--`` for none, ``yes``/``no`` for a bool).
+
+    Parameters
+    ----------
+    x : float, bool or None
+
+    Returns
+    -------
+    str
+    """
+    return _fmt(x)
 
 
 def _fmt(x):

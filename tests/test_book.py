@@ -89,6 +89,21 @@ def test_every_chapter_page_built(built_book):
         assert stem in score, f"scorecard lacks {stem}"
 
 
+def test_errata_and_conclusions_name_only_recorded_claims(built_book):
+    """Every claim id in data/errata.yaml and data/conclusions.yaml is recorded by a notebook of the build."""
+    from cfs_book import pages
+    from cfs_support.results import load_results
+
+    results = load_results(BUILD / "results")
+    for what, ids in (("data/errata.yaml", pages.errata_claim_ids(pages.load_errata())),
+                      ("data/conclusions.yaml", pages.conclusions_claim_ids(pages.load_conclusions()))):
+        missing = pages.missing_claims(ids, results)
+        assert not missing, f"{what} names claims no notebook recorded: {missing}"
+    html = built_book.parent
+    for name in ("errata.html", "conclusions.html"):
+        assert (html / name).exists(), f"{name} not built"
+
+
 def _pairs(executions):
     """(stem, first results, second results) of every notebook; a failed second execution fails the test."""
     failed = [o for o in executions["second"] if o.status == "failed"]

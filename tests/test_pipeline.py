@@ -59,6 +59,14 @@ def test_toc_lists_chapters_in_order(tmp_path):
     assert files == ["chapters/04_lft_modification", "chapters/05a_sdm_coupling", "scorecard", "rerun"]
 
 
+def test_toc_with_generated_pages_puts_conclusions_last_and_errata_after_the_scorecard(tmp_path):
+    pipeline.write_toc(tmp_path, ["02_testbed", "04_lft_modification"], generated_pages=True)
+    toc = yaml.safe_load((tmp_path / "_toc.yml").read_text())
+    files = [c["file"] for part in toc["parts"] for c in part["chapters"]]
+    assert files == ["chapters/02_testbed", "chapters/04_lft_modification", "conclusions", "scorecard", "errata",
+                     "rerun"]
+
+
 def test_every_notebook_matches_its_percent_source():
     import importlib.util
     spec = importlib.util.spec_from_file_location("nbsource", pipeline.ROOT / "tools" / "nbsource.py")

@@ -148,7 +148,7 @@ def test_every_claim_id_links_to_its_cell_with_a_valid_html_id(tmp_path):
 
     loaded = _two_chapter_results(tmp_path)
     md = scorecard_markdown(loaded)
-    for cid, (stem, _) in claims_by_id(loaded).items():
+    for cid, [(stem, _)] in claims_by_id(loaded).items():
         assert f'href="{claim_href(stem, cid)}"' in md
         # a valid HTML id and CSS identifier: no '.', no spaces, starts with a letter
         assert re.fullmatch(r"[A-Za-z][A-Za-z0-9_-]*", claim_anchor(cid))
@@ -156,14 +156,25 @@ def test_every_claim_id_links_to_its_cell_with_a_valid_html_id(tmp_path):
         "chapters/05a_sdm_coupling.html#claim-table_5_1-I-omega_1")
 
 
-def test_claims_by_id_refuses_a_duplicate_across_notebooks(tmp_path):
+def test_claims_by_id_keeps_an_id_recorded_by_two_notebooks(tmp_path):
     from cfs_support.results import claims_by_id
 
     for stem in ("04_lft_modification", "05a_sdm_coupling"):
         r = Results(stem, "quick")
         r.claim("fig_4_13.connection.max_err", 0.0, tol=1.0)
         r.write(tmp_path)
-    with pytest.raises(ValueError, match="recorded by both"):
+    found = claims_by_id(load_results(tmp_path))
+    assert [stem for stem, _ in found["fig_4_13.connection.max_err"]] == ["04_lft_modification", "05a_sdm_coupling"]
+
+
+def test_claims_by_id_refuses_two_ids_with_one_anchor(tmp_path):
+    from cfs_support.results import claims_by_id
+
+    r = Results("04_lft_modification", "quick")
+    r.claim("fig_4_13.a.b", 0.0, tol=1.0)
+    r.claim("fig_4_13.a-b", 0.0, tol=1.0)
+    r.write(tmp_path)
+    with pytest.raises(ValueError, match="one HTML anchor"):
         claims_by_id(load_results(tmp_path))
 
 
