@@ -125,3 +125,40 @@ def test_command_line_rejects_an_unknown_chapter(capsys):
     with pytest.raises(SystemExit):
         pipeline.main(["chapter", "99_nothing"])
     assert "no notebook '99_nothing'" in capsys.readouterr().err
+
+
+def _nbsource():
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("nbsource", pipeline.ROOT / "tools" / "nbsource.py")
+    nbsource = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(nbsource)
+    return nbsource
+
+
+def test_long_code_cells_start_collapsed_but_not_the_parameters_cell():
+    nbsource = _nbsource()
+    n = nbsource.HIDE_INPUT_LINES
+    long_body = "\n".join(f"x{i} = {i}" for i in range(n + 1))
+    short_body = "\n".join(f"y{i} = {i}" for i in range(n))
+    text = ("# %% [markdown]\n# Title\n\n# %% parameters\n" + long_body + "\n\n# %%\n" + long_body
+            + "\n\n# %%\n" + short_body + "\n")
+    nb = nbsource.notebook_from_source(text)
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    assert code[0].metadata["tags"] == ["parameters"]
+    assert code[1].metadata["tags"] == ["hide-input"]
+    assert "tags" not in code[2].metadata
+
+
+def test_every_committed_notebook_collapses_exactly_its_long_code_cells():
+    n = _nbsource().HIDE_INPUT_LINES
+    for stem in pipeline.available_notebooks():
+        nb = json.loads((pipeline.NOTEBOOKS / f"{stem}.ipynb").read_text())
+        for i, c in enumerate(nb["cells"]):
+            if c["cell_type"] != "code":
+                continue
+            tags = c.get("metadata", {}).get("tags", [])
+            lines = "".join(c["source"]).count("\n") + 1
+            if "parameters" in tags:
+                assert "hide-input" not in tags, f"{stem} cell {i}: the parameters cell must stay visible"
+            else:
+                assert ("hide-input" in tags) == (lines > n), f"{stem} cell {i}: {lines} lines, tags {tags}"

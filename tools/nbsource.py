@@ -4,7 +4,10 @@ Each ``notebooks/src/<stem>.py`` is a plain Python file whose cells are
 separated by ``# %% [markdown]`` (markdown; each line starts with ``# ``),
 ``# %% parameters`` (the papermill parameters cell) and ``# %%`` (code).
 This script writes ``notebooks/<stem>.ipynb`` without outputs, so sources
-stay reviewable as text and the committed notebooks stay clean::
+stay reviewable as text and the committed notebooks stay clean.  Code cells
+longer than :data:`HIDE_INPUT_LINES` lines (except the parameters cell) are
+tagged ``hide-input``: Jupyter Book shows them collapsed, with their outputs,
+so the narrative reads first::
 
     .venv/bin/python tools/nbsource.py            # all notebooks
     .venv/bin/python tools/nbsource.py 05a_sdm_coupling
@@ -22,6 +25,9 @@ import nbformat
 ROOT = Path(__file__).resolve().parent.parent
 SRC = ROOT / "notebooks" / "src"
 OUT = ROOT / "notebooks"
+
+#: Code cells with more source lines than this start collapsed in the book (tag ``hide-input``).
+HIDE_INPUT_LINES = 15
 
 
 def _markdown(lines):
@@ -50,6 +56,8 @@ def notebook_from_source(text):
             cell = nbformat.v4.new_code_cell(body)
             if kind == "parameters":
                 cell.metadata["tags"] = ["parameters"]
+            elif len(body.split("\n")) > HIDE_INPUT_LINES:
+                cell.metadata["tags"] = ["hide-input"]
             cells.append(cell)
 
     for line in text.split("\n"):
