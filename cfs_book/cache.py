@@ -59,7 +59,7 @@ from pathlib import Path
 from typing import Any
 
 __all__ = [
-    "CACHE_VERSION", "DEFAULT_CACHE_DIR", "input_files", "inputs_digest", "execution_key",
+    "CACHE_VERSION", "DEFAULT_CACHE_DIR", "BOOK_PAGE_DATA", "input_files", "inputs_digest", "execution_key",
     "CacheEntry", "NotebookCache", "copy_if_changed",
 ]
 
@@ -73,6 +73,11 @@ DEFAULT_CACHE_DIR = _ROOT / "build" / "cache"
 _EXCLUDED_BENCHMARKS = ("results_book.json",)
 
 
+#: Data files read only when the book's generated pages are written (:mod:`cfs_book.pages`), never by a
+#: notebook: editing them must not re-execute the chapters.
+BOOK_PAGE_DATA = ("errata.yaml", "conclusions.yaml")
+
+
 def input_files(root: str | os.PathLike = _ROOT) -> list[Path]:
     """The repository files, besides the notebook itself, a chapter's results depend on.
 
@@ -84,13 +89,17 @@ def input_files(root: str | os.PathLike = _ROOT) -> list[Path]:
     Returns
     -------
     list of Path
-        ``cfs_support/**/*.py``, every file under ``data/``,
-        ``benchmarks/results_*.json`` (without the book's own timings) and
-        ``requirements.txt``, sorted.
+        ``cfs_support/**/*.py``, every file under ``data/`` (except the
+        book-only pages' data, :data:`BOOK_PAGE_DATA`),
+        ``benchmarks/results_*.json`` (without the book's own timings), the
+        figure house style (``notebooks/matplotlibrc``, the kernel profile
+        ``notebooks/ipython/**/*.py``) and ``requirements.txt``, sorted.
     """
     root = Path(root)
     files = [p for p in (root / "cfs_support").rglob("*.py") if "__pycache__" not in p.parts]
-    files += [p for p in (root / "data").rglob("*") if p.is_file()]
+    files += [p for p in (root / "data").rglob("*") if p.is_file() and p.name not in BOOK_PAGE_DATA]
+    files += [p for p in [root / "notebooks" / "matplotlibrc"] if p.is_file()]
+    files += [p for p in (root / "notebooks" / "ipython").rglob("*.py") if "__pycache__" not in p.parts]
     files += [p for p in (root / "benchmarks").glob("results_*.json") if p.name not in _EXCLUDED_BENCHMARKS]
     req = root / "requirements.txt"
     if req.exists():

@@ -264,12 +264,15 @@ def worker_environment(coretype: str | None = None, base: Mapping[str, str] | No
         ``base`` with one BLAS/OpenMP thread, ``CFS_SWEEP_JOBS=1`` unless
         set (no process pools inside a chapter), the repository first on
         ``PYTHONPATH`` (the kernel imports this checkout's ``cfs_support``, the
-        one the cache key hashed) and the kernel set.
+        one the cache key hashed), ``IPYTHONDIR`` the book's kernel profile
+        (``notebooks/ipython``: SVG inline figures, no history database) and
+        the kernel set.
     """
     env = dict(os.environ if base is None else base)
     for var in BLAS_THREAD_VARS:
         env[var] = "1"
     env["PYDEVD_DISABLE_FILE_VALIDATION"] = "1"
+    env["IPYTHONDIR"] = str(_ROOT / "notebooks" / "ipython")  # the book's figure format (house style)
     env.setdefault("CFS_SWEEP_JOBS", "1")  # the chapters already run one per core: no nested pools
     paths = [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
     env["PYTHONPATH"] = os.pathsep.join([str(_ROOT)] + [p for p in paths if Path(p).resolve() != _ROOT])

@@ -112,3 +112,31 @@ def test_copy_if_changed_keeps_the_time_of_an_unchanged_file(tmp_path):
     src.write_text("two")
     assert copy_if_changed(src, dst) is True
     assert dst.read_text() == "two" and dst.stat().st_mtime > 1_000_000
+
+
+_STYLE_FILES = ["notebooks/matplotlibrc", "notebooks/ipython/profile_default/ipython_kernel_config.py"]
+
+
+@pytest.mark.parametrize("target", _STYLE_FILES)
+def test_key_changes_with_the_figure_house_style(tmp_path, target):
+    """The executed figures depend on the matplotlibrc and the kernel profile: they are inputs."""
+    root, nb = _repo(tmp_path)
+    for t in _STYLE_FILES:
+        (root / t).parent.mkdir(parents=True, exist_ok=True)
+        (root / t).write_text("# style\n")
+    params = {"profile": "quick", "results_dir": "../results"}
+    before = execution_key(nb, params, inputs_digest(root), None)
+    with open(root / target, "a") as fh:
+        fh.write("lines.linewidth: 2\n")
+    assert execution_key(nb, params, inputs_digest(root), None) != before
+
+
+def test_key_ignores_the_data_of_the_generated_pages(tmp_path):
+    """Errata and conclusions are read when the book's pages are written, never by a chapter."""
+    from cfs_book.cache import BOOK_PAGE_DATA
+
+    root, _ = _repo(tmp_path)
+    digest = inputs_digest(root)
+    for name in BOOK_PAGE_DATA:
+        (root / "data" / name).write_text("version: 1\n")
+    assert inputs_digest(root) == digest
