@@ -19,6 +19,8 @@ Shared foundations
   cases (joblib locally, its Dask backend on a cluster).
 * :mod:`cfs_support.uff` -- measured FRF sets as Universal File Format
   type-58 files.
+* :mod:`cfs_support.mode_animation` -- animated mode shapes as self-contained
+  HTML/JS (inline SVG, plays offline).
 
 Chapter 3 -- MIMO modal identification ("how do I get a modal model from a modal test?")
 ------------------------------------------------------------------------------------------
@@ -88,7 +90,9 @@ Behind the hard wall
   :mod:`cfs_support.truth.proofmass` (the nonlinear proof-mass actuators),
   :mod:`cfs_support.truth.parameters` (their parameter files),
   :mod:`cfs_support.truth.calibration` (the thesis's physical facts as
-  declared calibration targets, the truth's residuals, a fit).  No module
+  declared calibration targets, the truth's residuals, a fit),
+  :mod:`cfs_support.truth.drawing` (the simulators' geometry, parts and mode
+  shapes for the testbed chapter's drawings).  No module
   outside ``cfs_support/truth/`` imports them (``tests/test_hard_wall.py``);
   the estimation code sees only simulated measurements.
 """

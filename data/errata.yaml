@@ -153,7 +153,8 @@ errata:
       Axes along the sides (0 and +-60 degrees), honouring condition (ii); the calibration target
       records this as a known deviation.  The assembly code refuses a sensor that violates (ii).
     discussed: ["cfs_support.truth.cfs (module docstring, Sensors)", "data/calibration_targets.yaml (cfs.sensor_axes)"]
-    claims: [sec_4_4.condition_ii.violation_refused]
+    claims: [sec_3_4_3.truth.sensor_axis_angle, sec_3_4_3.truth.condition_ii_residual,
+             sec_4_4.condition_ii.violation_refused]
     calibration_targets: [cfs.sensor_axes]
 
   - id: fig-i-3-sign

@@ -29,3 +29,6 @@ A_full_information:
           improve_max_nfev: 8, case3_n_freq: 250}
   full: {cfs_max_nfev: 200, hold_iterations: 3, str2_n_avg: 3, combined_n_avg: 3, combined_record: 163.84,
          improve_max_nfev: 60, case3_n_freq: 250}
+02_testbed:
+  quick: {}
+  full: {}

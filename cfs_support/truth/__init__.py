@@ -33,6 +33,10 @@ Modules
     independent physical fact of the thesis about the hardware, and the
     outcomes that must never be targets), the truth's residual on each, and a
     least-squares fit of declared truth parameters to them (issue 14).
+:mod:`cfs_support.truth.drawing`
+    Drawing data of the simulators (issue 17): the geometry with sensors,
+    actuators, ports and the Str2 attachment, the parts list, the mode table
+    and the mode shapes as node displacements.
 """
 from __future__ import annotations
 
