@@ -70,7 +70,7 @@ import control
 from tqdm import tqdm
 
 from .assembly import sdm_chain
-from .hinf import check_gamma, hinf_riccati
+from .hinf import check_gamma, check_gamma_array, check_positive, hinf_riccati
 from .lft import lft_lower
 from .riccati import GRAPH_COND, invariant_subspace, psd_test, subspace_graph
 from .validation import as_finite_matrix
@@ -489,9 +489,7 @@ def fi_gamma_scan(A: npt.ArrayLike, B1: npt.ArrayLike, B2: npt.ArrayLike, C1: np
     FIScan
     """
     A, B1, B2, C1, D12 = full_information_matrices(A, B1, B2, C1, D12)
-    g = np.atleast_1d(np.asarray(gammas, float))
-    if g.ndim != 1 or g.size == 0 or not np.all(np.isfinite(g)) or np.any(g <= 0):
-        raise ValueError("gammas must be a non-empty 1-D array of positive finite values")
+    g = check_gamma_array(gammas)
     rows = [_fi_point(A, B1, B2, C1, D12, gi, psd_tol) for gi in g]
     cols = list(zip(*rows))
     return FIScan(gamma=g, axis_distance=np.array(cols[0]), basis_cond=np.array(cols[1]),
@@ -500,7 +498,8 @@ def fi_gamma_scan(A: npt.ArrayLike, B1: npt.ArrayLike, B2: npt.ArrayLike, C1: np
 
 
 def _bisect(ok, gamma_max, rtol, what):
-    hi = float(gamma_max)
+    hi = check_gamma(gamma_max, "gamma_max")
+    rtol = check_positive(rtol, "rtol")
     if not ok(hi):
         raise ValueError(f"{what} is not admissible even at gamma_max={gamma_max:g}")
     lo = hi
@@ -936,9 +935,7 @@ def compensator_sweep(P: control.StateSpace, nmeas: int, ncon: int, gammas: npt.
     CompensatorSweep
     """
     A, B1, B2, C1, C2, D12, D21 = appendix_partition(P, nmeas, ncon)
-    g = np.atleast_1d(np.asarray(gammas, float))
-    if g.ndim != 1 or g.size == 0 or not np.all(np.isfinite(g)) or np.any(g <= 0):
-        raise ValueError("gammas must be a non-empty 1-D array of positive finite values")
+    g = check_gamma_array(gammas)
     out = {k: [] for k in ("gamma", "rho", "riccati_ok", "central", "separated", "variational")}
 
     def norm_of(make):
@@ -975,3 +972,57 @@ def compensator_sweep(P: control.StateSpace, nmeas: int, ncon: int, gammas: npt.
                             central=np.array(out["central"], float),
                             separated=np.array(out["separated"], float),
                             variational=np.array(out["variational"], float))
+
+
+# ---------------------------------------------------------------------------
+# [DGK]'s observer gain Z_inf L_inf (kept self-contained at the end of the
+# file; appended for the Appendix i notebook, section i.4)
+# ---------------------------------------------------------------------------
+__all__ += ["dgk_observer_gain"]
+
+
+def dgk_observer_gain(X: npt.ArrayLike, Y: npt.ArrayLike, B1: npt.ArrayLike, C2: npt.ArrayLike,
+                      D21: npt.ArrayLike, gamma: float) -> np.ndarray:
+    """[DGK]'s observer gain ``Z_inf L_inf`` of the central controller (Appendix i.4).
+
+    ``L_inf = -(Y_inf C2^T + B1 D21^T)`` and ``Z_inf = (I - gamma^-2 Y_inf
+    X_inf)^-1``, formed by the explicit inverse: the reference against which
+    the notebook checks the appendix's gain of eq. (i.18) (with
+    ``Y^(i)_inf = Y_inf^-1`` the two are equal, because ``Y_tmp^-1 = (I -
+    gamma^-2 Y_inf X_inf)^-1 Y_inf``).  :func:`central_controller` builds
+    the controller from the same gain.
+
+    Parameters
+    ----------
+    X, Y : array_like, shape (n, n)
+        [DGK]'s ``X_inf`` and ``Y_inf`` at ``gamma``.
+    B1 : array_like, shape (n, nw)
+    C2 : array_like, shape (nmeas, n)
+    D21 : array_like, shape (nmeas, nw)
+    gamma : float
+        The level (> 0).
+
+    Returns
+    -------
+    ndarray, shape (n, nmeas)
+
+    Raises
+    ------
+    ValueError
+        Shapes that do not match, a non-positive ``gamma``, or ``I - Y X /
+        gamma^2`` singular (``rho(X_inf Y_inf) = gamma^2``: ``Z_inf`` does
+        not exist).
+    """
+    X = as_finite_matrix(X, "X")
+    n = X.shape[0]
+    X = as_finite_matrix(X, "X", shape=(n, n))
+    Y = as_finite_matrix(Y, "Y", shape=(n, n))
+    gamma = check_gamma(gamma)
+    B1 = as_finite_matrix(B1, "B1", shape=(n, None))
+    C2 = as_finite_matrix(C2, "C2", shape=(None, n))
+    D21 = as_finite_matrix(D21, "D21", shape=(C2.shape[0], B1.shape[1]))
+    M = np.eye(n) - Y @ X / gamma ** 2
+    if np.linalg.cond(M) > 1e12:
+        raise ValueError("I - Y X/gamma^2 is singular (rho(X Y) = gamma^2): Z_inf does not exist")
+    Z = np.linalg.inv(M)
+    return Z @ (-(Y @ C2.T + B1 @ D21.T))
