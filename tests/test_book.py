@@ -2,8 +2,11 @@
 
 Every chapter notebook is executed with the ``quick`` profile, the book is
 built from those executed copies (warnings as errors), and headless Chromium
-opens every page: no console errors, every image loaded, MathJax typeset at
-least one equation on each chapter page, and no request to a non-local URL.
+opens every page (:func:`browser_problems`): no console errors, every image
+loaded, MathJax typeset at least one equation on each chapter page, no request
+to a non-local URL, every mode-shape animation plays with the network cut off,
+and every claim link of the scorecard, errata and conclusions pages resolves
+to an element of the chapter page it names.
 Screenshots of the landing page and one chapter page are saved to
 ``artifacts/``.
 
@@ -144,18 +147,36 @@ def served_book(built_book):
     server.shutdown()
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (make test installs it)")
-def test_browser_check(served_book):
+#: Book pages generated from the results (cfs_book.pages and the scorecard), whose claim links are checked.
+LINKING_PAGES = ("scorecard.html", "errata.html", "conclusions.html")
+
+
+def book_pages() -> list[str]:
+    """Every page of the built book: landing, results pages, rerun, every chapter."""
+    return ["index.html", *LINKING_PAGES, "rerun.html"] + [f"chapters/{s}.html" for s in pipeline.available_notebooks()]
+
+
+_ANIMATION_STATE = """() => Array.from(document.querySelectorAll('.modeanim')).map(w => ({
+    id: w.id, frame: +w.getAttribute('data-frame'),
+    points: Array.from(w.querySelectorAll('polyline')).map(p => p.getAttribute('points') || '').join('|')}))"""
+
+
+def browser_problems(base_url: str, pages: list[str], chromium: str, artifacts=None) -> list[str]:
+    """Open every page in headless Chromium and list what is wrong.
+
+    Every page: no console error, every image loaded, no request to a non-local
+    URL.  Chapter pages: MathJax typeset an equation, at least one figure, the
+    claim anchors take no space.  Pages with mode-shape animations: each one
+    plays (its frame counter and its drawing change over time) with the
+    network cut off.  Pages that link claims (scorecard, errata, conclusions):
+    every link's target element exists on the chapter page it names.
+    """
     from playwright.sync_api import sync_playwright
 
-    ARTIFACTS.mkdir(exist_ok=True)
-    pages = ["index.html", "scorecard.html", "rerun.html"] + [
-        f"chapters/{s}.html" for s in pipeline.available_notebooks()
-    ]
-    problems = []
+    problems, links = [], {}
     with sync_playwright() as p:
         browser = p.chromium.launch(
-            executable_path=CHROMIUM,
+            executable_path=chromium,
             args=["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                   "--disable-background-networking", "--disable-component-update",
                   "--disable-sync"],
@@ -168,7 +189,7 @@ def test_browser_check(served_book):
 
         def guard(route):
             url = route.request.url
-            if url.startswith(served_book) or url.startswith("data:") or url.startswith("blob:"):
+            if url.startswith(base_url) or url.startswith("data:") or url.startswith("blob:"):
                 route.continue_()
             else:
                 remote.append(url)
@@ -178,8 +199,9 @@ def test_browser_check(served_book):
         for rel in pages:
             console_errors.clear()
             remote.clear()
-            page.goto(f"{served_book}/{rel}", wait_until="load")
-            page.wait_for_load_state("networkidle")
+            page.goto(f"{base_url}/{rel}", wait_until="load")
+            # generous: on a loaded 2-core machine MathJax's fonts can take longer than the default 30 s
+            page.wait_for_load_state("networkidle", timeout=120000)
             broken = page.evaluate(
                 "Array.from(document.images).filter(i => !(i.complete && i.naturalWidth > 0)).map(i => i.src)"
             )
@@ -191,15 +213,49 @@ def test_browser_check(served_book):
                 n_img = page.evaluate("document.images.length")
                 if n_img == 0:
                     problems.append(f"{rel}: chapter page has no figure")
+                tall = page.evaluate("""() => Array.from(document.querySelectorAll('.claim-anchors')).map(
+                    a => (a.closest('.output') || a).getBoundingClientRect().height).filter(h => h > 2).length""")
+                if tall:
+                    problems.append(f"{rel}: {tall} claim-anchor outputs take visible space")
+            before = page.evaluate(_ANIMATION_STATE)
+            if before:
+                page.wait_for_timeout(800)
+                after = {a["id"]: a for a in page.evaluate(_ANIMATION_STATE)}
+                for a in before:
+                    b = after.get(a["id"])
+                    if b is None or not b["frame"] > a["frame"] or b["points"] == a["points"]:
+                        problems.append(f"{rel}: animation {a['id']} does not play offline "
+                                        f"(frame {a['frame']} -> {None if b is None else b['frame']})")
+            if rel in LINKING_PAGES:
+                hrefs = page.evaluate("Array.from(document.querySelectorAll('a.claim-link')).map(a => a.href)")
+                if not hrefs:
+                    problems.append(f"{rel}: no claim links")
+                for h in hrefs:
+                    target, _, frag = h.partition("#")
+                    links.setdefault(target, {}).setdefault(frag, rel)
             if broken:
                 problems.append(f"{rel}: images not loaded {broken}")
             if console_errors:
                 problems.append(f"{rel}: console errors {console_errors}")
             if remote:
                 problems.append(f"{rel}: requests to non-local URLs {remote}")
-            if rel == "index.html":
-                page.screenshot(path=str(ARTIFACTS / "landing.png"), full_page=False)
-            if rel == f"chapters/{pipeline.available_notebooks()[0]}.html":
-                page.screenshot(path=str(ARTIFACTS / "chapter.png"), full_page=False)
+            if artifacts is not None:
+                if rel == "index.html":
+                    page.screenshot(path=str(artifacts / "landing.png"), full_page=False)
+                if rel == f"chapters/{pipeline.available_notebooks()[0]}.html":
+                    page.screenshot(path=str(artifacts / "chapter.png"), full_page=False)
+        for target, frags in sorted(links.items()):
+            page.goto(target, wait_until="load")
+            ids = list(frags)
+            missing = page.evaluate("ids => ids.filter(i => !document.getElementById(i))", ids)
+            for frag in missing:
+                problems.append(f"{frags[frag]}: claim link {target}#{frag} has no target element")
         browser.close()
+    return problems
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (make test installs it)")
+def test_browser_check(served_book):
+    ARTIFACTS.mkdir(exist_ok=True)
+    problems = browser_problems(served_book, book_pages(), CHROMIUM, ARTIFACTS)
     assert not problems, "\n".join(problems)
