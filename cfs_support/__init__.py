@@ -37,6 +37,9 @@ Chapter 3 -- MIMO modal identification ("how do I get a modal model from a modal
   (the fixture fits of 5.5).
 * :mod:`cfs_support.benchmark_problems` -- the benchmark problems of Tables
   3.1 and 3.2.
+* :mod:`cfs_support.modal_test` -- your own modal test: the automatic
+  identification of a UFF file or FRF arrays and its outputs (model, diagram,
+  report, overlays); ``python -m cfs_support identify my.uff`` (:mod:`cfs_support.__main__`).
 
 Chapters 4-5 -- modification and assembly with LFTs ("what does the modified or connected structure do?")
 ------------------------------------------------------------------------------------------------------------
@@ -94,6 +97,9 @@ Behind the hard wall
   declared calibration targets, the truth's residuals, a fit).  No module
   outside ``cfs_support/truth/`` imports them (``tests/test_hard_wall.py``);
   the estimation code sees only simulated measurements.
+* :mod:`cfs_support.lumped_chain` -- a peer-style MIMO modal test (two lumped
+  chains joined by a weak spring, periodic random, H1 estimation) with its true
+  modal parameters: a truth-side simulator (issue 16; to move into ``truth/``).
 """
 __version__ = "0.1.0"
 __all__: list[str] = []

@@ -35,9 +35,11 @@ accurate to about 1e-5 in frequency and 1e-11 in H).
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .validation import FRD_LAYOUT, as_frd_array, as_frequency_grid, frd_layout
 
@@ -110,10 +112,12 @@ def _abscissa_units(units):
     raise ValueError(f"abscissa_units must be 'Hz' or 'rad/s', got {units!r}")
 
 
-def write_frf_uff(path, omega, H, input_names, output_names, input_nodes=None,
-                  output_nodes=None, input_quantities=None, output_quantity=None,
-                  description="CFS simulated FRF", binary=True, *, form=None, abscissa_units="Hz",
-                  layout=None):
+def write_frf_uff(path: str | Path, omega: ArrayLike, H: ArrayLike, input_names: Sequence[str],
+                  output_names: Sequence[str], input_nodes: Sequence[tuple[int, int]] | None = None,
+                  output_nodes: Sequence[tuple[int, int]] | None = None,
+                  input_quantities: Sequence[str] | None = None, output_quantity: str | None = None,
+                  description: str = "CFS simulated FRF", binary: bool = True, *, form: str | None = None,
+                  abscissa_units: str = "Hz", layout: str | None = None) -> Path:
     """Write a MIMO FRF set as UFF type-58 records (one per channel pair).
 
     Parameters
@@ -198,7 +202,7 @@ def write_frf_uff(path, omega, H, input_names, output_names, input_nodes=None,
     return path
 
 
-def read_frf_uff(path, *, layout=None, return_meta=False):
+def read_frf_uff(path: str | Path, *, layout: str | None = None, return_meta: bool = False) -> tuple:
     """Read a MIMO FRF set written as UFF type-58 records.
 
     Parameters
