@@ -1,6 +1,6 @@
 """Benchmark: a peer-style MIMO modal test, our default identification against sdypy-EMA (issue 16).
 
-The case (:func:`cfs_support.lumped_chain.chain_modal_test`): two 3-mass
+The case (:func:`cfs_support.truth.lumped_chain.chain_modal_test`): two 3-mass
 chains joined by a weak spring (6 modes in 3 close pairs, the closest
 ``separation`` half-power bandwidths apart), periodic random excitation at 2
 force inputs, 6 displacement outputs, 2 % noise on every measured time
@@ -51,7 +51,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from cfs_support.identification import fit_modal  # noqa: E402
-from cfs_support.lumped_chain import chain_modal_test  # noqa: E402  (simulation and reference values only)
+from cfs_support.truth.lumped_chain import chain_modal_test  # noqa: E402  (simulation and reference values only)
 
 HERE = pathlib.Path(__file__).resolve().parent
 LEVELS = {"freq_rtol": 1e-3, "zeta_rtol": 2e-2, "mac_min": 0.995}
@@ -157,7 +157,7 @@ def main(argv=None):
     res = {
         "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         "command": "python benchmarks/bench_ema.py " + " ".join(argv if argv is not None else sys.argv[1:]),
-        "setup": ("cfs_support.lumped_chain.chain_modal_test: 2 chains x 3 masses joined by a weak spring, "
+        "setup": ("cfs_support.truth.lumped_chain.chain_modal_test: 2 chains x 3 masses joined by a weak spring, "
                   "periodic random at 2 inputs, 6 displacement outputs, 2 % time-signal noise, 16 realisations, "
                   "multiple-input H1 (receptance), 2-25 Hz; ours = fit_modal(omega, H, 6, form='receptance') "
                   "defaults; sdypy = sdypy-EMA LSCF (pol_order_high=30) + select_closest_poles at the true "

@@ -101,9 +101,10 @@ Behind the hard wall
   shapes for the testbed chapter's drawings).  No module
   outside ``cfs_support/truth/`` imports them (``tests/test_hard_wall.py``);
   the estimation code sees only simulated measurements.
-* :mod:`cfs_support.lumped_chain` -- a peer-style MIMO modal test (two lumped
+* :mod:`cfs_support.truth.lumped_chain` -- a peer-style MIMO modal test (two lumped
   chains joined by a weak spring, periodic random, H1 estimation) with its true
-  modal parameters: a truth-side simulator (issue 16; to move into ``truth/``).
+  modal parameters: a truth-side simulator for tests and benchmarks of the
+  identification.
 """
 __version__ = "0.1.0"
 __all__: list[str] = []

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cfs_support.lumped_chain import chain_modal_test, chain_pair, pair_separations
+from cfs_support.truth.lumped_chain import chain_modal_test, chain_pair, pair_separations
 
 
 def test_modal_sum_is_the_exact_receptance():
@@ -65,7 +65,7 @@ def test_bad_input_is_refused():
 
 
 def test_imports_only_validation_from_the_package():
-    src = Path(__file__).resolve().parent.parent / "cfs_support" / "lumped_chain.py"
+    src = Path(__file__).resolve().parent.parent / "cfs_support" / "truth" / "lumped_chain.py"
     tree = ast.parse(src.read_text())
     mods = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.level > 0}
     assert mods <= {"validation"}

@@ -1,6 +1,6 @@
 """Identification on someone else's modal test (issue 16): the default automatic path on noisy MIMO H1 data.
 
-The data are the peer-style test of :mod:`cfs_support.lumped_chain` (two chains joined by a weak spring,
+The data are the peer-style test of :mod:`cfs_support.truth.lumped_chain` (two chains joined by a weak spring,
 closest pair 0.05 of its half-power bandwidth apart, periodic random at 2 inputs, 6 displacement outputs,
 2 % noise on the time signals, 16 realisations, multiple-input H1, receptance).  The levels are the issue's:
 frequencies rtol 1e-3, damping rtol 2e-2, MAC >= 0.995 for the mode shapes and the participation factors.
@@ -15,7 +15,7 @@ import pytest
 
 from cfs_support.identification import fit_modal, residual_noise_floor
 from cfs_support.initial_estimation import initial_estimates, stabilisation
-from cfs_support.lumped_chain import chain_modal_test
+from cfs_support.truth.lumped_chain import chain_modal_test
 from cfs_support.modal import FormMismatchWarning, ModalModel, canonical_form
 
 

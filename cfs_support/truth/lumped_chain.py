@@ -53,7 +53,7 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.optimize import brentq
 
-from .validation import as_frequency_grid, as_rng
+from ..validation import as_frequency_grid, as_rng
 
 __all__ = ["ChainPair", "ChainModalTest", "chain_pair", "chain_modal_test", "pair_separations"]
 
