@@ -80,8 +80,10 @@ def test_bad_arguments_are_named():
 @pytest.fixture(scope="module")
 def local_cluster():
     distributed = pytest.importorskip("distributed")
+    # in-process, every socket on loopback, no fixed port (two test runs may run side by side)
     cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False, protocol="tcp://",
-                                       host="127.0.0.1", dashboard_address=None)
+                                       host="127.0.0.1", dashboard_address="127.0.0.1:0",
+                                       worker_dashboard_address="127.0.0.1:0")
     yield cluster
     cluster.close()
 
