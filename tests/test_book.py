@@ -146,6 +146,9 @@ def test_browser_check(served_book):
                   "--disable-sync"],
         )
         page = browser.new_page(viewport={"width": 1280, "height": 900})
+        # a wait, not a timing assertion: on a loaded 2-core machine (make test runs the other kernels' unit tests
+        # beside this stage) a page has been seen to take over 30 s to fall network-idle
+        page.set_default_timeout(180_000)
         console_errors, remote = [], []
         page.on("console", lambda m: console_errors.append(m.text) if m.type == "error" else None)
         page.on("pageerror", lambda e: console_errors.append(str(e)))
@@ -170,7 +173,7 @@ def test_browser_check(served_book):
             )
             if rel.startswith("chapters/"):
                 try:
-                    page.wait_for_selector("mjx-container", state="attached", timeout=30000)
+                    page.wait_for_selector("mjx-container", state="attached", timeout=120_000)
                 except Exception:
                     problems.append(f"{rel}: no equation typeset by MathJax")
                 n_img = page.evaluate("document.images.length")
