@@ -171,6 +171,7 @@ def browser_problems(base_url: str, pages: list[str], chromium: str, artifacts=N
     network cut off.  Pages that link claims (scorecard, errata, conclusions):
     every link's target element exists on the chapter page it names.
     """
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
     from playwright.sync_api import sync_playwright
 
     problems, links = [], {}
@@ -200,8 +201,13 @@ def browser_problems(base_url: str, pages: list[str], chromium: str, artifacts=N
             console_errors.clear()
             remote.clear()
             page.goto(f"{base_url}/{rel}", wait_until="load")
-            # generous: on a loaded 2-core machine MathJax's fonts can take longer than the default 30 s
-            page.wait_for_load_state("networkidle", timeout=120000)
+            try:
+                page.wait_for_load_state("networkidle", timeout=15000)
+            except PlaywrightTimeout:
+                # Chromium sometimes never reports "networkidle" on a loaded machine although no request is
+                # pending (seen on random pages); the checks below wait for what they need explicitly.
+                pass
+            page.wait_for_function("Array.from(document.images).every(i => i.complete)", timeout=60000)
             broken = page.evaluate(
                 "Array.from(document.images).filter(i => !(i.complete && i.naturalWidth > 0)).map(i => i.src)"
             )
