@@ -96,6 +96,90 @@ def run_dkpy(setup, omega, n_iter, order):
     return time.perf_counter() - t, K, mu
 
 
+def airframe_example():
+    """dkpy's Mackenroth (2004, p. 430) lateral airframe generalized plant, as dkpy ships it."""
+    import dkpy
+
+    eg = dkpy.utilities.example_mackenroth2004_p430()
+    P = eg["P"]
+    return control.StateSpace(P.A, P.B, P.C, P.D), eg
+
+
+def run_dkpy_list_order(P, nmeas, ncon, omega, blocks, fit_orders):
+    """dkpy DkIterListOrder with SB10AD K-steps, LMI-bisection mu (Clarabel), SB10YD D-fits."""
+    import dkpy
+
+    it = dkpy.DkIterListOrder(
+        controller_synthesis=dkpy.HinfSynSlicot(),
+        structured_singular_value=dkpy.SsvLmiBisection(n_jobs=1),
+        d_scale_fit=dkpy.DScaleFitSlicot(),
+        fit_orders=list(fit_orders),
+    )
+    t = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        K, N, mu, info, _ = it.synthesize(P, nmeas, ncon, omega, blocks)
+    return time.perf_counter() - t, K, mu
+
+
+def mu_peak_plant(P, nmeas, ncon, K, omega, structure):
+    """mu upper-bound peak of F_l(P, K) with cfs_support.mu on ``omega``."""
+    M = P.lft(K, ny=nmeas, nu=ncon)
+    return float(mu_bounds(closed_loop_frd(M, omega), to_mu_structure(structure), progress=False).upper.max())
+
+
+def dkpy_examples(skip_dkpy):
+    """dkpy's shipped airframe examples (examples/6_dk_iteration_airframe.py and
+    6_dk_iteration_non_square_perturbation.py): same plant, grid (100 frequencies,
+    0.01-100 Hz) and fit orders.  dkpy's examples use HinfSynLmi/MOSEK, which is not
+    installed; both sides here use SB10AD-based K-steps (ours: hinfsyn_checked)."""
+    import dkpy
+
+    P, eg = airframe_example()
+    nmeas, ncon = eg["n_y"], eg["n_u"]
+    omega = 2 * np.pi * np.logspace(-2, 2, 100)
+    out = {}
+    cases = {
+        # examples/6_dk_iteration_airframe.py: fit_orders [4, 4] (3 K-steps); its
+        # performance block is ComplexFullBlock(n_z, n_w) = 8 x 7
+        "airframe": ([(eg["n_u_delta"], eg["n_y_delta"]), (eg["n_w"], eg["n_z"])],
+                     [dkpy.ComplexFullBlock(eg["n_y_delta"], eg["n_u_delta"]),
+                      dkpy.ComplexFullBlock(eg["n_z"], eg["n_w"])], [4, 4]),
+        # examples/6_dk_iteration_non_square_perturbation.py: ComplexFullBlock(n_w, n_z)
+        # (7 w x 8 z), fit_orders [4, 4, 4] (4 K-steps)
+        "non_square_perturbation": ([(eg["n_u_delta"], eg["n_y_delta"]), (eg["n_w"], eg["n_z"])],
+                                    [dkpy.ComplexFullBlock(eg["n_y_delta"], eg["n_u_delta"]),
+                                     dkpy.ComplexFullBlock(eg["n_w"], eg["n_z"])], [4, 4, 4]),
+    }
+    for name, (ours_blocks, dk_blocks, orders) in cases.items():
+        n_k = len(orders) + 1
+        t = time.perf_counter()
+        r = dk_iteration(P, omega, n_iter=n_k, order=orders[0], nmeas=nmeas, ncon=ncon,
+                         blocks=ours_blocks, progress=False)
+        t = time.perf_counter() - t
+        entry = {
+            "problem": f"dkpy example_mackenroth2004_p430 airframe: {P.nstates} states, M "
+                       f"{sum(b[1] for b in ours_blocks)}x{sum(b[0] for b in ours_blocks)}, "
+                       f"{omega.size} frequencies, {n_k} K-steps, order-{orders[0]} fits",
+            "ours": {"seconds": t, "mu_peak_best": r.mu_peak, "best_iteration": r.best,
+                     "stopped_reason": r.stopped_reason,
+                     "recoveries": [it.recovery for it in r.iterations],
+                     "per_iteration": [{k: v for k, v in row.items() if k != "d_avg"} for row in r.table()]},
+        }
+        print(f"[{name}] ours: {t:.2f} s, best mu peak {r.mu_peak:.4f} (iteration {r.best})")
+        if not skip_dkpy:
+            try:
+                td, Kd, mud = run_dkpy_list_order(P, nmeas, ncon, omega, dk_blocks, orders)
+                ref = mu_peak_plant(P, nmeas, ncon, Kd, omega, ours_blocks) if Kd is not None else None
+                entry["dkpy"] = {"seconds": td, "mu_peak_reported": mud, "mu_peak_cfs_support_mu": ref}
+                print(f"[{name}] dkpy: {td:.2f} s, mu peak reported {mud}, recomputed {ref}")
+            except Exception as exc:  # pragma: no cover - report, do not hide
+                entry["dkpy"] = {"error": repr(exc)}
+                print(f"[{name}] dkpy failed: {exc!r}")
+        out[name] = entry
+    return out
+
+
 def mu_peak_of(setup, K, omega):
     """Reference mu peak of F_l(P, K) with cfs_support.mu (same grid)."""
     M = setup.P.lft(K, ny=setup.nmeas, nu=setup.ncon)
@@ -105,7 +189,15 @@ def mu_peak_of(setup, K, omega):
 
 def main(argv):
     skip_dkpy = "--skip-dkpy" in argv
-    out = {}
+    only = [a.split("=", 1)[1] for a in argv if a.startswith("--only=")]
+    path = HERE / "results_dk.json"
+    out = json.loads(path.read_text()) if (only and path.exists()) else {}
+    if not only or "dkpy_examples" in only:
+        out["dkpy_examples"] = dkpy_examples(skip_dkpy)
+        path.write_text(json.dumps(out, indent=2, default=float))
+    if only and "small" not in only and "cfs" not in only:
+        print(f"wrote {path}")
+        return
 
     # ---- small problem: ours vs dkpy
     S = synthesis_setup(chain_plant(), disturbance_gain=10.0, delay=1.5 / 200)

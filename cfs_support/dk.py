@@ -76,6 +76,7 @@ from __future__ import annotations
 
 import itertools
 import time
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -87,7 +88,7 @@ from numpy.typing import ArrayLike
 from tqdm import tqdm
 
 from .mu import BlockStructure, mu_bounds
-from .synthesis import DeltaBlock, SynthesisSetup, hinfsyn_checked
+from .synthesis import DeltaBlock, HinfResult, SynthesisSetup, hinfsyn_checked
 from .validation import as_frequency_grid
 
 __all__ = [
@@ -99,6 +100,7 @@ __all__ = [
     "dk_iteration",
     "to_mu_structure",
     "closed_loop_frd",
+    "kstep_problem",
 ]
 
 MAX_DSCALE_ORDER = 4
@@ -472,6 +474,11 @@ class DKIteration:
         States of the scaled plant and of the controller (6.5.5).
     seconds : float
         Wall time of the iteration.
+    recovery : str
+        Empty if the K-step ran on the D-scaled plant as fitted; otherwise
+        what failed (the D fit, or the K-step: infeasible, unstable or
+        ill-conditioned, see :func:`kstep_problem`) and which recovery was
+        used (bounded corners, lower order, or the previous D).
     """
 
     iteration: int
@@ -488,6 +495,7 @@ class DKIteration:
     n_states_plant: int
     n_states_K: int
     seconds: float
+    recovery: str = ""
 
     def d_magnitude(self, block: int) -> float | None:
         """Average magnitude over the grid of a block's D-scale data (6.5.5)."""
@@ -515,8 +523,10 @@ class DKResult:
     seconds : float
         Wall time.
     stopped_reason : str
-        Non-empty if the iteration stopped early because a later K-step
-        failed (the best controller so far is returned).
+        Non-empty if the iteration stopped before ``n_iter`` K-steps because a
+        K-step failed and no recovery worked (the best controller so far is
+        returned).  Recovered K-steps do not stop the iteration; they are
+        recorded in ``iterations[i].recovery``.
     """
 
     K: control.StateSpace
@@ -528,6 +538,11 @@ class DKResult:
     interrupted: bool = False
     seconds: float = 0.0
     stopped_reason: str = ""
+
+    @property
+    def recovered(self) -> list[int]:
+        """Indices of the iterations whose K-step needed a recovery (see :class:`DKIteration`)."""
+        return [i for i, it in enumerate(self.iterations) if it.recovery]
 
     def fits_from(self, i: int) -> list | None:
         """D-scale fits made from iteration ``i``'s mu data (used by the K-step
@@ -574,6 +589,83 @@ def _scaled_plant(P, DL, DRi, nmeas, ncon):
     return control.StateSpace(S.A, S.B, S.C, S.D)
 
 
+def kstep_problem(res: HinfResult, *, norm_rtol: float = 1e-2) -> str | None:
+    """Why a K-step result cannot be used (None if it can).
+
+    Checks what :func:`~cfs_support.synthesis.hinfsyn_checked` returned: a
+    finite controller, an internally stable closed loop (the K-step's
+    guarantee, 6.3.4) and an achieved closed-loop norm not above the reported
+    gamma by more than ``norm_rtol`` (relative).  A D-scaled plant whose
+    Riccati solutions are numerically lost fails one of these.
+
+    Parameters
+    ----------
+    res : HinfResult
+    norm_rtol : float
+        Relative tolerance on ``clnorm <= gamma``.
+
+    Returns
+    -------
+    str or None
+    """
+    mats = [np.asarray(X, float) for X in (res.K.A, res.K.B, res.K.C, res.K.D)]
+    if not (np.isfinite(res.gamma) and all(np.all(np.isfinite(X)) for X in mats)):
+        return "non-finite controller or gamma"
+    A = np.asarray(res.CL.A, float)
+    if A.size:
+        ev = np.linalg.eigvals(A)
+        scale = max(1.0, float(np.abs(ev).max()))
+        if not np.all(np.isfinite(ev)) or ev.real.max() >= -1e-12 * scale:
+            return f"closed loop not stable (largest real part of a pole {ev.real.max():.3g})"
+    if not np.isfinite(res.clnorm) or res.clnorm > res.gamma * (1 + norm_rtol):
+        return (f"achieved closed-loop norm {res.clnorm:.6g} exceeds gamma {res.gamma:.6g} "
+                f"(ill-conditioned scaled plant)")
+    return None
+
+
+def _fit_blocks(w, d_data, wts, orders, fopt, structure):
+    """D fits for every block but the last (per block: a fit or a list of diagonal fits)."""
+    nblocks = len(structure.kinds)
+    new = []
+    for k in range(nblocks):
+        if k == nblocks - 1:
+            new.append(None)
+        elif structure.kinds[k] == "full":
+            new.append(fit_dscale(w, d_data[k], orders[k], weights=wts, **fopt))
+        else:
+            new.append([fit_dscale(w, d_data[k][:, i], orders[k], weights=wts, **fopt)
+                        for i in range(d_data[k].shape[1])])
+    return new
+
+
+def _dstep_attempts(w, d_data, wts, orders, fopt, structure, previous):
+    """D-scalings to try for a K-step, in order (lazily): ``(label, fits, error)``.
+
+    1. the fits as requested (``orders``, ``fopt``);
+    2. the same orders with the corners bounded to ``corner_range`` 10, then 3
+       (a bounded high-frequency gain of ``D`` and ``D^-1``);
+    3. lower orders, down to 0 (a constant D);
+    4. the D of the previous successful K-step (``None``: ``D = I``).
+    """
+    def attempt(label, ords, opts):
+        try:
+            return label, _fit_blocks(w, d_data, wts, ords, opts, structure), None
+        except ValueError as exc:
+            return label, None, str(exc)
+
+    yield attempt(f"D fits of order {orders}", orders, fopt)
+    cr0 = fopt.get("corner_range")
+    if max(orders, default=0) > 0:
+        for cr in (10.0, 3.0):
+            if cr0 is None or cr0 > cr:
+                yield attempt(f"D refit of order {orders} with corner_range={cr:g}", orders,
+                              {**fopt, "corner_range": cr})
+    for o in range(max(orders, default=0) - 1, -1, -1):
+        lower = [min(x, o) for x in orders]
+        yield attempt(f"D refit with lower order {lower}", lower, fopt)
+    yield ("the previous iteration's D" + (" (D = I)" if previous is None else ""), previous, None)
+
+
 def dk_iteration(setup: SynthesisSetup | control.StateSpace, omega: ArrayLike, *, n_iter: int = 4,
                  order: int | Sequence[int] = 1, nmeas: int | None = None, ncon: int | None = None,
                  blocks: Sequence | BlockStructure | None = None, hinf_options: dict | None = None,
@@ -614,6 +706,25 @@ def dk_iteration(setup: SynthesisSetup | control.StateSpace, omega: ArrayLike, *
     DKResult
         Best controller and per-iteration records.  On ``KeyboardInterrupt``
         the best-so-far is returned with ``interrupted=True``.
+
+    Notes
+    -----
+    Recovery (the iteration does not stop while K-steps remain): when the
+    D fit fails, or the K-step on the D-scaled plant raises (e.g. no
+    admissible gamma because the fitted D's high-frequency gains blow up
+    ``D11``) or returns an unusable controller (:func:`kstep_problem`:
+    unstable closed loop, achieved norm above gamma), the D is refitted with
+    the corners bounded (``corner_range`` 10, then 3), then with lower orders
+    down to 0, and finally the previous iteration's D is reused.  What failed
+    and what was used is written to that iteration's ``recovery``.  Only if
+    all of these fail does the iteration stop (``stopped_reason``).  D-K
+    iteration has no convergence guarantee (6.3.4): the result reports the
+    best iteration, not convergence.
+
+    Raises
+    ------
+    ValueError
+        Bad arguments, or the first K-step (``D = I``) is infeasible.
     """
     if isinstance(setup, SynthesisSetup):
         P, nmeas, ncon = setup.P, setup.nmeas, setup.ncon
@@ -653,23 +764,50 @@ def dk_iteration(setup: SynthesisSetup | control.StateSpace, omega: ArrayLike, *
     best = None
     interrupted = False
     stopped = ""
-    fits = None
+    fits = None            # D fits of the last successful K-step (None: D = I)
+    data = None            # (d_data, weights) of the last mu analysis
     bar = tqdm(range(int(n_iter)), desc="D-K iteration", disable=not progress)
     try:
         for it in bar:
             t0 = time.perf_counter()
-            if fits is None:
-                Ps = P
+            if data is None:
+                attempts = iter([("D = I", None, None)])
             else:
-                Ps = _scaled_plant(P, dscale_system(fits, structure, left=True),
-                                   dscale_system(fits, structure, left=False), nmeas, ncon)
-            try:
-                res = hinfsyn_checked(Ps, nmeas, ncon, **hopt)
-            except ValueError as exc:
+                attempts = _dstep_attempts(w, data[0], data[1], orders, fopt, structure, fits)
+            res, Ps, used, notes = None, P, None, []
+            unchecked = None       # first K-step that only failed kstep_problem (iteration 0)
+            for label, cand, err in attempts:
+                if err is not None:                       # the D fit itself failed
+                    notes.append(f"{label}: D fit failed: {err}")
+                    continue
+                Pc = P if cand is None else _scaled_plant(
+                    P, dscale_system(cand, structure, left=True),
+                    dscale_system(cand, structure, left=False), nmeas, ncon)
+                try:
+                    rc = hinfsyn_checked(Pc, nmeas, ncon, **hopt)
+                    problem = kstep_problem(rc)
+                except ValueError as exc:
+                    rc, problem = None, str(exc)
+                if problem is None:
+                    res, Ps, used = rc, Pc, cand
+                    if notes:
+                        notes.append(f"used {label}")
+                    break
+                notes.append(f"{label}: K-step failed: {problem}")
+                if rc is not None and unchecked is None:
+                    unchecked = (rc, Pc, cand)
+            if res is None and data is None and unchecked is not None:
+                # nothing to fall back to at D = I: keep the K-step, say what is wrong with it
+                res, Ps, used = unchecked
+                notes.append("no alternative at D = I: this K-step is used as it is")
+                warnings.warn(f"D-K iteration {it}: {'; '.join(notes)}", RuntimeWarning, stacklevel=2)
+            if res is None:
                 if best is None:
-                    raise
-                stopped = f"iteration {it}: H-infinity synthesis on the D-scaled plant failed: {exc}"
+                    raise ValueError(f"iteration {it}: H-infinity synthesis failed: {'; '.join(notes)}")
+                stopped = (f"iteration {it}: H-infinity synthesis on the D-scaled plant failed and no "
+                           f"recovery worked: {'; '.join(notes)}")
                 break
+            fits = used
             K = res.K
             M = P.lft(K, ny=nmeas, nu=ncon)
             Mf = closed_loop_frd(M, w)
@@ -688,25 +826,14 @@ def dk_iteration(setup: SynthesisSetup | control.StateSpace, omega: ArrayLike, *
                     d_data.append(np.abs(np.diagonal(Dk, axis1=1, axis2=2)).astype(float))
             rec = DKIteration(iteration=it, K=K, gamma=res.gamma, gamma_opt=res.gamma_opt,
                               rho=res.rho, mu_upper=up, mu_lower=lo, mu_peak=float(up[kpk]),
-                              mu_peak_omega=float(w[kpk]), d_data=d_data, d_fits_used=fits,
+                              mu_peak_omega=float(w[kpk]), d_data=d_data, d_fits_used=used,
                               n_states_plant=Ps.nstates, n_states_K=K.nstates,
-                              seconds=time.perf_counter() - t0)
+                              seconds=time.perf_counter() - t0, recovery="; ".join(notes))
             records.append(rec)
             if best is None or rec.mu_peak < records[best].mu_peak:
                 best = len(records) - 1
             bar.set_postfix(gamma=f"{res.gamma:.3g}", mu=f"{rec.mu_peak:.3g}", rho=f"{res.rho:.2f}")
-            if it < n_iter - 1:
-                wts = up / up.max() if fit_weighting == "mu" else None
-                new = []
-                for k in range(nblocks):
-                    if k == nblocks - 1:
-                        new.append(None)
-                    elif structure.kinds[k] == "full":
-                        new.append(fit_dscale(w, d_data[k], orders[k], weights=wts, **fopt))
-                    else:
-                        new.append([fit_dscale(w, d_data[k][:, i], orders[k], weights=wts, **fopt)
-                                    for i in range(d_data[k].shape[1])])
-                fits = new
+            data = (d_data, up / up.max() if fit_weighting == "mu" else None)
     except KeyboardInterrupt:
         if best is None:
             raise

@@ -209,22 +209,107 @@ def test_dk_with_real_structural_block_runs_and_keeps_best():
 
 
 def test_dk_stops_cleanly_if_a_later_k_step_fails(setup3, monkeypatch):
+    """Every K-step after the first fails (all recoveries too): stop with the reason."""
     real = dk.hinfsyn_checked
     calls = {"n": 0}
 
     def failing(*a, **k):
         calls["n"] += 1
-        if calls["n"] == 2:
+        if calls["n"] >= 2:
             raise ValueError("D12 (9x3) is rank deficient: rank 2 < 3")
         return real(*a, **k)
 
     monkeypatch.setattr(dk, "hinfsyn_checked", failing)
     r = dk_iteration(setup3, W[::4], n_iter=3, order=0, progress=False)
     assert len(r.iterations) == 1 and r.best == 0
-    assert "rank deficient" in r.stopped_reason
+    assert "rank deficient" in r.stopped_reason and "no recovery worked" in r.stopped_reason
+    # the previous D (here D = I, which worked once) was tried as the last resort
+    assert "the previous iteration's D (D = I)" in r.stopped_reason
     calls["n"] = 1
     with pytest.raises(ValueError, match="rank deficient"):
         dk_iteration(setup3, W[::4], n_iter=2, order=0, progress=False)
+
+
+def test_dk_recovers_from_a_failed_k_step_and_records_it(setup3, monkeypatch):
+    """One failing K-step (the first try of iteration 1): the iteration goes on, the
+    recovery (a lower-order refit) is recorded, and the D used is the refitted one."""
+    real = dk.hinfsyn_checked
+    calls = {"n": 0}
+
+    def failing_once(*a, **k):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise ValueError("no admissible gamma below 1e+08: simulated")
+        return real(*a, **k)
+
+    monkeypatch.setattr(dk, "hinfsyn_checked", failing_once)
+    r = dk_iteration(setup3, W[::4], n_iter=3, order=1, fit_options={"corner_range": 3.0},
+                     progress=False)
+    assert len(r.iterations) == 3 and r.stopped_reason == ""
+    assert r.recovered == [1]
+    rec = r.iterations[1].recovery
+    assert "simulated" in rec and "used D refit with lower order [0, 0]" in rec
+    assert all(f.order == 0 for f in r.iterations[1].d_fits_used[:-1])
+    assert r.iterations[2].recovery == ""
+    assert r.iterations[1].n_states_plant == setup3.P.nstates          # order-0 D adds no states
+
+
+def test_dk_rejects_an_ill_conditioned_k_step(setup3, monkeypatch):
+    """A K-step whose achieved closed-loop norm exceeds its gamma is not used."""
+    real = dk.hinfsyn_checked
+    calls = {"n": 0}
+
+    def bad_norm(*a, **k):
+        calls["n"] += 1
+        res = real(*a, **k)
+        if calls["n"] == 2:
+            res.clnorm = 2.0 * res.gamma
+        return res
+
+    monkeypatch.setattr(dk, "hinfsyn_checked", bad_norm)
+    r = dk_iteration(setup3, W[::4], n_iter=2, order=0, progress=False)
+    assert len(r.iterations) == 2 and r.recovered == [1]
+    assert "exceeds gamma" in r.iterations[1].recovery
+    assert "used the previous iteration's D" in r.iterations[1].recovery
+
+
+def distillation_plant():
+    """Skogestad & Postlethwaite (2005), Table 8.1: the distillation column of the
+    mu-synthesis example, generalized plant [z_Delta; z_P; v] = P [w_Delta; w; u].
+
+    G = G0 / (75 s + 1), input uncertainty weight W_I = (s + 0.2) / (0.5 s + 1) I,
+    performance weight W_P = 0.5 (10 s + 1) / (10 s + 1e-5) I (integrator moved to
+    1e-6 rad/s), v = -(w + G (u + w_Delta)).  States: [x_G (2), x_P (2), x_I (2)].
+    """
+    G0 = np.array([[87.8, -86.4], [108.2, -109.6]])
+    Z, I = np.zeros((2, 2)), np.eye(2)
+    A = np.block([[-I / 75, Z, Z], [G0, -1e-6 * I, Z], [Z, Z, -2 * I]])
+    B = np.block([[I / 75, Z, I / 75], [Z, I, Z], [Z, Z, I]])
+    C = np.block([[Z, Z, -3.6 * I], [0.5 * G0, 0.5 * (0.1 - 1e-6) * I, Z], [-G0, Z, Z]])
+    D = np.block([[Z, Z, 2 * I], [Z, 0.5 * I, Z], [Z, -I, Z]])
+    return control.StateSpace(A, B, C, D)
+
+
+def test_dk_textbook_problem_runs_all_k_steps():
+    """Two scalar input-uncertainty blocks and a 2x2 performance block, order-4 D fits:
+    this stopped at K-step 4 ("no admissible gamma ... gamma too small for D11");
+    now every K-step runs, recoveries are recorded, and the reported mu is the
+    recomputable mu of the returned controller."""
+    P = distillation_plant()
+    # the plant is the textbook one: |G(0)| entries and the weights' DC / HF gains
+    np.testing.assert_allclose(P.D[:2, 4:], 2 * np.eye(2))
+    w = np.logspace(-3, 3, 61)
+    blocks = [(1, 1), (1, 1), (2, 2)]
+    r = dk_iteration(P, w, n_iter=4, order=4, nmeas=2, ncon=2, blocks=blocks, progress=False)
+    assert len(r.iterations) == 4 and r.stopped_reason == ""
+    for i in r.recovered:
+        assert "K-step failed" in r.iterations[i].recovery or "D fit failed" in r.iterations[i].recovery
+        assert "used " in r.iterations[i].recovery
+    assert r.mu_peak == min(it.mu_peak for it in r.iterations) < r.iterations[0].mu_peak
+    M = P.lft(r.K, ny=2, nu=2)
+    assert np.all(np.linalg.eigvals(M.A).real < 0)
+    res = mumod.mu_bounds(closed_loop_frd(M, w), blocks, progress=False)
+    np.testing.assert_allclose(res.upper.max(), r.mu_peak, rtol=1e-6)
 
 
 # ------------------------------------------------------- corner_range option
