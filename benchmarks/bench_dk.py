@@ -17,7 +17,16 @@ dkpy is run as shipped (HinfSynSlicot = control.hinfsyn, SsvLmiBisection
 through cvxpy with n_jobs=1 for a fair single-process comparison,
 DScaleFitSlicot = SLICOT SB10YD).  Results -> benchmarks/results_dk.json.
 
-Usage: ``python benchmarks/bench_dk.py [--skip-dkpy]``
+Third part (``dkpy_examples``): dkpy's shipped Mackenroth (2004) airframe
+examples (``examples/6_dk_iteration_airframe.py``, fit orders [4, 4], and
+``examples/6_dk_iteration_non_square_perturbation.py``, fit orders [4, 4, 4]):
+the same generalized plant (``dkpy.utilities.example_mackenroth2004_p430``),
+grid (100 frequencies, 0.01-100 Hz) and fit order, run one after the other in
+one process.  dkpy's examples use its LMI K-step with MOSEK (not installed):
+both sides use SB10AD-based H-infinity synthesis here.
+
+Usage: ``python benchmarks/bench_dk.py [--skip-dkpy] [--only=dkpy_examples|small|cfs]``
+(``--only`` updates those entries of an existing results file).
 """
 from __future__ import annotations
 
@@ -140,11 +149,13 @@ def dkpy_examples(skip_dkpy):
     omega = 2 * np.pi * np.logspace(-2, 2, 100)
     out = {}
     cases = {
-        # examples/6_dk_iteration_airframe.py: fit_orders [4, 4] (3 K-steps); its
-        # performance block is ComplexFullBlock(n_z, n_w) = 8 x 7
+        # examples/6_dk_iteration_airframe.py: fit_orders [4, 4] (3 K-steps).  As shipped
+        # its performance block is ComplexFullBlock(n_z, n_w), which dkpy 0.1.9 rejects
+        # ("Incompatible dimensions (9, 10) (9, 9)": the plant has 7 w and 8 z); run with
+        # the orientation of the non-square example, ComplexFullBlock(n_w, n_z)
         "airframe": ([(eg["n_u_delta"], eg["n_y_delta"]), (eg["n_w"], eg["n_z"])],
                      [dkpy.ComplexFullBlock(eg["n_y_delta"], eg["n_u_delta"]),
-                      dkpy.ComplexFullBlock(eg["n_z"], eg["n_w"])], [4, 4]),
+                      dkpy.ComplexFullBlock(eg["n_w"], eg["n_z"])], [4, 4]),
         # examples/6_dk_iteration_non_square_perturbation.py: ComplexFullBlock(n_w, n_z)
         # (7 w x 8 z), fit_orders [4, 4, 4] (4 K-steps)
         "non_square_perturbation": ([(eg["n_u_delta"], eg["n_y_delta"]), (eg["n_w"], eg["n_z"])],

@@ -23,6 +23,13 @@ Compared:
 
 "Disagreement" is ``(ours - other) / other`` in the upper bound; negative
 means our bound is tighter (both are valid upper bounds).
+
+``issue13`` (``--only=issue13`` updates just that part): seeded random single
+matrices -- the mixed lower bound's gap to the upper bound on 60 mixed
+structures (and, where there is one complex block, against an independent
+Nelder-Mead search for a destabilising perturbation), the real-only and mixed
+upper bound against AB13MD, the scale invariance over c = 1e-8..1e8, and the
+single-matrix timing against AB13MD.
 """
 from __future__ import annotations
 
@@ -157,11 +164,149 @@ def run_case(name, structure, nf, n_dkpy, seed, reps=3):
     return row
 
 
+def _crandn(rng, *shape):
+    return rng.standard_normal(shape) + 1j * rng.standard_normal(shape)
+
+
+def _brute_mixed_mu(M, n_real, rng, n_starts=60):
+    """Destabilising perturbation search for real 1x1 blocks + ONE complex full block.
+
+    For real ``d`` the real loop is closed, ``T(d) = M_CC + M_CR D (I - M_RR D)^-1 M_RC``,
+    and the complex block needs ``1 / sigma_max(T(d))``: ``mu >= 1 / min_d max(|d|_inf,
+    1 / sigma_max(T(d)))``, minimised by Nelder-Mead from seeded random starts.  Every point
+    is an explicit destabilising perturbation: a valid lower bound, independent of ours."""
+    import scipy.optimize
+
+    r = slice(0, n_real)
+    c = slice(n_real, None)
+
+    def val(d):
+        D = np.diag(d)
+        try:
+            T = M[c, c] + M[c, r] @ D @ np.linalg.solve(np.eye(n_real) - M[r, r] @ D, M[r, c])
+        except np.linalg.LinAlgError:
+            return 0.0
+        return max(np.abs(d).max(), 1.0 / max(np.linalg.norm(T, 2), 1e-300))
+
+    scale = np.linalg.norm(M, 2)
+    best = np.inf
+    for _ in range(n_starts):
+        d0 = rng.uniform(-1, 1, n_real) / scale * rng.uniform(0.5, 3.0)
+        sol = scipy.optimize.minimize(val, d0, method="Nelder-Mead",
+                                      options=dict(xatol=1e-12, fatol=1e-14, maxiter=3000))
+        best = min(best, sol.fun)
+    return 1.0 / best
+
+
+def issue13_checks(seed=1000):
+    """Issue 13 measurements on seeded random single matrices (complex M)."""
+    out = {}
+    # 1. mixed lower bound: 60 random mixed structures (1-3 real 1x1, 1-2 complex full 1..3)
+    rows = []
+    t_all = time.perf_counter()
+    for k in range(60):
+        rng = np.random.default_rng(seed + k)
+        nr = int(rng.integers(1, 4))
+        full = [int(x) for x in rng.integers(1, 4, size=int(rng.integers(1, 3)))]
+        st = [(1, 1, "real")] * nr + full
+        n = nr + sum(full)
+        M = _crandn(rng, n, n)
+        res = mu_bounds(M, st, progress=False)
+        row = {"structure": [list(b) for b in BlockStructure(st).blocks],
+               "lower": float(res.lower[0]), "upper": float(res.upper[0]),
+               "gap": float(1 - res.lower[0] / res.upper[0])}
+        if len(full) == 1:
+            row["brute_force_lower"] = float(_brute_mixed_mu(M, nr, np.random.default_rng(k)))
+            row["lower_over_brute"] = row["lower"] / row["brute_force_lower"]
+        rows.append(row)
+    gaps = np.array([r["gap"] for r in rows])
+    lob = np.array([r["lower_over_brute"] for r in rows if "lower_over_brute" in r])
+    out["mixed_lower_bound"] = {
+        "n_cases": len(rows), "seconds_total": time.perf_counter() - t_all,
+        "gap_1_minus_lower_over_upper": {"min": float(gaps.min()), "median": float(np.median(gaps)),
+                                          "p90": float(np.quantile(gaps, 0.9)), "max": float(gaps.max()),
+                                          "n_above_1pct": int((gaps > 0.01).sum()),
+                                          "n_above_5pct": int((gaps > 0.05).sum())},
+        "one_complex_block_cases_vs_brute_force": {
+            "n": int(lob.size), "lower_over_brute_min": float(lob.min()),
+            "lower_over_brute_median": float(np.median(lob)),
+            "brute_over_upper_max": float(max(r["brute_force_lower"] / r["upper"] for r in rows
+                                              if "brute_force_lower" in r))},
+        "cases": rows,
+    }
+    print(f"[mixed lower] gap median {np.median(gaps):.4f}, p90 {np.quantile(gaps, 0.9):.4f}, "
+          f"max {gaps.max():.4f}; lower / brute-force min {lob.min():.4f} over {lob.size} cases")
+    # 2. real-only and mixed upper bound vs AB13MD (20 each)
+    ab_rows = {}
+    for name, mk in (("real_only", lambda rng: [(1, 1, "real")] * int(rng.integers(2, 6))),
+                     ("mixed", lambda rng: [(1, 1, "real")] * int(rng.integers(1, 4))
+                      + [int(x) for x in rng.integers(1, 4, size=int(rng.integers(1, 3)))])):
+        r_ab = []
+        for k in range(20):
+            rng = np.random.default_rng(seed + 500 + k)
+            st = mk(rng)
+            s_ = BlockStructure(st)
+            M = _crandn(rng, s_.n_rows, s_.n_cols)
+            u = float(mu_upper_bound(M, s_, progress=False).upper[0])
+            nb, it = s_.to_ab13md()
+            a = float(slycot.ab13md(M, nb, it)[0])
+            r_ab.append((u - a) / a)
+        r_ab = np.array(r_ab)
+        ab_rows[name] = {"n": 20, "max_rel_above_ab13md": float(r_ab.max()),
+                         "min_rel": float(r_ab.min()), "median_rel": float(np.median(r_ab))}
+        print(f"[{name} vs AB13MD] (ours - AB13MD)/AB13MD: max {r_ab.max():.2e}, min {r_ab.min():.2e}")
+    out["upper_vs_ab13md_single_matrices"] = ab_rows
+    # 3. scale invariance: upper(c M) / c over c = 1e-8 .. 1e8
+    inv = {}
+    for name, st in (("mixed 2 real + 2x2", [(1, 1, "real"), (1, 1, "real"), 2]),
+                     ("real only 3", [(1, 1, "real")] * 3), ("complex 2,1,3", [2, 1, 3])):
+        rng = np.random.default_rng(seed + 900)
+        s_ = BlockStructure(st)
+        M = _crandn(rng, 5, s_.n_rows, s_.n_cols)
+        ref = mu_upper_bound(M, s_, progress=False).upper
+        spread = 0.0
+        for c in 10.0 ** np.arange(-8, 9, 2):
+            spread = max(spread, float(np.max(np.abs(mu_upper_bound(c * M, s_, progress=False).upper / c / ref - 1))))
+        inv[name] = {"max_rel_change_c_1e-8_to_1e8": spread}
+        print(f"[scale {name}] max |upper(cM)/c / upper(M) - 1| = {spread:.2e}")
+    out["scale_invariance"] = inv
+    # 4. single-matrix timing: 4x4, two real 1x1 + one 2x2 complex
+    rng = np.random.default_rng(seed + 7)
+    st = [(1, 1, "real"), (1, 1, "real"), 2]
+    s_ = BlockStructure(st)
+    Ms = _crandn(rng, 10, 4, 4)
+    nb, it = s_.to_ab13md()
+    tm = {}
+    for name, f in (("ab13md", lambda M: slycot.ab13md(M, nb, it)),
+                    ("mu_upper_bound method=ab13md", lambda M: mu_upper_bound(M, s_, progress=False,
+                                                                               method="ab13md")),
+                    ("mu_upper_bound (auto)", lambda M: mu_upper_bound(M, s_, progress=False)),
+                    ("mu_bounds (upper + lower)", lambda M: mu_bounds(M, s_, progress=False))):
+        f(Ms[0])
+        t0 = time.perf_counter()
+        for M in Ms:
+            f(M)
+        tm[name] = (time.perf_counter() - t0) / len(Ms)
+    tm["ratio_method_ab13md_to_ab13md"] = tm["mu_upper_bound method=ab13md"] / tm["ab13md"]
+    tm["ratio_auto_to_ab13md"] = tm["mu_upper_bound (auto)"] / tm["ab13md"]
+    out["single_matrix_seconds"] = tm
+    print("[single matrix, s]", {k: round(v, 4) for k, v in tm.items()})
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="200 frequencies, fewer dkpy points")
     ap.add_argument("--out", default=str(Path(__file__).with_name("results_mu.json")))
+    ap.add_argument("--only", choices=["issue13"], help="run only this part and update the results file")
     args = ap.parse_args(argv)
+    if args.only == "issue13":
+        path = Path(args.out)
+        data = json.loads(path.read_text()) if path.exists() else {}
+        data["issue13"] = issue13_checks()
+        path.write_text(json.dumps(data, indent=2) + "\n")
+        print(f"wrote {path}")
+        return
     nf = 200 if args.quick else 1000
     # dkpy needs ~40-80 s per frequency on this machine: a few frequencies only
     cases = [
@@ -202,7 +347,8 @@ def main(argv=None):
         meta["dkpy"] = getattr(dkpy, "__version__", "?")
     except ImportError:  # pragma: no cover
         pass
-    Path(args.out).write_text(json.dumps({"meta": meta, "cases": rows}, indent=2) + "\n")
+    Path(args.out).write_text(json.dumps({"meta": meta, "cases": rows, "issue13": issue13_checks()},
+                                         indent=2) + "\n")
     print(f"\nwrote {args.out}")
 
 

@@ -161,7 +161,7 @@ def scaled_matrix(M: ArrayLike, result: MuResult) -> np.ndarray:
 
 
 def mu_upper_bound(M: ArrayLike, structure: BlockStructure | Sequence, *, progress: bool = True,
-                   chunk: int = 2000, mixed: bool = True) -> MuResult:
+                   chunk: int = 2000, mixed: bool = True, method: str = "auto") -> MuResult:
     """Upper bound ``inf_D sigma_max(D M D^-1)`` of eq. 6.5 at every frequency.
 
     Parameters
@@ -178,6 +178,10 @@ def mu_upper_bound(M: ArrayLike, structure: BlockStructure | Sequence, *, progre
     mixed : bool
         With real blocks, use the D-G bound (True) or treat them as complex
         repeated scalars (False: a valid but more conservative bound).
+    method : {"auto", "ab13md"}
+        See :func:`cfs_support.mu_upper.dscale_upper_bound`; ``"ab13md"``
+        returns SLICOT AB13MD's certificate alone (single matrices, mixed
+        AB13MD structures: about AB13MD's time).
 
     Returns
     -------
@@ -199,13 +203,13 @@ def mu_upper_bound(M: ArrayLike, structure: BlockStructure | Sequence, *, progre
     """
     s = as_structure(structure)
     M = as_mu_matrix(M, s)
-    return _upper_result(M, s, progress, chunk, mixed)[0]
+    return _upper_result(M, s, progress, chunk, mixed, method)[0]
 
 
-def _upper_result(M, s, progress, chunk, mixed):
+def _upper_result(M, s, progress, chunk, mixed, method="auto"):
     """MuResult of the upper bound (lower bound NaN) and the scaled matrices."""
     nf = M.shape[0]
-    sol = dscale_upper_bound(M, s, progress=progress, chunk=chunk, mixed=mixed)
+    sol = dscale_upper_bound(M, s, progress=progress, chunk=chunk, mixed=mixed, method=method)
     res = MuResult(upper=sol.upper, lower=np.full(nf, np.nan), d_scales=sol.d_scales,
                    g_scales=sol.g_scales, delta=np.full((nf, s.n_cols, s.n_rows), np.nan + 0j),
                    structure=s)

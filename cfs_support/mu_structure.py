@@ -69,9 +69,15 @@ class BlockStructure:
             raise ValueError("block structure is empty: at least one block is needed")
         parsed = []
         for i, b in enumerate(blocks):
+            if isinstance(b, (bool, np.bool_)):
+                raise TypeError(f"block {i}: {b!r} is a bool, not a block size; use an int n, (p, q) "
+                                f"or (p, q, kind)")
             if isinstance(b, (int, np.integer)):
                 p, q, kind = int(b), int(b), "full"
             else:
+                if isinstance(b, (str, bytes)) or not isinstance(b, (Sequence, np.ndarray)):
+                    raise TypeError(f"block {i}: expected an int n, (p, q) or (p, q, kind), got "
+                                    f"{type(b).__name__} {b!r}")
                 b = tuple(b)
                 if len(b) == 2:
                     (p, q), kind = b, "full"
@@ -82,7 +88,8 @@ class BlockStructure:
                 if not isinstance(kind, str) or kind.lower() not in _KINDS:
                     raise ValueError(f"block {i}: unknown kind {kind!r}; use 'full', 'scalar' or 'real'")
                 kind = _KINDS[kind.lower()]
-                if not (isinstance(p, (int, np.integer)) and isinstance(q, (int, np.integer))):
+                if not all(isinstance(x, (int, np.integer)) and not isinstance(x, (bool, np.bool_))
+                           for x in (p, q)):
                     raise ValueError(f"block {i}: sizes must be integers, got {b!r}")
                 p, q = int(p), int(q)
             if p < 1 or q < 1:

@@ -45,8 +45,9 @@ Upper bound (right side of eq. 6.5).  The thesis (following the mu-Tools
    supports non-square full blocks and repeated complex scalars, which AB13MD
    does not, and returns the D-scales directly.  Any D gives a valid upper
    bound; the reported value is ``sigma_max`` at the best D found, so the
-   optimiser's accuracy affects tightness only (agreement with AB13MD is
-   ~1e-9 relative on the tests and the benchmark).
+   optimiser's accuracy affects tightness only (complex structures: the
+   tests assert agreement with AB13MD to 1e-4 relative; the benchmark
+   measures the differences in ``benchmarks/results_mu.json``).
 4. With real repeated-scalar blocks (the docking block of Section 7.3, which
    the thesis replaced by a full complex block for lack of software) the
    bound is the D-G bound of Fan, Tits & Doyle (1991)::
@@ -55,11 +56,36 @@ Upper bound (right side of eq. 6.5).  The thesis (following the mu-Tools
 
    minimised in the same way over ``(D, G~)`` with ``N = A^* A + j(G~ A -
    A^* G~)``, ``G = D^* G~ D`` (``lambda_max(N)`` is quasi-convex in the
-   original ``(X, G)``).  Starting from the complex-only optimum, the mixed
-   bound is never above the complex bound.  With complex blocks present it
-   matches or beats AB13MD (real 1x1 blocks); for purely real structures of
-   several blocks the optimiser can stop up to ~0.2 % above AB13MD (long
-   curved valleys with ``|G| -> infinity``) -- still a valid, certified bound.
+   original ``(X, G)``).  The D-G optimisation starts from the better of
+   the complex-only optimum and, where SLICOT AB13MD handles the structure
+   (square full blocks, 1x1 real blocks), AB13MD's own certificate ``(D,
+   G)`` at that frequency, and keeps the best point it visits: the mixed
+   bound is never above the complex bound nor above AB13MD's certificate.
+   Tested (``tests/test_mu.py``, seeded random complex ``M``, real-only
+   structures of 2-5 real blocks and mixed ones): never above AB13MD's
+   reported bound by more than 1e-6 relative, with a certificate that
+   checks out.  For structures AB13MD does not handle (repeated real
+   scalars ``delta I_n``, n > 1, repeated complex scalars, non-square
+   blocks) only this module's optimisation runs; on purely real structures
+   it can stop in long curved valleys (``|G| -> infinity``), still a valid,
+   certified bound.
+5. Scale: every frequency's ``M`` is divided by the power of two nearest
+   ``||M||_F`` before the optimisation (exact in floating point) and the
+   bound, ``G`` and ``D M D^-1`` are multiplied back: the bounds of ``c M``
+   are ``c`` times those of ``M`` exactly for ``c`` a power of two; for other
+   ``c`` the normalised data differ by rounding, and the result agrees to
+   the optimiser's convergence (1e-7 relative on the tests for complex and
+   mixed structures; purely real structures sit in flat valleys where runs
+   from rounding-different data end up to ~1e-3 apart, still below AB13MD).
+   The tolerances inside (Newton decrement, floors) are relative to
+   ``lambda_max``.
+
+Speed for single matrices: the optimisation is batched over frequencies
+(numpy calls on ``(nf, n, n)`` stacks), so for one matrix the per-call
+overhead dominates; measured on a 4x4 mixed problem (2 real + one 2x2
+block, ``benchmarks/results_mu.json``) the upper bound takes ~10-30x
+AB13MD's time.  ``method="ab13md"`` returns AB13MD's certificate (polished
+only where it certifies more than AB13MD reports) at about AB13MD's time.
 
 References
 ----------
@@ -76,7 +102,7 @@ from tqdm import tqdm
 
 from .mu_structure import BlockStructure, frequency_chunks
 
-__all__ = ["UpperBoundSolution", "dscale_upper_bound"]
+__all__ = ["UpperBoundSolution", "dscale_upper_bound", "ab13md_supported", "ab13md_state", "power_of_two_scale"]
 
 
 class UpperBoundSolution(NamedTuple):
@@ -768,15 +794,89 @@ _WARM_LEVELS = (1e3, 3e4, 1e6, 3e7)
 
 
 def _solve_subset(M, s, mixed, warm=None):
-    """Complex (then, with real blocks, D-G) upper-bound optimisation of a set of M's."""
+    """Complex (then, with real blocks, D-G) upper-bound optimisation of a set of M's.
+
+    With real blocks and a structure SLICOT AB13MD accepts (square full
+    blocks, 1x1 real blocks), AB13MD's D-G certificate at each frequency is
+    a second start: the D-G optimisation starts from the better of it and the
+    complex optimum, and keeps the best point it visits, so the result is
+    never above either.
+    """
     if warm is None:
         best = _optimise_upper(M, s, use_g=False)
     else:
         best = _optimise_upper(M, s, use_g=False, state0=warm, t_levels=_WARM_LEVELS)
     if mixed and s.has_real:
         # start at the complex optimum with G~ = 0: the mixed bound never exceeds it
-        best = _optimise_upper(M, s, use_g=True, state0=best["state"].take(slice(None)))
+        start = best["state"].take(slice(None))
+        if ab13md_supported(s):
+            st_ab, _ = ab13md_state(M, s)
+            l_c = np.linalg.eigvalsh(start.N(start.scaled(M)))[:, -1]
+            l_ab = np.linalg.eigvalsh(st_ab.N(st_ab.scaled(M)))[:, -1]
+            better = np.nonzero(l_ab < l_c)[0]
+            start.put(better, st_ab.take(better))
+        best = _optimise_upper(M, s, use_g=True, state0=start)
     return best["state"]
+
+
+def ab13md_supported(s: BlockStructure) -> bool:
+    """True if SLICOT AB13MD accepts the structure (square full blocks, 1x1 real blocks)."""
+    return all((kind == "full" and p == q) or (kind == "real" and p == 1) for p, q, kind in s.blocks)
+
+
+def ab13md_state(M: np.ndarray, s: BlockStructure) -> tuple[_State, np.ndarray]:
+    """D-G scaling state from SLICOT AB13MD's certificate at every frequency, and AB13MD's bounds.
+
+    AB13MD returns diagonal ``D``, ``G`` with ``M^* D^2 M + j(G M - M^* G) -
+    mu^2 D^2 <= 0``; in the variables of this module ``D`` gives the block
+    scales and ``G~ = D^-1 G D^-1``.  Consecutive frequencies are warm started
+    (AB13MD's ``x``).  A frequency where AB13MD fails keeps ``D = I, G = 0``
+    (and its reported bound is ``inf``).  The reported bound is returned
+    separately: on some purely real problems the returned ``D, G`` certify
+    up to ~0.4 % more than AB13MD reports.
+    """
+    import slycot
+
+    nf = M.shape[0]
+    nblock, itype = s.to_ab13md()
+    st = _State(s, nf)
+    reported = np.full(nf, np.inf)
+    x = None
+    for f in range(nf):
+        try:
+            if x is None:
+                bnd, d, g, x = slycot.ab13md(M[f], nblock, itype)
+            else:
+                bnd, d, g, x = slycot.ab13md(M[f], nblock, itype, x)
+        except Exception:          # noqa: BLE001 - SLICOT arithmetic errors: keep the identity
+            x = None
+            continue
+        reported[f] = bnd
+        d = np.asarray(d, float)
+        if not (np.all(np.isfinite(d)) and np.all(d > 0) and np.all(np.isfinite(g))):
+            x = None
+            continue
+        for k, kind in enumerate(s.kinds):
+            r = s.rows[k]
+            if kind == "full":
+                st.logd[f, k] = np.log(d[r]).mean()
+            else:
+                st.Dk[k][f] = d[r][:, None] * np.eye(1)
+                st.Dki[k][f] = 1.0 / d[r][:, None] * np.eye(1)
+                st.Gt[k][f] = (np.asarray(g, float)[r] / d[r] ** 2)[:, None] * np.eye(1)
+    return st, reported
+
+
+def power_of_two_scale(M: np.ndarray) -> np.ndarray:
+    """Per-frequency power of two nearest ``||M_f||_F`` (1 where ``M_f = 0``).
+
+    Dividing by a power of two is exact in floating point, so the bounds of
+    ``c M`` are ``c`` times those of ``M`` to the last bit when ``c`` is a
+    power of two, and to rounding otherwise.
+    """
+    nrm = np.linalg.norm(M.reshape(M.shape[0], -1), axis=1)
+    e = np.where(nrm > 0, np.round(np.log2(np.where(nrm > 0, nrm, 1.0))), 0.0)
+    return np.exp2(e)
 
 
 def _interp_state(stc, coarse, rest, s):
@@ -824,7 +924,7 @@ def _multilevel(M, s, mixed, bar, stride=4, min_size=48):
 
 
 def dscale_upper_bound(M: np.ndarray, s: BlockStructure, *, progress: bool = True, chunk: int = 2000,
-                       mixed: bool = True) -> UpperBoundSolution:
+                       mixed: bool = True, method: str = "auto") -> UpperBoundSolution:
     """Optimal D (or D-G) scaling upper bound of eq. 6.5 at every frequency.
 
     Parameters
@@ -840,17 +940,51 @@ def dscale_upper_bound(M: np.ndarray, s: BlockStructure, *, progress: bool = Tru
     mixed : bool
         With real blocks, the D-G bound of Fan, Tits & Doyle (True) or the
         complex bound treating them as complex repeated scalars (False).
+    method : {"auto", "ab13md"}
+        ``"auto"``: the optimisation of this module (with AB13MD's
+        certificate as a start for real blocks where AB13MD applies).
+        ``"ab13md"``: AB13MD's certificate alone (only with real blocks and
+        an AB13MD structure; no polishing): for single matrices, where the
+        batched optimisation's per-call overhead dominates.
 
     Returns
     -------
     UpperBoundSolution
+
+    Raises
+    ------
+    ValueError
+        ``method`` unknown, or ``"ab13md"`` for a structure AB13MD does not
+        handle or without real blocks / with ``mixed=False``.
     """
+    if method not in ("auto", "ab13md"):
+        raise ValueError(f"method must be 'auto' or 'ab13md', got {method!r}")
+    if method == "ab13md" and not (mixed and s.has_real and ab13md_supported(s)):
+        raise ValueError("method='ab13md' needs mixed=True, a real block, and only square full blocks "
+                         f"and 1x1 real blocks (AB13MD's structures); got {s!r}")
     nf = M.shape[0]
     upper = np.empty(nf)
     full_state = _State(s, nf)
+    # scale invariance: optimise on M / c (c a power of two per frequency, so
+    # exact), then multiply the bound, G and D M D^-1 by c
+    c = power_of_two_scale(M)
+    M = M / c[:, None, None]
     with tqdm(total=nf, desc="mu upper bound", disable=not progress, unit="freq") as bar:
         for sl in frequency_chunks(nf, chunk):
-            st = _multilevel(M[sl], s, mixed, bar)
+            if method == "ab13md":
+                st, rep = ab13md_state(M[sl], s)
+                # AB13MD's returned D, G occasionally certify slightly more than
+                # the bound it reports: polish those frequencies from there
+                Ms = M[sl]
+                l_ab = np.linalg.eigvalsh(st.N(st.scaled(Ms)))[:, -1]
+                loose = np.nonzero(np.sqrt(np.maximum(l_ab, 0)) > rep * (1 + 1e-7))[0]
+                if loose.size:
+                    pol = _optimise_upper(Ms[loose], s, use_g=True, state0=st.take(loose),
+                                          t_levels=_WARM_LEVELS)
+                    st.put(loose, pol["state"])
+                bar.update(sl.stop - sl.start)
+            else:
+                st = _multilevel(M[sl], s, mixed, bar)
             full_state.put(np.arange(sl.start, sl.stop), st)
     d, g = _export_scales(full_state, s)
     A = full_state.scaled(M)
@@ -861,4 +995,5 @@ def dscale_upper_bound(M: np.ndarray, s: BlockStructure, *, progress: bool = Tru
         upper[:] = np.linalg.svd(A, compute_uv=False)[:, 0]
         g = [np.zeros((nf, s.p[k], s.p[k]), complex) if kind == "real" else None
              for k, kind in enumerate(s.kinds)]
-    return UpperBoundSolution(upper=upper, d_scales=d, g_scales=g, scaled=A)
+    g = [None if gk is None else gk * c[:, None, None] for gk in g]
+    return UpperBoundSolution(upper=upper * c, d_scales=d, g_scales=g, scaled=A * c[:, None, None])

@@ -366,3 +366,111 @@ def test_random_mixed_structures_against_ab13md(n_real, full, seed):
         - res.upper[:, None, None] ** 2 * XR
     scale = np.linalg.eigvalsh(MH @ XL @ Ms)[:, -1] + np.linalg.eigvalsh(XR)[:, -1]
     assert np.all(np.linalg.eigvalsh(L)[:, -1] <= 1e-9 * scale)
+
+
+# ------------------------------------------------------------ issue 13 properties
+def _ab13md_each(Ms, structure):
+    nblock, itype = BlockStructure(structure).to_ab13md()
+    return np.array([slycot.ab13md(M, nblock, itype)[0] for M in Ms])
+
+
+@pytest.mark.parametrize("structure", [[(1, 1, "real"), (1, 1, "real"), 2],
+                                       [(1, 1, "real")] * 3,
+                                       [2, 1, 3]])
+def test_bounds_are_invariant_to_the_scale_of_M(structure):
+    """mu(c M) = c mu(M): both bounds and the scales, c over 1e-8..1e8.
+
+    M is normalised by a power of two before the optimisation: for c a power
+    of two the results are exact; otherwise the normalised data differ by
+    rounding and the optimiser (which stops at ~1e-9 relative) may follow a
+    path differing at that level, hence rtol 1e-7 on the values."""
+    rng = np.random.default_rng(50)
+    s = BlockStructure(structure)
+    M = _crandn(rng, 3, s.n_rows, s.n_cols)
+    ref = mu_bounds(M, s, progress=False)
+    for c in (1e-8, 1e-4, 1e4, 1e8, 2.0 ** -27, 2.0 ** 27):
+        r = mu_bounds(c * M, s, progress=False)
+        exact = np.log2(c) == np.round(np.log2(c))
+        rtol = 1e-14 if exact else 1e-7
+        np.testing.assert_allclose(r.upper / c, ref.upper, rtol=rtol)
+        np.testing.assert_allclose(r.lower / c, ref.lower, rtol=rtol)
+        assert np.all(r.lower <= r.upper * (1 + 1e-9))
+
+
+@pytest.mark.parametrize("n_real, full", [(2, []), (3, []), (4, []), (5, []), (1, [2]), (2, [1, 2]),
+                                          (3, [1]), (2, [3])])
+def test_upper_bound_never_above_ab13md(n_real, full):
+    """Real-only and mixed structures (1x1 real blocks, AB13MD's domain): upper <= AB13MD (1 + 1e-6)
+    on seeded random complex M (20 each), with a certificate that checks out."""
+    rng = np.random.default_rng(100 * n_real + sum(full))
+    structure = [(1, 1, "real")] * n_real + full
+    n = n_real + sum(full)
+    Ms = _crandn(rng, 20, n, n) * np.exp(rng.standard_normal((20, n, 1)))
+    res = mu_upper_bound(Ms, structure, progress=False)
+    ab = _ab13md_each(Ms, structure)
+    assert np.all(res.upper <= ab * (1 + 1e-6) + 1e-12 * np.linalg.norm(Ms, 2, axis=(1, 2)))
+    XL = np.conj(np.swapaxes(res.D_left, 1, 2)) @ res.D_left
+    XR = np.conj(np.swapaxes(res.D_right, 1, 2)) @ res.D_right
+    MH = np.conj(np.swapaxes(Ms, 1, 2))
+    L = MH @ XL @ Ms + 1j * (res.G @ Ms - MH @ np.conj(np.swapaxes(res.G, 1, 2))) \
+        - res.upper[:, None, None] ** 2 * XR
+    scale = np.linalg.eigvalsh(MH @ XL @ Ms)[:, -1] + np.linalg.eigvalsh(XR)[:, -1] * res.upper ** 2
+    assert np.all(np.linalg.eigvalsh(L)[:, -1] <= 1e-9 * scale)
+    # the AB13MD-only path returns AB13MD's certificate
+    fast = mu_upper_bound(Ms, structure, progress=False, method="ab13md")
+    assert np.all(res.upper <= fast.upper * (1 + 1e-12))
+    np.testing.assert_allclose(fast.upper, ab, rtol=1e-6)
+
+
+@pytest.mark.parametrize("structure", [[(1, 1, "real"), (1, 1, "real"), 2], [(1, 1, "real"), 1, 1],
+                                       [(2, 2, "real"), 2], [(1, 1, "real")] * 3,
+                                       [(2, 3), (2, 2, "scalar"), 1]])
+def test_lower_bound_perturbation_destabilises(structure):
+    """lower <= upper, and Delta = delta / lower is structured with sigma_max = 1 / lower and
+    I - M Delta singular: sigma_min(I - M Delta) ~ 0 relative to its scale 1 + ||M|| / lower."""
+    rng = np.random.default_rng(60)
+    s = BlockStructure(structure)
+    Ms = _crandn(rng, 12, s.n_rows, s.n_cols)
+    res = mu_bounds(Ms, s, progress=False)
+    assert np.all(res.lower <= res.upper * (1 + 1e-9))
+    pos = res.lower > 0
+    assert pos.sum() >= 6
+    D = res.delta[pos] / res.lower[pos, None, None]
+    np.testing.assert_allclose(np.linalg.norm(D, 2, axis=(1, 2)), 1 / res.lower[pos], rtol=1e-12)
+    I = np.eye(s.n_rows)
+    smin = np.linalg.svd(I - Ms[pos] @ D, compute_uv=False)[:, -1]
+    scale = 1 + np.linalg.norm(Ms[pos], 2, axis=(1, 2)) / res.lower[pos]
+    # the eigenvalue is accepted as real at 1e-9 relative imaginary part
+    assert np.all(smin <= 1e-8 * scale)
+    for k, kind in enumerate(s.kinds):
+        blk = res.delta[:, s.cols[k], s.rows[k]]
+        if kind == "real":
+            assert np.all(blk.imag == 0)
+
+
+def test_mixed_lower_bound_against_brute_force_search():
+    """Two real parameters and one complex 1x1 block: mu = 1 / min max(|d|_inf, 1/|T(d)|), T the
+    closed real loop.  A fine grid over d gives a valid perturbation at every point; the lower bound
+    must be within 2 % of the best grid point (and never above the upper bound)."""
+    rng = np.random.default_rng(70)
+    M = _crandn(rng, 3, 3)
+    s = [(1, 1, "real"), (1, 1, "real"), 1]
+    res = mu_bounds(M, s, progress=False)
+    g = np.linspace(-1, 1, 401) / res.upper[0] * 1.5
+    d1, d2 = np.meshgrid(g, g)
+    D = np.zeros(d1.shape + (2, 2))
+    D[..., 0, 0], D[..., 1, 1] = d1, d2
+    X = np.linalg.solve(np.eye(2) - M[:2, :2] @ D, np.broadcast_to(M[:2, 2:], d1.shape + (2, 1)))
+    T = M[2, 2] + (M[2:, :2] @ D @ X)[..., 0, 0]
+    val = np.maximum(np.maximum(np.abs(d1), np.abs(d2)), 1 / np.abs(T))
+    brute = 1 / val.min()
+    assert res.lower[0] >= brute * (1 - 2e-2)
+    assert brute <= res.upper[0] * (1 + 1e-9)
+
+
+def test_ab13md_method_needs_an_ab13md_structure():
+    M = np.eye(3, dtype=complex)
+    with pytest.raises(ValueError, match="method='ab13md' needs"):
+        mu_upper_bound(M, [(3, 3, "scalar")], progress=False, method="ab13md")
+    with pytest.raises(ValueError, match="method must be"):
+        mu_upper_bound(M, [3], progress=False, method="lmi")

@@ -59,3 +59,16 @@ def test_block_diag_scales_and_chunks():
     np.testing.assert_array_equal(DR[0], [[3, 0, 0, 0], [0, 3, 0, 0], [0, 0, 2, 0.5], [0, 0, 0.5, 1]])
     ch = frequency_chunks(7, 3)
     assert ch == [slice(0, 3), slice(3, 6), slice(6, 7)]
+
+
+def test_bad_block_entries_are_named():
+    with pytest.raises(TypeError, match=r"block 0: True is a bool, not a block size"):
+        BlockStructure([True, True])
+    with pytest.raises(TypeError, match=r"block 0: expected an int n, \(p, q\) or \(p, q, kind\), got float 2.0"):
+        BlockStructure([2.0, 3])
+    with pytest.raises(TypeError, match="got str '2'"):
+        BlockStructure(["2"])
+    with pytest.raises(ValueError, match="sizes must be integers"):
+        BlockStructure([(True, 2)])
+    # numpy integers and arrays of two sizes are fine
+    assert BlockStructure([np.int64(2), np.array([1, 3])]).blocks == [(2, 2, "full"), (1, 3, "full")]
