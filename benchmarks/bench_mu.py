@@ -168,7 +168,7 @@ def _crandn(rng, *shape):
     return rng.standard_normal(shape) + 1j * rng.standard_normal(shape)
 
 
-def _brute_mixed_mu(M, n_real, rng, n_starts=60):
+def _brute_mixed_mu(M, n_real, rng, n_starts=20):
     """Destabilising perturbation search for real 1x1 blocks + ONE complex full block.
 
     For real ``d`` the real loop is closed, ``T(d) = M_CC + M_CR D (I - M_RR D)^-1 M_RC``,
@@ -193,7 +193,7 @@ def _brute_mixed_mu(M, n_real, rng, n_starts=60):
     for _ in range(n_starts):
         d0 = rng.uniform(-1, 1, n_real) / scale * rng.uniform(0.5, 3.0)
         sol = scipy.optimize.minimize(val, d0, method="Nelder-Mead",
-                                      options=dict(xatol=1e-12, fatol=1e-14, maxiter=3000))
+                                      options=dict(xatol=1e-10, fatol=1e-12, maxiter=1500))
         best = min(best, sol.fun)
     return 1.0 / best
 

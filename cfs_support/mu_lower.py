@@ -19,12 +19,28 @@ hill climb; for each value the real loop is closed and the complex blocks of
 the resulting LFT are handled by the power iteration, which gives an explicit
 destabilising ``Delta``.  Without complex blocks the vertices
 ``delta_i = +-1`` are tried (exact for a single real block:
-``mu = max |real eigenvalue|``).  This mixed lower bound is a heuristic: on
-random problems it is within 0-8 % of the upper bound (a brute-force grid
-over the real parameters does not do better by more than ~5 %), and for
-several purely real blocks facing a complex ``M`` it is usually 0 (finding
-``delta`` with ``det(I - M Delta) = 0`` then needs a root search in the real
-parameters, not implemented).
+``mu = max |real eigenvalue|``).
+
+Local refinement (:func:`refine_real_eigenvalue`, real blocks present): the
+best perturbation found, and seeded random structured ones, are refined by
+following one eigenvalue ``lambda`` of ``M Q`` and moving the structured
+coordinates of ``Q`` (real ``u`` in [-1, 1]; ``w b^*`` for a complex full
+block; ``z I`` for a complex scalar) by least-norm steps that raise ``Re
+lambda`` and drive ``Im lambda`` to 0 (first-order eigenvalue perturbation),
+inside the unit ball of the structure.  A real ``lambda > 0`` gives the
+destabilising ``Delta = Q / lambda`` (``det(I - M Delta) = 0``,
+``sigma_max(Delta) = 1 / lambda`` after the normalisation of
+:func:`orient_perturbation`), which ``MuResult.delta`` returns.
+
+This mixed lower bound is a local search, not a guarantee of tightness.
+Measured (``benchmarks/results_mu.json``, ``issue13.mixed_lower_bound``: 60
+seeded random mixed structures with complex ``M``) the gap to the D-G upper
+bound and, where there is a single complex block, the ratio to an
+independent Nelder-Mead search for a destabilising perturbation are stored
+there; much of the remaining gap is the upper bound's, not the lower
+bound's (on those cases the independent search does not get above our lower
+bound by more than the stored ratio).  For several purely real blocks facing
+a complex ``M`` the lower bound can still be 0 (no perturbation found).
 
 References
 ----------
@@ -38,7 +54,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .mu_structure import BlockStructure
+from .mu_structure import BlockStructure, power_of_two_scale
 
 __all__ = ["lower_bound_search", "refine_real_eigenvalue", "random_structured", "orient_perturbation"]
 
@@ -145,6 +161,14 @@ def lower_bound_search(M: np.ndarray, s: BlockStructure, starts: Sequence[tuple[
     random restarts (and, with real blocks, the real-parameter scan) only
     where the lower bound is still below ``upper * (1 - gap)``.
     """
+    # scale invariance: search on M / c (c a power of two per frequency, exact)
+    c = power_of_two_scale(M)
+    lower, Q = _search(M / c[:, None, None], s, starts, iters, rng, n_random,
+                       None if upper is None else upper / c, gap, n_refine)
+    return lower * c, Q
+
+
+def _search(M, s, starts, iters, rng, n_random, upper, gap, n_refine):
     nf = M.shape[0]
     real = s.has_real
     best = np.zeros(nf)

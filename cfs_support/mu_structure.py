@@ -27,6 +27,7 @@ __all__ = [
     "as_mu_matrix",
     "block_diag_scales",
     "frequency_chunks",
+    "power_of_two_scale",
 ]
 
 _KINDS = {"full": "full", "complex": "full", "scalar": "scalar", "repeated": "scalar",
@@ -272,3 +273,15 @@ def block_diag_scales(d_scales: Sequence, s: BlockStructure, left: bool) -> np.n
 def frequency_chunks(nf: int, chunk: int) -> list[slice]:
     """Slices of at most ``chunk`` consecutive frequencies covering ``range(nf)``."""
     return [slice(i, min(i + chunk, nf)) for i in range(0, nf, chunk)]
+
+
+def power_of_two_scale(M: np.ndarray) -> np.ndarray:
+    """Per-frequency power of two nearest ``||M_f||_F`` (1 where ``M_f = 0``).
+
+    Dividing by a power of two is exact in floating point, so the bounds of
+    ``c M`` are ``c`` times those of ``M`` to the last bit when ``c`` is a
+    power of two, and to rounding otherwise.
+    """
+    nrm = np.linalg.norm(M.reshape(M.shape[0], -1), axis=1)
+    e = np.where(nrm > 0, np.round(np.log2(np.where(nrm > 0, nrm, 1.0))), 0.0)
+    return np.exp2(e)

@@ -100,9 +100,9 @@ from typing import NamedTuple
 import numpy as np
 from tqdm import tqdm
 
-from .mu_structure import BlockStructure, frequency_chunks
+from .mu_structure import BlockStructure, frequency_chunks, power_of_two_scale
 
-__all__ = ["UpperBoundSolution", "dscale_upper_bound", "ab13md_supported", "ab13md_state", "power_of_two_scale"]
+__all__ = ["UpperBoundSolution", "dscale_upper_bound", "ab13md_supported", "ab13md_state"]
 
 
 class UpperBoundSolution(NamedTuple):
@@ -833,7 +833,8 @@ def ab13md_state(M: np.ndarray, s: BlockStructure) -> tuple[_State, np.ndarray]:
     (AB13MD's ``x``).  A frequency where AB13MD fails keeps ``D = I, G = 0``
     (and its reported bound is ``inf``).  The reported bound is returned
     separately: on some purely real problems the returned ``D, G`` certify
-    up to ~0.4 % more than AB13MD reports.
+    up to ~0.4 % more than AB13MD reports.  Consecutive frequencies are warm
+    started only when ``||M_f - M_{f-1}||_F <= 0.1 ||M_f||_F``.
     """
     import slycot
 
@@ -843,6 +844,11 @@ def ab13md_state(M: np.ndarray, s: BlockStructure) -> tuple[_State, np.ndarray]:
     reported = np.full(nf, np.inf)
     x = None
     for f in range(nf):
+        # warm start only from a close neighbour (AB13MD's x must come from a
+        # "close" Z; from an unrelated one it can iterate for minutes)
+        if f and x is not None and (np.linalg.norm(M[f] - M[f - 1])
+                                    > 0.1 * max(np.linalg.norm(M[f]), 1e-300)):
+            x = None
         try:
             if x is None:
                 bnd, d, g, x = slycot.ab13md(M[f], nblock, itype)
@@ -865,18 +871,6 @@ def ab13md_state(M: np.ndarray, s: BlockStructure) -> tuple[_State, np.ndarray]:
                 st.Dki[k][f] = 1.0 / d[r][:, None] * np.eye(1)
                 st.Gt[k][f] = (np.asarray(g, float)[r] / d[r] ** 2)[:, None] * np.eye(1)
     return st, reported
-
-
-def power_of_two_scale(M: np.ndarray) -> np.ndarray:
-    """Per-frequency power of two nearest ``||M_f||_F`` (1 where ``M_f = 0``).
-
-    Dividing by a power of two is exact in floating point, so the bounds of
-    ``c M`` are ``c`` times those of ``M`` to the last bit when ``c`` is a
-    power of two, and to rounding otherwise.
-    """
-    nrm = np.linalg.norm(M.reshape(M.shape[0], -1), axis=1)
-    e = np.where(nrm > 0, np.round(np.log2(np.where(nrm > 0, nrm, 1.0))), 0.0)
-    return np.exp2(e)
 
 
 def _interp_state(stc, coarse, rest, s):

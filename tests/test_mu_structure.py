@@ -72,3 +72,14 @@ def test_bad_block_entries_are_named():
         BlockStructure([(True, 2)])
     # numpy integers and arrays of two sizes are fine
     assert BlockStructure([np.int64(2), np.array([1, 3])]).blocks == [(2, 2, "full"), (1, 3, "full")]
+
+
+def test_power_of_two_scale_is_exact():
+    from cfs_support.mu_structure import power_of_two_scale
+    rng = np.random.default_rng(3)
+    M = rng.standard_normal((4, 3, 3)) * np.array([1e-9, 1.0, 1e9, 0.0])[:, None, None]
+    c = power_of_two_scale(M)
+    assert np.all(np.log2(c) == np.round(np.log2(c))) and c[3] == 1.0
+    nrm = np.linalg.norm(M.reshape(4, -1), axis=1)
+    assert np.all(np.abs(np.log2(nrm[:3] / c[:3])) <= 0.5 + 1e-12)
+    np.testing.assert_array_equal((M / c[:, None, None]) * c[:, None, None], M)
