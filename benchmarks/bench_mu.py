@@ -250,7 +250,8 @@ def issue13_checks(seed=1000):
             u = float(mu_upper_bound(M, s_, progress=False).upper[0])
             nb, it = s_.to_ab13md()
             a = float(slycot.ab13md(M, nb, it)[0])
-            r_ab.append((u - a) / a)
+            # relative excess over AB13MD (mu = 0 cases: absolute, relative to ||M||)
+            r_ab.append((u - a) / a if a > 0 else (u - a) / np.linalg.norm(M, 2))
         r_ab = np.array(r_ab)
         ab_rows[name] = {"n": 20, "max_rel_above_ab13md": float(r_ab.max()),
                          "min_rel": float(r_ab.min()), "median_rel": float(np.median(r_ab))}

@@ -59,6 +59,19 @@ dependency (benchmarks/bench_dk.py runs both) and not built upon because:
 The loop itself is ~150 lines; owning it lets us plug in our mu, our checked
 synthesis, and keep the per-iteration records notebook 06 plots.
 
+On dkpy's shipped Mackenroth airframe examples (same plant, 100-frequency
+grid and order-4 fits, both with SB10AD-based K-steps; measured in one run of
+``benchmarks/bench_dk.py``, ``results_dk.json`` ``dkpy_examples``) this loop
+reaches a lower or equal mu peak in a fraction of dkpy's time: see the
+stored numbers (airframe, 3 K-steps: 0.9848 in 51 s against dkpy's 0.9850
+in 983 s on a loaded 2-core machine).  dkpy's shipped airframe example
+itself fails in dkpy 0.1.9 (its 8 x 7 performance block does not match the
+plant's 7 w / 8 z channels); it is run with the orientation of its
+non-square example.
+
+Recovery: a K-step that fails on the D-scaled plant does not stop the
+iteration; see :func:`dk_iteration` (Notes).
+
 Repeated-scalar and real blocks (the docking block of Chapter 7): mu is
 computed for the true structure (mixed mu with D-G scales for real blocks,
 in :mod:`cfs_support.mu`), but the D-step fits only the *diagonal* of the

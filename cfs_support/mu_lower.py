@@ -34,13 +34,15 @@ destabilising ``Delta = Q / lambda`` (``det(I - M Delta) = 0``,
 
 This mixed lower bound is a local search, not a guarantee of tightness.
 Measured (``benchmarks/results_mu.json``, ``issue13.mixed_lower_bound``: 60
-seeded random mixed structures with complex ``M``) the gap to the D-G upper
-bound and, where there is a single complex block, the ratio to an
-independent Nelder-Mead search for a destabilising perturbation are stored
-there; much of the remaining gap is the upper bound's, not the lower
-bound's (on those cases the independent search does not get above our lower
-bound by more than the stored ratio).  For several purely real blocks facing
-a complex ``M`` the lower bound can still be 0 (no perturbation found).
+seeded random mixed structures, 1-3 real 1x1 blocks and 1-2 complex full
+blocks, complex ``M``): ``1 - lower/upper`` has median 0.4 %, 90th
+percentile 6 %, maximum 10 %; on the 37 cases with one complex block an
+independent Nelder-Mead search for a destabilising perturbation is at most
+1/0.957 of our lower bound, so much of the remaining gap is the D-G upper
+bound's conservatism, not the lower bound's.  The tests show a seeded case
+where a fine grid does 12 % better (``tests/test_mu.py``).  For several
+purely real blocks facing a complex ``M`` the lower bound can be 0 (no
+perturbation found).
 
 References
 ----------
