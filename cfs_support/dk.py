@@ -64,7 +64,8 @@ grid and order-4 fits, both with SB10AD-based K-steps; measured in one run of
 ``benchmarks/bench_dk.py``, ``results_dk.json`` ``dkpy_examples``) this loop
 reaches a lower or equal mu peak in a fraction of dkpy's time: see the
 stored numbers (airframe, 3 K-steps: 0.9848 in 51 s against dkpy's 0.9850
-in 983 s on a loaded 2-core machine).  dkpy's shipped airframe example
+in 983 s; non-square example, 4 K-steps: 0.9768 in 35 s against 0.9776 in
+1727 s; a loaded 2-core machine).  dkpy's shipped airframe example
 itself fails in dkpy 0.1.9 (its 8 x 7 performance block does not match the
 plant's 7 w / 8 z channels); it is run with the orientation of its
 non-square example.

@@ -82,10 +82,13 @@ Upper bound (right side of eq. 6.5).  The thesis (following the mu-Tools
 
 Speed for single matrices: the optimisation is batched over frequencies
 (numpy calls on ``(nf, n, n)`` stacks), so for one matrix the per-call
-overhead dominates; measured on a 4x4 mixed problem (2 real + one 2x2
-block, ``benchmarks/results_mu.json``) the upper bound takes ~10-30x
-AB13MD's time.  ``method="ab13md"`` returns AB13MD's certificate (polished
-only where it certifies more than AB13MD reports) at about AB13MD's time.
+overhead of some hundred numpy calls dominates, not arithmetic.  Measured on
+4x4 mixed problems (2 real 1x1 + one 2x2 block; ``benchmarks/results_mu.json``,
+``issue13.single_matrix_seconds``): AB13MD 4.1 ms, ``method="auto"`` 73 ms
+(18x), ``method="ab13md"`` (AB13MD's certificate, polished only where it
+certifies more than AB13MD reports) 7.7 ms (1.9x).  ``mu_bounds`` adds the
+mixed lower bound (1.6 s there; AB13MD has no lower bound).  Over frequency
+grids the batched optimisation is the faster one (``cases`` in the same file).
 
 References
 ----------
