@@ -27,6 +27,7 @@ __all__ = [
     "as_mu_matrix",
     "block_diag_scales",
     "frequency_chunks",
+    "power_of_two_scale",
 ]
 
 _KINDS = {"full": "full", "complex": "full", "scalar": "scalar", "repeated": "scalar",
@@ -69,9 +70,15 @@ class BlockStructure:
             raise ValueError("block structure is empty: at least one block is needed")
         parsed = []
         for i, b in enumerate(blocks):
+            if isinstance(b, (bool, np.bool_)):
+                raise TypeError(f"block {i}: {b!r} is a bool, not a block size; use an int n, (p, q) "
+                                f"or (p, q, kind)")
             if isinstance(b, (int, np.integer)):
                 p, q, kind = int(b), int(b), "full"
             else:
+                if isinstance(b, (str, bytes)) or not isinstance(b, (Sequence, np.ndarray)):
+                    raise TypeError(f"block {i}: expected an int n, (p, q) or (p, q, kind), got "
+                                    f"{type(b).__name__} {b!r}")
                 b = tuple(b)
                 if len(b) == 2:
                     (p, q), kind = b, "full"
@@ -82,7 +89,8 @@ class BlockStructure:
                 if not isinstance(kind, str) or kind.lower() not in _KINDS:
                     raise ValueError(f"block {i}: unknown kind {kind!r}; use 'full', 'scalar' or 'real'")
                 kind = _KINDS[kind.lower()]
-                if not (isinstance(p, (int, np.integer)) and isinstance(q, (int, np.integer))):
+                if not all(isinstance(x, (int, np.integer)) and not isinstance(x, (bool, np.bool_))
+                           for x in (p, q)):
                     raise ValueError(f"block {i}: sizes must be integers, got {b!r}")
                 p, q = int(p), int(q)
             if p < 1 or q < 1:
@@ -265,3 +273,15 @@ def block_diag_scales(d_scales: Sequence, s: BlockStructure, left: bool) -> np.n
 def frequency_chunks(nf: int, chunk: int) -> list[slice]:
     """Slices of at most ``chunk`` consecutive frequencies covering ``range(nf)``."""
     return [slice(i, min(i + chunk, nf)) for i in range(0, nf, chunk)]
+
+
+def power_of_two_scale(M: np.ndarray) -> np.ndarray:
+    """Per-frequency power of two nearest ``||M_f||_F`` (1 where ``M_f = 0``).
+
+    Dividing by a power of two is exact in floating point, so the bounds of
+    ``c M`` are ``c`` times those of ``M`` to the last bit when ``c`` is a
+    power of two, and to rounding otherwise.
+    """
+    nrm = np.linalg.norm(M.reshape(M.shape[0], -1), axis=1)
+    e = np.where(nrm > 0, np.round(np.log2(np.where(nrm > 0, nrm, 1.0))), 0.0)
+    return np.exp2(e)
