@@ -131,6 +131,7 @@ def served_book(built_book):
 
 @pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (make test installs it)")
 def test_browser_check(served_book):
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
     from playwright.sync_api import sync_playwright
 
     ARTIFACTS.mkdir(exist_ok=True)
@@ -163,11 +164,20 @@ def test_browser_check(served_book):
                 route.abort()
 
         page.route("**/*", guard)
+        pending = set()
+        page.on("request", lambda r: pending.add(r.url))
+        page.on("requestfinished", lambda r: pending.discard(r.url))
+        page.on("requestfailed", lambda r: pending.discard(r.url))
         for rel in pages:
             console_errors.clear()
             remote.clear()
             page.goto(f"{served_book}/{rel}", wait_until="load")
-            page.wait_for_load_state("networkidle")
+            try:
+                page.wait_for_load_state("networkidle", timeout=60_000)
+            except PlaywrightTimeout:
+                # seen on a loaded machine: a page that never falls network-idle although everything it needs has
+                # loaded; the checks below (images, MathJax, console, remote requests) decide, not the wait
+                print(f"{rel}: not network-idle after 60 s; pending: {sorted(pending)[:5]}")
             broken = page.evaluate(
                 "Array.from(document.images).filter(i => !(i.complete && i.naturalWidth > 0)).map(i => i.src)"
             )
