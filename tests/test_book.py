@@ -200,6 +200,10 @@ def browser_problems(base_url: str, pages: list[str], chromium: str, artifacts=N
                 route.abort()
 
         page.route("**/*", guard)
+        pending = set()
+        page.on("request", lambda r: pending.add(r.url))
+        page.on("requestfinished", lambda r: pending.discard(r.url))
+        page.on("requestfailed", lambda r: pending.discard(r.url))
         for rel in pages:
             console_errors.clear()
             remote.clear()
@@ -209,7 +213,7 @@ def browser_problems(base_url: str, pages: list[str], chromium: str, artifacts=N
             except PlaywrightTimeout:
                 # Chromium sometimes never reports "networkidle" on a loaded machine although no request is
                 # pending (seen on random pages); the checks below wait for what they need explicitly.
-                pass
+                print(f"{rel}: not network-idle after 15 s; pending: {sorted(pending)[:5]}")
             page.wait_for_function("Array.from(document.images).every(i => i.complete)", timeout=60000)
             broken = page.evaluate(
                 "Array.from(document.images).filter(i => !(i.complete && i.naturalWidth > 0)).map(i => i.src)"
