@@ -32,6 +32,14 @@ exact hold and relative errors of Chapter 5 in
 :mod:`cfs_support.sampled_modal`; the modal weights of 5.3.3 in
 :mod:`cfs_support.modal_weights`; the benchmark problems of 3.3 in
 :mod:`cfs_support.benchmark_problems`.
+
+Why this module is over 1,200 lines: it is one idea, fitting a modal model
+to FRFs, with two engines that share the result object, the convergence
+verdict and the staged procedure of 3.5.2 (which calls either engine), plus
+the ensemble runner of the thesis engine; splitting the engines apart would
+make :func:`fit_staged` and :class:`IdentificationResult` import each
+other.  Everything that is not a fitter (forward model, starting estimates,
+modal weights, benchmarks) already lives elsewhere.
 """
 from __future__ import annotations
 
