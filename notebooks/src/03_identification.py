@@ -29,27 +29,34 @@
 # it only to simulate measurements and to print **labelled truth references**.
 
 # %% parameters
+# run profile and output
 profile = "full"
 results_dir = "../results"
+# measured data and model order (3.4, 3.5.2)
 frf_file = "../data/cfs_frf_full.uff"    # measured UFF-58 FRF set (a user's own file works too)
 sample_rate_hz = 200.0                  # D/A and A/D rate of the experiment (3.5.1): zero-order hold
 proof_mass_inputs = (3, 4, 5)           # inputs with proof-mass actuator dynamics (3.4.2), 0-based
 n_modes = 9
+# fits (3.2.4, 3.5.2)
 freq_bounds = 0.2                       # relative limits on the frequencies during the fits (3.2.4)
 fit_band = (3.0, 45.0)                  # rad/s, the band of the nine modes
 freq_stride = 1                         # use every n-th frequency of the file in the 36-channel fits
+# benchmark tests of the thesis algorithm (3.3)
 thesis_iter_benchmark = 150             # Tables 3.1 / 3.2: 150 iterations, as in the thesis
 thesis_iter_long = 600                  # Table 3.2: a longer run of the faithful algorithm (0: skip)
 thesis_ensemble_size = 15               # Table 3.2: starts perturbed at 1e-12 (the 150-iteration result is chaotic)
 thesis_ensemble_jobs = 1                # joblib workers for the ensemble
+# 36-channel comparisons and closely spaced modes (3.5.2, 3.5.4)
 compare_no_hold = True                  # also fit the 36 channels without the hold model
 wrong_max_nfev = 200                    # evaluations of the fit with the pair held at 5.6 / 6.1
 thesis_iter_staged = (100, 50, 100)     # staged 3.5.2 procedure: SIMO, restricted MIMO, full MIMO
 thesis_iter_pair = 60                   # 3.5.4: iterations after moving one mode to 6.1 rad/s
 wrong_pair = (5.6, 6.1)                 # 3.5.4: the first (wrong) guess of the first two modes
+# excitation studies (3.5.1)
 excitation_inputs = ["vc1", "pm1"]      # truth inputs used in the excitation studies of 3.5.1
 long_record = 163.84                    # s, chirp followed by silence (the remedy)
-seed = 0
+seed = 0                                # random seed of the benchmarks and experiments
+# benchmark file and your own data
 bench_json = "../benchmarks/results_identification.json"
 own_frf_file = ""                       # your own UFF-58 FRF file, identified in "Your own data" ("": skip)
 own_n_modes = None                      # modes of your file (None: the stable poles of its diagram)
@@ -70,10 +77,15 @@ from cfs_support import experiment as ex
 from cfs_support.modal import ModalModel
 from cfs_support.uff import read_frf_uff
 from cfs_support.modal_test import identify_uff, write_results
-from cfs_support.plotting import plot_frf_magnitude, plot_frf_phase, plot_rms_sums, show_table
+from cfs_support.plotting import log_frequency_axis, plot_frf_magnitude, plot_frf_phase, plot_rms_sums, show_table
 from cfs_support.results import Results, thesis_values
 from cfs_support import truth   # ONLY for simulating measurements and labelled truth references
 
+# %% [markdown]
+# The results collector, the thesis's printed tables (targets) and one plotting
+# helper: data as plusses, models as lines, magnitude over phase.
+
+# %%
 res = Results("03_identification", profile)
 t31, t32, t33 = thesis_values("table_3_1"), thesis_values("table_3_2"), thesis_values("table_3_3")
 
@@ -106,12 +118,16 @@ for case in ("uncorrupted", "corrupted"):
                                                  seed=seed)
 P31 = {case: runs31[case, "thesis"]["problem"] for case in ("uncorrupted", "corrupted")}
 
+# %% [markdown]
+# The table: thesis columns (printed targets) beside the two runs here.
 
+# %%
 def siso_values(run):
     m = run["model"]
     return [m.f[0], 100 * m.zeta[0], m.c[0, 0] * m.b[0, 0]]
 
 
+# %%
 rows = []
 names = ["frequency (rad/s)", "damping (%)", "gain"]
 ex31 = [t31["exact"]["freq"], 100 * t31["exact"]["damping"], t31["exact"]["gain"]]
@@ -124,6 +140,8 @@ for k, name in enumerate(names):
                  siso_values(runs31["uncorrupted", "best"])[k],
                  scale * t31["corrupted"][key], siso_values(runs31["corrupted", "thesis"])[k],
                  siso_values(runs31["corrupted", "best"])[k]])
+
+# %%
 for label, key, thesis_key in (("initial error", "initial_error", "initial_error"),
                                ("final error", "final_error", "final_error"),
                                ("minimum possible (error of the exact model)", "noise_floor", "minimum_error")):
@@ -136,6 +154,8 @@ rows.append(["wall time (s, this machine; not a claim)", "", ""] + [
     v for case in ("uncorrupted", "corrupted") for v in
     (f"{t31[case]['time_s']} (SPARCstation 1)", f"{runs31[case, 'thesis']['wall_time']:.2f}",
      f"{runs31[case, 'best']['wall_time']:.2f}")])
+
+# %%
 show_table(rows, ["variable", "exact", "initial", "uncorr.: thesis", "uncorr.: thesis alg. (here)",
                   "uncorr.: best method", "corr.: thesis", "corr.: thesis alg. (here)", "corr.: best method"],
            caption="Table 3.1 — thesis columns are the printed values (targets); 'here' columns are computed")
@@ -159,6 +179,8 @@ res.claim("table_3_1.uncorrupted.gain", th_u.c[0, 0] * th_u.b[0, 0], thesis=t31[
           note="faithful algorithm; ends slightly above the exact 1.0, as in the thesis")
 res.claim("table_3_1.corrupted.freq", th_c.f[0], thesis=t31["corrupted"]["freq"], tol=2e-3,
           note="faithful algorithm; our noise realisation differs from the thesis's")
+
+# %%
 res.claim("table_3_1.corrupted.final_over_minimum_error",
           runs31["corrupted", "thesis"]["final_error"] / runs31["corrupted", "thesis"]["noise_floor"],
           thesis=t31["corrupted"]["final_error"] / t31["corrupted"]["minimum_error"], tol=0.05,
@@ -205,7 +227,10 @@ P32 = runs32["thesis"]["problem"]
 ens32 = run_benchmark_ensemble("table_3_2", thesis_ensemble_size, thesis_iter_benchmark, seed=seed,
                                n_jobs=thesis_ensemble_jobs)["ensemble"]
 
+# %% [markdown]
+# The table: exact, initial and final columns of the thesis (targets) beside the runs here.
 
+# %%
 def table32_values(model):
     return {"sensor1": model.c[0], "sensor2": model.c[1], "actuator1": model.b[:, 0],
             "actuator2": model.b[:, 1], "freq": model.f, "damping": model.zeta}
@@ -215,6 +240,8 @@ exact32 = {"sensor1": t32["exact"]["sensor1"], "sensor2": t32["exact"]["sensor2"
            "actuator1": t32["exact"]["actuator1"], "actuator2": t32["exact"]["actuator2"],
            "freq": t32["exact"]["freq"], "damping": t32["exact"]["damping_percent"]}
 vals = {m: table32_values(runs32[m]["model"]) for m in runs32}
+
+# %%
 rows = []
 for key in exact32:
     thesis_key = "damping_percent" if key == "damping" else key
@@ -225,6 +252,8 @@ show_table(rows, ["variable", "exact (thesis)", "initial (thesis)", "final (thes
                   f"thesis algorithm, {thesis_iter_benchmark} it. (here)", "best method (here)"]
            + ([f"thesis algorithm, {thesis_iter_long} it. (here)"] if thesis_iter_long else []),
            caption="Table 3.2 — damping shown as printed in the thesis (read as a fraction of critical)")
+
+# %%
 show_table([[m, runs32[m]["initial_error"], runs32[m]["final_error"], runs32[m]["iterations"],
              f"{runs32[m]['wall_time']:.2f}"] for m in runs32],
            ["method", "initial error", "final error", "iterations", "wall time (s, not a claim)"],
@@ -331,16 +360,12 @@ t_c, u_c = ex.chirp()
 w_c, U_c = ex.chirp_spectrum()
 fig, axes = plt.subplots(1, 3, figsize=(15, 3.6))
 axes[0].plot(t_c, u_c, lw=0.4)
-axes[0].set_xlabel("time (s)")
-axes[0].set_ylabel("excitation")
-axes[0].set_title("eq. 3.13 chirp, 0.2–20 Hz, T = 40.96 s")
+axes[0].set(xlabel="time (s)", ylabel="excitation", title="eq. 3.13 chirp, 0.2–20 Hz, T = 40.96 s")
 plot_frf_magnitude(axes[1], w_c, {"|U|": U_c}, title="Fig. 3.8 analogue: Fourier transform of the chirp")
-axes[1].set_xscale("log")
+log_frequency_axis(axes[1])
 axes[2].plot(w_c, np.unwrap(np.angle(U_c)) / (2 * np.pi))
-axes[2].set_xlabel("frequency (rad/s)")
-axes[2].set_ylabel("unwrapped phase (cycles)")
-axes[2].set_title("phase of the chirp's transform: smooth")
-axes[2].set_xlim(0, 130)
+axes[2].set(xlabel="frequency (rad/s)", ylabel="unwrapped phase (cycles)",
+            title="phase of the chirp's transform: smooth", xlim=(0, 130))
 axes[2].grid(True, alpha=0.3)
 plt.tight_layout()
 plt.show()
@@ -471,6 +496,8 @@ f_truth, z_truth = np.asarray(mp["omega"]), np.asarray(mp["zeta"])
 ident_models = {"best": model.sorted(), "thesis staged": staged.model.sorted()}
 if plain is not None:
     ident_models["best, no hold model"] = plain.model.sorted()
+
+# %%
 rows = []
 for m in range(n_modes):
     fm, zm = ident_models["best"].f[m], ident_models["best"].zeta[m]
@@ -481,6 +508,11 @@ show_table(rows, ["mode", "NASTRAN (quoted)", "ABAQUS (quoted)", "thesis exp. fr
                   "identified freq", "freq rel. err", "thesis ζ (%)", "truth ζ (%)", "identified ζ (%)",
                   "ζ rel. err", "shape (truth)"],
            caption="Table 3.3 — FEM and thesis experimental columns quoted; identified = best method")
+
+# %% [markdown]
+# The same errors, largest over the nine modes, for each of the three fits.
+
+# %%
 rows = []
 for name, mdl in ident_models.items():
     rows.append([name, np.max(np.abs(mdl.f / f_truth - 1)), np.max(np.abs(mdl.zeta / z_truth - 1)),
@@ -547,11 +579,15 @@ wrong = idf.fit_modal(w36, H36, initial=start_wrong, free={"f": hold_f}, hold_fs
                       max_nfev=wrong_max_nfev, progress=False).model
 e_wrong, e_right = (frf_model.window_relative_errors(mdl, w36, H36, (5.0, 6.5), hold_fs=sample_rate_hz)
                     for mdl in (wrong, model))
+
+# %%
 rows = [[f"{output_names[i]}/{input_names[j]}", e_wrong[i, j], e_right[i, j]]
         for i in range(len(output_names)) for j in range(len(input_names))]
 show_table(rows, ["channel", f"rel. error, pair at {wrong_pair}", "rel. error, pair at "
                   f"{model.sorted().f[0]:.3f}/{model.sorted().f[1]:.3f}"],
            caption="Per-channel error near the first pair (5–6.5 rad/s)")
+
+# %%
 fail = e_wrong > 0.1
 print(f"channels with > 10 % error with the pair at {wrong_pair}: {int(fail.sum())} of {fail.size}; "
       f"with the identified pair: {int((e_right > 0.1).sum())}")
@@ -597,6 +633,8 @@ back_thesis = idf.fit_thesis(w_band, H_band, displaced, max_iter=thesis_iter_pai
                              progress=False)
 back_best = idf.fit_modal(w_band, H_band, initial=displaced, fit_actuator_poles=True, hold_fs=sample_rate_hz,
                           freq_bounds=freq_bounds, progress=False)
+
+# %%
 rows = [[name, r.model.sorted().f[0], r.model.sorted().f[1], r.n_iter]
         for name, r in (("thesis algorithm", back_thesis), ("best method", back_best))]
 show_table(rows, ["method", "mode 1 (rad/s)", "mode 2 (rad/s)", "iterations"],
@@ -640,7 +678,10 @@ def modal_ratio(weights_vc, omega, target):
     return ex.modal_excitation_purity(sys_truth, omega, weights_vc, Phi, M_truth, target, 1 - target,
                                       inputs=[f"vc{k + 1}" for k in range(3)])
 
+# %% [markdown]
+# The force ratios of both models' pairs, and voice coil 1 alone, on the truth.
 
+# %%
 rows, purity = [], {}
 for name, mdl in (("identified pair", model.sorted()), ("wrong pair (5.6 / 6.1)", wrong.sorted())):
     U = np.linalg.pinv(mdl.b[:2][:, vc[:3]])
@@ -653,6 +694,8 @@ for m in range(2):
                  modal_ratio(np.array([1.0, 0.0, 0.0]), model.sorted().f[m], m)])
 show_table(rows, ["input weights from", "target", "drive freq (rad/s)", "vc1:vc2:vc3", "other / target modal amplitude (truth)"],
            caption="Modal excitation check on the truth (steady state)")
+
+# %%
 for m in range(2):
     res.claim(f"fig_3_12.modal_excitation.mode{m + 1}_purity", purity["identified pair", m], tol=0.01,
               note="truth driven by pinv(identified voice-coil weights of modes 1-2) at the identified "
