@@ -798,3 +798,45 @@ def with_relative_noise(H: npt.ArrayLike, noise: float, rng: np.random.Generator
     rng = as_rng(rng)
     level = noise / np.sqrt(n_avg)
     return H * (1 + level * (rng.standard_normal(H.shape) + 1j * rng.standard_normal(H.shape)) / np.sqrt(2))
+
+
+__all__ += ["modal_force_ratios"]
+
+
+def modal_force_ratios(b: npt.ArrayLike, n_modes: int, inputs: Sequence[int]) -> np.ndarray:
+    """Input force ratios that excite one mode of a group and not the others (3.5.4).
+
+    With ``B`` the ``n_modes x len(inputs)`` matrix of identified input
+    weights of the first ``n_modes`` modes on the chosen inputs, column ``m``
+    of the Moore-Penrose pseudo-inverse ``B^+`` drives mode ``m`` with unit
+    modal force and the other modes of the group with none (the modal
+    excitation check of thesis 3.5.4, Fig. 3.12).
+
+    Parameters
+    ----------
+    b : array_like, shape (M, n_inputs)
+        Input weights of a modal model (``ModalModel.b``), modes ordered as wanted.
+    n_modes : int
+        Number of leading modes in the group (e.g. 2 for a closely spaced pair).
+    inputs : sequence of int
+        Input columns used for the drive (e.g. the voice coils).
+
+    Returns
+    -------
+    numpy.ndarray, shape (len(inputs), n_modes)
+        ``pinv(b[:n_modes][:, inputs])``; column ``m`` is the drive of mode ``m``.
+
+    Raises
+    ------
+    ValueError
+        ``b`` not a finite 2-D array, ``n_modes`` or ``inputs`` out of range.
+    """
+    b = np.asarray(b)
+    if b.ndim != 2 or not np.all(np.isfinite(b)):
+        raise ValueError(f"b must be a finite 2-D array of input weights, got shape {b.shape}")
+    if int(n_modes) != n_modes or not 1 <= n_modes <= b.shape[0]:
+        raise ValueError(f"n_modes must be an integer in 1..{b.shape[0]}, got {n_modes!r}")
+    inputs = list(inputs)
+    if not inputs or any(int(k) != k or not 0 <= k < b.shape[1] for k in inputs):
+        raise ValueError(f"inputs must be non-empty column indices in 0..{b.shape[1] - 1}, got {inputs!r}")
+    return np.linalg.pinv(b[:int(n_modes)][:, inputs])

@@ -347,3 +347,21 @@ def test_with_relative_noise_has_the_stated_level_and_is_seeded():
         with_relative_noise(H, -0.1, 1)
     with pytest.raises(ValueError, match="n_avg"):
         with_relative_noise(H, 0.1, 1, n_avg=0)
+
+
+def test_modal_force_ratios_decouple_the_group():
+    """B @ pinv(B) = I for a full-row-rank weight block: each column drives one mode only (3.5.4)."""
+    rng = np.random.default_rng(3)
+    b = rng.standard_normal((4, 5))
+    U = ex.modal_force_ratios(b, 2, [0, 1, 2])
+    assert U.shape == (3, 2)
+    B = b[:2][:, [0, 1, 2]]
+    tol = 100 * np.finfo(float).eps * np.linalg.cond(B)
+    np.testing.assert_allclose(B @ U, np.eye(2), atol=tol)
+
+
+@pytest.mark.parametrize("args", [(np.ones(3), 1, [0]), (np.ones((2, 3)), 3, [0]), (np.ones((2, 3)), 1, [3]),
+                                  (np.ones((2, 3)), 1, []), (np.full((2, 3), np.nan), 1, [0])])
+def test_modal_force_ratios_rejects_bad_input(args):
+    with pytest.raises(ValueError):
+        ex.modal_force_ratios(*args)

@@ -684,7 +684,7 @@ def modal_ratio(weights_vc, omega, target):
 # %%
 rows, purity = [], {}
 for name, mdl in (("identified pair", model.sorted()), ("wrong pair (5.6 / 6.1)", wrong.sorted())):
-    U = np.linalg.pinv(mdl.b[:2][:, vc[:3]])
+    U = ex.modal_force_ratios(mdl.b, 2, vc[:3])
     for m in range(2):
         r = modal_ratio(U[:, m], mdl.f[m], m)
         purity[name, m] = r
