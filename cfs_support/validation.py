@@ -136,7 +136,8 @@ def as_frd_array(H: ArrayLike, nf: int | None = None, name: str = "H",
     if nf is not None and A.shape[0] != nf:
         hint = ""
         stored = np.asarray(H).shape
-        fits = [k for k in range(3) if stored[k] == nf and k != axes.index("nf")]
+        # a 1-D array is a SISO response: no other axis can hold the frequencies
+        fits = [k for k in range(len(stored)) if len(stored) == 3 and stored[k] == nf and k != axes.index("nf")]
         if fits:
             k = fits[0]
             rest = [a for a in FRD_LAYOUT if a != "nf"]

@@ -61,3 +61,13 @@ def test_frd_layout_transposes_and_the_error_names_the_remedy():
     assert np.array_equal(as_frd_array(np.transpose(H, (1, 2, 0)), nf=5, layout="ny,nu,nf"), H)
     with pytest.raises(ValueError, match="layout must name the axes"):
         frd_layout("nf,ny,ny")
+
+
+def test_frd_array_siso_length_mismatch_names_the_grid():
+    """A 1-D (SISO) response whose length does not match the grid: a named error, no IndexError."""
+    from cfs_support.validation import as_frd_array
+    with pytest.raises(ValueError, match="40 frequencies but the frequency grid has 50"):
+        as_frd_array(np.ones(40), nf=50)
+    # a 3-D array stored (ny, nf, nu) gets the layout hint
+    with pytest.raises(ValueError, match="layout='ny,nf,nu'"):
+        as_frd_array(np.ones((2, 50, 3)), nf=50)
