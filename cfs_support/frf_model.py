@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .modal import ModalModel, modal_factor
-from .validation import as_frd_array, as_frd_data, as_frequency_grid
+from .validation import as_comparison_pair, as_frd_array, as_frd_data, as_frequency_grid
 
 __all__ = [
     "channel_errors",
@@ -264,12 +264,8 @@ def relative_error_power(H_model: ArrayLike, H: ArrayLike) -> float:
     ValueError
         Shapes that differ, or ``H`` identically zero.
     """
-    Hm, A = np.asarray(H_model), np.asarray(H)
-    if Hm.shape != A.shape:
-        raise ValueError(f"cannot compare FRFs of shapes {Hm.shape} and {A.shape}")
+    Hm, A = as_comparison_pair(H_model, H, what="FRFs", reference="H")
     energy = np.sum(np.abs(A) ** 2)
-    if energy == 0:
-        raise ValueError("H is identically zero: a relative error is undefined")
     return float(np.sum(np.abs(Hm - A) ** 2) / energy)
 
 

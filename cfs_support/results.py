@@ -43,6 +43,8 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from .validation import as_comparison_pair
+
 __all__ = ["Claim", "Results", "load_results", "scorecard_markdown", "max_rel_diff", "rel_norm_diff",
            "pole_distance", "thesis_values", "is_thesis_typo", "claim_anchor", "claim_href", "claim_link_html",
            "chapter_title", "claims_by_id", "chapter_summary", "format_value"]
@@ -523,14 +525,8 @@ def max_rel_diff(a: npt.ArrayLike, b: npt.ArrayLike) -> float:
     ValueError
         If the shapes differ, or ``b`` is identically zero.
     """
-    a = np.asarray(a)
-    b = np.asarray(b)
-    if a.shape != b.shape:
-        raise ValueError(f"cannot compare arrays of shapes {a.shape} and {b.shape}")
-    scale = np.max(np.abs(b)) if b.size else 0.0
-    if scale == 0:
-        raise ValueError("reference array is identically zero: a relative difference is undefined")
-    return float(np.max(np.abs(a - b)) / scale)
+    a, b = as_comparison_pair(a, b)
+    return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
 
 
 def rel_norm_diff(a: npt.ArrayLike, b: npt.ArrayLike) -> float:
@@ -556,13 +552,8 @@ def rel_norm_diff(a: npt.ArrayLike, b: npt.ArrayLike) -> float:
     ValueError
         If the shapes differ, or ``b`` is identically zero.
     """
-    a = np.asarray(a)
-    b = np.asarray(b)
-    if a.shape != b.shape:
-        raise ValueError(f"cannot compare arrays of shapes {a.shape} and {b.shape}")
+    a, b = as_comparison_pair(a, b)
     scale = np.linalg.norm(b)
-    if scale == 0:
-        raise ValueError("reference array is identically zero: a relative difference is undefined")
     return float(np.linalg.norm(a - b) / scale)
 
 

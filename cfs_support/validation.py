@@ -320,3 +320,38 @@ def as_frequency_band(band: tuple[float, float]) -> tuple[float, float]:
 
 
 __all__ += ["as_frd_data", "as_damping_bounds", "check_mode_count", "as_frequency_bounds", "as_frequency_band"]
+
+
+def as_comparison_pair(a: ArrayLike, b: ArrayLike, what: str = "arrays",
+                       reference: str = "reference array") -> tuple[np.ndarray, np.ndarray]:
+    """``a`` and its reference ``b`` as arrays of one shape, ``b`` not identically zero.
+
+    The shared check of every relative-difference measure of the package
+    (:func:`cfs_support.results.max_rel_diff`,
+    :func:`cfs_support.results.rel_norm_diff`,
+    :func:`cfs_support.frf_model.relative_error_power`).
+
+    Parameters
+    ----------
+    a, b : array_like
+        The compared array and its reference.
+    what : str
+        What is compared, for the shape error ("arrays", "FRFs").
+    reference : str
+        Name of ``b`` for the zero-reference error.
+
+    Raises
+    ------
+    ValueError
+        If the shapes differ, or ``b`` is identically zero (a relative
+        difference is then undefined).
+    """
+    a, b = np.asarray(a), np.asarray(b)
+    if a.shape != b.shape:
+        raise ValueError(f"cannot compare {what} of shapes {a.shape} and {b.shape}")
+    if b.size == 0 or not np.any(b):
+        raise ValueError(f"{reference} is identically zero: a relative difference is undefined")
+    return a, b
+
+
+__all__ += ["as_comparison_pair"]

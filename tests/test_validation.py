@@ -71,3 +71,13 @@ def test_frd_array_siso_length_mismatch_names_the_grid():
     # a 3-D array stored (ny, nf, nu) gets the layout hint
     with pytest.raises(ValueError, match="layout='ny,nf,nu'"):
         as_frd_array(np.ones((2, 50, 3)), nf=50)
+
+
+def test_comparison_pair_checks_shape_and_zero_reference():
+    from cfs_support.validation import as_comparison_pair
+    a, b = as_comparison_pair([1.0, 2.0], [1.0, 0.0])
+    assert a.shape == b.shape == (2,)
+    with pytest.raises(ValueError, match=r"cannot compare FRFs of shapes \(2,\) and \(3,\)"):
+        as_comparison_pair(np.ones(2), np.ones(3), what="FRFs")
+    with pytest.raises(ValueError, match="H is identically zero"):
+        as_comparison_pair(np.ones(2), np.zeros(2), reference="H")
