@@ -53,6 +53,10 @@ Chapters 4-5 -- modification and assembly with LFTs ("what does the modified or 
 * :mod:`cfs_support.modal_weights` -- modal weights from a mass-modification
   test: alpha, alpha_res with its standard error, the weighed-mass residual
   (5.2, 5.3.3, 5.7).
+* :mod:`cfs_support.complex_modes` -- complex modes: the modal model with a
+  full (non-proportional) damping matrix, identified from the original and
+  mass-modified structures' poles, for connections that predict the dampings
+  a real-mode model cannot (Table 5.4, 2.2.5).
 * :mod:`cfs_support.connection` -- connection of identified structures:
   prediction, its assessment against the measured connection, a-posteriori
   improvement (4.4, 5.2-5.7).

@@ -70,6 +70,14 @@ sections:
           input/output framework (Table 5.4: the connected numerical example).
         claims: [table_5_4.predicted.omega_1_err, table_5_4.predicted.omega_2_err, table_5_4.predicted.omega_3_err,
                  table_5_4.predicted.zeta_1_err, table_5_4.predicted.zeta_2_err, table_5_4.predicted.zeta_3_err]
+        extends: >-
+          The thesis's real-mode models cannot carry the structures' non-proportional damping (its joined
+          dampings miss by its model-form error, measured here). The book identifies complex-mode models
+          (full modal damping matrices) from the same two experiments and predicts every joined damping
+          within 1 %.
+        extra_claims: [table_5_4.complex_mode.zeta_1_err, table_5_4.complex_mode.zeta_2_err,
+                       table_5_4.complex_mode.zeta_3_err, table_5_4.model_form.zeta_2_err,
+                       table_5_4.model_form.zeta_3_err]
       - text: >-
           The method works with locally controlled actuators (the CFS's proof masses): the CFS's
           mass-modification test identifies its alphas.
