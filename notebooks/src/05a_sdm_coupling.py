@@ -591,22 +591,26 @@ model_form = np.abs(ze_cr / ze_cm - 1)      # the model-form error of eq. 5.1, m
 # reference; the true shapes signed as the identified ones, positive at
 # $m_1$), and the non-proportionality index
 # $\max_{m\neq n}|C_{mn}|/\sqrt{C_{mm}C_{nn}}$ (zero for the real-mode
-# model, independent of the modal gauge).  The exact complex-mode models
+# model, independent of the modal gauge).  The last column is the size of
+# the imaginary parts of the identified model's complex mode shapes, to set
+# beside the true ones of the table above: what no single FRF fit could
+# resolve, the mass tests have.  The exact complex-mode models
 # (`ComplexModeModel.from_mdk`, the true $M, D, K$) connected in the same way
 # reproduce the directly assembled joined system: the check of the
 # complex-mode connection itself.
 
 # %%
 rows, exact_cm = [], {}
+c12_tol = 1e-2 / np.max(model_form)     # dropping C_12 (e = 1) costs the model-form error
 for name, (m, d, k) in structures.items():
     exact_cm[name] = ComplexModeModel.from_mdk(*asm.chain_mdk(m, d, k))      # truth reference
     S = np.diag(np.sign(exact_cm[name].phi[0]))
     C_true, C_id = S @ exact_cm[name].damping @ S, cm_att[name].damping
     npi, npi_true = nonproportionality_index(C_id), nonproportionality_index(C_true)
-    res.claim(f"table_5_4.complex_mode.{name}.nonproportionality_err", abs(npi / npi_true - 1), tol=0.1,
+    res.claim(f"table_5_4.complex_mode.{name}.nonproportionality_err", abs(npi / npi_true - 1), tol=c12_tol,
               note="identified non-proportionality index max|C_mn|/sqrt(C_mm C_nn) vs the true Phi^T D Phi's "
-                   "(relative); the joined dampings need C_12 to about a third (the real-mode model, C_12 = 0, "
-                   "misses by ~3 %)")
+                   "(relative); tolerance: the accuracy of C_12 the 1 % target needs, 1 % over the measured "
+                   "model-form error (a relative error e of C_12 moves the joined dampings by about e times it)")
     rows.append([name, C_id[0, 0], C_true[0, 0], C_id[1, 1], C_true[1, 1], C_id[0, 1], C_true[0, 1], npi, npi_true,
                  np.max(np.abs(cm_att[name].complex_modes()[1].imag))])
 om_ce, ze_ce = asm.modal_properties(asm.remove_dropped_modes(
