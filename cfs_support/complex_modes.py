@@ -52,7 +52,7 @@ connected by :func:`cfs_support.assembly.connect` (Fig. 4.13).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import control
@@ -169,7 +169,6 @@ class ComplexModeModel:
     damping: np.ndarray
     phi: np.ndarray
     b: np.ndarray
-    info: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         om = np.atleast_1d(np.asarray(self.omega, dtype=float))
@@ -472,7 +471,8 @@ class DampingFit:
         ``-Re(lambda)`` (half the half-power bandwidth): original poles
         (real, imaginary parts), then the decay rates of each test.
     rank : int
-        Numerical rank of the Jacobian at the solution.
+        Numerical rank of the Jacobian at the solution, at the relative
+        tolerance ``sqrt(eps)`` of its forward differences.
     n_unknowns : int
         ``N + N (N + 1) / 2``.
     jacobian_condition : float
@@ -517,7 +517,9 @@ def fit_modal_damping(model: ComplexModeModel, poles: ArrayLike, tests: Sequence
     Parameters
     ----------
     model : ComplexModeModel
-        Starting model; its ``phi`` gives the shape rows of the tests.
+        Starting model: its ``phi`` and ``b`` are held, its ``omega`` and
+        damping matrix are the starting values (the shape row of each test
+        is normally a row of its ``phi``).
     poles : (N,) array_like
         The original structure's identified poles, positive imaginary parts.
     tests : sequence of MassTestPoles
