@@ -15,6 +15,8 @@ Shared foundations
 * :mod:`cfs_support.results` -- claims against thesis targets, the results
   JSON of every chapter and the scorecard.
 * :mod:`cfs_support.plotting` -- figures and tables in the thesis's style.
+* :mod:`cfs_support.figures` -- the book's figures numbered like the thesis's,
+  each caption quoting the thesis statement it checks (``data/figures.yaml``).
 * :mod:`cfs_support.sweep` -- one parallel map for studies that sweep many
   cases (joblib locally, its Dask backend on a cluster).
 * :mod:`cfs_support.uff` -- measured FRF sets as Universal File Format

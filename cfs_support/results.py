@@ -225,6 +225,29 @@ class Results:
             state["ids"].append(claim_id)
             update_display(HTML(_anchor_html(state["ids"])), display_id=state["display_id"])
 
+    def figure_caption(self, figure_id: str) -> None:
+        """Show the caption of this notebook's figure ``figure_id`` under the figure just displayed.
+
+        The caption (:func:`cfs_support.figures.show_figure_caption`) numbers
+        the figure like the thesis's and quotes the thesis statement it checks,
+        from ``data/figures.yaml``; its claim links point at this notebook's
+        page.  Call it on the line after ``plt.show()``.  Records nothing: the
+        results JSON is unchanged.
+
+        Parameters
+        ----------
+        figure_id : str
+            The figure's id in ``data/figures.yaml``.
+
+        Raises
+        ------
+        ValueError
+            No such figure, or a figure of another notebook.
+        """
+        from .figures import show_figure_caption
+
+        show_figure_caption(figure_id, notebook=self.notebook)
+
     def as_dict(self) -> dict:
         """The results file's JSON record (notebook, profile, claims)."""
         return {

@@ -3,7 +3,8 @@
 Every chapter notebook is executed with the ``quick`` profile, the book is
 built from those executed copies (warnings as errors), and headless Chromium
 opens every page (:func:`browser_problems`): no console errors, every image
-loaded, MathJax typeset at least one equation on each chapter page, no request
+loaded, MathJax typeset at least one equation on each chapter page, every
+figure of a chapter page captioned (its claim links resolving), no request
 to a non-local URL, every mode-shape animation plays with the network cut off,
 and every claim link of the scorecard, errata and conclusions pages resolves
 to an element of the chapter page it names.
@@ -160,13 +161,36 @@ _ANIMATION_STATE = """() => Array.from(document.querySelectorAll('.modeanim')).m
     id: w.id, frame: +w.getAttribute('data-frame'),
     points: Array.from(w.querySelectorAll('polyline')).map(p => p.getAttribute('points') || '').join('|')}))"""
 
+# every figure of a chapter page (an image or a mode-shape animation in a cell's output) is followed directly by
+# its caption (cfs_support.figures), every caption follows a figure, and its claim links resolve on the same page
+_FIGURE_CAPTIONS = """() => {
+  const bad = [];
+  for (const out of document.querySelectorAll('.cell_output')) {
+    const items = Array.from(out.querySelectorAll('img, .modeanim, .figure-caption'))
+      .filter(el => el.classList.contains('modeanim') || !el.closest('.modeanim'));
+    items.forEach((el, k) => {
+      const isCap = el.classList.contains('figure-caption');
+      const other = isCap ? items[k - 1] : items[k + 1];
+      if (!other || other.classList.contains('figure-caption') === isCap)
+        bad.push(isCap ? `caption ${el.id} follows no figure`
+                       : `figure ${el.getAttribute('src') || el.id} has no caption`);
+    });
+  }
+  for (const a of document.querySelectorAll('.figure-caption a.claim-link')) {
+    if (a.pathname !== location.pathname || !document.getElementById(decodeURIComponent(a.hash.slice(1))))
+      bad.push(`caption claim link ${a.getAttribute('href')} has no target on this page`);
+  }
+  return bad;
+}"""
+
 
 def browser_problems(base_url: str, pages: list[str], chromium: str, artifacts=None) -> list[str]:
     """Open every page in headless Chromium and list what is wrong.
 
     Every page: no console error, every image loaded, no request to a non-local
     URL.  Chapter pages: MathJax typeset an equation, at least one figure, the
-    claim anchors take no space.  Pages with mode-shape animations: each one
+    claim anchors take no space, every figure directly followed by its caption
+    whose claim links resolve on the page.  Pages with mode-shape animations: each one
     plays (its frame counter and its drawing change over time) with the
     network cut off.  Pages that link claims (scorecard, errata, conclusions):
     every link's target element exists on the chapter page it names.
@@ -230,6 +254,7 @@ def browser_problems(base_url: str, pages: list[str], chromium: str, artifacts=N
                     a => (a.closest('.output') || a).getBoundingClientRect().height).filter(h => h > 2).length""")
                 if tall:
                     problems.append(f"{rel}: {tall} claim-anchor outputs take visible space")
+                problems += [f"{rel}: {p}" for p in page.evaluate(_FIGURE_CAPTIONS)]
             before = page.evaluate(_ANIMATION_STATE)
             if before:
                 page.wait_for_timeout(800)

@@ -236,3 +236,18 @@ def test_is_thesis_typo_needs_the_independent_reference():
     assert not is_thesis_typo(2.2463, 2.24630, 2.24630, tol=6e-4)
     with pytest.raises(ValueError, match="nonzero"):
         is_thesis_typo(0.0, 1.0, 1.0, tol=1e-3)
+
+
+def test_figure_caption_shows_this_notebooks_figure_and_records_nothing(monkeypatch):
+    import IPython.display
+
+    from cfs_support.figures import figure_caption_html
+
+    shown = []
+    monkeypatch.setattr(IPython.display, "display", lambda obj, **kw: shown.append(obj))
+    r = Results("04_lft_modification", "quick")
+    r.figure_caption("series_chain_lft")
+    assert [s.data for s in shown] == [figure_caption_html("series_chain_lft")]
+    assert r.as_dict()["claims"] == []
+    with pytest.raises(ValueError, match="belongs to notebook '07_docked_control'"):
+        r.figure_caption("voice_coil_rms")

@@ -133,6 +133,7 @@ for k, platform in enumerate((2, 3)):
 fig.suptitle("Figs. 3.7 / 5.5 as simulated -- " + dr.TRUTH_LABEL, fontsize=9, y=0.995)
 fig.tight_layout()
 plt.show()
+res.figure_caption("testbed_geometry")
 
 # %% [markdown]
 # The accelerometer axes lie along the platform sides, at 0 and $\pm 60°$ to
@@ -244,6 +245,7 @@ groups = sorted(pairs + singles, key=lambda g: g[0])
 display(HTML(mode_animation_html(sc0["nodes"], sc0["members"], panels, groups=groups, amplitude=0.14,
                                  panel_width=125, title="The CFS's nine modes (close pairs boxed together)",
                                  label=dr.TRUTH_LABEL)))
+res.figure_caption("testbed_cfs_modes")
 
 # %% [markdown]
 # ## Str2 bolted to the CFS
@@ -274,6 +276,7 @@ while k < len(keep):   # boxes: neighbours within 5 % of each other are shown to
 display(HTML(mode_animation_html(scb["nodes"], scb["members"], bpanels, groups=bgroups, amplitude=0.14,
                                  panel_width=125, title="CFS + Str2 (bolted): modes below 45 rad/s",
                                  label=dr.TRUTH_LABEL)))
+res.figure_caption("testbed_bolted_modes")
 
 # %% [markdown]
 # ## The hardware facts the simulators are calibrated to

@@ -206,6 +206,7 @@ for col, case in enumerate(("uncorrupted", "corrupted")):
     overlay(axes[:, col], P["omega"], P["H"][:, 0, 0], wf, models, f"Fig. 3.{col + 1} analogue: {case}")
 plt.tight_layout()
 plt.show()
+res.figure_caption("benchmark_sdof_fits")
 
 # %% [markdown]
 # ### Table 3.2 — two inputs, two outputs, two modes
@@ -340,6 +341,7 @@ for k, (i, j) in enumerate(((0, 0), (1, 0), (0, 1), (1, 1))):
     overlay(axes[:, k], w, P32["H"][:, i, j], wf, models, f"Fig. 3.{k + 3} analogue: channel {k + 1}")
 plt.tight_layout()
 plt.show()
+res.figure_caption("benchmark_mimo_fits")
 
 # %% [markdown]
 # ## 3.5.1 Excitation
@@ -369,6 +371,7 @@ axes[2].set(xlabel="frequency (rad/s)", ylabel="unwrapped phase (cycles)",
 axes[2].grid(True, alpha=0.3)
 plt.tight_layout()
 plt.show()
+res.figure_caption("chirp_spectrum")
 
 # %% [markdown]
 # **Chirp versus pseudo-random excitation.**  The thesis found the pseudo-random
@@ -549,12 +552,14 @@ plot_rms_sums(ax, w36, {"data": H36, "model": T36, "error": H36 - T36},
               styles={"data": {"ls": "--"}, "error": {"ls": ":"}},
               title="Fig. 3.9 analogue: RMS responses of structure, model and error (36 channels)")
 plt.show()
+res.figure_caption("cfs_rms_fit")
 fig, axes = plt.subplots(1, 2, figsize=(13, 4))
 i_acc, j_vc = 0, 0
 overlay(axes, w36, H36[:, i_acc, j_vc], wf, {"model": frf_model.sampled_frd(model, wf, sample_rate_hz)[:, i_acc, j_vc]},
         f"Fig. 3.10 analogue: {input_names[j_vc]} to {output_names[i_acc]}")
 plt.tight_layout()
 plt.show()
+res.figure_caption("cfs_channel_fit")
 
 # %% [markdown]
 # ## 3.5.4 Closely spaced modes
@@ -615,6 +620,7 @@ for col, (mdl, label) in enumerate(((wrong, "Fig. 3.11 analogue (pair 5.6/6.1)")
                 f"{label}\n{output_names[i]}/{input_names[j]}")
 plt.tight_layout()
 plt.show()
+res.figure_caption("close_pair_fits")
 
 # %% [markdown]
 # **Robustness (3.5.4).**  "The frequency of one of these modes was moved back

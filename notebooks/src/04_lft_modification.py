@@ -79,6 +79,7 @@ plot_frf_magnitude(ax, w, {"equations of motion": H_eom[:, 2 * n, 0],
                    styles={"LFT series assembly": {"ls": "--"}},
                    title="Fig. 4.5 analogue: $f_1 \\to \\ddot x_1$ of a three-mass chain")
 plt.show()
+res.figure_caption("series_chain_lft")
 
 # %% [markdown]
 # ### Adding mass, stiffness or damping (Figs. 4.6–4.7, eqs. 4.4–4.5)
@@ -189,6 +190,7 @@ plot_frf_magnitude(ax, w, {"plate": H_plate[:, 0, 0], f"{m2} kg at r={r_bar} m (
                    styles={"eq. 4.10 with M+m2, I+m2 r^2": {"ls": ":", "lw": 2}},
                    title="Fig. 4.10 analogue: actuator 1 to accelerometer 1")
 plt.show()
+res.figure_caption("plate_mass_off_cg")
 
 # %% [markdown]
 # ## 4.4.3 Connection of systems with dynamics (Figs. 4.11–4.13, eq. 4.12)
@@ -258,6 +260,7 @@ plot_frf_magnitude(ax, w, {"Structure I alone": frd(P_acc, w)[:, 0, 0],
                    styles={"F_l(P, -K^-1) (eq. 4.12)": {"ls": "--"}, "direct assembly": {"ls": ":", "lw": 2}},
                    title="Structures I and II of Table 5.1 joined at $m_2$: $f_1 \\to \\ddot x_1$")
 plt.show()
+res.figure_caption("connected_chains")
 
 # %% [markdown]
 # The thesis's printed Figs. 4.11–4.13 contain sign and index typos (the

@@ -222,6 +222,7 @@ plot_frf_magnitude(axes[1], w, {"Structure II alone": frd(models["II"], w)[:, 0,
                                 "joined, exact": H_exact[:, 2, 2], "joined, LFT": H_full[:, -1, -1]},
                    styles={"joined, LFT": {"ls": "--"}}, title="Structure II: $f_1 \\to \\ddot x_1$")
 plt.tight_layout(); plt.show()
+res.figure_caption("sdm_exact_coupling")
 
 # %% [markdown]
 # ## The identified half: what must be identified (5.2–5.3)
@@ -345,6 +346,7 @@ for col, name in enumerate(structures):
     plot_frf_magnitude(axes[1, col], wk[sel], {kk: v[sel] for kk, v in curves.items()}, styles=sty,
                        title=f"Structure {name}: zoom on mode 1 (±15 ζ₁ f₁)")
 plt.tight_layout(); plt.show()
+res.figure_caption("sdm_identified_fits")
 
 # %% [markdown]
 # *Fig. 5.2 analogue.* Data (dots, on the measured stepped-sine grid) and the
@@ -467,6 +469,7 @@ for col, name in enumerate(structures):
               note="identified base + identified alpha through the Fig. 5.1 LFT vs the modified-structure data "
                    "(relative 2-norm over all channels and frequencies; the data carry the measurement noise)")
 plt.tight_layout(); plt.show()
+res.figure_caption("sdm_mass_modified")
 
 # %% [markdown]
 # *Fig. 5.3 analogue.* The mass-modified structures (0.3 at $m_2$): data
@@ -587,6 +590,7 @@ plot_frf_magnitude(axes[1], w, {"Structure II alone": frd(models["II"], w)[:, 0,
                                 "joined, predicted from identified": H_pred[:, -1, -1]},
                    styles={"joined, predicted from identified": {"ls": "--"}}, title="Structure II: $f_1 \\to \\ddot x_1$")
 plt.tight_layout(); plt.show()
+res.figure_caption("sdm_predicted_coupling")
 
 # %%
 e_low = max(abs(H_pred[0, 0, 0] / H_exact[0, 0, 0] - 1), abs(H_pred[0, -1, -1] / H_exact[0, 2, 2] - 1))

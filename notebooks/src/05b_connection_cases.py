@@ -188,6 +188,7 @@ for row, case in enumerate((1, 2)):
                            styles={"data": {"ls": "none", "marker": ".", "ms": 3, "color": "0.5"}},
                            title=f"Case {case}, accel. 2, direction {d}")
 plt.tight_layout(); plt.show()
+res.figure_caption("str2_fixture_fits")
 
 # %% [markdown]
 # *Figs. 5.6–5.7 analogue.* Str2 accelerometer #2 over the actuator
@@ -345,6 +346,7 @@ for k, case in enumerate((1, 2)):
                                    "modified, LFT of identified model": exact_frf(modS, w)[:, :2, :1]},
                   styles={"original data": {"ls": ":"}}, title=f"Fig. 5.9: Str2 Case {case}, direction 1")
 plt.tight_layout(); plt.show()
+res.figure_caption("modified_rms")
 
 # %% [markdown]
 # ## The "experimental" joined system and the predictions (5.5.4, Table 5.6)
@@ -458,6 +460,7 @@ for k, case in enumerate((1, 2)):
                   styles={"original LSS (model)": {"ls": ":"}, "experimental combined": {"ls": "--"}},
                   title=f"Fig. 5.{10 + k}: combined behaviour, Case {case} (36 CFS channels)")
 plt.tight_layout(); plt.show()
+res.figure_caption("combined_rms")
 
 # %% [markdown]
 # The metric of each prediction, and each truth mode against the nearest
@@ -499,6 +502,7 @@ for row, case in enumerate((1, 2)):
                            styles={"experimental": {"ls": "--"}},
                            title=f"Fig. 5.{12 + row}: VC1 → Str2 accel. 2, dir. {d}")
 plt.tight_layout(); plt.show()
+res.figure_caption("str2_channel_predictions")
 
 # %% [markdown]
 # **What the simulation says about Case 2.**  The threaded rod and the
@@ -618,6 +622,7 @@ for col, d in enumerate((1, 2)):
     plot_frf_magnitude(axes[col + 1], w_exp, {"experimental": H_exp[:, o, 0], "improved Case 2": H_pred["2i"][:, o, 0]},
                        styles={"experimental": {"ls": "--"}}, title=f"Fig. 5.15: VC1 → Str2 accel. 2, dir. {d}")
 plt.tight_layout(); plt.show()
+res.figure_caption("improved_case2")
 
 # %% [markdown]
 # ## Beyond the thesis: Case 3, the fixture of 5.7
@@ -715,6 +720,7 @@ for ax, (o, i) in zip(axes, [("rotacc_r1_m1", "torque_r1_m1"), ("str2_acc2_d1", 
                        styles={"data": {"ls": "--"}, "|model - data|": {"ls": ":"}}, title=f"Case 3: {i} → {o}")
     log_frequency_axis(ax)
 plt.tight_layout(); plt.show()
+res.figure_caption("case3_fit")
 
 # %% [markdown]
 # Str2's five-direction port at the bolt (translations, twist and the two
@@ -805,6 +811,7 @@ plot_rms_sums(axes[0], w_exp, {"experimental combined": H_exp[:, :6], "predicted
 plot_frf_magnitude(axes[1], w_exp, {"experimental": H_exp[:, 7, 0], "predicted Case 3": H_pred[3][:, 7, 0]},
                    styles={"experimental": {"ls": "--"}}, title="Case 3: VC1 → Str2 accel. 2, dir. 1")
 plt.tight_layout(); plt.show()
+res.figure_caption("case3_prediction")
 
 # %% [markdown]
 # ## Section 5.7 — negative residual weights and unstable predictions

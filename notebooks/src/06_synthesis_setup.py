@@ -115,6 +115,7 @@ plot_frf_magnitude(ax, w62, {"acceleration sensed": h_acc, f"displacement sensed
                    title="Fig. 6.2 — comparison of sensing types (two-mode example)",
                    styles={f"displacement sensed × {scale:.3g}": {"ls": "--"}})
 plt.show()
+res.figure_caption("sensing_rolloff")
 
 # %% [markdown]
 # The two sensing types differ by exactly two zeros at the origin:
@@ -207,6 +208,7 @@ plot_frf_magnitude(ax, w_plot, {"identified model, unscaled": H_model_pm[:, k_ac
                    title="Fig. 6.4 — performance specification: proof mass 1 to accelerometer 4")
 log_frequency_axis(ax)
 plt.show()
+res.figure_caption("performance_spec")
 
 # %% [markdown]
 # ## 6.4.4 Additive uncertainty (Fig. 6.6)
@@ -233,6 +235,7 @@ plot_frf_magnitude(ax, w_plot, {"identified model vc1 → acc4": H_model_vc,
                    title="Fig. 6.6 — additive uncertainty for the CFS")
 log_frequency_axis(ax)
 plt.show()
+res.figure_caption("additive_uncertainty")
 
 # %%
 wa_dc, wa_inf = abs(closed_loop_frd(Wa2, np.array([1e-6]))[0, 0, 0]), abs(closed_loop_frd(Wa2, np.array([1e6]))[0, 0, 0])
@@ -319,6 +322,7 @@ ax.set_xlabel("frequency (rad/s)"); ax.set_ylabel("μ")
 ax.set_title("μ upper (solid) and lower (dashed) bounds per D-K iteration")
 ax.grid(True, which="both", alpha=0.3); ax.legend(fontsize="small")
 plt.show()
+res.figure_caption("dk_mu_bounds")
 
 # %% [markdown]
 # ### D-scales: data and fits (6.3.3, 6.5.5)
@@ -340,6 +344,7 @@ for k, ax in enumerate(axs):
     ax.set_xlabel("frequency (rad/s)"); ax.grid(True, which="both", alpha=0.3); ax.legend(fontsize="x-small")
 axs[0].set_ylabel("|d(jω)|")
 plt.show()
+res.figure_caption("dk_dscales")
 
 # %% [markdown]
 # ### What the record says
@@ -434,6 +439,7 @@ for ax, k, title in ((axs[0], 1, "robust performance μ"), (axs[1], 2, "robust s
     ax.legend(fontsize="x-small")
 axs[0].set_ylabel("μ upper bound")
 plt.show()
+res.figure_caption("mu_grid_resolution")
 
 # %% [markdown]
 # How much the coarse grid misses, per loop and measure:
@@ -493,6 +499,7 @@ ax.axhline(hsv_threshold, color="r", ls="--", label="threshold $10^{-4}$")
 ax.set_xlabel("state"); ax.set_ylabel("Hankel singular value"); ax.grid(True, which="both", alpha=0.3)
 ax.set_title("Hankel singular values of the kept controller (7.2.2)"); ax.legend()
 plt.show()
+res.figure_caption("controller_hankel")
 print(f"controller states: {K_impl.nstates} before, {red.K.nstates} after reduction "
       f"({red.n_unstable} unstable states kept exactly; {int(np.sum(red.hsv < 1e-10))} HSVs below 1e-10, "
       f"i.e. non-minimal states); H∞ error bound {red.error_bound:.3g}")
@@ -588,6 +595,7 @@ plot_frf_magnitude(ax, w_eval, {"open loop (truth)": r_ol, "closed loop, impleme
                    title="Voice-coil controller on the truth (cf. Fig. 7.1)")
 log_frequency_axis(ax)
 plt.show()
+res.figure_caption("synthesis_closed_loop")
 
 # %%
 pk = response_peaks(r_ol, prominence=0.3)

@@ -204,6 +204,7 @@ plot_log_magnitude(ax, w_eval, {"open loop (truth)": r_ol, "closed loop (truth, 
                    styles={"open loop (truth)": {"ls": "--"}}, ylabel="RMS sum, acc 4–6 / pm 1",
                    title="Fig. 7.1 — best voice-coil controller (truth CFS)")
 plt.show()
+res.figure_caption("voice_coil_rms")
 
 # %%
 show_table([[m + 1, pr_nom.mode_freqs[m], pr_nom.open_peak[m], pr_nom.closed_peak[m], pr_nom.ratio[m],
@@ -331,6 +332,7 @@ sty = {"open loop (truth)": {"ls": "--"}}
 plot_log_magnitude(axs[0], w_eval, c62, styles=sty, title="Fig. 7.2 — proof mass 1 to accelerometer 6")
 plot_frf_phase(axs[1], w_eval, c62, styles=sty)
 plt.show()
+res.figure_caption("voice_coil_pm1_acc6")
 
 # %% [markdown]
 # ### Fig. 7.3 analogue: all six accelerometers
@@ -347,6 +349,7 @@ plot_log_magnitude(ax, w_eval, {"open loop, all six": r_ol6, "closed loop, all s
                    styles={"open loop, all six": {"ls": "--"}, "closed loop, acc 1–3 only": {"ls": ":"}},
                    ylabel="RMS sum / pm 1", title="Fig. 7.3 — response at all accelerometers (truth)")
 plt.show()
+res.figure_caption("voice_coil_all_sensors")
 
 # %%
 pr6 = peak_reduction(w_eval, cl.frd_open, cl.frd, f_id)
@@ -385,6 +388,7 @@ plot_log_magnitude(ax, w_eval, {"open loop, all six": r_ol6, "closed loop, all s
                            "best controller, acc 1–3 only": {"ls": "-.", "lw": 0.8}},
                    ylabel="RMS sum / pm 1", title="Fig. 7.4 — less performance specified (truth)")
 plt.show()
+res.figure_caption("voice_coil_less_performance")
 
 # %%
 pr74 = peak_reduction(w_eval, cl74.frd_open[:, 3:6], cl74.frd[:, 3:6], f_id)
@@ -627,6 +631,7 @@ for row, (key, (label, _)) in enumerate(designs.items()):
                            title=f"Fig. {figno[key]} {label}: {name}" + ("" if lp.stable else " — UNSTABLE"))
 plt.tight_layout()
 plt.show()
+res.figure_caption("docking_controllers")
 
 # %% [markdown]
 # Per loop: stability, the poles nearest the imaginary axis and the peak
@@ -799,6 +804,7 @@ curves.update({f"closed loop, {1000 * mkg:.0f} g": rms_sum(mass_eval[mkg].loop.f
 plot_log_magnitude(ax, w_eval, curves, styles={"open loop, unmodified (truth)": {"ls": "--"}},
                    ylabel="RMS sum acc 4–6 / pm 1", title="Fig. 7.10 — controller designed with 953 g, mass-modified truth")
 plt.show()
+res.figure_caption("mass_modified_cfs")
 
 # %%
 band_hi = (w_eval >= 15.0) & (w_eval <= 45.0)
@@ -888,6 +894,7 @@ curves.update({f"closed, {a:g} N" + (" (stroke limit)" if a == max(pm_amplitudes
 plot_log_magnitude(axs[1], r_mid.omega, curves, styles={"open loop": {"ls": "--"}}, ylabel="RMS sum, all six acc / vc 1",
                    title="Fig. 7.5 — through the nonlinear proof masses (chirp)", xlim=(2.0, 60.0))
 plt.show()
+res.figure_caption("proof_mass_controller")
 
 # %%
 rows = [["linear truth", "—", "—", float(np.min(pr_pm_lin.ratio[:3])), float(pr_pm_lin.ratio[0]), False]]
@@ -944,6 +951,7 @@ plot_log_magnitude(ax, w76, {"experiment (nonlinear, bearing noise)": fr76.H[:, 
                    styles={"friction/noise-free reference": {"ls": ":"}, "identified model": {"ls": "--"}},
                    title="Fig. 7.6 — proof mass 1 to accelerometer 4 (colocated)", xlim=(1.0, 60.0))
 plt.show()
+res.figure_caption("colocated_pm_acc")
 lo = (w76 >= 1.0) & (w76 <= 5.0)
 dev = float(np.median(np.abs(fr76.H[lo, 3, 0] / fr76.H_ref[lo, 3, 0] - 1)))
 print(f"median relative deviation of the measured colocated FRF from the reference, 1-5 rad/s: {dev:.2f}")
@@ -988,6 +996,7 @@ plot_mu_curves(ax, w_mu_grid, {"full complex 2×2 docking block (thesis)": mu_fu
                        "real repeated scalar δI (mixed μ, lower)": {"ls": "-.", "lw": 1}},
                title="Controller (b): μ with three docking-block structures")
 plt.show()
+res.figure_caption("docking_block_structures")
 show_table([["full complex (thesis)", mu_full.upper.max()], ["complex repeated scalar", mu_rc.upper.max()],
             ["real repeated scalar (mixed)", mu_rr.upper.max()],
             ["real repeated scalar, lower bound", mu_rr.lower.max()]], ["docking block", "μ peak"],
@@ -1079,6 +1088,7 @@ plot_time_series(axs, {label: (sm.t, sm.y[:, [i_s2, 4]]) for label, sm in sims.i
                  ("Str2 accelerometer 2, direction 1 (m/s²)", "CFS accelerometer 5 (m/s²)"),
                  title="Str2 docks at the dashed line; 200 Hz loop on the truth", event_time=sims["open loop"].t_switch)
 plt.show()
+res.figure_caption("docking_time_domain")
 
 # %%
 rows = []

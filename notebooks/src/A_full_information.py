@@ -286,6 +286,7 @@ fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
 plot_fi_gamma_scans(axes, scans, ratio, above)
 fig.suptitle("Fig. i.1 Hamiltonian and its Riccati solution $X_\\infty$ versus $\\gamma$")
 plt.tight_layout(); plt.show()
+res.figure_caption("fi_gamma_scans")
 
 # %% [markdown]
 # *Figure: the Hamiltonian of Fig. i.1 as $\gamma$ decreases to the FI bound
@@ -568,6 +569,7 @@ fig, axes = plt.subplots(1, 2, figsize=(12, 4))
 plot_compensator_sweep(axes, sweep, gamma_opt, gamma_lo)
 fig.suptitle("Appendix i.4: what the separate FI and OE derivations miss")
 plt.tight_layout(); plt.show()
+res.figure_caption("compensator_sweep")
 
 # %%
 above = sweep.gamma > gamma_opt * (1 + 1e-6)
