@@ -82,6 +82,10 @@ Chapters 6-7 and Appendix i -- robust control ("which controller, and does it su
 * :mod:`cfs_support.docking` -- the docking uncertainty of 7.3.1.
 * :mod:`cfs_support.docking_simulation` -- the time-domain docking simulation
   of 7.3.2.
+* :mod:`cfs_support.docking_map` -- implemented controllers over a grid of
+  docked plants (Str2's orientation, stiffness, damping, mass) and the
+  mechanism: the modal loop gain and root locus of the Str2 mode (7.3.2,
+  Fig. 7.11).
 * :mod:`cfs_support.evaluation` -- Chapter 7 evaluation of closed loops: peak
   reduction and least-damped poles.
 * :mod:`cfs_support.stability` -- stable / marginally stable / unstable, with a

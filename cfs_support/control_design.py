@@ -27,7 +27,7 @@ one function per step:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -533,3 +533,102 @@ def stability_near_mode(case: tuple[control.StateSpace, float], controllers: Seq
         out.append((bool(loop.stable), least_damped_near(loop.poles, float(omega_mode), dt=1 / fs,
                                                          halfwidth=halfwidth)[1]))
     return out
+
+
+# ---------------------------------------------------------------------------
+# Design (b) by the thesis's procedure: lower the performance weight until mu <= 1
+# ---------------------------------------------------------------------------
+__all__ += ["LevelSearch", "robust_performance_level"]
+
+
+@dataclass
+class LevelSearch:
+    """Result of :func:`robust_performance_level`.
+
+    Attributes
+    ----------
+    level : float
+        The highest level tried whose design has ``mu_peak <= target`` (the
+        lowest level tried if none has).
+    design : Design
+        The design at ``level``.
+    met : bool
+        A design with ``mu_peak <= target`` was found (``level`` certified).
+    levels, mu_peaks : list of float
+        Every level tried and its design's mu peak, in the order tried.
+    """
+
+    level: float
+    design: Design
+    met: bool
+    levels: list
+    mu_peaks: list
+
+
+def robust_performance_level(design_at: Callable[[float], Design], *, high: float = 1.0, low: float = 0.1,
+                             n_steps: int = 4, target: float = 1.0) -> LevelSearch:
+    """Lower the performance level until the design's mu peak is at most ``target`` (6.5.3, 7.3.2).
+
+    The thesis's procedure for a robust controller: the performance weight is
+    scaled back until robust performance holds, ``mu <= 1`` ("because of the
+    larger specified uncertainties, desired performance is scaled back in the
+    synthesis setup", 7.3.2).  The level is a positive scale of the
+    performance weight; ``design_at(level)`` runs the synthesis (e.g.
+    :func:`design_controller` with the disturbance gain times ``level``).
+    ``high`` is tried first (kept if it meets the target), then ``low`` (if it
+    fails, nothing lower is searched: ``met`` is False), then ``n_steps``
+    bisections in ``log(level)`` between the highest passing and the lowest
+    failing level.  The mu peak need not be monotone in the level (each D-K
+    run is a local search); bisection keeps a passing level passing.
+
+    Parameters
+    ----------
+    design_at : callable
+        ``design_at(level) -> Design``.
+    high, low : float
+        Bracket of levels, ``0 < low < high`` (default 1 = the nominal level).
+    n_steps : int
+        Bisection steps (>= 0).
+    target : float
+        mu bound (default 1: robust performance).
+
+    Returns
+    -------
+    LevelSearch
+
+    Raises
+    ------
+    ValueError
+        For a bad bracket, ``n_steps`` or ``target``.
+    """
+    if not callable(design_at):
+        raise TypeError(f"design_at must be callable, got {type(design_at).__name__}")
+    if not (np.isfinite(low) and np.isfinite(high) and 0 < low < high):
+        raise ValueError(f"need 0 < low < high, got low={low!r}, high={high!r}")
+    if isinstance(n_steps, bool) or int(n_steps) != n_steps or n_steps < 0:
+        raise ValueError(f"n_steps must be a non-negative integer, got {n_steps!r}")
+    if not (np.isfinite(target) and target > 0):
+        raise ValueError(f"target must be a positive mu bound, got {target!r}")
+    levels, mus = [], []
+
+    def run(level):
+        d = design_at(float(level))
+        levels.append(float(level))
+        mus.append(float(d.mu_peak))
+        return d
+
+    d_hi = run(high)
+    if d_hi.mu_peak <= target:
+        return LevelSearch(float(high), d_hi, True, levels, mus)
+    d_lo = run(low)
+    if d_lo.mu_peak > target:
+        return LevelSearch(float(low), d_lo, False, levels, mus)
+    ok, ok_d, bad = float(low), d_lo, float(high)
+    for _ in range(int(n_steps)):
+        mid = float(np.sqrt(ok * bad))
+        d = run(mid)
+        if d.mu_peak <= target:
+            ok, ok_d = mid, d
+        else:
+            bad = mid
+    return LevelSearch(ok, ok_d, True, levels, mus)

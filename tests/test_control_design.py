@@ -225,3 +225,29 @@ def test_stability_near_mode_matches_the_loop_and_least_damped_pole():
     assert out[1][0] and out[1][1] == pytest.approx(z_open, rel=1e-6)
     with pytest.raises(TypeError, match="pair"):
         cd.stability_near_mode(G, [Kd])
+
+
+def _fake_design(mu):
+    return cd.Design(setup=None, dk=None, K=None, mu_peak=float(mu))
+
+
+@pytest.mark.parametrize("n_steps", [0, 3, 6])
+def test_robust_performance_level_brackets_the_mu_1_level(n_steps):
+    """mu = 2 level (monotone): the level found passes, and the bracket shrinks as 10**(1/2**n)."""
+    s = cd.robust_performance_level(lambda lv: _fake_design(2.0 * lv), high=1.0, low=0.1, n_steps=n_steps)
+    assert s.met and s.design.mu_peak <= 1.0 and s.level <= 0.5
+    assert s.level >= 0.5 / 10.0 ** (1.0 / 2 ** n_steps) * (1 - 1e-12)
+    assert s.levels[:2] == [1.0, 0.1] and len(s.levels) == 2 + n_steps
+    assert s.mu_peaks == [2.0 * lv for lv in s.levels]
+
+
+def test_robust_performance_level_ends():
+    s = cd.robust_performance_level(lambda lv: _fake_design(0.9), n_steps=4)
+    assert s.met and s.level == 1.0 and s.levels == [1.0]          # the nominal level already meets mu <= 1
+    s = cd.robust_performance_level(lambda lv: _fake_design(1.5), low=0.2, n_steps=4)
+    assert not s.met and s.level == 0.2 and s.levels == [1.0, 0.2]  # never met: says so
+    for kw in ({"low": 0.0}, {"low": 2.0}, {"n_steps": -1}, {"n_steps": 1.5}, {"target": 0.0}):
+        with pytest.raises(ValueError):
+            cd.robust_performance_level(lambda lv: _fake_design(1.0), **kw)
+    with pytest.raises(TypeError, match="callable"):
+        cd.robust_performance_level(None)

@@ -480,3 +480,27 @@ def test_public_kinematic_maps(params):
         str2.sensor_rows(params, 3)
     with pytest.raises(ValueError, match="c1 must be a finite height"):
         str2.top_face_map(float("nan"))
+
+
+def test_orientation_rotates_the_attachment_only(params, bolted):
+    """orientation=0 is today's result bit for bit; the bolt ties CFS (x, y) to R(angle) times Str2's (d1, d2)."""
+    G0 = str2.str2_bolted_to_cfs(params, orientation=0.0)
+    for X, Y in ((G0.A, bolted.A), (G0.B, bolted.B), (G0.C, bolted.C), (G0.D, bolted.D)):
+        assert np.array_equal(np.asarray(X), np.asarray(Y))
+    a0 = str2.str2_bolted_mdk(params)
+    for ang in (0.4, math.pi / 2):
+        a = str2.str2_bolted_mdk(params, orientation=ang)
+        n_cfs = a["L"].shape[0] - len(a["keep"])
+        E2 = np.hstack([np.zeros((len(a["keep"]), n_cfs)), np.eye(len(a["keep"]))])
+        top = str2.top_face_map(a["str2"]["c1"])[:, a["keep"]] @ E2 @ a["L"]   # Str2 frame (d1, d2, twist)
+        c, s = math.cos(ang), math.sin(ang)
+        scale = np.max(np.abs(top))
+        assert np.allclose(a["C_bc"][:2], np.array([[c, -s], [s, c]]) @ top[:2], atol=1e-12 * scale)
+        assert np.allclose(a["C_bc"][2], top[2], atol=1e-12 * scale)
+        assert not np.allclose(a["M"], a0["M"])
+    # a half turn maps (d1, d2) -> (-d1, -d2): Str2 is symmetric under it, so the docked modes are the same
+    w0 = np.sort(np.abs(np.linalg.eigvals(np.asarray(bolted.A))))
+    wpi = np.sort(np.abs(np.linalg.eigvals(np.asarray(str2.str2_bolted_to_cfs(params, orientation=math.pi).A))))
+    assert np.allclose(wpi, w0, rtol=1e-7)
+    with pytest.raises(ValueError, match="orientation"):
+        str2.str2_bolted_mdk(params, orientation=float("nan"))

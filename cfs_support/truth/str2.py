@@ -937,6 +937,26 @@ def _str2_reduced(p, attachment, modification_mass=0.0, modification_at=1):
     return d["M"][ix], d["D"][ix], d["K"][ix], T, keep, d
 
 
+def _oriented(T, orientation):
+    """Rotate the interface map's translation rows by ``orientation`` about the vertical.
+
+    Str2's direction 1 then points at angle ``orientation`` (rad, counter-
+    clockwise seen from above) from the CFS ``x`` axis (Fig. 5.5): the CFS
+    ``x, y`` of the attachment point are ``R(orientation)`` times Str2's
+    direction-1/2 translations.  Str2's own matrices, sensors and forces stay
+    in its own frame (its gravity terms are isotropic about the vertical).
+    ``orientation == 0`` returns ``T`` itself (the unrotated result, bit for bit).
+    """
+    if isinstance(orientation, bool) or not np.isscalar(orientation) or not np.isfinite(orientation):
+        raise ValueError(f"orientation must be a finite angle in rad, got {orientation!r}")
+    if orientation == 0:
+        return T
+    c, s = math.cos(float(orientation)), math.sin(float(orientation))
+    T = T.copy()
+    T[:2] = np.array([[c, -s], [s, c]]) @ T[:2]
+    return T
+
+
 def _check_no_gravity_stiffening(flag):
     if flag:
         raise ValueError(
@@ -946,7 +966,8 @@ def _check_no_gravity_stiffening(flag):
 
 
 def str2_bolted_mdk(params: dict[str, Any] | None = None, cfs_params: dict[str, Any] | None = None,
-                    attachment: str = "bolt", gravity_stiffening: bool = False) -> dict[str, Any]:
+                    attachment: str = "bolt", gravity_stiffening: bool = False,
+                    orientation: float = 0.0) -> dict[str, Any]:
     """Reduced M, D, K of the CFS with Str2 attached at the bottom-plate centre.
 
     Parameters
@@ -971,6 +992,11 @@ def str2_bolted_mdk(params: dict[str, Any] | None = None, cfs_params: dict[str, 
         Str2 is only mass #1's share (~0.73 of 1.48 kg), so the stiffening
         would be silently wrong; it needs an explicit hanging-mass argument
         in :mod:`cfs_support.truth`.
+    orientation : float
+        Angle (rad) of Str2's principal bending axes about the vertical: its
+        direction 1 points at this angle from the CFS ``x`` axis (Fig. 5.5;
+        default 0: direction 1 = CFS ``x``).  Rotates only the attachment
+        map; Str2's sensors and forces stay in its own frame.
 
     Returns
     -------
@@ -984,6 +1010,7 @@ def str2_bolted_mdk(params: dict[str, Any] | None = None, cfs_params: dict[str, 
     p = _resolve(params)
     _check_no_gravity_stiffening(gravity_stiffening)
     M2, D2, K2, T, keep, d = _str2_reduced(p, attachment)
+    T = _oriented(T, orientation)
     a = cfs.bolted_assembly(M2, D2, K2, T, cfs_params, constrain=("x", "y", "theta"),
                               gravity_stiffening=gravity_stiffening)
     L = a["L"]
@@ -1005,7 +1032,7 @@ def str2_bolted_to_cfs(params: dict[str, Any] | None = None, cfs_params: dict[st
                        attachment: str = "bolt", direction: int | str = "both",
                        str2_inputs: bool = False, proof_mass_input: str = "displacement",
                        gravity_stiffening: bool = False, cross_axis: bool = True,
-                       antialias: bool = False) -> control.StateSpace:
+                       antialias: bool = False, orientation: float = 0.0) -> control.StateSpace:
     """StateSpace of the CFS truth with Str2 bolted on (the 5.5.4 experiment).
 
     Built with :func:`cfs_support.truth.cfs_truth_with_structure` (exact
@@ -1029,6 +1056,9 @@ def str2_bolted_to_cfs(params: dict[str, Any] | None = None, cfs_params: dict[st
         Put the 4-pole 100 Hz Butterworth (3.4.3, 5.5.1) on *every* output,
         CFS and Str2 accelerometers alike (default False, as
         :func:`cfs_support.truth.cfs_truth`).
+    orientation : float
+        Angle (rad) of Str2's direction 1 from the CFS ``x`` axis, see
+        :func:`str2_bolted_mdk` (default 0).
 
     Returns
     -------
@@ -1041,6 +1071,7 @@ def str2_bolted_to_cfs(params: dict[str, Any] | None = None, cfs_params: dict[st
     _check_no_gravity_stiffening(gravity_stiffening)
     dirs = _directions(direction)
     M2, D2, K2, T, keep, _ = _str2_reduced(p, attachment)
+    T = _oriented(T, orientation)
     C2 = np.vstack([sensor_rows(p, dd, cross_axis)[:, keep] for dd in dirs])
     out_names = [f"str2_acc{k}_d{dd}" for dd in dirs for k in (1, 2)]
     B2 = in_names = None

@@ -81,7 +81,17 @@ str2_band = (1.0, 60.0)  # rad/s
 # --- docking controllers and the docked truth (7.3.2)
 robust_levels = 0.10     # 7.3.2, Fig. 7.13: 10 % additive and 10 % multiplicative
 f_nyquist_keep = 90.0    # Hz: truth modes above are residualised for the 200 Hz loop (see text)
-str2_strip_factors = [0.88, 0.92, 1.0, 1.04]   # Str2 strip thickness factors of the docking sensitivity study
+# --- design (b) by the thesis's procedure: lower the performance level until mu <= 1 (7.3.2)
+level_low = 0.1          # lowest performance level (x disturbance_gain) searched
+level_steps = 5          # bisection steps in log(level)
+level_n_iter = 2         # K-steps of the D-K iteration per level tried
+# --- the docking map (beyond the thesis): the uncertain parameters of the docked Str2
+map_orientations_deg = [0.0, 30.0, 60.0, 90.0, 120.0, 150.0]   # Str2's direction 1 from the CFS x axis (Fig. 5.5)
+map_thickness = [0.88, 0.94, 1.0, 1.06]   # strip thickness factors: Str2's stiffness (its flexible mode)
+map_damping = [0.25, 1.0, 4.0]            # factors on Str2's strip damping (1: the truth's 1 % clamped)
+map_mass = [0.9, 1.0, 1.1]                # factors on Str2's two block masses
+map_levels = [0.5, 2.0, 4.0]              # performance levels (x disturbance_gain) of further nominal designs
+plausible_band = (10.6, 12.2)             # rad/s: the span of the thesis's Str2 mode figures (5.5.1, 5.6, Table 5.6)
 # --- proof-mass control (7.2.4)
 pm_id_max_nfev = 20      # evaluations to add the proof-mass columns 2-3 to the identified model
 pm_noise_level = 1.0     # sensor-noise weight of the proof-mass design (see text: the roll-off it buys)
@@ -110,19 +120,20 @@ from slycot.exceptions import SlycotResultWarning
 from cfs_support import connection as cn
 from cfs_support import control_design as cd
 from cfs_support import docking as dkg
+from cfs_support import docking_map as dmap
 from cfs_support import docking_simulation as dsim
 from cfs_support import modal_weights as mw
 from cfs_support import synthesis as sp
 from cfs_support.assembly import Port, add_mass, connect_lft, modal_properties
 from cfs_support.dk import closed_loop_frd, to_mu_structure
 from cfs_support.evaluation import least_damped_near, nearest_axis_poles, peak_reduction
+from cfs_support.implementation import implement_controller
 from cfs_support.experiment import exact_frf, pseudo_random, with_relative_noise
 from cfs_support.identification import fit_modal
 from cfs_support.mu import mu_bounds, mu_upper_bound
 from cfs_support.plotting import (plot_frf_phase, plot_log_magnitude, plot_mu_curves, plot_time_series, rms_sum,
                                   show_table)
 from cfs_support.results import Results, rel_norm_diff, thesis_values
-from cfs_support.sweep import sweep
 from cfs_support.synthesis import synthesis_setup
 from cfs_support.systems import subsystem
 from cfs_support.uff import read_frf_uff
@@ -588,13 +599,44 @@ print(f"docking_extremes: original at δ = {ext.delta_original:+g}, docked at δ
 spec_full = dkg.structural_spec(P_hat, kind="full")
 hat_kw = {**setup_kw, "measured_outputs": [0, 1, 2], "performance_outputs": [0, 1, 2]}
 t0 = time.perf_counter()
-des_rob = cd.design_controller(P_hat, w_mu_grid, structural=spec_full, **design_kw, **hat_kw)
+design_b_at = lambda level, n_it: cd.design_controller(   # noqa: E731
+    P_hat, w_mu_grid, structural=spec_full, **{**design_kw, "n_iter": n_it},
+    **{**hat_kw, "disturbance_gain": level * disturbance_gain})
+level_search = cd.robust_performance_level(partial(design_b_at, n_it=level_n_iter), high=1.0, low=level_low,
+                                           n_steps=level_steps)
+des_rob = (level_search.design if level_n_iter == n_iter else design_b_at(level_search.level, n_iter))
 t_b = time.perf_counter() - t0
 t0 = time.perf_counter()
 des_big = cd.design_controller(G_nom, w_mu_grid, **design_kw,
                                **{**setup_kw, "additive": robust_levels, "multiplicative": robust_levels})
 t_c = time.perf_counter() - t0
 print(f"designs: (b) {t_b:.1f} s, (c) {t_c:.1f} s")
+
+# %% [markdown]
+# ### Design (b) by the thesis's procedure: the performance level for μ ≤ 1
+#
+# The thesis designs (b) with "the same additive and multiplicative
+# descriptions, but adding in the structural uncertainty", and scales the
+# desired performance back where the uncertainty demands it (7.3.2).  Here the
+# performance weight (the disturbance-weight gain of Fig. 6.4, times a
+# *level*) is lowered from the nominal level 1 by bisection in log(level)
+# until the μ peak of the D-K design on P̂ is at most 1
+# (`control_design.robust_performance_level`; `level_n_iter` K-steps per
+# level tried); (b) below is the design at the level found.
+
+# %%
+show_table([[lv, mu_lv, mu_lv <= 1.0] for lv, mu_lv in zip(level_search.levels, level_search.mu_peaks)],
+           ["performance level (× disturbance gain)", "μ peak", "μ ≤ 1"],
+           caption=f"Design (b): levels tried; kept level {level_search.level:.3g} "
+                   f"({'μ ≤ 1 reached' if level_search.met else 'μ ≤ 1 NOT reached in the bracket'}), "
+                   f"final design ({n_iter} K-steps) μ peak {des_rob.mu_peak:.3f}")
+res.claim("fig_7_12.level_for_mu_1", float(level_search.level), tol=1.0,
+          note=f"performance level (x the nominal disturbance gain {disturbance_gain:g}) at which design (b) on P_hat "
+               f"reaches mu <= 1 ({'reached' if level_search.met else 'not reached down to the lowest level tried'}); "
+               "informative, passes if <= 1 (the search starts at 1)")
+res.claim("fig_7_12.nominal_level_robust", bool(level_search.met and level_search.level >= 1.0), expected=True,
+          note="the thesis's (b) used the same weights as the nominal controller (7.3.2 mentions scaling back only for "
+               f"(c)); here mu <= 1 needs level {level_search.level:.3g} (1 = the nominal level)")
 
 # %% [markdown]
 # Each controller implemented once and run on the truth CFS and on the
@@ -717,59 +759,210 @@ for key, (label, _) in designs.items():
 show_table(rows, ["loop", "ω (rad/s)", "ζ"], caption="Least-damped pole near the Str2 mode (bolted truth)")
 
 # %% [markdown]
-# Is that outcome an accident of the simulated Str2's tuning?  Its bolted
-# flexible mode (the docked-modes table above) sits above the thesis's
-# 11.0 rad/s (the two published figures of 5.5.1 and 5.6 cannot both be
-# met, see `str2.default_parameters`).
-# The same three implemented controllers on bolted truths whose strips are
-# thinner or thicker (`str2.scaled_strips`: the flexible mode moves through
-# the thesis's value), labelled truth-side evaluations:
+# ### Beyond the thesis: the docking map
+#
+# Is that outcome an accident of the simulated Str2?  The thesis gives
+# Str2's mass and modes but not its damping, and the orientation of its
+# bending axes relative to the CFS axes (Fig. 5.5) is an assumption of the
+# truth.  The implemented controllers — (a) at the thesis's weights, nominal
+# designs at other performance levels, (b) and (c) — are run on a grid of
+# bolted truths (`docking_map.docking_map`, through the one parallel map
+# `cfs_support.sweep`): Str2's **orientation** (the angle of its direction 1
+# from the CFS x axis, `str2_bolted_to_cfs(orientation=...)`), its
+# **stiffness** (strip thickness, `str2.scaled_strips`: the flexible mode
+# moves through the thesis's 11 rad/s), its **damping** (a factor on the
+# strips' damping) and its **mass** (a factor on the two blocks).  Each point
+# is the 200 Hz loop with the one-sample delay, judged by
+# `cfs_support.stability`; the Str2 mode's closed-loop damping is that of the
+# least-damped pole within 1.5 rad/s of the plant's own Str2 mode.  The
+# plant factory below is the only truth-side code (labelled); the map module
+# never sees the truth.
 
 # %%
-strips = [str2.scaled_strips(thickness_factor=fac) for fac in str2_strip_factors]   # truth side (evaluation only)
-sens_modes = [str2.bolted_flexible_mode(p_s)[0] for p_s in strips]
-sens_truths = [cd.residualize_fast_modes(str2.str2_bolted_to_cfs(params=p_s), f_nyquist_keep)[0] for p_s in strips]
-case = partial(cd.stability_near_mode, controllers=[evals[key][0].Kd for key in designs], fs=fs,
-               **{**loop46, "omega": None})
-sens = sweep(case, list(zip(sens_truths, sens_modes)), names=[f"strips x{fac:g}" for fac in str2_strip_factors],
-             desc="docking sensitivity")
-rows = [[fac, w_s, *[v for pair in out for v in pair]] for fac, w_s, out in zip(str2_strip_factors, sens_modes, sens)]
+str2_base = str2.load_parameters()    # truth side (evaluation only)
+
+
+def str2_point_params(thickness, damping, mass):
+    """Str2 truth parameters at one map point (truth side): strip thickness, strip damping, block masses."""
+    p = json.loads(json.dumps(str2_base))
+    for blk in p["blocks"]:                      # the fasteners keep their mass: the total moves with the blocks
+        p["total_mass_target"] += (mass - 1.0) * blk["mass"]
+        blk["mass"] *= mass
+    for key in ("beta_dir1", "beta_dir2"):
+        p["strips"][key] *= damping
+    return str2.scaled_strips(p, thickness_factor=thickness)
+
+
+def docked_truth(orientation, thickness, damping, mass):
+    """The bolted truth at one map point (truth side), residualised above f_nyquist_keep, and its Str2 mode."""
+    p = str2_point_params(thickness, damping, mass)
+    plant = cd.residualize_fast_modes(str2.str2_bolted_to_cfs(params=p, orientation=orientation), f_nyquist_keep)[0]
+    return dmap.DockedPoint(plant, str2.bolted_flexible_mode(p)[0])
+
+
+# %%
+t0 = time.perf_counter()
+level_designs = {lv: cd.design_controller(G_nom, w_mu_grid, **design_kw,
+                                          **{**setup_kw, "disturbance_gain": lv * disturbance_gain})
+                 for lv in map_levels}
+ctrl = {"(a) nominal": evals["a"][0].Kd}
+ctrl.update({f"nominal, level ×{lv:g}": implement_controller(d.K, fs=fs, hsv_threshold=hsv_threshold)[0]
+             for lv, d in level_designs.items()})
+ctrl.update({"(b) docking block": evals["b"][0].Kd, "(c) 10 % + 10 %": evals["c"][0].Kd})
+print(f"nominal designs at levels {map_levels}: {time.perf_counter() - t0:.1f} s; μ peaks "
+      f"{[round(d.mu_peak, 3) for d in level_designs.values()]}")
+map_axes = {"orientation": np.deg2rad(map_orientations_deg), "thickness": map_thickness, "damping": map_damping,
+            "mass": map_mass}
+t0 = time.perf_counter()
+dock_map = dmap.docking_map(docked_truth, map_axes, ctrl, **{**loop46, "omega": None})
+print(f"docking map: {len(dock_map.points)} points x {len(ctrl)} controllers in {time.perf_counter() - t0:.1f} s")
+
+# %%
+plausible = (dock_map.open_frequency >= plausible_band[0]) & (dock_map.open_frequency <= plausible_band[1])
+at_model_orientation = dock_map.values("orientation") == 0.0
+rows = []
+for name in dock_map.controllers:
+    j = dock_map.controllers.index(name)
+    worst = int(np.argmax(dock_map.mode_real[:, j]))
+    rows.append([name, dock_map.fraction_unstable(name), dock_map.fraction_unstable(name, plausible),
+                 dock_map.fraction_unstable(name, plausible & at_model_orientation),
+                 float(np.min(dock_map.mode_damping[:, j])), float(np.max(dock_map.max_real[:, j])),
+                 ", ".join(f"{k} {np.rad2deg(v) if k == 'orientation' else v:g}" for k, v in dock_map.points[worst].items())])
+show_table(rows, ["controller", "unstable fraction (whole map)",
+                  f"unstable, plausible points (Str2 mode {plausible_band[0]:g}–{plausible_band[1]:g} rad/s)",
+                  "unstable, plausible at the modelled orientation 0°", "least ζ near the Str2 mode",
+                  "largest Re s (1/s)", "point of least ζ (orientation in °)"],
+           caption=f"Docking map: {len(dock_map.points)} bolted truths "
+                   f"(Str2 mode {dock_map.open_frequency.min():.2f}–{dock_map.open_frequency.max():.2f} rad/s, "
+                   f"open-loop ζ {dock_map.open_damping.min():.4f}–{dock_map.open_damping.max():.4f})")
+
+# %%
+nominal_names = [n for n in dock_map.controllers if n.startswith("(a)") or n.startswith("nominal")]
+ori_deg = np.asarray(map_orientations_deg)
+fig, axs = plt.subplots(1, 2, figsize=(12, 4.2), sharey=True)
+for ax, name in zip(axs, ("(a) nominal", "(b) docking block")):
+    zg = dock_map.grid(name, "mode_damping")                    # (orientation, thickness, damping, mass)
+    w_g = dock_map.open_frequency.reshape(dock_map.shape)
+    for i_t, fac in enumerate(map_thickness):
+        i_d, i_m = list(map_damping).index(1.0) if 1.0 in map_damping else 0, len(map_mass) // 2
+        ax.plot(ori_deg, zg[:, i_t, i_d, i_m], marker="o",
+                label=f"strips ×{fac:g} (Str2 mode ≈ {np.mean(w_g[:, i_t, i_d, i_m]):.1f} rad/s)")
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.set_xlabel("Str2 orientation: direction 1 from the CFS x axis (°)")
+    ax.set_title(f"{name}: ζ of the Str2 mode in closed loop")
+axs[0].set_ylabel("closed-loop ζ near the Str2 mode (< 0: unstable)")
+axs[0].legend(fontsize=8)
+plt.tight_layout()
+plt.show()
 
 # %%
 t56_experiment_str2 = thesis_values("table_5_6")["experiment"]["str2_flexible_mode"]   # target (5.6)
-show_table(rows, ["strip thickness factor", "bolted Str2 mode (rad/s)", "(a) stable", "(a) ζ near Str2 mode",
-                  "(b) stable", "(b) ζ", "(c) stable", "(c) ζ"],
-           caption="Docked loops on bolted truths with a softer or stiffer Str2")
 res.claim("fig_7_11.docked_sensitivity.covers_thesis_mode",
-          bool(min(sens_modes) <= t56_experiment_str2 <= max(sens_modes)), expected=True,
-          note=f"the study's bolted Str2 modes {np.round(sens_modes, 3).tolist()} rad/s bracket the thesis's "
-               f"{t56_experiment_str2} rad/s")
+          bool(dock_map.open_frequency.min() <= t56_experiment_str2 <= dock_map.open_frequency.max()), expected=True,
+          note=f"the map's bolted Str2 modes ({dock_map.open_frequency.min():.3f}-{dock_map.open_frequency.max():.3f} "
+               f"rad/s) bracket the thesis's {t56_experiment_str2} rad/s")
+frac_a = dock_map.fraction_unstable("(a) nominal")
+res.claim("sec_7_3_2.docking_map.nominal_unstable_fraction", frac_a, tol=1.0,
+          note=f"fraction of the {len(dock_map.points)} map points where the nominal controller (a) (thesis weights) is "
+               "not stable on the bolted truth (informative; the thesis saw one point, unstable)")
+res.claim("sec_7_3_2.docking_map.nominal_unstable_plausible", bool(dock_map.fraction_unstable("(a) nominal", plausible) > 0),
+          expected=True,
+          note=f"(a) is unstable at some physically plausible point (Str2 mode within {plausible_band} rad/s, the span "
+               "of the thesis's Str2 figures; any orientation, damping x0.25-4, mass +-10 %): the thesis's outcome. "
+               "The band is the thesis's Str2 data, which the twin is calibrated to")
+res.claim("sec_7_3_2.docking_map.any_nominal_level_unstable",
+          bool(any(dock_map.fraction_unstable(n) > 0 for n in nominal_names)), expected=True,
+          note=f"some nominal design (performance levels 1 and {map_levels} x the thesis's) is unstable somewhere on the map")
+res.claim("sec_7_3_2.docking_map.robust_stable_at_modelled_orientation",
+          bool(dock_map.fraction_unstable("(b) docking block", plausible & at_model_orientation) == 0), expected=True,
+          note="(b) is stable at every plausible point with Str2 in the orientation its identified model has "
+               "(direction 1 = CFS x, as the fixture of 5.7 measured it): robust to the docking it was designed for")
+res.claim("sec_7_3_2.docking_map.robust_stable_everywhere",
+          bool(dock_map.fraction_unstable("(b) docking block") == 0), expected=True,
+          note=f"(b) stable over the whole map, orientation included (unstable fraction "
+               f"{dock_map.fraction_unstable('(b) docking block'):.3g}); the docking block of P_hat contains only the "
+               "identified Str2, in one orientation")
+
+# %% [markdown]
+# ### Why: the loop's gain and phase at the Str2 mode
+#
+# A root locus over the loop gain shows the mechanism ("the tail wagging the
+# dog").  With the controller's output scaled, $u = k\,K y$, the Str2 pole
+# starts at $k = 0$ at its open-loop place and moves as $k$ grows
+# (`docking_map.gain_locus`).  Its departure $ds/dk$ at $k = 0$ — the *modal
+# loop gain* — is exact (the delayed loop's matrix is affine in $k$): its
+# magnitude is how strongly the loop acts on the mode, its phase where it
+# pushes it (180°: pure damping; 0°: straight towards instability).  To
+# first order the mode is unstable at $k = 1$ when $\mathrm{Re}(ds/dk)$
+# exceeds the mode's own decay rate $\zeta\omega$: the loop's *gain* at the
+# mode against Str2's *damping*, with the *phase* deciding the sign.  Shown:
+# (a) at the default bolted truth, (a) at its least-damped map point and,
+# for each controller unstable somewhere on the map, its least-damped point.
+
+# %%
+default_point = dict(orientation=0.0, thickness=1.0, damping=1.0, mass=1.0)
+cases = [("(a) nominal", "default Str2", default_point)]
+j_a = dock_map.controllers.index("(a) nominal")
+cases.append(("(a) nominal", "least-damped map point", dock_map.points[int(np.argmax(dock_map.mode_real[:, j_a]))]))
+for name in dock_map.controllers:
+    j = dock_map.controllers.index(name)
+    if not np.all(dock_map.stable[:, j]):
+        cases.append((name, "least-damped map point", dock_map.points[int(np.argmax(dock_map.mode_real[:, j]))]))
+gains = np.linspace(0.0, 2.0, 101)
+loci = []
+for name, where, pt in cases:
+    dp = docked_truth(**pt)
+    loci.append((name, where, pt, dmap.gain_locus(dp.plant, ctrl[name], dp.mode_frequency, gains, **loop46)))
+
+# %%
+fig, ax = plt.subplots(figsize=(7.5, 5))
+for name, where, _pt, gl in loci:
+    line, = ax.plot(gl.s.real, gl.s.imag, label=f"{name}, {where}")
+    ax.plot(gl.s.real[0], gl.s.imag[0], "x", color=line.get_color())
+    k1 = int(np.argmin(np.abs(gl.gains - 1.0)))
+    ax.plot(gl.s.real[k1], gl.s.imag[k1], "o", color=line.get_color())
+ax.axvline(0.0, color="k", lw=0.8)
+ax.set_xlabel("Re s (1/s)")
+ax.set_ylabel("Im s (rad/s)")
+ax.set_title("Str2 pole as the loop gain k goes 0 (×) → 1 (●) → 2")
+ax.legend(fontsize=8)
+plt.show()
+rows = []
+for name, where, pt, gl in loci:
+    k1 = int(np.argmin(np.abs(gl.gains - 1.0)))
+    rows.append([name, where, np.rad2deg(pt["orientation"]), pt["thickness"], pt["damping"], pt["mass"],
+                 gl.s[0].real, gl.gain, gl.phase_deg, gl.predicted_real, gl.s[k1].real, gl.margin])
+show_table(rows, ["controller", "point", "orientation (°)", "strips ×", "damping ×", "mass ×", "open-loop Re s",
+                  "|ds/dk| (1/s)", "phase of ds/dk (°)", "Re s at k=1, first order", "Re s at k=1", "gain margin k"],
+           caption="The Str2 mode under the loop: modal loop gain (gain and phase) and the gain margin of the mode")
+res.claim("sec_7_3_2.docking_mechanism.first_order_sign",
+          all((r[9] < 0) == (r[10] < 0) for r in rows), expected=True,
+          note="for every locus shown, the first-order prediction Re s0 + Re(ds/dk) has the sign of the computed "
+               "Re s at k = 1: the modal loop gain (the loop's gain and phase at the Str2 mode against Str2's own "
+               "damping) explains the stability of the docked loop")
 
 # %% [markdown]
 # ### What comes out for the docking controllers
 #
-# * **(a) does not go unstable here.**  The thesis's best nominal controller
-#   destabilised the 11 rad/s Str2 mode; on the simulated CFS + Str2 the
-#   nominal controller is stable and even adds a little damping to that mode
-#   (table above; the claims `fig_7_11.docked.stable` and
-#   `fig_7_11.docked.str2_mode_unstable` compare with the thesis's outcome
-#   and fail).  It stays so, and keeps adding damping to the Str2 mode, on
-#   bolted truths whose Str2 mode ranges over the thesis's 11.0 rad/s (the
-#   sensitivity table), so the difference is not the simulated Str2's tuning.
-#   What it does lose is **performance** on the docked structure (mean
-#   reduction table), the milder form of the thesis's outcome.
-# * **(b), designed on P̂ with the docking block**, is stable on both plants
-#   and is the best of the three on the docked structure — the thesis's
-#   finding that the structural uncertainty buys a controller "robust to the
-#   structural docking".  On the original CFS it gives up nothing against
-#   (a) (here it is even slightly better: the D-K iteration on the larger
-#   setup happened to find a better nominal controller too).  Its μ peak on
-#   its own setup is above 1: robust performance is not certified for the
-#   whole docking family at this performance level, although both ends of
-#   the family are stable on the truth.
-# * **(c), 10 % additive and multiplicative**, is stable on both but does
-#   not buy the docked performance of (b) (7.3.2: "its performance is not as
-#   good").
+# The outcomes are the claims above, computed on whatever truth is the
+# default; how to read them:
+#
+# * **(a)** (`fig_7_11.docked.stable`, scored against the thesis's
+#   *unstable*): on the default bolted truth the nominal controller's modal
+#   loop gain at the Str2 mode points to the left (phase above 90°): it adds
+#   damping instead of removing it, and the docked loop stays stable.  The
+#   map (`sec_7_3_2.docking_map.*`) says whether that holds over Str2's
+#   orientation, stiffness, damping and mass and over the performance level;
+#   where the table above shows an unstable point, the loci show why (phase
+#   below 90° and a push larger than Str2's own decay rate).  What (a) does
+#   lose on the docked structure is **performance** (mean reduction table).
+# * **(b)**, designed on P̂ with the docking block at the performance level
+#   the μ ≤ 1 search found (`fig_7_12.level_for_mu_1`), is judged on both
+#   plants and over the map.  Its docking block contains the *identified*
+#   Str2 in one orientation: the map separates the points that the block
+#   covers (orientation 0°) from those it does not.
+# * **(c), 10 % additive and multiplicative**, is judged alike (7.3.2: "its
+#   performance is not as good").
 # * The 14 rad/s pair stays poorly reduced by all three (see the
 #   rigid-body headroom of 7.2.3 above).
 
@@ -1010,7 +1203,8 @@ res.claim("sec_7_3_2.mixed_mu_gap", float((mu_rr.upper.max() - mu_rr.lower.max()
 # %%
 if n_iter > 1:
     t0 = time.perf_counter()
-    des_rr = cd.design_controller(P_hat, w_mu_grid, structural=spec_rr, **design_kw, **hat_kw)
+    des_rr = cd.design_controller(P_hat, w_mu_grid, structural=spec_rr, **design_kw,
+                                  **{**hat_kw, "disturbance_gain": level_search.level * disturbance_gain})
     rows = []
     for name, plant in (("original", truth), ("docked", truth_docked)):
         imp = cd.implement_and_evaluate(des_rr.K, plant, fs=fs, hsv_threshold=hsv_threshold, **loop46)
