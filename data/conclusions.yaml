@@ -121,17 +121,31 @@ sections:
           A structure with a well-modeled uncertainty -- a structure to be attached to it -- is
           unstable under control without proper modification modeling (the nominal controller
           loses the docked structure, "the tail wagging the dog").
-        claims: [fig_7_11.docked.stable, fig_7_11.docked.str2_mode_unstable, sec_7_3_2.docking_sim.nominal_str2_grows]
+        claims: [fig_7_11.docked.stable, fig_7_11.docked.str2_mode_unstable, sec_7_3_2.docking_sim.nominal_str2_grows,
+                 sec_7_3_2.docking_map.nominal_unstable_plausible]
+        extends: >-
+          The book maps the nominal controller over Str2's orientation, stiffness, damping and mass and
+          over the performance level, and explains each verdict by the loop's gain and phase at the
+          Str2 mode (modal loop gain, root locus over the loop gain).
+        extra_claims: [sec_7_3_2.docking_map.nominal_unstable_fraction,
+                       sec_7_3_2.docking_map.any_nominal_level_unstable,
+                       sec_7_3_2.docking_mechanism.first_order_sign]
       - text: The same structure has excellent controlled behavior when the modification is modeled correctly.
         claims: [fig_7_12.docked.stable, fig_7_12.docked.better_than_nominal, fig_7_12.mu_peak,
+                 fig_7_12.nominal_level_robust, sec_7_3_2.docking_map.robust_stable_at_modelled_orientation,
                  sec_7_3_2.docking_sim.robust_calm]
+        extends: >-
+          Design (b) by the thesis's procedure (performance level lowered until mu <= 1), and the
+          robust controller over the docking map, orientations its docking block does not contain included.
+        extra_claims: [fig_7_12.level_for_mu_1, sec_7_3_2.docking_map.robust_stable_everywhere,
+                       sec_7_3_2.docking_sim.agrees_with_frequency_domain]
       - text: >-
           The LFT framework gives a method for uncertainty modeling of a structural modification
           (the docking family of 7.3.1 contains the original and the docked plant).
         claims: [sec_7_3_1.delta_plus1_is_original, sec_7_3_1.delta_minus1_is_docked]
         extends: >-
-          The book adds a real-parameter (mixed mu) version of the docking block and a sensitivity
-          study over Str2's stiffness.
+          The book adds a real-parameter (mixed mu) version of the docking block and a docking map
+          over Str2's parameters.
         extra_claims: [sec_7_3_2.mixed_mu_not_above_complex, sec_7_3_2.real_block_design.docked.stable,
                        fig_7_11.docked_sensitivity.covers_thesis_mode]
 

@@ -935,6 +935,41 @@ for name, where, pt, gl in loci:
 show_table(rows, ["controller", "point", "orientation (°)", "strips ×", "damping ×", "mass ×", "open-loop Re s",
                   "|ds/dk| (1/s)", "phase of ds/dk (°)", "Re s at k=1, first order", "Re s at k=1", "gain margin k"],
            caption="The Str2 mode under the loop: modal loop gain (gain and phase) and the gain margin of the mode")
+# %% [markdown]
+# The same modal loop gain over Str2's orientation (the other parameters at
+# their defaults), for (a) and (b), drawn in the complex plane: each point is
+# $ds/dk$ at one orientation, the dashed line the Str2 mode's own decay rate
+# $\zeta\omega$.  A point to the right of the line destabilises the mode (to
+# first order): the loop's phase at the mode decides the direction, its gain
+# the distance.
+
+# %%
+def modal_loop_gain(name, orientation):
+    """gain_locus of controller `name` at the default Str2 turned to `orientation` (k = 0 and 1 only)."""
+    dp = docked_truth(**{**default_point, "orientation": float(orientation)})
+    return dmap.gain_locus(dp.plant, ctrl[name], dp.mode_frequency, np.array([0.0, 1.0]), **loop46)
+
+
+ori_loci = {name: [modal_loop_gain(name, o) for o in map_axes["orientation"]]
+            for name in ("(a) nominal", "(b) docking block")}
+fig, ax = plt.subplots(figsize=(7, 5))
+for name, gls in ori_loci.items():
+    sl = np.array([g.slope for g in gls])
+    line, = ax.plot(sl.real, sl.imag, "o-", label=name)
+    for o, z_ in zip(map_orientations_deg, sl):
+        ax.annotate(f"{o:g}°", (z_.real, z_.imag), textcoords="offset points", xytext=(4, 4), fontsize=8,
+                    color=line.get_color())
+decay = -float(np.mean([g.s[0].real for g in ori_loci["(a) nominal"]]))
+ax.axvline(decay, ls="--", color="k", lw=0.8, label=f"Str2's own decay rate ζω ≈ {decay:.3f} 1/s")
+ax.axvline(0.0, color="k", lw=0.5)
+ax.axhline(0.0, color="k", lw=0.5)
+ax.set_xlabel("Re ds/dk (1/s): > ζω destabilises")
+ax.set_ylabel("Im ds/dk (1/s)")
+ax.set_title("Modal loop gain at the Str2 mode over Str2's orientation")
+ax.legend(fontsize=8)
+plt.show()
+
+# %%
 res.claim("sec_7_3_2.docking_mechanism.first_order_sign",
           all((r[9] < 0) == (r[10] < 0) for r in rows), expected=True,
           note="for every locus shown, the first-order prediction Re s0 + Re(ds/dk) has the sign of the computed "
@@ -948,14 +983,16 @@ res.claim("sec_7_3_2.docking_mechanism.first_order_sign",
 # default; how to read them:
 #
 # * **(a)** (`fig_7_11.docked.stable`, scored against the thesis's
-#   *unstable*): on the default bolted truth the nominal controller's modal
-#   loop gain at the Str2 mode points to the left (phase above 90°): it adds
-#   damping instead of removing it, and the docked loop stays stable.  The
-#   map (`sec_7_3_2.docking_map.*`) says whether that holds over Str2's
-#   orientation, stiffness, damping and mass and over the performance level;
-#   where the table above shows an unstable point, the loci show why (phase
-#   below 90° and a push larger than Str2's own decay rate).  What (a) does
-#   lose on the docked structure is **performance** (mean reduction table).
+#   *unstable*): the phase of the nominal controller's modal loop gain at
+#   the Str2 mode (the loci table) says whether it adds damping to that mode
+#   (phase above 90°) or removes it (below 90°), and its magnitude against
+#   Str2's own decay rate whether removing it is enough to destabilise.  The
+#   map (`sec_7_3_2.docking_map.*`) says whether the default truth's verdict
+#   holds over Str2's orientation, stiffness, damping and mass and over the
+#   performance level (`sec_7_3_2.docking_map.nominal_unstable_plausible`,
+#   `...any_nominal_level_unstable`); the thesis's outcome is reproduced only
+#   where those claims pass.  Whatever the stability, (a) loses
+#   **performance** on the docked structure (`fig_7_11.docked.loses_performance`).
 # * **(b)**, designed on P̂ with the docking block at the performance level
 #   the μ ≤ 1 search found (`fig_7_12.level_for_mu_1`), is judged on both
 #   plants and over the map.  Its docking block contains the *identified*
@@ -1222,11 +1259,11 @@ else:
     print("single K-step (n_iter = 1): the real-block design is the same H-inf synthesis as (b); skipped")
 
 # %% [markdown]
-# The full complex block of the thesis costs only a few per cent of μ here
-# (the repeated complex scalar is almost the same; the real scalar saves a
-# little more, about 4–6 %): the thesis's "slight loss of performance" is
-# confirmed as slight, and the controller designed with the real block
-# performs like (b).
+# How much the full complex block of the thesis costs against the real
+# repeated scalar is the claim `sec_7_3_2.full_block_conservatism` (the
+# repeated complex scalar lies in between): a few per cent confirms the
+# thesis's "slight loss of performance" as slight; the table above compares
+# the controller designed with the real block with (b).
 
 # %% [markdown]
 # ## Beyond the thesis: docking in the time domain, controller on
@@ -1296,6 +1333,11 @@ res.claim("sec_7_3_2.docking_sim.nominal_str2_grows", bool(rows[1][3] > 2.0 * ro
                f"late {rows[1][3]:.3g} vs open loop {rows[0][3]:.3g} (value = grows by more than 2x)")
 res.claim("sec_7_3_2.docking_sim.robust_calm", bool(rows[2][1] and rows[2][3] <= 1.5 * rows[0][3]),
           note="robust controller (b): docked loop stable and Str2 no livelier than in open loop (within 50 %)")
+res.claim("sec_7_3_2.docking_sim.agrees_with_frequency_domain",
+          bool(sims["(a) nominal"].stable_docked == evals["a"][1].loop.stable
+               and sims["(b) docking block"].stable_docked == evals["b"][1].loop.stable), expected=True,
+          note="the docked loop of the time-domain simulation is stable exactly when the frequency-domain evaluation "
+               "of the same implemented controller on the (residualised) bolted truth is (Figs. 7.11-7.12)")
 
 # %% [markdown]
 # Before the docking Str2 floats free, so each free loop has Str2's
@@ -1303,12 +1345,14 @@ res.claim("sec_7_3_2.docking_sim.robust_calm", bool(rows[2][1] and rows[2][3] <=
 # (`cfs_support.stability`, claim `sec_7_3_2.docking_sim.free_loop_marginal`),
 # a class that a test like $\max|z| < 1$ would decide by round-off.
 #
-# No "tail wagging the dog" on the simulated hardware: with the nominal
-# controller (a) the docked loop is stable (as in the frequency-domain
-# analysis above) and Str2's motion after the docking is as in open loop;
-# the robust controller (b) keeps it at about the same level.  The claim
-# `sec_7_3_2.docking_sim.nominal_str2_grows` records the thesis's
-# observation and fails.
+# Whether the nominal controller (a) lets Str2's motion grow after the
+# docking ("tail wagging the dog", claim
+# `sec_7_3_2.docking_sim.nominal_str2_grows`, scored against the thesis's
+# observation) and whether the robust controller (b) keeps it calm
+# (`sec_7_3_2.docking_sim.robust_calm`) is read off the table above; the
+# controllers are the same implemented (a) and (b) as in the docking map and
+# in Figs. 7.11–7.12, and the time-domain verdict on the docked loop agrees
+# with theirs (claim `sec_7_3_2.docking_sim.agrees_with_frequency_domain`).
 
 # %% [markdown]
 # ## Claims of this chapter
