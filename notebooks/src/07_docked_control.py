@@ -91,7 +91,8 @@ map_thickness = [0.88, 0.94, 1.0, 1.06]   # strip thickness factors: Str2's stif
 map_damping = [0.25, 1.0, 4.0]            # factors on Str2's strip damping (1: the truth's 1 % clamped)
 map_mass = [0.9, 1.0, 1.1]                # factors on Str2's two block masses
 map_levels = [0.5, 2.0, 4.0]              # performance levels (x disturbance_gain) of further nominal designs
-plausible_band = (10.6, 12.2)             # rad/s: the span of the thesis's Str2 mode figures (5.5.1, 5.6, Table 5.6)
+plausible_band = (10.6, 12.2)             # rad/s, assumption: the thesis's Str2 direction-1 figures, 10.637 (Case 2,
+                                          # 5.5.3) to "about 12" (clamped, 5.5.1), rounded outward
 # --- proof-mass control (7.2.4)
 pm_id_max_nfev = 20      # evaluations to add the proof-mass columns 2-3 to the identified model
 pm_noise_level = 1.0     # sensor-noise weight of the proof-mass design (see text: the roll-off it buys)
@@ -860,7 +861,8 @@ t56_experiment_str2 = thesis_values("table_5_6")["experiment"]["str2_flexible_mo
 res.claim("fig_7_11.docked_sensitivity.covers_thesis_mode",
           bool(dock_map.open_frequency.min() <= t56_experiment_str2 <= dock_map.open_frequency.max()), expected=True,
           note=f"the map's bolted Str2 modes ({dock_map.open_frequency.min():.3f}-{dock_map.open_frequency.max():.3f} "
-               f"rad/s) bracket the thesis's {t56_experiment_str2} rad/s")
+               f"rad/s) bracket the thesis's {t56_experiment_str2} rad/s (Str2's modes are calibration targets of the "
+               "twin: this checks only that the map spans the calibrated value)")
 frac_a = dock_map.fraction_unstable("(a) nominal")
 res.claim("sec_7_3_2.docking_map.nominal_unstable_fraction", frac_a, tol=1.0,
           note=f"fraction of the {len(dock_map.points)} map points where the nominal controller (a) (thesis weights) is "
@@ -868,7 +870,8 @@ res.claim("sec_7_3_2.docking_map.nominal_unstable_fraction", frac_a, tol=1.0,
 res.claim("sec_7_3_2.docking_map.nominal_unstable_plausible", bool(dock_map.fraction_unstable("(a) nominal", plausible) > 0),
           expected=True,
           note=f"(a) is unstable at some physically plausible point (Str2 mode within {plausible_band} rad/s, the span "
-               "of the thesis's Str2 figures; any orientation, damping x0.25-4, mass +-10 %): the thesis's outcome. "
+               f"of the thesis's Str2 figures; orientations {map_orientations_deg} deg, damping x{min(map_damping):g}-"
+               f"{max(map_damping):g}, block mass x{min(map_mass):g}-{max(map_mass):g}): the thesis's outcome. "
                "The band is the thesis's Str2 data, which the twin is calibrated to")
 res.claim("sec_7_3_2.docking_map.any_nominal_level_unstable",
           bool(any(dock_map.fraction_unstable(n) > 0 for n in nominal_names)), expected=True,
