@@ -499,6 +499,8 @@ def test_orientation_rotates_the_attachment_only(params, bolted):
         assert np.allclose(a["C_bc"][2], top[2], atol=1e-12 * scale)
         assert not np.allclose(a["M"], a0["M"])
     # a half turn maps (d1, d2) -> (-d1, -d2): Str2 is symmetric under it, so the docked modes are the same
+    # (the two A matrices are similar up to round-off in the constraint basis L; the lightly damped structural
+    # eigenvalues are well conditioned, so 1e-7 relative is far above eps times their condition numbers)
     w0 = np.sort(np.abs(np.linalg.eigvals(np.asarray(bolted.A))))
     wpi = np.sort(np.abs(np.linalg.eigvals(np.asarray(str2.str2_bolted_to_cfs(params, orientation=math.pi).A))))
     assert np.allclose(wpi, w0, rtol=1e-7)
