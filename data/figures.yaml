@@ -397,6 +397,37 @@ figures:
     page: 156
     shows: "controllers (a) nominal, (b) docking block and (c) larger uncertainty on the original CFS (left) and with Str2 docked (right)"
     claims: [fig_7_11.original.stable, fig_7_11.docked.stable, fig_7_12.original.stable, fig_7_12.docked.stable, fig_7_13.original.stable, fig_7_13.docked.stable]
+  - id: docking_map_orientation
+    notebook: 07_docked_control
+    number: "7.B5"
+    thesis: []
+    quote:
+      - "When the second structure is attached, the additional mode due to bending of Str2 in direction 1 at 11 rad/sec is excited by the compensator, so the performance and overall stability of the closed loop system is destroyed."
+    section: "7.3.2"
+    page: 156
+    shows: "the map: damping of the Str2 mode in closed loop over Str2's orientation, stiffness, damping and mass, for controllers (a), (b) and (c)"
+    claims: [sec_7_3_2.docking_map.nominal_unstable_fraction, sec_7_3_2.docking_map.nominal_unstable_plausible, sec_7_3_2.docking_map.any_nominal_level_unstable, sec_7_3_2.docking_map.robust_stable_at_modelled_orientation, sec_7_3_2.docking_map.robust_stable_everywhere]
+  - id: docking_root_locus
+    notebook: 07_docked_control
+    number: "7.B6"
+    thesis: []
+    quote:
+      - "That is, it seems that although the controller destabilizes the Str2 mode, it still effectively controls the modes it was designed to attenuate."
+      - "A descriptive analogy is motions of the tail wagging the dog."
+    section: "7.3.2"
+    page: 156
+    shows: "why: the Str2 pole's locus as the loop gain goes from 0 to 2, for a stable and an unstable point of the map"
+    claims: [sec_7_3_2.docking_mechanism.first_order_sign]
+  - id: docking_modal_gain
+    notebook: 07_docked_control
+    number: "7.B7"
+    thesis: []
+    quote:
+      - "Motions of the bottom bay of the CFS are kept very small until Str2's vibrations become large. Then, the forces due to these motions start exciting the CFS."
+    section: "7.3.2"
+    page: 156
+    shows: "the loop's gain and phase at the Str2 mode (the pole's first-order departure ds/dk) over Str2's orientation, against the mode's own decay rate"
+    claims: [sec_7_3_2.docking_mechanism.first_order_sign]
   - id: mass_modified_cfs
     notebook: 07_docked_control
     number: "7.10"
