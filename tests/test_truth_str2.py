@@ -22,8 +22,16 @@ def params():
 
 
 @pytest.fixture(scope="module")
-def bolted(params):
-    return str2.str2_bolted_to_cfs(params)
+def rigid_params(params):
+    """The committed parameters with a rigid bolt (the limit of the compliant joint)."""
+    p = copy.deepcopy(params)
+    p["bolt"]["rotational_stiffness"] = None
+    return p
+
+
+@pytest.fixture(scope="module")
+def bolted(rigid_params):
+    return str2.str2_bolted_to_cfs(rigid_params)
 
 
 @pytest.fixture(scope="module")
@@ -56,15 +64,15 @@ def test_mass_budget_and_geometry(params):
         assert np.allclose(d["K_elastic"] @ rigid, 0.0, atol=1e-9)
 
 
-def test_clamped_and_bolted_flexible_mode(params):
-    wc = str2.clamped_modes(params)
+def test_clamped_and_bolted_flexible_mode(rigid_params):
+    wc = str2.clamped_modes(rigid_params)
     w_clamped = wc["dir1"][0]
-    w_bolted, z_bolted = str2.bolted_flexible_mode(params)
+    w_bolted, z_bolted = str2.bolted_flexible_mode(rigid_params)
     print(f"clamped {w_clamped:.4f} rad/s, bolted {w_bolted:.4f} rad/s (zeta {z_bolted:.4f})")
     assert BAND_FLEX[0] <= w_clamped <= BAND_FLEX[1]
     assert BAND_FLEX[0] <= w_bolted <= BAND_FLEX[1]
     # the tuning rule of tune_parameters: equal log misses of 12 (clamped) and 11 (bolted)
-    w_bolted_undamped = str2.bolted_flexible_mode(params, damped=False)
+    w_bolted_undamped = str2.bolted_flexible_mode(rigid_params, damped=False)
     assert math.log(w_clamped / 12.0) + math.log(w_bolted_undamped / 11.0) == \
         pytest.approx(0.0, abs=1e-8)
     assert w_bolted == pytest.approx(w_bolted_undamped, rel=1e-3)
@@ -135,13 +143,13 @@ def test_gravity_terms_give_the_compound_pendulum(params):
 
 
 # --- bolted to the CFS (5.5.4-5.6) -------------------------------------------
-def test_bolted_combined_modes(bolted, params):
+def test_bolted_combined_modes(bolted, rigid_params):
     w, z = str2.damped_modes(bolted, band=(0.5, 45.0))
     print("bolted modes", np.round(w, 3))
     # first bending pair moves from 5.56/5.60 down towards "about 4.7" (5.6)
     assert 4.4 < w[0] < w[1] < 5.0
     # Str2's flexible mode appears between the CFS torsion (10.26) and 2nd bending pair (14)
-    wf, _ = str2.bolted_flexible_mode(params)
+    wf, _ = str2.bolted_flexible_mode(rigid_params)
     assert np.min(np.abs(w - wf)) < 1e-6
     assert 10.5 < wf < 13.0
     # the Case-2 exciter-base mode is not structural: nothing at 25-31 rad/s in the joined system
@@ -163,12 +171,12 @@ def test_bolt_versus_hinge(bolted, hinged):
     assert not np.any((wh > 10.5) & (wh < 13.5))
 
 
-def test_bolted_equals_direct_dof_substitution(params):
+def test_bolted_equals_direct_dof_substitution(rigid_params):
     """Independent assembly: substitute u1, v1, theta = CFS bottom centre and
     phi1 = psi1 = 0 directly into the DOF vector (no null space) and compare
     eigenvalues and FRFs with the constrained route of truth.bolted_assembly."""
     cfs = truth.build_mdk()
-    d = str2.str2_mdk(params)
+    d = str2.str2_mdk(rigid_params)
     Tbc = truth.bottom_centre_map()
     free = [4, 5, 6, 7]                               # u2, phi2, v2, psi2
     # full DOFs [q_cfs (9), q_str2 (9)] = T [q_cfs, q_free]
@@ -180,15 +188,15 @@ def test_bolted_equals_direct_dof_substitution(params):
     for j, k in enumerate(free):
         T[9 + k, 9 + j] = 1.0
     Ms, Ds, Ks = (T.T @ sla.block_diag(cfs[X], d[X]) @ T for X in ("M", "D", "K"))
-    a = str2.str2_bolted_mdk(params)
+    a = str2.str2_bolted_mdk(rigid_params)
     w_direct = np.sort(np.sqrt(sla.eigh(Ks, Ms, eigvals_only=True)))
     w_null = np.sort(np.sqrt(sla.eigh(a["K"], a["M"], eigvals_only=True)))
     assert np.allclose(w_direct, w_null, rtol=1e-9)
     # FRF voice coil 1 -> Str2 accelerometer 2 (direction 1 and 2), force inputs
-    sys = str2.str2_bolted_to_cfs(params, proof_mass_input="force")
+    sys = str2.str2_bolted_to_cfs(rigid_params, proof_mass_input="force")
     w = np.array([3.0, 4.6, 8.0, 11.0, 11.8, 20.0])
     H = str2.frequency_response(sys, w)
-    C2 = np.vstack([str2.sensor_rows(params, 1), str2.sensor_rows(params, 2)])
+    C2 = np.vstack([str2.sensor_rows(rigid_params, 1), str2.sensor_rows(rigid_params, 2)])
     Cs = np.hstack([np.zeros((4, 9)), C2]) @ T
     Bs = T.T @ np.vstack([cfs["B_vc"], np.zeros((9, 3))])
     for i, wi in enumerate(w):
@@ -407,9 +415,9 @@ def test_case_description(params):
     assert c3["wire_length"] is None
 
 
-def test_bolted_antialias_is_the_butterworth_on_every_output(params, bolted):
+def test_bolted_antialias_is_the_butterworth_on_every_output(rigid_params, bolted):
     from scipy.signal import butter, freqs
-    sys = str2.str2_bolted_to_cfs(params, antialias=True)
+    sys = str2.str2_bolted_to_cfs(rigid_params, antialias=True)
     w = np.array([5.0, 11.8, 60.0, 300.0])
     b, a = butter(4, 2 * np.pi * 100.0, analog=True)
     _, h = freqs(b, a, worN=w)
@@ -438,14 +446,14 @@ def _fbs_join(Hc, Hs, B, sens):
 
 
 @pytest.mark.parametrize("attachment", ["bolt", "hinge"])
-def test_ideal_case3_joined_to_cfs_ports_reproduces_the_truth(params, attachment):
+def test_ideal_case3_joined_to_cfs_ports_reproduces_the_truth(rigid_params, attachment):
     """Case 3 exposes every motion the bolt constrains (translations, both
     rotations, twist) at the bolt point: joining its exact model to the CFS
     bottom-centre ports (independent frequency-based substructuring) gives the
     bolted truth; dropping the two rotation constraints gives the hinged one."""
     cfs = truth.cfs_truth(extra_ports=True, proof_mass_input="force")
-    s3 = str2.str2_case_truth(3, direction="both", twist_port=True, params=params)
-    joined = str2.str2_bolted_to_cfs(params, attachment=attachment, proof_mass_input="force")
+    s3 = str2.str2_case_truth(3, direction="both", twist_port=True, params=rigid_params)
+    joined = str2.str2_bolted_to_cfs(rigid_params, attachment=attachment, proof_mass_input="force")
     w = np.array([2.0, 8.0, 10.2, 11.8, 20.0, 35.0])
     # interface motions [x_c, y_c, th_c, x_s, r2_s, y_s, r1_s, th_s]
     rows = [(0, 3), (1, 5), (2, 7)] + ([(4,), (6,)] if attachment == "bolt" else [])
@@ -480,3 +488,110 @@ def test_public_kinematic_maps(params):
         str2.sensor_rows(params, 3)
     with pytest.raises(ValueError, match="c1 must be a finite height"):
         str2.top_face_map(float("nan"))
+
+
+# --- the compliant bolt and the thesis's fixtures (issues 14, 15) ----------------------------
+def test_compliant_bolt_tends_to_the_rigid_bolt(params, rigid_params):
+    """Bolt compliance -> 0 (stiffness -> infinity) gives the rigid bolt's modes; the calibrated
+    joint puts the Str2 mode at the combined experiment's 11.0 rad/s (5.6)."""
+    w_rigid = str2.bolted_flexible_mode(rigid_params, damped=False)
+    prev = None
+    for k in (1e3, 1e5, 1e7):
+        p = copy.deepcopy(params)
+        p["bolt"]["rotational_stiffness"] = k
+        w = str2.bolted_flexible_mode(p, damped=False)
+        assert w < w_rigid
+        if prev is not None:
+            assert abs(w - w_rigid) < abs(prev - w_rigid) / 10   # error ~ 1/k
+        prev = w
+    assert prev == pytest.approx(w_rigid, rel=1e-5)
+    # calibrated by a least-squares fit (stopping tolerances ~1e-8 in x): far inside the 3 % target tolerance
+    assert str2.bolted_flexible_mode(params, damped=False) == pytest.approx(11.0, rel=1e-4)
+    k, c = str2.bolt_rotational_stiffness(params)
+    assert c == pytest.approx(params["bolt"]["loss_factor"] * k / params["bolt"]["loss_reference_frequency"])
+    assert str2.bolt_rotational_stiffness(rigid_params) == (None, 0.0)
+    bad = copy.deepcopy(params)
+    bad["bolt"]["rotational_stiffness"] = -1.0
+    with pytest.raises(ValueError, match="rotational_stiffness"):
+        str2.bolt_rotational_stiffness(bad)
+
+
+def _long_wire(params, L):
+    p = copy.deepcopy(params)
+    p["thesis_fixtures"]["1"]["wire_length"] = L
+    return p
+
+
+def test_thesis_case1_wire_follows_the_pendulum_law(params):
+    """The Case-1 suspension's swing mode follows sqrt(g/L) as the wire gets long (the flexure's
+    stiffness and Str2's own length become negligible)."""
+    g = params["gravity"]
+    errs = []
+    for L in (1e3, 1e4, 1e5):
+        p = _long_wire(params, L)
+        p["connectors"]["o_ring_flexure_thesis"]["axial_stiffness"] = 1e-9
+        p["wire"]["damping"] = 0.0            # a 0.01 rad/s swing would be overdamped by the air/wire terms
+        p["air_damping"]["value"] = 0.0
+        w0 = math.sqrt(g / L)
+        modes = str2.case_modes(1, 0.0, 2, p, band=(0.3 * w0, 3 * w0), fixture="thesis")
+        sw = [m["omega"] for m in modes if m["direction"] == 2]
+        assert len(sw) == 1
+        errs.append(abs(sw[0] / w0 - 1))
+    assert errs[-1] < 1e-3 and errs[0] > errs[1] > errs[2]      # converges to the law
+
+
+def test_thesis_fixtures_calibrated_to_table_5_5(params):
+    """The thesis's Case 1 has its low modes at Table 5.5's 0.113 / 0.085 rad/s, below the 0.1 Hz
+    start of the chirp; today's Case 1 has its swing mode inside the band."""
+    for d, w_t in ((1, 0.113), (2, 0.085)):
+        low = [m["omega"] for m in str2.case_modes(1, 0.0, d, params, band=(0.02, 0.6), fixture="thesis")]
+        assert min(abs(np.array(low) - w_t)) / w_t < 0.01
+        today = [m["omega"] for m in str2.case_modes(1, 0.0, d, params, band=(0.02, 0.6))]
+        assert all(abs(w - w_t) / w_t > 0.5 for w in today)
+    chirp_start = 2 * np.pi * 0.1
+    wl = [m["omega"] for m in str2.case_modes(1, 0.0, 1, params, band=(0.01, chirp_start), fixture="thesis")
+          if m["direction"] in (1, 2)]
+    assert wl and max(wl) < chirp_start
+
+
+def test_rigid_rod_limit_gives_todays_case2(params):
+    """The thesis's Case-2 rod with a rigid coupling and no mass of its own is today's rod."""
+    p = copy.deepcopy(params)
+    rod = p["connectors"]["threaded_rod_thesis"]
+    rod.update({k: v for k, v in p["connectors"]["threaded_rod"].items() if k != "note"})
+    rod["mass"] = 0.0
+    for d in (1, 2):
+        a = str2.str2_case_truth(2, 0.0, d, p, fixture="thesis")
+        b = str2.str2_case_truth(2, 0.0, d, p)
+        w = np.array([2.0, 11.0, 40.0])
+        assert np.allclose(str2.frequency_response(a, w), str2.frequency_response(b, w), rtol=1e-12, atol=0)
+    # and the compliant, massive coupling changes what the sensors see at mass #1
+    w = np.array([5.0, 30.0])
+    Ht = str2.frequency_response(str2.str2_case_truth(2, 0.0, 1, params, fixture="thesis"), w)
+    Hr = str2.frequency_response(str2.str2_case_truth(2, 0.0, 1, params), w)
+    assert np.max(np.abs(Ht[:, 0] / Ht[:, 2] - Hr[:, 0] / Hr[:, 2]) / np.abs(Hr[:, 0] / Hr[:, 2])) > 1e-3
+
+
+def test_case1_excitation_location_override(params):
+    """5.5.2 (mass #2) and 5.6.1 ("mass #1") readings of Case 1: the connector moves."""
+    assert str2.case_spec(1, params)["exciter_at"] == 2
+    assert str2.case_spec(1, params, exciter_at=1)["exciter_at"] == 1
+    assert str2.case_spec(1, params, "thesis")["wire_length"] == params["thesis_fixtures"]["1"]["wire_length"]
+    w = np.array([3.0, 8.0])
+    H2 = str2.frequency_response(str2.str2_case_truth(1, 0.0, 1, params, fixture="thesis"), w)
+    H1 = str2.frequency_response(str2.str2_case_truth(1, 0.0, 1, params, fixture="thesis", exciter_at=1), w)
+    assert not np.allclose(H1, H2)
+    with pytest.raises(ValueError, match="fixture must be one of"):
+        str2.case_spec(1, params, "modern")
+    with pytest.raises(ValueError, match="exciter_at must be mass 1 or 2"):
+        str2.case_spec(1, params, exciter_at=3)
+
+
+def test_calibrate_fixtures_reports_its_fits(params):
+    p, fits = str2.calibrate_fixtures(params)
+    assert len(fits) == len(str2.FIXTURE_CALIBRATION)
+    assert all(f.converged for f in fits)
+    for (names, _), f in zip(str2.FIXTURE_CALIBRATION, fits):
+        assert len(f.values) == len(names)
+    # the committed parameters are the calibrated ones (a second calibration does not move them)
+    assert p["bolt"]["rotational_stiffness"] == pytest.approx(params["bolt"]["rotational_stiffness"], rel=1e-4)

@@ -428,9 +428,10 @@ def _bolted_modes(m: _Model) -> np.ndarray:
     return m.cached(("bolted",), f)
 
 
-def _case_mode(m: _Model, target: Target, case, direction, modification_mass, band):
-    modes = m.cached(("case", case, direction, modification_mass, tuple(band)), lambda: str2_truth.case_modes(
-        case, modification_mass=modification_mass, direction=direction, params=m.s, band=tuple(band)))
+def _case_mode(m: _Model, target: Target, case, direction, modification_mass, band, fixture="today"):
+    modes = m.cached(("case", case, direction, modification_mass, tuple(band), fixture), lambda: str2_truth.case_modes(
+        case, modification_mass=modification_mass, direction=direction, params=m.s, band=tuple(band),
+        fixture=fixture))
     w = np.array([md["omega"] for md in modes], float)
     if w.size == 0:
         return float("nan")

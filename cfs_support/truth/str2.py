@@ -160,14 +160,19 @@ __all__ = [
     "CASES",
     "default_parameters",
     "tune_parameters",
+    "FIXTURE_CALIBRATION",
+    "calibrate_fixtures",
     "load_parameters",
     "save_parameters",
     "mass_budget",
     "str2_mdk",
     "clamped_modes",
+    "bolt_rotational_stiffness",
     "str2_bolted_mdk",
     "str2_bolted_to_cfs",
     "str2_case_truth",
+    "FIXTURES",
+    "case_spec",
     "case_description",
     "case_modes",
     "bolted_flexible_mode",
@@ -303,6 +308,21 @@ def default_parameters() -> dict[str, Any]:
                         "axis; bending in the horizontal plane 4EI/L on the twist; all to the "
                         "push rod, taken as ground for rotations; rod translation-rotation "
                         "coupling neglected"},
+            "o_ring_flexure_thesis": {
+                "axial_stiffness": 0.005, "axial_damping": 6.0e-5,
+                "note": "Case 1 of the thesis (5.5.2): the o-ring flexure 'so that pendulum modes would "
+                        "be minimally affected'; axial stiffness calibrated with the suspension (see "
+                        "thesis_fixtures); damping with the same loss as o_ring_flexure"},
+            "threaded_rod_thesis": {
+                "axial_stiffness": 3000.0, "axial_damping": 1.0, "mass": 0.03,
+                "rotational_stiffness": 965.0, "rotational_damping": 0.02,
+                "lateral_stiffness": 4.6e6, "lateral_damping": 50.0,
+                "torsional_stiffness": 190.0, "torsional_damping": 0.005,
+                "twist_stiffness": 965.0, "twist_damping": 0.02,
+                "note": "Case 2 of the thesis (5.5.2): the threaded rod as threaded_rod, but the axial "
+                        "path from the push rod to mass #1 (nuts, thread, coupling and the coil's "
+                        "guidance) is compliant, calibrated to Table 5.5's Case-2 rows; 30 g of rod, "
+                        "nuts and coupling move with mass #1 (assumed)"},
         },
         "cases": {
             "1": {"wire_length": 1.5, "exciter_at": 2, "connector": "o_ring_flexure",
@@ -332,6 +352,24 @@ def default_parameters() -> dict[str, Any]:
                           "the weight is carried by an ideal soft suspension at the same point "
                           "(horizontal rate 0.01 N/m, no pendulum length; modes near 0.1 rad/s, "
                           "far below the band), so only Str2's own gravity terms remain"},
+        },
+        "bolt": {
+            "rotational_stiffness": 100.0, "loss_factor": 0.02, "loss_reference_frequency": 11.0,
+            "note": "compliance of the bolted joint of mass #1 to the CFS bottom plate (5.5.4, issue 14): "
+                    "a rotational spring on each tilt of mass #1 to the (non-tilting) plate, calibrated "
+                    "(calibration.fit) to the combined structure's measured Str2 mode, 11.0 rad/s (5.6, "
+                    "target str2.bolted.flexible_mode); None = rigid bolt.  Joint damping: loss factor "
+                    "0.02 at 11 rad/s (assumption; the thesis gives no Str2 or joint damping)"},
+        "thesis_fixtures": {
+            "1": {"wire_length": 1000.0, "connector": "o_ring_flexure_thesis",
+                  "note": "Case 1 as the thesis ran it: the suspension and the flexure calibrated "
+                          "(calibration.fit) to Table 5.5's Case-1 low modes 0.113 / 0.085 rad/s, below "
+                          "the 0.1 Hz (0.63 rad/s) start of the chirp; see case_spec"},
+            "2": {"connector": "threaded_rod_thesis",
+                  "note": "Case 2 as the thesis ran it: the threaded rod with the compliance of its "
+                          "coupling to the push rod and its own mass, calibrated to Table 5.5's Case-2 "
+                          "rows (the flexible mode and the direction-2 assembly mode, unmodified and "
+                          "with 0.614 kg at mass #2)"},
         },
         "modification_mass": 0.614,
         "modification_mass_note": "5.5.3: 0.614 kg (1.35 lb) attached at mass #1 (Case 1) or "
@@ -379,6 +417,12 @@ def tune_parameters(params: dict[str, Any] | None = None, cfs_params: dict[str, 
     3. Case 2's exciter clamp stiffness per direction: the closed-loop
        fixture mode with the most exciter-body energy at 100 rad/s
        (direction 1) and 28 rad/s (direction 2).
+    4. :func:`calibrate_fixtures`: the thesis's fixtures and the bolt's
+       compliance, fitted with :func:`cfs_support.truth.calibration.fit` to
+       the declared targets (``data/calibration_targets.yaml``).
+
+    Steps 1-3 use a rigid bolt and the book's ("today") fixtures, so they
+    are unchanged by step 4.
 
     Returns
     -------
@@ -386,6 +430,9 @@ def tune_parameters(params: dict[str, Any] | None = None, cfs_params: dict[str, 
         A tuned copy of ``params`` (default :func:`default_parameters`).
     """
     p = copy.deepcopy(default_parameters() if params is None else params)
+    bolt_k = (p.get("bolt") or {}).get("rotational_stiffness")
+    if "bolt" in p:
+        p["bolt"]["rotational_stiffness"] = None          # steps 1-3 with the rigid bolt
     s = p["strips"]
     s["beta_dir1"] = s["beta_dir2"] = 0.0
     tg = p["tuning"]
@@ -420,7 +467,72 @@ def tune_parameters(params: dict[str, Any] | None = None, cfs_params: dict[str, 
             raise ValueError(f"Case 2 clamp tuning failed in direction {dd}: the exciter-body "
                              f"mode jumps across {wt} rad/s")
         base["stiffness"][str(dd)] = kb
+    if "bolt" in p:
+        p["bolt"]["rotational_stiffness"] = bolt_k
+    if "thesis_fixtures" in p:
+        p = calibrate_fixtures(p, cfs_params)[0]
     return p
+
+
+#: What :func:`calibrate_fixtures` fits: parameter paths -> the declared targets that set them.
+FIXTURE_CALIBRATION = (
+    (("str2:bolt.rotational_stiffness",), ("str2.bolted.flexible_mode",)),
+    (("str2:thesis_fixtures.1.wire_length", "str2:connectors.o_ring_flexure_thesis.axial_stiffness"),
+     ("str2.table_5_5.case1.low_d1", "str2.table_5_5.case1.low_d2", "str2.table_5_5.case1.pendulum",
+      "str2.table_5_5.case1.pendulum_modified")),
+    (("str2:connectors.threaded_rod_thesis.axial_stiffness",
+      "str2:connectors.threaded_rod_thesis.rotational_stiffness"),
+     ("str2.table_5_5.case2.d1.flexible", "str2.table_5_5.case2.d1.flexible_modified", "str2.table_5_5.case2.d1.clamps",
+      "str2.table_5_5.case2.d2.assembly", "str2.table_5_5.case2.d2.assembly_modified",
+      "str2.table_5_5.case2.d2.rocking")),
+)
+
+
+def calibrate_fixtures(params: dict[str, Any] | None = None, cfs_params: dict[str, Any] | None = None,
+                       targets: Any = None) -> tuple[dict[str, Any], list[Any]]:
+    """Calibrate the bolt's compliance and the thesis's fixtures to declared targets.
+
+    Each group of :data:`FIXTURE_CALIBRATION` is fitted in turn with
+    :func:`cfs_support.truth.calibration.fit` (least squares in the
+    targets' tolerances), starting from the values in ``params``:
+
+    * the bolt's rotational stiffness to the combined structure's measured
+      Str2 mode (11.0 rad/s, 5.6);
+    * Case 1 as the thesis ran it (wire length and flexure stiffness) to the
+      two very low Case-1 modes of Table 5.5 (0.113 and 0.085 rad/s);
+    * Case 2 as the thesis ran it (the axial compliance of the rod's
+      coupling and the rod's bending restraint) to every Case-2 row of
+      Table 5.5 (flexible, clamp, assembly and rocking modes, with and
+      without the 0.614 kg at mass #2).
+
+    Only fixture facts are targets; no 5.6 outcome is (``load_targets``
+    refuses one).
+
+    Parameters
+    ----------
+    params : dict, optional
+        Str2 parameters with ``bolt`` and ``thesis_fixtures`` entries
+        (default: the committed file).
+    cfs_params : dict, optional
+        CFS truth parameters (default: the committed file).
+    targets : cfs_support.truth.calibration.TargetSet, optional
+        Declared targets (default ``data/calibration_targets.yaml``).
+
+    Returns
+    -------
+    (dict, list of CalibrationFit)
+        The calibrated copy of the parameters and each group's fit (its
+        ``converged``, ``message`` and residuals are for the report).
+    """
+    from . import calibration as cal
+    p = copy.deepcopy(_resolve(params))
+    ts = cal.load_targets() if targets is None else targets
+    fits = []
+    for names, ids in FIXTURE_CALIBRATION:
+        f = cal.fit(list(names), ts, ids=list(ids), cfs_params=cfs_params, str2_params=p)
+        p = f.str2_params
+        fits.append(f)
+    return p, fits
 
 
 def scaled_strips(params: dict[str, Any] | None = None, thickness_factor: float = 1.0) -> dict[str, Any]:
@@ -930,11 +1042,50 @@ def _str2_reduced(p, attachment, modification_mass=0.0, modification_at=1):
         raise ValueError(f"attachment must be 'bolt' or 'hinge', got {attachment!r}")
     d = str2_mdk(p, modification_mass, modification_at)
     keep = list(range(_N))
+    k_bolt, c_bolt = bolt_rotational_stiffness(p)
+    K_add, D_add = np.zeros((_N, _N)), np.zeros((_N, _N))
     if attachment == "bolt":
-        keep = [i for i in keep if i not in (_R[1, 1], _R[1, 2])]
+        if k_bolt is None:          # rigid bolt: mass #1's rotations clamped (eliminated)
+            keep = [i for i in keep if i not in (_R[1, 1], _R[1, 2])]
+        else:                       # compliant bolt: rotational springs to the (non-tilting) plate
+            for dd in (1, 2):
+                K_add[_R[1, dd], _R[1, dd]] = k_bolt
+                D_add[_R[1, dd], _R[1, dd]] = c_bolt
     ix = np.ix_(keep, keep)
     T = top_face_map(d["c1"])[:, keep]
-    return d["M"][ix], d["D"][ix], d["K"][ix], T, keep, d
+    return d["M"][ix], (d["D"] + D_add)[ix], (d["K"] + K_add)[ix], T, keep, d
+
+
+def bolt_rotational_stiffness(params: dict[str, Any] | None = None) -> tuple[float | None, float]:
+    """Rotational stiffness and damping of the bolted joint of Str2 to the CFS plate (5.5.4).
+
+    The bolt holds the top face of mass #1 to the bottom plate; the plate
+    does not tilt in the CFS truth, so the joint's compliance is a
+    rotational spring (and dashpot) on each of mass #1's two tilts, to
+    ground.  ``None`` stiffness = a rigid bolt (the tilts are eliminated).
+
+    Parameters
+    ----------
+    params : dict, optional
+        Str2 parameters (default ``data/str2_truth.json``); entry ``bolt``.
+
+    Returns
+    -------
+    (float or None, float)
+        ``(k, c)`` in N m/rad and N m s/rad; ``k`` None for a rigid bolt.
+        ``c = eta k / omega_ref`` (loss factor ``eta`` at ``omega_ref``).
+    """
+    p = _resolve(params)
+    b = p.get("bolt") or {}
+    k = b.get("rotational_stiffness")
+    if k is None:
+        return None, 0.0
+    k = float(k)
+    if not (np.isfinite(k) and k > 0):
+        raise ValueError(f"bolt rotational_stiffness must be a positive number (N m/rad) or None, got {k!r}")
+    eta = float(b.get("loss_factor", 0.0))
+    w_ref = float(b.get("loss_reference_frequency", 11.0))
+    return k, eta * k / w_ref
 
 
 def _check_no_gravity_stiffening(flag):
@@ -1121,8 +1272,58 @@ def _second_order_ss(M, D, K, B, C_acc, C_disp):
     return A, Bs, np.vstack([Ca, Cd]), np.vstack([Da, Dd])
 
 
+#: Fixture variants of Cases 1-2: ``"today"`` (the book's idealised fixtures, ``cases`` of the
+#: parameters) and ``"thesis"`` (the fixtures as the thesis ran them, ``thesis_fixtures``).
+FIXTURES = ("today", "thesis")
+
+
+def case_spec(case: int, params: dict[str, Any] | None = None, fixture: str = "today",
+              exciter_at: int | None = None) -> dict[str, Any]:
+    """The fixture of Case 1 or 2 in one of its variants, as a merged dict.
+
+    Parameters
+    ----------
+    case : {1, 2, 3}
+    params : dict, optional
+        Str2 parameters (default ``data/str2_truth.json``).
+    fixture : {"today", "thesis"}
+        ``"today"``: the entries of ``cases`` (wire 1.5 m / 1.2 m, 10 N/m
+        o-ring flexure, kinematically stiff threaded rod).  ``"thesis"``:
+        the same with the overrides of ``thesis_fixtures`` (5.5.2-5.5.3 as
+        calibrated to the thesis's measured fixture modes, Table 5.5: the
+        Case-1 suspension whose pendulum modes lie below the 0.1 Hz chirp
+        start, the compliant Case-2 rod and its coupling mass).
+    exciter_at : {1, 2}, optional
+        Override the mass the exciter acts on (5.6.1 says Case 1 was excited
+        "at mass #1", 5.5.2 "at mass #2").
+
+    Returns
+    -------
+    dict
+        The case entries; ``connector`` names an entry of ``connectors``.
+    """
+    case = _check_case(case)
+    if fixture not in FIXTURES:
+        raise ValueError(f"fixture must be one of {FIXTURES}, got {fixture!r}")
+    if exciter_at is not None and (isinstance(exciter_at, bool) or exciter_at not in (1, 2)):
+        raise ValueError(f"exciter_at must be mass 1 or 2, got {exciter_at!r}")
+    p = _resolve(params)
+    cs = copy.deepcopy(p["cases"][str(case)])
+    if fixture == "thesis" and case in (1, 2):
+        over = p.get("thesis_fixtures", {}).get(str(case))
+        if over is None:
+            raise ValueError("the Str2 parameters have no 'thesis_fixtures' entry: rebuild them with "
+                             "tune_parameters()")
+        for key, v in over.items():
+            if key != "note":
+                cs[key] = copy.deepcopy(v)
+    if exciter_at is not None:
+        cs["exciter_at"] = int(exciter_at)
+    return cs
+
+
 def _fixture_plant(p, case, dd, dm, modification_gravity, cross_axis, base_stiffness=None,
-                   modification_at=None):
+                   modification_at=None, fixture="today", exciter_at=None):
     """Second-order model of Str2 in the fixture of case 1 or 2 (open loop).
 
     DOFs: Str2's nine, the exciter push rod, [the exciter body (case 2)].
@@ -1130,7 +1331,7 @@ def _fixture_plant(p, case, dd, dm, modification_gravity, cross_axis, base_stiff
     rod, -1 on the body), ``C_lvdt`` (rod - body), ``C_acc`` (2 x n) and the
     indices ``rod``, ``body``.
     """
-    cs = p["cases"][str(case)]
+    cs = case_spec(case, p, fixture, exciter_at)
     other = 2 if dd == 1 else 1
     at = int(cs["modification_at"]) if modification_at is None else modification_at
     d = str2_mdk(p, dm, at, modification_gravity)
@@ -1142,6 +1343,11 @@ def _fixture_plant(p, case, dd, dm, modification_gravity, cross_axis, base_stiff
     M, D, K = (np.zeros((n, n)) for _ in range(3))
     M[:_N, :_N], D[:_N, :_N], K[:_N, :_N] = d["M"], d["D"], d["K"]
     M[ir, ir] = ex["moving_mass"]
+    con = p["connectors"][cs["connector"]]
+    k_at = int(cs["exciter_at"])
+    # the connector's own mass moves with the mass it is fastened to (thesis rod: nuts, coupling)
+    m_con = float(con.get("mass", 0.0))
+    M[_T[k_at, dd], _T[k_at, dd]] += m_con
 
     def element(v, k, c):
         K[:] += k * np.outer(v, v)
@@ -1172,8 +1378,6 @@ def _fixture_plant(p, case, dd, dm, modification_gravity, cross_axis, base_stiff
         cb = 2.0 * b["zeta"] * math.sqrt(kb * b["mass"])
         spring(ib, None, kb, cb)
     # connector
-    k_at = int(cs["exciter_at"])
-    con = p["connectors"][cs["connector"]]
     spring(_T[k_at, dd], ir, con["axial_stiffness"], con["axial_damping"])
     if "rotational_stiffness" in con:
         spring(_R[k_at, dd], None, con["rotational_stiffness"], con["rotational_damping"])
@@ -1279,8 +1483,12 @@ def _base_mode(p, dd, kb):
 
 
 def case_modes(case: int, modification_mass: float = 0.0, direction: int = 1, params: dict[str, Any] | None = None,
-               band: tuple[float, float] = (0.05, 500.0)) -> list[dict[str, Any]]:
+               band: tuple[float, float] = (0.05, 500.0), fixture: str = "today",
+               exciter_at: int | None = None) -> list[dict[str, Any]]:
     """Modes of a fixture case with their kinetic-energy distribution.
+
+    ``fixture`` and ``exciter_at`` select the fixture variant of Cases 1-2
+    (:func:`case_spec`).
 
     Returns
     -------
@@ -1305,7 +1513,7 @@ def case_modes(case: int, modification_mass: float = 0.0, direction: int = 1, pa
     else:
         if direction not in (1, 2):
             raise ValueError(f"direction must be 1 or 2, got {direction!r}")
-        f = _fixture_plant(p, case, direction, dm, True, True)
+        f = _fixture_plant(p, case, direction, dm, True, True, fixture=fixture, exciter_at=exciter_at)
         A = _closed_loop(p, f)[0]
         M, n = f["M"], f["n"]
         names = list(DOF_NAMES) + ["rod"] + (["body"] if f["body"] is not None else [])
@@ -1341,7 +1549,8 @@ def str2_case_truth(case: int, modification_mass: float = 0.0, direction: int | 
                     params: dict[str, Any] | None = None, lvdt_output: bool = True,
                     modification_gravity: bool = True, cross_axis: bool = True,
                     modification_at: int | None = None, antialias: bool | None = None,
-                    command_filter: bool = True, twist_port: bool = False) -> control.StateSpace:
+                    command_filter: bool = True, twist_port: bool = False, fixture: str = "today",
+                    exciter_at: int | None = None) -> control.StateSpace:
     """StateSpace of Str2 mounted in the test fixture of a case (5.5.2-5.5.3, 5.7).
 
     Parameters
@@ -1381,6 +1590,11 @@ def str2_case_truth(case: int, modification_mass: float = 0.0, direction: int | 
         Case 3 only: also a torque about the vertical at the port
         (``torque_z_m1``) and the twist acceleration (``rotacc_z_m1``), the
         last of the bolt's constrained motions.
+    fixture : {"today", "thesis"}
+        Cases 1-2: the fixture variant (:func:`case_spec`).
+    exciter_at : {1, 2}, optional
+        Cases 1-2: override the excited mass (the 5.5.2 / 5.6.1 readings of
+        Case 1).
 
     Returns
     -------
@@ -1460,7 +1674,7 @@ def str2_case_truth(case: int, modification_mass: float = 0.0, direction: int | 
                           name=f"str2_case3_d{direction}")
     dd = dirs[0]
     f = _fixture_plant(p, case, dd, dm, modification_gravity, cross_axis,
-                       modification_at=modification_at)
+                       modification_at=modification_at, fixture=fixture, exciter_at=exciter_at)
     A, B, C, Dm = _closed_loop(p, f)
     out_names = [f"str2_acc1_d{dd}", f"str2_acc2_d{dd}", "lvdt"]
     if not lvdt_output:
@@ -1478,6 +1692,7 @@ def measure_case_frf(case: int, direction: int | str = 1, modification_mass: flo
                      n_avg: int = 3, record: float = 40.96,
                      band: tuple[float, float] = (0.1, 15.0), divide_lvdt: bool = True,
                      params: dict[str, Any] | None = None, twist_port: bool = False,
+                     fixture: str = "today", exciter_at: int | None = None,
                      **kwargs: Any) -> tuple[np.ndarray, np.ndarray, dict[str, list[str]]]:
     """Simulated Str2 identification experiment of 5.5.2 on a fixture case.
 
@@ -1490,7 +1705,7 @@ def measure_case_frf(case: int, direction: int | str = 1, modification_mass: flo
 
     Parameters
     ----------
-    case, direction, modification_mass, twist_port
+    case, direction, modification_mass, twist_port, fixture, exciter_at
         See :func:`str2_case_truth`.
     rng, noise, n_avg, record, band, **kwargs
         Passed to :func:`cfs_support.experiment.measure_frf`; ``band``
@@ -1510,7 +1725,8 @@ def measure_case_frf(case: int, direction: int | str = 1, modification_mass: flo
         ``inputs`` and ``outputs`` names of the returned channels.
     """
     from ..experiment import measure_frf
-    sys = str2_case_truth(case, modification_mass, direction, params, twist_port=twist_port)
+    sys = str2_case_truth(case, modification_mass, direction, params, twist_port=twist_port, fixture=fixture,
+                          exciter_at=exciter_at)
     omega, H = measure_frf(sys, rng=rng, noise=noise, n_avg=n_avg, record=record, band=band,
                            **kwargs)
     inputs, outputs = list(sys.input_labels), list(sys.output_labels)
