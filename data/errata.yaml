@@ -115,10 +115,15 @@ errata:
       "mass #1" contradicts them.
     book_uses: >-
       Excitation at mass #2 and the modification mass at mass #1 (the Str2 truth's case parameters).
-      The computed consequence of each reading is the subject of issue 15.
-    discussed: ["cfs_support.truth.str2 (case parameters, note of case 1)", "data/str2_truth.json"]
+      Chapter 5b runs both readings on the thesis's Case-1 fixture (str2 `exciter_at`, 1 or 2) and
+      computes the consequence of each: the prediction error of the joined system and the share of
+      Table 5.6's Case-1 modes reproduced.
+    discussed: ["cfs_support.truth.str2 (case parameters, note of case 1; case_spec exciter_at)", "data/str2_truth.json",
+                "notebooks 05b_connection_cases: 'Where was Case 1 excited? Both readings of the thesis'"]
     claims: [fig_5_6.case1.d1.rel_error, table_5_5.case1.d1.original_main, table_5_5.case1.d1.modified_main,
-             fig_5_10.case1.log_rms_error]
+             fig_5_10.case1.log_rms_error, sec_5_6_1.excitation_mass2.log_rms_error,
+             sec_5_6_1.excitation_mass1.log_rms_error, sec_5_6_1.excitation_mass2.table_5_6_within_10pct,
+             sec_5_6_1.excitation_mass1.table_5_6_within_10pct]
 
   - id: table-3-2-damping
     title: "Table 3.2: percent or fraction of critical damping"

@@ -62,5 +62,5 @@ table_5_6:            # Joined-system predicted modes, rad/s, with origin ("*" =
     combined: [4.970, 3.211, 10.267, 10.628, 14.103, 14.446, 22.777, 24.862, 24.900, 28.081, 39.878, 95.402, 110.91]
     origin:   [LSS, LSS, LSS, Second, LSS, LSS, LSS, LSS, LSS, Second, LSS, Second, Second]
   # 5.6 text: combined experiment's first bending pair "about 4.7", Str2 flexible mode in the combined data 11.0
-  experiment: {first_bending_pair: 4.7, str2_flexible_mode: 11.0}
+  experiment: {first_bending_pair: 4.7, str2_flexible_mode: 11.0, added_modes: 1}   # 5.6: one added mode ("additional dynamics ... at 11.0 rad/sec")
   improved_case2: {str2_mode1_from: 10.63, str2_mode1_to: 11.0}

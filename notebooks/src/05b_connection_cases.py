@@ -488,6 +488,236 @@ show_table(rows, ["prediction", "log-RMS error (decades)", "predicted modes < 45
            caption=f"Prediction quality; truth joined modes (reference): {rows_fmt(truth_modes)}")
 
 # %% [markdown]
+# ## The thesis's experiment and today's, side by side (issue 15)
+#
+# Everything above ran the Str2 tests on **today's fixtures** (the book's
+# earlier, idealised rig: a 1.5 m wire and a 10 N/m flexure in Case 1, whose
+# swing mode near 3.6 rad/s lies inside the chirp band, and a kinematically
+# stiff threaded rod in Case 2).  The **thesis's fixtures**
+# (`fixture="thesis"` of `str2.str2_case_truth`) are calibrated with
+# `cfs_support.truth.calibration` to the fixture frequencies the thesis
+# measured (Table 5.5's Str2 rows; the residuals are in the calibration
+# report of Chapter 2), never to a 5.6 outcome:
+#
+# * Case 1: the suspension and the flexure put the very low modes at
+#   Table 5.5's 0.113 / 0.085 rad/s, **below** the 0.1 Hz (0.63 rad/s) start
+#   of the chirp, as the thesis's were ("not enough data at low frequencies
+#   to fully identify").  Such modes need a wire of the order of a kilometre
+#   (the calibrated length is printed below): no laboratory wire does that, so
+#   the thesis's 0.084-0.113 rad/s figures are best read as what its fits put
+#   below the data, and the truth reproduces the fact that matters here,
+#   that the suspension is not seen inside the chirp band;
+# * Case 2: the push-rod coupling of the threaded rod is compliant and
+#   carries 30 g with mass #1, calibrated to every Case-2 row of Table 5.5.
+#
+# The same identification, modal-weight and connection procedure is then
+# run on both, with the thesis's chirp band (the fit band starts at the
+# chirp's 0.63 rad/s), and each prediction is scored against the same
+# combined "experiment".
+
+# %%
+def run_str2_experiment(fixture, spec_by_case, exciter_at=None, cases=(1, 2), fit_band=str2_band, seed_offset=0):
+    """Str2 tests on a fixture variant -> fits, weights, predictions, metrics (the procedure above).
+
+    The predictions are made even from unconverged modal weights (as the thesis had to), flagged
+    (``ConnectionPrediction.flagged``) and reported in the table below.
+    """
+    rng_x = np.random.default_rng(seed + 100 + seed_offset)
+    out = {"fit": {}, "w": {}, "pred": {}, "metric": {}, "H": {}}
+    for case in cases:
+        spec = spec_by_case[case]
+        for d in (1, 2):
+            data = {}
+            for key, dm in (("original", 0.0), ("modified", str2_mass)):
+                w, H, _ = str2.measure_case_frf(case, d, dm, rng=rng_x, noise=noise, n_avg=str2_n_avg,
+                                                fixture=fixture, exciter_at=exciter_at if case == 1 else None)
+                data[key] = band_select(w, H, fit_band)
+            act = spec["actuator"]
+            r = idf.fit_modal(*data["original"], spec["n_modes"], actuator_inputs=act,
+                              actuator_poles=[(-150.0, -150.0)] if act else None, fit_actuator_poles=bool(act),
+                              allow_unstable=True, progress=False)
+            out["fit"][case, d] = r.model
+            wt = mw.identify_attachment_weights(r.model, *data["modified"], str2_ports[1], mod_location[case], 1.0,
+                                                mass_unit=str2_mass, fit_residual=True)
+            out["w"][case, d] = mw.mass_ratio_normalisation(wt, lss_mass)
+        out["pred"][case] = cn.predict_directional_connection(
+            P_sys, P_port, [out["fit"][case, d] for d in (1, 2)], [out["w"][case, d] for d in (1, 2)], S_bolt,
+            p_weights=cfs_w, allow_unconverged=True)
+        out["H"][case] = cn.prediction_frf(out["pred"][case], w_exp, exp_inputs, exp_outputs, hold_fs=sample_rate_hz)
+        out["metric"][case] = cn.log_magnitude_rms_error(w_exp, out["H"][case], H_exp, band=metric_band)
+    return out
+
+
+chirp_band = (2 * np.pi * 0.1, str2_band[1])          # rad/s: the thesis's chirp starts at 0.1 Hz (5.5.2)
+# modes the thesis's data support in the band: Case 1 the pendulum pair's mode per direction (the
+# suspension is below the band), Case 2 the flexible / assembly mode and the coupling mode of the rod
+thesis_spec = {1: {"n_modes": 1, "actuator": ()}, 2: {"n_modes": 2, "actuator": (0,)}}
+experiments = {"today": {"fit": str2_fit, "w": str2_w, "pred": {c: preds[c] for c in (1, 2)},
+                         "metric": {c: metric[c] for c in (1, 2)}, "H": {c: H_pred[c] for c in (1, 2)}},
+               "thesis": run_str2_experiment("thesis", thesis_spec, fit_band=chirp_band)}
+s2p = str2.load_parameters()                         # the simulator's parameters, for the labels below
+print(f"[{time.perf_counter() - t_start:.1f} s] thesis's experiment done; calibrated Case-1 wire "
+      f"{s2p['thesis_fixtures']['1']['wire_length']:.4g} m, flexure "
+      f"{s2p['connectors']['o_ring_flexure_thesis']['axial_stiffness']:.3g} N/m, Case-2 coupling "
+      f"{s2p['connectors']['threaded_rod_thesis']['axial_stiffness']:.4g} N/m (truth parameters, labels only)")
+
+# %% [markdown]
+# The identified models, the residual weights $\alpha^{(r)}$ (is the inertia
+# at the bolt seen?) and the predictions of both experiments:
+
+# %%
+rows = []
+for name, ex in experiments.items():
+    for c in (1, 2):
+        for d in (1, 2):
+            wt = ex["w"][c, d]
+            rows.append([name, f"Case {c}", d, rows_fmt(np.sort(ex["fit"][c, d].f)), wt.alpha_res, wt.alpha_res_std,
+                         wt.alpha_res_identifiable, wt.converged, ex["pred"][c].flagged, ex["metric"][c]])
+show_table(rows, ["experiment", "case", "direction", "identified modes (rad/s)", "α_res", "std. error",
+                  "α_res identifiable", "weights converged", "prediction flagged",
+                  "log-RMS error of the prediction (decades)"],
+           caption="Str2 in the thesis's fixtures and in today's: models, residual weights, prediction error")
+rows = []
+for (c, d), (key, k) in th_entry.items():    # Table 5.5's Str2 rows from the thesis's experiment
+    ex = experiments["thesis"]
+    orig = np.sort(ex["fit"][c, d].f)
+    main = orig[np.argmin(np.abs(orig - t55[key]["original"][k]))]
+    modf = cn.frequencies_in_band(cn.modified_frequencies(ex["fit"][c, d], ex["w"][c, d],
+                                                          str2_ports[1][mod_location[c]]), (0.3, 150))
+    res.claim(f"table_5_5.thesis_experiment.case{c}.d{d}.original_main", main, thesis=t55[key]["original"][k],
+              tol=0.1, note="identified mode of the thesis's fixture nearest the thesis's entry")
+    res.claim(f"table_5_5.thesis_experiment.case{c}.d{d}.modified_main", cn.shifted_mode(modf, main),
+              thesis=t55[key]["modified"][k], tol=0.2, note="the same mode with 0.614 kg (LFT, identified alpha)")
+    rows.append([f"Case {c}", d, main, cn.shifted_mode(modf, main), t55[key]["original"][k], t55[key]["modified"][k]])
+show_table(rows, ["case", "direction", "original (thesis's fixture)", "modified (LFT)", "original (thesis, target)",
+                  "modified (thesis, target)"], caption="Table 5.5's Str2 rows from the thesis's experiment")
+for c in (1, 2):
+    for d in (1, 2):
+        wt = experiments["thesis"]["w"][c, d]
+        res.claim(f"sec_5_7.thesis_experiment.case{c}.d{d}.alpha_res_identifiable", bool(wt.alpha_res_identifiable),
+                  note=f"alpha_res = {wt.alpha_res:.3g} +- {wt.alpha_res_std:.2g} (thesis's fixture; informative)")
+
+# %% [markdown]
+# ### Table 5.6 scored against the thesis's numbers
+#
+# The thesis's predicted joined modes (Table 5.6, **thesis values as
+# targets**) against the predictions of each experiment: each printed mode
+# is matched to a predicted mode (`connection.predicted_mode_errors`, one to
+# one), and the relative difference is the score (within 10 % counts as
+# reproduced).  This compares prediction with prediction, not with the
+# joined truth: it asks whether our procedure on our fixtures lands where
+# the thesis's landed.
+
+# %%
+rows = []
+for name, ex in experiments.items():
+    for c in (1, 2):
+        th_c = np.array([x for x in t56[f"case{c}"]["combined"] if x is not None], float)
+        th_c = th_c[th_c < 45.0]
+        om, pairs, err = cn.predicted_mode_errors(ex["pred"][c], np.sort(th_c), band=(0.05, 150))
+        for k, (ip, ir) in enumerate(pairs):
+            res.claim(f"table_5_6.{name}_experiment.case{c}.mode_{k + 1}", float(om[ip]), thesis=float(np.sort(th_c)[ir]),
+                      tol=0.1, note=f"predicted joined mode ({name}'s fixtures) vs the thesis's predicted mode "
+                                    "(Table 5.6, target)")
+        n_ok = int(np.sum(np.abs(err) <= 0.1))
+        rows.append([name, f"Case {c}", rows_fmt(np.sort(th_c)), rows_fmt(om[om < 45]), f"{n_ok} of {th_c.size}"])
+show_table(rows, ["experiment", "case", "thesis: predicted (target)", "predicted here", "within 10 %"],
+           caption="Table 5.6 against the thesis's numbers, for the thesis's experiment and today's")
+
+# %% [markdown]
+# ### The Case 1 / Case 2 ordering on the thesis's experiment
+
+# %%
+E_th = experiments["thesis"]["metric"]
+res.claim("sec_5_6.ordering.thesis_experiment.case1_worse_than_case2", bool(E_th[1] > E_th[2]), expected=True,
+          note=f"thesis's fixtures: E1 = {E_th[1]:.4g}, E2 = {E_th[2]:.4g} decades (today's: "
+               f"E1 = {metric[1]:.4g}, E2 = {metric[2]:.4g})")
+res.claim("fig_5_10.thesis_experiment.case1.log_rms_error", E_th[1], tol=1.0,
+          note="Case 1 prediction on the thesis's fixtures (decades; bound 1 decade = informational)")
+res.claim("fig_5_11.thesis_experiment.case2.log_rms_error", E_th[2], tol=1.0,
+          note="Case 2 prediction on the thesis's fixtures (decades; bound 1 decade = informational)")
+order_th = "worse" if E_th[1] > E_th[2] else "better"
+print(f"thesis's experiment: Case 1 is {order_th} than Case 2 (E1 = {E_th[1]:.3f}, E2 = {E_th[2]:.3f}); "
+      f"today's: E1 = {metric[1]:.3f}, E2 = {metric[2]:.3f}")
+for c in (1, 2):     # the computed facts the explanation below rests on
+    ex = experiments["thesis"]
+    print(f"thesis's Case {c}: modal-weight fits converged {[ex['w'][c, d].converged for d in (1, 2)]}, "
+          f"relative error of the modified fit {[round(ex['w'][c, d].relative_error, 3) for d in (1, 2)]}, "
+          f"alpha_res identifiable {[ex['w'][c, d].alpha_res_identifiable for d in (1, 2)]}, "
+          f"prediction flagged {ex['pred'][c].flagged}, unstable poles {ex['pred'][c].unstable_poles.size}")
+
+# %%
+fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+for k, c in enumerate((1, 2)):
+    plot_rms_sums(axes[k], w_exp, {"experimental combined": H_exp[:, :6],
+                                   f"Case {c}, thesis's fixture": experiments["thesis"]["H"][c][:, :6],
+                                   f"Case {c}, today's fixture": experiments["today"]["H"][c][:, :6]},
+                  styles={"experimental combined": {"ls": "--"}, f"Case {c}, today's fixture": {"ls": ":"}},
+                  title=f"Case {c}: thesis's vs today's fixture (36 CFS channels)")
+plt.tight_layout(); plt.show()
+
+# %% [markdown]
+# *The thesis's fixtures against today's.* The RMS sums of the 36 CFS
+# channels of the combined experiment and of the two predictions of each case.
+#
+# **Why the ordering comes out as it does.**  The claim
+# `sec_5_6.ordering.thesis_experiment.case1_worse_than_case2` is computed,
+# not tuned; the printed lines above give the facts that decide it.
+#
+# * *Case 1.* The thesis's suspension modes sit below the chirp band, so
+#   the identified Case-1 model has no mode for them, only the pendulum
+#   pair's mode in band and the quasi-static residual.  The mass test at
+#   mass #1 then loads the residual: its $\alpha^{(r)}$ carries the hanging
+#   structure's rigid-body inertia (the "α_res identifiable" column); where
+#   the connection then puts the CFS's first pair is in the Table 5.6
+#   scoring above (the thesis's connection, with a mode *fitted* below its
+#   data, produced the spurious "LSS" modes at 0.11 and 0.79 rad/s).
+# * *Case 2.* The compliant coupling puts a mode of mass #1 on the rod
+#   inside the band.  The Case-2 model carries the actuator factor of
+#   eq. 5.2, and the mass LFT of Fig. 5.1 treats the added mass as a force
+#   on a structure whose input is a force; with the rod compliant, the
+#   added mass also changes how the displacement-tracking loop and the rod
+#   share the motion - a plausible reason (not proven here) why weights on
+#   the identified modes may not reproduce the modified data.  Where the
+#   printed line shows the Case-2 modal-weight fits not converged, the prediction is made anyway (flagged, as the thesis had
+#   to) and its error says how far such weights carry.  The thesis met the
+#   same difficulty in its own words: "poor identification of these
+#   parameters led to the large change of the 5.6 rad/sec mode" (5.6.2).
+#
+# So with the fixtures calibrated to the thesis's measured fixture modes,
+# this simulation does not reproduce the thesis's ranking; the thesis's
+# Case 2 was ranked better on its RMS plots (Figs. 5.10-5.11), from hardware
+# whose fixture compliance and actuator loop the simulation knows only
+# through Table 5.5.
+#
+# ### Where was Case 1 excited? Both readings of the thesis
+#
+# 5.5.2 and 5.5.3 say Case 1 was excited at mass #2 (and 5.5.3 puts its
+# modification mass at mass #1, away from the exciter, as the procedure
+# requires); 5.6.1 says "excitation at mass #1" (errata `case-1-excitation`).
+# Both readings are run on the thesis's fixture:
+
+# %%
+readings = {"mass #2 (5.5.2-5.5.3)": experiments["thesis"],
+            "mass #1 (5.6.1)": run_str2_experiment("thesis", thesis_spec, exciter_at=1, cases=(1,),
+                                                   fit_band=chirp_band, seed_offset=1)}
+rows = []
+th_c1 = np.sort(np.array([x for x in t56["case1"]["combined"] if x is not None], float))
+th_c1 = th_c1[th_c1 < 45.0]
+for key, (label, ex) in zip(("mass2", "mass1"), readings.items()):
+    om, pairs, err = cn.predicted_mode_errors(ex["pred"][1], th_c1, band=(0.05, 150))
+    n_ok = int(np.sum(np.abs(err) <= 0.1))
+    res.claim(f"sec_5_6_1.excitation_{key}.log_rms_error", ex["metric"][1], tol=1.0,
+              note=f"Case 1 (thesis's fixture) excited at {label}: prediction error (decades; informational)")
+    res.claim(f"sec_5_6_1.excitation_{key}.table_5_6_within_10pct", n_ok / th_c1.size, tol=1.0,
+              note=f"share of the thesis's Case-1 predicted modes reproduced within 10 % (excited at {label})")
+    rows.append([label, ex["metric"][1], rows_fmt(om[om < 45]), f"{n_ok} of {th_c1.size}",
+                 [ex["w"][1, d].alpha_res_identifiable for d in (1, 2)]])
+show_table(rows, ["Case 1 excited at", "log-RMS error (decades)", "predicted modes < 45 rad/s",
+                  "Table 5.6 modes within 10 %", "α_res identifiable (d1, d2)"],
+           caption="The two readings of Case 1's excitation location, computed")
+
+# %% [markdown]
 # ## Figs. 5.12–5.13 — voice coil #1 to Str2 accelerometer #2
 
 # %%
@@ -770,6 +1000,9 @@ om3, pairs3, err3 = cn.predicted_mode_errors(preds[3], ref, band=(0.3, 150))
 print("Case 3 predicted modes (rad/s):", np.round(om3[om3 < 45], 3))
 
 # %%
+# (Case 3 joins by a rigid bolt - both tilts of mass #1 constrained to the non-tilting plate - while the
+# truth's joint is compliant, calibrated to the 11.0 rad/s of 5.6: the exact-fixture reference below shows
+# what that modelling error alone costs.)
 res.claim("sec_5_7.case3.log_rms_error", metric[3], tol=0.1,
           note="Case 3 prediction, all 60 channels, 3-40 rad/s (target: below 0.1 decade)")
 res.claim("sec_5_7.case3.max_mode_freq_err", float(np.max(np.abs(err3))), tol=0.01, expected=True,
@@ -886,9 +1119,16 @@ res.claim("sec_5_7.case3_vs_case2.log_rms_ratio", metric[3] / metric[2], tol=1.0
 # ## Qualitative targets of 5.6
 #
 # * The joined truth has its first bending pair near 4.6 rad/s (thesis: the
-#   5.5/5.6 pair "moved to about 4.7") and the Str2 flexible mode at
-#   11.8 rad/s (thesis 11.0; the Str2 simulator's tuning splits the
-#   disagreement between 5.5.1's 12 rad/s clamped and 5.6's 11.0 joined).
+#   5.5/5.6 pair "moved to about 4.7") and the Str2 flexible mode at the
+#   thesis's 11.0 rad/s: the compliance of the bolted joint is *calibrated*
+#   to that measured mode (target `str2.bolted.flexible_mode`), so
+#   `sec_5_6.experiment.str2_flexible_mode` is a calibration check, not a
+#   prediction.  With a rigid bolt the strips that give 5.5.1's "about 12"
+#   clamped would put it higher (bolting onto the CFS raises it); only a
+#   joint softer than the clamp reconciles both figures.  The price: the soft
+#   joint adds a joined mode of Str2 tilting on it (in the truth's joined
+#   modes printed above), and Case 3 below, which joins Str2 by a rigid
+#   bolt (tilts constrained), no longer models the joint the truth has.
 # * Case 1 (Table 5.6 above): as in the thesis, the Str2 pendulum modes are
 #   constrained into the lowest joined modes (near 1.5 rad/s), the upper
 #   pendulum pair moves down from about 8.8 to about 7 rad/s (thesis: from
@@ -915,7 +1155,13 @@ pair = truth_modes[:2]
 res.claim("sec_5_6.experiment.first_bending_pair", float(np.mean(pair)), thesis=t56["experiment"]["first_bending_pair"],
           tol=0.05, note="mean of the joined truth's first bending pair (rad/s)")
 res.claim("sec_5_6.experiment.str2_flexible_mode", float(str2.bolted_flexible_mode()[0]), thesis=t56["experiment"]["str2_flexible_mode"],
-          tol=0.1, note="Str2 flexible mode in the joined truth (rad/s)")
+          tol=0.1, note="Str2 flexible mode in the joined truth (rad/s); calibration check (the bolt's compliance is "
+                        "calibrated to it)")
+n_cfs_band = int(np.sum((truth.modal_properties()["omega"] > metric_band[0]) & (truth.modal_properties()["omega"] < metric_band[1])))
+n_joined_band = int(np.sum((truth_modes > metric_band[0]) & (truth_modes < metric_band[1])))
+res.claim("sec_5_6.experiment.added_modes", n_joined_band - n_cfs_band, thesis=t56["experiment"]["added_modes"], tol=0,
+          note=f"modes the joined truth has in {metric_band[0]:g}-{metric_band[1]:g} rad/s beyond the CFS's own (truth "
+               "reference); the thesis's combined data showed one (5.6: 'additional dynamics ... at 11.0 rad/sec')")
 print(f"wall time: {time.perf_counter() - t_start:.1f} s")
 
 # %% [markdown]
