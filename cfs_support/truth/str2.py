@@ -65,11 +65,22 @@ Physical model of Str2 (5.5.1)
   detected").
 * Strip thickness, tuned (:func:`tune_parameters`): 5.5.1's "about 12
   rad/sec when the structure hangs with the upper mass clamped" and 5.6's
-  11.0 rad/s in the combined experiment cannot both hold for a structure on
-  this CFS truth: bolting it on raises the mode by ~6 % (its coupling with
-  the CFS first bending pair, which it pushes down to ~4.6 rad/s).  The
-  thickness (1.51 mm) is set so that both are missed by the same ratio
-  (7.4 %): clamped 11.15 rad/s, bolted 11.84 rad/s.
+  11.0 rad/s in the combined experiment cannot both hold for a structure
+  *rigidly* bolted to this CFS truth: bolting it on raises the mode by ~6 %
+  (its coupling with the CFS first bending pair, which it pushes down to
+  ~4.6 rad/s).  The thickness (1.51 mm) is set, with a rigid bolt, so that
+  both are missed by the same ratio (7.4 %): clamped 11.15 rad/s, rigidly
+  bolted 11.84 rad/s.
+* Bolted joint (issue 14): the bolt is compliant, a rotational spring (and
+  dashpot, loss factor 0.02) on each tilt of mass #1 to the non-tilting
+  plate, calibrated (:func:`calibrate_fixtures`, target
+  ``str2.bolted.flexible_mode``) to the combined experiment's 11.0 rad/s.
+  The calibrated joint is soft (~34 N m/rad; a bolt through a 6.4 mm plate
+  would be of order 1e4): it is what the 12 (clamped) and 11.0 (bolted)
+  figures demand together, and it adds a joined mode of Str2 rocking in
+  direction 2 on the joint (~20.6 rad/s) that the thesis's combined data
+  do not report.  ``bolt.rotational_stiffness = None`` restores the rigid
+  bolt (the limit of the compliant one, tested).
 * The two accelerometers (10 g each, 5.5.2) and the strip-clamp screws are
   lumped into the blocks; the screws close the mass budget to the thesis's
   1.48 kg (5.5.1).
@@ -112,12 +123,31 @@ smoothing filter on the exciter command (both cancel in ``acc / lvdt``).
 The 5.6.1 text says Case 1 was excited "at mass #1"; 5.5.2 says Case 1 used
 "excitations at mass #2" and 5.5.3 puts Case 1's modification mass at mass #1
 ("the actuator and the attachment locations were different").  We follow
-5.5.2-5.5.3: Case 1 is excited at mass #2.
+5.5.2-5.5.3: Case 1 is excited at mass #2; ``exciter_at=1`` gives the 5.6.1
+reading (both are computed in Chapter 5b; errata ``case-1-excitation``).
+
+Two fixture variants of Cases 1-2 (``fixture``, :func:`case_spec`):
+
+* ``"today"`` (default, ``cases``): the book's idealised fixtures above.
+* ``"thesis"`` (``thesis_fixtures``): the fixtures as the thesis ran them,
+  calibrated with :mod:`cfs_support.truth.calibration` to its measured
+  fixture modes (Table 5.5's Str2 rows; :data:`FIXTURE_CALIBRATION`), never
+  to a 5.6 outcome.  Case 1: the suspension and the flexure put the very low
+  modes at Table 5.5's 0.113 / 0.085 rad/s, below the 0.1 Hz (0.63 rad/s)
+  chirp start; that takes an effective wire of ~1.4 km and a ~0.008 N/m
+  flexure - no laboratory wire, so those thesis figures are best read as
+  what its fit put below its data, and the variant reproduces the fact that
+  the suspension is not seen in band.  Case 2: the threaded rod's coupling
+  to the push rod is axially compliant (~2.6e3 N/m) and 30 g of rod and
+  nuts move with mass #1, so mass #1 rides on the rod inside the band
+  (~56 rad/s in direction 1) instead of being held kinematically.
 
 What the simulation gives (default parameters; Table 5.5/5.6 in brackets)
 -------------------------------------------------------------------------
-* Bolted to the CFS: first bending pair 4.58, 4.68 rad/s ("about 4.7",
-  5.6); Str2 flexible mode 11.84 rad/s (11.0); nothing at 25-31 rad/s.
+* Bolted to the CFS (compliant joint): first bending pair 4.56, 4.66 rad/s
+  ("about 4.7", 5.6); Str2 flexible mode 11.0 rad/s (11.0, calibrated);
+  Str2 rocking on the joint in direction 2 at 20.6 rad/s.  Rigid bolt:
+  4.58, 4.68 and 11.84 rad/s, nothing at 15-31 rad/s.
   Hinged instead: pair at 4.15, 4.16, two pendulum modes of Str2 under the
   plate at 6.52, 6.55, no flexible mode.
 * Case 1 (both directions alike): pendulum modes 3.65 and 8.83 rad/s
@@ -1223,7 +1253,7 @@ def _check_case(case):
     return int(case)
 
 
-def case_description(case: int, params: dict[str, Any] | None = None) -> dict[str, Any]:
+def case_description(case: int, params: dict[str, Any] | None = None, fixture: str = "today") -> dict[str, Any]:
     """The fixture of a case as a dict (for tables in the notebooks).
 
     Keys: ``case``, ``exciter_at``, ``connector``, ``modification_at``,
@@ -1236,6 +1266,8 @@ def case_description(case: int, params: dict[str, Any] | None = None) -> dict[st
         Fixture case.
     params : dict, optional
         Str2 parameters (default ``data/str2_truth.json``).
+    fixture : {"today", "thesis"}
+        Fixture variant (:func:`case_spec`).
 
     Returns
     -------
@@ -1243,7 +1275,7 @@ def case_description(case: int, params: dict[str, Any] | None = None) -> dict[st
     """
     case = _check_case(case)
     p = _resolve(params)
-    c = copy.deepcopy(p["cases"][str(case)])
+    c = case_spec(case, p, fixture)
     c["case"] = case
     c["inputs"] = ("exciter displacement command (m)",) if case in (1, 2) else \
         ("force at the top face of mass #1 (N)", "torque about the normal axis there (N m)")
