@@ -140,7 +140,7 @@ Two fixture variants of Cases 1-2 (``fixture``, :func:`case_spec`):
   the suspension is not seen in band.  Case 2: the threaded rod's coupling
   to the push rod is axially compliant (~2.6e3 N/m) and 30 g of rod and
   nuts move with mass #1, so mass #1 rides on the rod inside the band
-  (~56 rad/s in direction 1) instead of being held kinematically.
+  (~54 rad/s in direction 1) instead of being held kinematically.
 
 What the simulation gives (default parameters; Table 5.5/5.6 in brackets)
 -------------------------------------------------------------------------

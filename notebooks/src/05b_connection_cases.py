@@ -1088,8 +1088,9 @@ for case in (1, 2, "1w", "2w", "2i", 3):
 # Str2's inertia at the bolt nor how the flexible mode loads it, while the
 # soft flexure of Case 1 leaves the masses' inertia in the pendulum modes,
 # which the mass test at mass #1 does weigh.  The thesis's Case 2 hardware
-# evidently coupled the rod less rigidly; ours, being exactly kinematic,
-# cannot.  The other half of the reversal is
+# evidently coupled the rod less rigidly; today's rod, being exactly
+# kinematic, cannot (the thesis's compliant rod is run in "The thesis's
+# experiment and today's, side by side" above).  The other half of the reversal is
 # that our Case 1 is *better* than the thesis's: the thesis's Case-1 model
 # had two modes at 0.084 and 0.113 rad/s (Table 5.6), below the 0.1 Hz
 # (0.63 rad/s) start of its chirp and far below any wire pendulum, which
