@@ -222,6 +222,17 @@ figures:
     page: 102
     shows: "RMS sums over the 36 CFS channels of the CFS alone, the combined experiment and the Case 1 / Case 2 predictions"
     claims: [fig_5_10.case1.log_rms_error, fig_5_11.case2.log_rms_error, sec_5_6.ordering.case1_worse_than_case2]
+  - id: thesis_vs_today_fixtures
+    notebook: 05b_connection_cases
+    number: "5.B3"
+    thesis: []
+    quote:
+      - "While the first modes are shifted to lower frequencies in the experimental response, the prediction appears to move them to higher frequencies."
+      - "The lowest modes are predicted at lower frequencies, although one of them is shifted down too far."
+    section: "5.6.1, 5.6.2"
+    page: 102
+    shows: "RMS sums over the 36 CFS channels: the combined experiment against the Case 1 / Case 2 predictions from the thesis's fixtures and from today's"
+    claims: [sec_5_6.ordering.thesis_experiment.case1_worse_than_case2, fig_5_10.thesis_experiment.case1.log_rms_error, fig_5_11.thesis_experiment.case2.log_rms_error]
   - id: str2_channel_predictions
     notebook: 05b_connection_cases
     number: "5.12–5.13"
@@ -245,7 +256,7 @@ figures:
     claims: [fig_5_14.improved.log_rms_error, fig_5_14.improved.str2_mode1, sec_5_6.ordering.improved_better_than_case2]
   - id: case3_fit
     notebook: 05b_connection_cases
-    number: "5.B3"
+    number: "5.B4"
     thesis: []
     quote:
       - "Other suggestions for improvement of the test procedure include testing the secondary system in a gravity-free environment and testing the system with fixtures that do not allow for pendulum modes."
@@ -255,7 +266,7 @@ figures:
     claims: [sec_5_7.case3.fit_rel_error]
   - id: case3_prediction
     notebook: 05b_connection_cases
-    number: "5.B4"
+    number: "5.B5"
     thesis: []
     quote:
       - "To avoid the problems with fixturing, the best approach is to fully sense all directions of motion at the attachment locations. By properly accounting for these motions in the connection procedure, the physical joints are modeled correctly."
