@@ -28,6 +28,8 @@ __all__ = [
     "block_diag_scales",
     "frequency_chunks",
     "power_of_two_scale",
+    "SCALE_FREE_BITS",
+    "scale_free_data",
 ]
 
 _KINDS = {"full": "full", "complex": "full", "scalar": "scalar", "repeated": "scalar",
@@ -285,3 +287,51 @@ def power_of_two_scale(M: np.ndarray) -> np.ndarray:
     nrm = np.linalg.norm(M.reshape(M.shape[0], -1), axis=1)
     e = np.where(nrm > 0, np.round(np.log2(np.where(nrm > 0, nrm, 1.0))), 0.0)
     return np.exp2(e)
+
+
+#: Mantissa bits kept by :func:`scale_free_data` (quantum 2**-30 ~ 9.3e-10 relative).
+SCALE_FREE_BITS = 30
+
+
+def scale_free_data(M: np.ndarray, bits: int = SCALE_FREE_BITS) -> tuple[np.ndarray, np.ndarray]:
+    """The same optimisation data for ``M`` and ``c M`` (any ``c > 0``), up to rare rounding ties.
+
+    Every frequency's ``M_f`` is divided by its largest entry modulus and the
+    real and imaginary parts of every entry are rounded to ``bits`` mantissa
+    bits.  For ``c M`` the quotient differs from that of ``M`` by a few
+    roundings (relative ``~4 u``, ``u = 2**-53``), far below the quantum
+    ``2**-bits``, so both round to the same matrix unless a part lies within
+    ``~4 u`` of a rounding boundary (probability ``~8 u 2**bits ~ 4e-6`` per
+    part for ``bits = 30``).  An optimiser run on the returned data therefore
+    follows the same path for ``M`` and ``c M`` to the last bit, whatever its
+    stopping accuracy; its result (a certificate) is then evaluated on the
+    exact data.  The rounding is relative per entry (zeros stay zero), so the
+    perturbation of ``D M D^-1`` is at most ``2**-(bits+1)`` elementwise
+    relative for any diagonal ``D``.
+
+    Parameters
+    ----------
+    M : ndarray, shape (nf, nz, nw)
+        Complex data.
+    bits : int
+        Mantissa bits kept (1..52).
+
+    Returns
+    -------
+    Mq : ndarray, shape (nf, nz, nw)
+        Normalised, rounded data (largest entry modulus ~1).
+    s : ndarray, shape (nf,)
+        The divisor per frequency (``Mq ~ M / s``; 1 where ``M_f = 0``).
+    """
+    if not (isinstance(bits, (int, np.integer)) and 1 <= bits <= 52):
+        raise ValueError(f"bits must be an integer in 1..52, got {bits!r}")
+    M = np.asarray(M, complex)
+    s = np.abs(M).reshape(M.shape[0], -1).max(axis=1) if M.size else np.ones(M.shape[0])
+    s = np.where(s > 0, s, 1.0)
+    X = M / s[:, None, None]
+
+    def rnd(x):
+        m, e = np.frexp(x)
+        return np.ldexp(np.round(np.ldexp(m, bits)), e - bits)
+
+    return rnd(X.real) + 1j * rnd(X.imag), s

@@ -103,7 +103,7 @@ from typing import NamedTuple
 import numpy as np
 from tqdm import tqdm
 
-from .mu_structure import BlockStructure, frequency_chunks, power_of_two_scale
+from .mu_structure import BlockStructure, frequency_chunks, power_of_two_scale, scale_free_data
 
 __all__ = ["UpperBoundSolution", "dscale_upper_bound", "ab13md_supported", "ab13md_state"]
 
@@ -962,17 +962,23 @@ def dscale_upper_bound(M: np.ndarray, s: BlockStructure, *, progress: bool = Tru
     nf = M.shape[0]
     upper = np.empty(nf)
     full_state = _State(s, nf)
-    # scale invariance: optimise on M / c (c a power of two per frequency, so
-    # exact), then multiply the bound, G and D M D^-1 by c
+    # scale invariance: M / c (c a power of two per frequency) is exact; the
+    # optimisation runs on scale-free data Mq ~ (M / c) / sq (rounded to
+    # SCALE_FREE_BITS mantissa bits, the same for M and any multiple of M up
+    # to rare rounding ties), so its path -- and the certificate (D, G~) it
+    # returns -- does not depend on the scale of M even where it stops in a
+    # flat valley.  The certificate is then evaluated on the exact M / c
+    # (G~ scaled by sq) and the bound, G and D M D^-1 multiplied by c.
     c = power_of_two_scale(M)
     M = M / c[:, None, None]
+    Mq, sq = scale_free_data(M)
     with tqdm(total=nf, desc="mu upper bound", disable=not progress, unit="freq") as bar:
         for sl in frequency_chunks(nf, chunk):
             if method == "ab13md":
-                st, rep = ab13md_state(M[sl], s)
+                st, rep = ab13md_state(Mq[sl], s)
                 # AB13MD's returned D, G occasionally certify slightly more than
                 # the bound it reports: polish those frequencies from there
-                Ms = M[sl]
+                Ms = Mq[sl]
                 l_ab = np.linalg.eigvalsh(st.N(st.scaled(Ms)))[:, -1]
                 loose = np.nonzero(np.sqrt(np.maximum(l_ab, 0)) > rep * (1 + 1e-7))[0]
                 if loose.size:
@@ -981,8 +987,10 @@ def dscale_upper_bound(M: np.ndarray, s: BlockStructure, *, progress: bool = Tru
                     st.put(loose, pol["state"])
                 bar.update(sl.stop - sl.start)
             else:
-                st = _multilevel(M[sl], s, mixed, bar)
+                st = _multilevel(Mq[sl], s, mixed, bar)
             full_state.put(np.arange(sl.start, sl.stop), st)
+    for k in full_state.Gt:
+        full_state.Gt[k] = full_state.Gt[k] * sq[:, None, None]
     d, g = _export_scales(full_state, s)
     A = full_state.scaled(M)
     if mixed and s.has_real:
