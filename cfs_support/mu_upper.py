@@ -736,8 +736,11 @@ def _update_best(best, idx, l1, sub):
         best["state"].put(ii, sub.take(np.nonzero(improve)[0]))
 
 
-def _optimise_upper(M, s, use_g, state0=None, t_levels=(30, 1e3, 3e4, 1e6, 3e7)):
-    """Minimise lambda_max(N) over the scalings; returns the best state per frequency."""
+def _optimise_upper(M, s, use_g, state0=None, t_levels=(30, 1e3, 3e4, 1e6, 3e7), max_iter=None):
+    """Minimise lambda_max(N) over the scalings; returns the best state per frequency.
+
+    ``max_iter`` (default 300 with G, 80 without) bounds the Newton iterations.
+    """
     nf = M.shape[0]
     if state0 is None:
         st = _State(s, nf)
@@ -753,8 +756,10 @@ def _optimise_upper(M, s, use_g, state0=None, t_levels=(30, 1e3, 3e4, 1e6, 3e7))
     if gens.n == 0:
         return best
     # the D-G problem has long curved valleys (|G| large): allow more steps per level
+    if max_iter is None:
+        max_iter = 300 if use_g else 80
     _newton(M, st, gens, t_levels, best, best["stats"], max_per_level=50 if use_g else 12,
-            max_iter=300 if use_g else 80)
+            max_iter=max_iter)
     return best
 
 
@@ -820,6 +825,37 @@ def _solve_subset(M, s, mixed, warm=None):
             start.put(better, st_ab.take(better))
         best = _optimise_upper(M, s, use_g=True, state0=start)
     return best["state"]
+
+
+#: A probe step must lower lambda_max by more than this (relative) for the full polish to run.
+_PROBE_GAIN = 1e-9
+
+
+def _ab13md_polished(M, s, probe):
+    """AB13MD's D-G certificate per frequency, polished where that certifies a lower bound.
+
+    Frequencies whose certificate certifies more than AB13MD reports are
+    polished (D-G Newton from the certificate).  With ``probe``, every other
+    frequency gets one Newton step at the sharpest smoothing level; where it
+    lowers ``lambda_max`` by more than ``_PROBE_GAIN`` relative (AB13MD
+    stopped early, as on some purely real structures) the full polish runs
+    from there.  The best point visited is kept: never above the certificate.
+    """
+    st, rep = ab13md_state(M, s)
+    l_ab = np.linalg.eigvalsh(st.N(st.scaled(M)))[:, -1]
+    loose = np.sqrt(np.maximum(l_ab, 0)) > rep * (1 + 1e-7)
+    if probe and np.any(~loose):
+        idx = np.nonzero(~loose)[0]
+        pr = _optimise_upper(M[idx], s, use_g=True, state0=st.take(idx), t_levels=_WARM_LEVELS[-1:],
+                             max_iter=1)
+        gain = pr["l1"] < l_ab[idx] * (1 - _PROBE_GAIN)
+        st.put(idx, pr["state"])
+        loose[idx[gain]] = True
+    if np.any(loose):
+        idx = np.nonzero(loose)[0]
+        pol = _optimise_upper(M[idx], s, use_g=True, state0=st.take(idx), t_levels=_WARM_LEVELS)
+        st.put(idx, pol["state"])
+    return st
 
 
 def ab13md_supported(s: BlockStructure) -> bool:
@@ -972,19 +1008,14 @@ def dscale_upper_bound(M: np.ndarray, s: BlockStructure, *, progress: bool = Tru
     c = power_of_two_scale(M)
     M = M / c[:, None, None]
     Mq, sq = scale_free_data(M)
+    # a single matrix with an AB13MD mixed structure: AB13MD's certificate,
+    # polished only where a probe shows the polish improves it (the batched
+    # optimisation's per-call overhead dominates for one matrix)
+    single = (method == "auto" and nf == 1 and mixed and s.has_real and ab13md_supported(s))
     with tqdm(total=nf, desc="mu upper bound", disable=not progress, unit="freq") as bar:
         for sl in frequency_chunks(nf, chunk):
-            if method == "ab13md":
-                st, rep = ab13md_state(Mq[sl], s)
-                # AB13MD's returned D, G occasionally certify slightly more than
-                # the bound it reports: polish those frequencies from there
-                Ms = Mq[sl]
-                l_ab = np.linalg.eigvalsh(st.N(st.scaled(Ms)))[:, -1]
-                loose = np.nonzero(np.sqrt(np.maximum(l_ab, 0)) > rep * (1 + 1e-7))[0]
-                if loose.size:
-                    pol = _optimise_upper(Ms[loose], s, use_g=True, state0=st.take(loose),
-                                          t_levels=_WARM_LEVELS)
-                    st.put(loose, pol["state"])
+            if method == "ab13md" or single:
+                st = _ab13md_polished(Mq[sl], s, probe=single)
                 bar.update(sl.stop - sl.start)
             else:
                 st = _multilevel(Mq[sl], s, mixed, bar)

@@ -389,33 +389,87 @@ def _ab13md_each(Ms, structure):
     return np.array([slycot.ab13md(M, nblock, itype)[0] for M in Ms])
 
 
+def _rounding_rtol(Ms, res):
+    """Relative sensitivity of the reported upper bound to rounding of M, at a fixed certificate.
+
+    With the certificate (D, G) fixed, the bound is ``beta = sqrt(lambda_max(N))``,
+    ``N = A^* A + j(G~ A - A^* G~)``, ``A = D M D^-1``, ``G~ = D^-* G D^-1``
+    (square blocks: ``D_left = D_right = D``).  Rounding ``c M`` (relative ``u``
+    per entry; the power-of-two normalisation is exact) perturbs ``A`` elementwise
+    by ``u |A|`` (diagonal ``D``), hence ``||dN|| <= 2 u ||A||_F (||A||_2 +
+    ||G~||_2)``; forming ``A``, ``N`` and ``lambda_max`` adds ``~n u (||A||^2 +
+    ||N||)`` (backward-stable products and eigvalsh).  With a factor 8 for the
+    constants of these bounds, ``d beta / beta = d lambda / (2 lambda) <= 4 n u
+    (||A||_F (||A||_2 + 2 ||G~||_2) + ||N||_2) / beta^2``, plus ``2 u`` for
+    dividing the result by ``c``."""
+    u = np.finfo(float).eps / 2
+    n = Ms.shape[-1]
+    D = res.D_right
+    Di = np.linalg.inv(D)
+    A = res.D_left @ Ms @ Di
+    Gt = np.conj(np.swapaxes(Di, 1, 2)) @ res.G @ Di
+    AH = np.conj(np.swapaxes(A, 1, 2))
+    N = AH @ A + 1j * (Gt @ A - AH @ np.conj(np.swapaxes(Gt, 1, 2)))
+    nA2 = np.linalg.norm(A, 2, axis=(1, 2))
+    nAF = np.linalg.norm(A, axis=(1, 2))
+    nG = np.linalg.norm(Gt, 2, axis=(1, 2))
+    nN = np.linalg.norm(N, 2, axis=(1, 2))
+    return 2 * u + 4 * n * u * (nAF * (nA2 + 2 * nG) + nN) / res.upper ** 2
+
+
 @pytest.mark.parametrize("structure", [[(1, 1, "real"), (1, 1, "real"), 2],
                                        [(1, 1, "real")] * 3,
-                                       [2, 1, 3]])
+                                       [(1, 1, "real")] * 4,
+                                       [2, 1, 3],
+                                       [(2, 2, "scalar"), 2],
+                                       [(2, 2, "real"), 1, 1]])
 def test_bounds_are_invariant_to_the_scale_of_M(structure):
-    """mu(c M) = c mu(M), c over 1e-8..1e8.
+    """mu(c M) = c mu(M) for the upper bound, c = 1e-8, 1e-7, ..., 1e8 and powers of two.
 
-    M is normalised by a power of two before both searches: for c a power of
-    two the results are exact (1e-14).  Otherwise the normalised data differ
-    by rounding and the optimiser follows a path differing at its stopping
-    accuracy: 1e-7 relative with a complex block; purely real structures sit
-    in flat D-G valleys (the infimum is approached with |G| growing) where
-    rounding-different runs stop up to ~3e-4 apart (measured), hence 1e-3.
-    The lower bound is a local search that may end in another local maximum
-    from rounding-different data: only its validity is asserted then."""
+    The upper-bound optimisation runs on scale-free data (mu_structure.scale_free_data:
+    M / max|M_ij| rounded to 30 mantissa bits), identical for M and c M (the seeded data
+    have no rounding ties), so it returns the same certificate (D, G~) even where it stops
+    in a flat D-G valley (purely real structures; before this normalisation runs stopped
+    up to ~3e-4 apart).  The reported bound is that certificate evaluated on the exact
+    data: it moves only by rounding, bounded per frequency by _rounding_rtol (derived
+    there).  For c a power of two all data are exact: equal to 1e-14.  The lower bound is
+    a local search that may end in another local maximum from rounding-different data:
+    only its validity is asserted then."""
     rng = np.random.default_rng(50)
     s = BlockStructure(structure)
     M = _crandn(rng, 3, s.n_rows, s.n_cols)
     ref = mu_bounds(M, s, progress=False)
-    flat = all(kind == "real" for kind in s.kinds)
-    for c in (1e-8, 1e-4, 1e4, 1e8, 2.0 ** -27, 2.0 ** 27):
-        r = mu_bounds(c * M, s, progress=False)
+    rtol = _rounding_rtol(M, ref)
+    assert np.all(rtol < 1e-9)           # the derived tolerance is a rounding-level one
+    for c in list(10.0 ** np.arange(-8, 9)) + [2.0 ** -27, 2.0 ** 27]:
+        both = c in (1e-8, 1e8, 2.0 ** 27)           # the lower bound too (it is the slow part)
+        r = mu_bounds(c * M, s, progress=False) if both else mu_upper_bound(c * M, s, progress=False)
         exact = np.log2(c) == np.round(np.log2(c))
-        rtol = 1e-14 if exact else (1e-3 if flat else 1e-7)
-        np.testing.assert_allclose(r.upper / c, ref.upper, rtol=rtol)
-        if exact:
-            np.testing.assert_allclose(r.lower / c, ref.lower, rtol=1e-14)
-        assert np.all(r.lower <= r.upper * (1 + 1e-9))
+        tol = 1e-14 if exact else rtol
+        assert np.all(np.abs(r.upper / c / ref.upper - 1) <= tol), (c, r.upper / c / ref.upper - 1, tol)
+        if both:
+            if exact:
+                np.testing.assert_allclose(r.lower / c, ref.lower, rtol=1e-14)
+            assert np.all(r.lower <= r.upper * (1 + 1e-9))
+
+
+def test_single_matrix_upper_bound_is_invariant_to_the_scale_of_M():
+    """The single-matrix path (AB13MD certificate on the scale-free data, polished where a
+    probe step improves it) is scale invariant to rounding too (_rounding_rtol), including a
+    purely real case where the polish runs (AB13MD stops 1.5e-3 above it)."""
+    for seed, structure in ((521, [(1, 1, "real")] * 2), (50, [(1, 1, "real")] * 3),
+                            (51, [(1, 1, "real"), 2, 1])):
+        rng = np.random.default_rng(seed)
+        if seed == 521:                                  # the case drawn by benchmarks/bench_mu.py
+            int(rng.integers(2, 6))
+        s = BlockStructure(structure)
+        M = _crandn(rng, s.n_rows, s.n_cols)
+        ref = mu_upper_bound(M, s, progress=False)
+        rtol = _rounding_rtol(M[None], ref)
+        assert np.all(rtol < 1e-7)        # large G~ along the valley of the polished case: 7e-9
+        for c in (1e-8, 1e-3, 7.0, 1e5, 1e8):
+            r = mu_upper_bound(c * M, s, progress=False)
+            assert np.all(np.abs(r.upper / c / ref.upper - 1) <= rtol), (seed, c)
 
 
 @pytest.mark.parametrize("n_real, full", [(2, []), (3, []), (4, []), (5, []), (1, [2]), (2, [1, 2]),
