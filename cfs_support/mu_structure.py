@@ -306,8 +306,8 @@ def scale_free_data(M: np.ndarray, bits: int = SCALE_FREE_BITS) -> tuple[np.ndar
     follows the same path for ``M`` and ``c M`` to the last bit, whatever its
     stopping accuracy; its result (a certificate) is then evaluated on the
     exact data.  The rounding is relative per entry (zeros stay zero), so the
-    perturbation of ``D M D^-1`` is at most ``2**-(bits+1)`` elementwise
-    relative for any diagonal ``D``.
+    perturbation of ``D M D^-1`` is at most ``2**-bits`` elementwise
+    relative (per real and imaginary part) for any diagonal ``D``.
 
     Parameters
     ----------

@@ -255,7 +255,7 @@ def test_random_structures_against_ab13md(sizes, seed):
     Ms = _crandn(rng, 3, n, n) * np.exp(rng.standard_normal((3, n, 1)))
     res = mu_bounds(Ms, sizes, progress=False, n_restarts=1)
     ab = _ab13md(Ms, sizes)
-    assert np.all(res.upper <= ab * (1 + 1e-4))
+    assert np.all(res.upper <= ab * (1 + 1e-6))            # measured: at most 4e-8 above
     np.testing.assert_allclose(res.upper, ab, rtol=1e-4)
     assert np.all(res.lower <= res.upper * (1 + 1e-12))
 
@@ -313,7 +313,7 @@ def test_frequency_grid_warm_start_against_ab13md():
     structure = [2, 1, 3]
     res = mu_bounds(M, structure, progress=False, n_restarts=1)
     ab = _ab13md(M, structure)
-    assert np.all(res.upper <= ab * (1 + 1e-4))
+    assert np.all(res.upper <= ab * (1 + 1e-6))            # measured: at most 4e-8 above
     np.testing.assert_allclose(res.upper, ab, rtol=1e-4)
     assert np.all(res.lower <= res.upper * (1 + 1e-12))
     A_ = res.D_left @ M @ np.linalg.inv(res.D_right)
@@ -473,10 +473,15 @@ def test_single_matrix_upper_bound_is_invariant_to_the_scale_of_M():
 
 
 @pytest.mark.parametrize("n_real, full", [(2, []), (3, []), (4, []), (5, []), (1, [2]), (2, [1, 2]),
-                                          (3, [1]), (2, [3])])
+                                          (3, [1]), (2, [3]), (0, [1, 2]), (0, [2, 1, 3]),
+                                          (0, [1, 1, 1, 1]), (0, [3, 3])])
 def test_upper_bound_never_above_ab13md(n_real, full):
-    """Real-only and mixed structures (1x1 real blocks, AB13MD's domain): upper <= AB13MD (1 + 1e-6)
-    on seeded random complex M (20 each), with a certificate that checks out."""
+    """Real-only, mixed and complex-only structures (1x1 real blocks and square full blocks,
+    AB13MD's domain): upper <= AB13MD (1 + 1e-6) on seeded random complex M (20 each, as one
+    call and, for 4 of them, one matrix per call: the single-matrix path), with a certificate
+    that checks out.  (Repeated scalars and non-square blocks: AB13MD does not handle them;
+    see test_non_square_blocks_agree_with_padded_ab13md.)  Measured: at most ~3e-9 above
+    (AB13MD's own stopping accuracy), up to 2.5e-3 below on purely real structures."""
     rng = np.random.default_rng(100 * n_real + sum(full))
     structure = [(1, 1, "real")] * n_real + full
     n = n_real + sum(full)
@@ -493,8 +498,12 @@ def test_upper_bound_never_above_ab13md(n_real, full):
     assert np.all(np.linalg.eigvalsh(L)[:, -1] <= 1e-9 * scale)
     # the AB13MD-only path: AB13MD's certificate, polished where it certifies more than
     # AB13MD reports -- also never above AB13MD by more than 1e-6
-    fast = mu_upper_bound(Ms, structure, progress=False, method="ab13md")
-    assert np.all(fast.upper <= ab * (1 + 1e-6) + 1e-12 * np.linalg.norm(Ms, 2, axis=(1, 2)))
+    if n_real:
+        fast = mu_upper_bound(Ms, structure, progress=False, method="ab13md")
+        assert np.all(fast.upper <= ab * (1 + 1e-6) + 1e-12 * np.linalg.norm(Ms, 2, axis=(1, 2)))
+    for M, a in zip(Ms[:4], ab[:4]):
+        one = mu_upper_bound(M, structure, progress=False).upper[0]
+        assert one <= a * (1 + 1e-6) + 1e-12 * np.linalg.norm(M, 2)
 
 
 @pytest.mark.parametrize("structure", [[(1, 1, "real"), (1, 1, "real"), 2], [(1, 1, "real"), 1, 1],

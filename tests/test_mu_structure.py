@@ -83,3 +83,25 @@ def test_power_of_two_scale_is_exact():
     nrm = np.linalg.norm(M.reshape(4, -1), axis=1)
     assert np.all(np.abs(np.log2(nrm[:3] / c[:3])) <= 0.5 + 1e-12)
     np.testing.assert_array_equal((M / c[:, None, None]) * c[:, None, None], M)
+
+
+def test_scale_free_data_is_the_same_for_multiples_of_M():
+    from cfs_support.mu_structure import SCALE_FREE_BITS, scale_free_data
+    rng = np.random.default_rng(4)
+    M = (rng.standard_normal((6, 3, 3)) + 1j * rng.standard_normal((6, 3, 3))) \
+        * np.exp(3 * rng.standard_normal((6, 3, 1)))
+    M[2] = 0.0
+    M[3, 0, 1] = 0.0
+    Mq, s = scale_free_data(M)
+    # largest modulus ~1, zeros stay zero, relative change at most 2**-bits
+    assert s[2] == 1.0 and np.all(Mq[2] == 0) and Mq[3, 0, 1] == 0
+    X = M / s[:, None, None]
+    for part in (np.real, np.imag):
+        err = np.abs(part(Mq) - part(X))
+        assert np.all(err <= 2.0 ** -SCALE_FREE_BITS * np.abs(part(X)))     # mantissa in [1/2, 1)
+    # rounding a number already on the grid changes nothing; multiples of M give the same data
+    np.testing.assert_array_equal(scale_free_data(Mq)[0], Mq)
+    for c in (1e-8, 3.0, 1e7):
+        np.testing.assert_array_equal(scale_free_data(c * M)[0], Mq)
+    with pytest.raises(ValueError, match="bits must be"):
+        scale_free_data(M, bits=60)

@@ -35,3 +35,25 @@ def test_complex_treatment_of_real_blocks_is_not_below_dg():
     # the D-G bound starts at the complex optimum: never above it
     assert np.all(dg.upper <= cx.upper * (1 + 1e-12))
     np.testing.assert_array_equal(cx.g_scales[0], 0.0)
+
+
+def test_single_matrix_default_is_ab13md_certificate_polished_only_where_it_improves():
+    """One matrix, mixed AB13MD structure: the default starts from AB13MD's certificate and
+    polishes where a probe step improves it -- never above the certificate alone
+    (method="ab13md"), and on this seeded purely real case (AB13MD stops early) lower by
+    more than 1e-4 relative; on a case where AB13MD's point is optimal, the same value."""
+    for seed, structure, gain in ((521, [(1, 1, "real")] * 2, True), (502, [(1, 1, "real"), 2], False)):
+        rng = np.random.default_rng(seed)
+        if seed == 521:
+            int(rng.integers(2, 6))
+        s = BlockStructure(structure)
+        M = as_mu_matrix(_crandn(rng, s.n_rows, s.n_cols), s)
+        auto = dscale_upper_bound(M, s, progress=False).upper[0]
+        cert = dscale_upper_bound(M, s, progress=False, method="ab13md").upper[0]
+        nb, it = s.to_ab13md()
+        ab = slycot.ab13md(M[0], nb, it)[0]
+        assert auto <= cert * (1 + 1e-12) and auto <= ab * (1 + 1e-6)
+        if gain:
+            assert auto < ab * (1 - 1e-4)
+        else:
+            np.testing.assert_allclose(auto, cert, rtol=1e-9)
