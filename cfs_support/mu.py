@@ -180,8 +180,10 @@ def mu_upper_bound(M: ArrayLike, structure: BlockStructure | Sequence, *, progre
         repeated scalars (False: a valid but more conservative bound).
     method : {"auto", "ab13md"}
         See :func:`cfs_support.mu_upper.dscale_upper_bound`; ``"ab13md"``
-        returns SLICOT AB13MD's certificate alone (single matrices, mixed
-        AB13MD structures: about AB13MD's time).
+        returns SLICOT AB13MD's certificate (polished only where it
+        certifies more than AB13MD reports).  Single matrices with real
+        blocks and an AB13MD structure: the default starts from AB13MD's
+        certificate too (timings in ``benchmarks/results_mu.json``).
 
     Returns
     -------

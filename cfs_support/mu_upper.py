@@ -46,8 +46,10 @@ Upper bound (right side of eq. 6.5).  The thesis (following the mu-Tools
    does not, and returns the D-scales directly.  Any D gives a valid upper
    bound; the reported value is ``sigma_max`` at the best D found, so the
    optimiser's accuracy affects tightness only (complex structures: the
-   tests assert agreement with AB13MD to 1e-4 relative; the benchmark
-   measures the differences in ``benchmarks/results_mu.json``).
+   tests assert never above AB13MD by more than 1e-6 relative and agreement
+   to 1e-4; the benchmark measures the differences in
+   ``benchmarks/results_mu.json``).  The ">10x" holds for complex
+   structures; see item 4 for real blocks.
 4. With real repeated-scalar blocks (the docking block of Section 7.3, which
    the thesis replaced by a full complex block for lack of software) the
    bound is the D-G bound of Fan, Tits & Doyle (1991)::
@@ -70,25 +72,43 @@ Upper bound (right side of eq. 6.5).  The thesis (following the mu-Tools
    it can stop in long curved valleys (``|G| -> infinity``), still a valid,
    certified bound.
 5. Scale: every frequency's ``M`` is divided by the power of two nearest
-   ``||M||_F`` before the optimisation (exact in floating point) and the
-   bound, ``G`` and ``D M D^-1`` are multiplied back: the bounds of ``c M``
-   are ``c`` times those of ``M`` exactly for ``c`` a power of two; for other
-   ``c`` the normalised data differ by rounding, and the result agrees to
-   the optimiser's convergence (1e-7 relative on the tests for complex and
-   mixed structures; purely real structures sit in flat valleys where runs
-   from rounding-different data end up to ~1e-3 apart, still below AB13MD).
-   The tolerances inside (Newton decrement, floors) are relative to
-   ``lambda_max``.
+   ``||M||_F`` (exact in floating point); the optimisation then runs on
+   scale-free data (:func:`cfs_support.mu_structure.scale_free_data`: divided
+   by the largest entry modulus and rounded to 30 mantissa bits), which are
+   the same for ``M`` and ``c M`` for any ``c > 0`` unless an entry lies
+   within a few roundings of a rounding boundary (probability ~4e-6 per
+   entry part).  The optimiser therefore returns the same certificate ``(D,
+   G~)`` for ``M`` and ``c M`` even where it stops in a flat D-G valley, and
+   the reported bound is that certificate evaluated on the exact (power-of-two
+   normalised) ``M``: every returned bound is certified by the returned
+   scalings, and ``upper(c M) / c`` equals ``upper(M)`` to rounding
+   (``tests/test_mu.py``: c = 1e-8..1e8 every decade, to a tolerance derived
+   from the certificate's sensitivity, ~1e-15..1e-9; before, purely real
+   structures moved by up to ~3e-4).  The rounding to 30 bits changes the
+   data by at most ``2**-30`` elementwise relative, which changes the bound
+   by about that much times the certificate's conditioning.  The tolerances
+   inside (Newton decrement, floors) are relative to ``lambda_max``.
+
+Measured against AB13MD (``tests/test_mu.py::test_upper_bound_never_above_ab13md``,
+seeded random complex ``M``: purely real structures of 2-5 1x1 real blocks,
+mixed ones, complex-only ones): never above AB13MD's reported bound by more
+than 1e-6 relative (at most ~3e-9 measured), up to 2.5e-3 below it on purely
+real structures where AB13MD stops early.  ``benchmarks/results_mu.json``
+(``issue13``) records the distributions.
 
 Speed for single matrices: the optimisation is batched over frequencies
 (numpy calls on ``(nf, n, n)`` stacks), so for one matrix the per-call
-overhead of some hundred numpy calls dominates, not arithmetic.  Measured on
-4x4 mixed problems (2 real 1x1 + one 2x2 block; ``benchmarks/results_mu.json``,
-``issue13.single_matrix_seconds``): AB13MD 4.1 ms, ``method="auto"`` 73 ms
-(18x), ``method="ab13md"`` (AB13MD's certificate, polished only where it
-certifies more than AB13MD reports) 7.7 ms (1.9x).  ``mu_bounds`` adds the
-mixed lower bound (1.6 s there; AB13MD has no lower bound).  Over frequency
-grids the batched optimisation is the faster one (``cases`` in the same file).
+overhead of some hundred numpy calls dominates, not arithmetic.  For one
+matrix with real blocks and an AB13MD structure the default is therefore
+AB13MD's certificate, followed by one probe Newton step at the sharpest
+smoothing level and the full D-G polish only where that step lowers the bound
+(``_PROBE_GAIN``) or where the certificate certifies more than AB13MD
+reports; timings against AB13MD in ``benchmarks/results_mu.json``
+(``issue13.single_matrix_seconds``).  Frequency grids use the batched
+optimisation (with AB13MD's certificate as a start at every frequency where
+AB13MD applies, so a mixed sweep costs at least an AB13MD loop; measured in
+``issue13.mixed_sweep_seconds``).  ``mu_bounds`` adds the mixed lower bound
+(AB13MD has none).
 
 References
 ----------
@@ -975,10 +995,12 @@ def dscale_upper_bound(M: np.ndarray, s: BlockStructure, *, progress: bool = Tru
         complex bound treating them as complex repeated scalars (False).
     method : {"auto", "ab13md"}
         ``"auto"``: the optimisation of this module (with AB13MD's
-        certificate as a start for real blocks where AB13MD applies).
-        ``"ab13md"``: AB13MD's certificate alone (only with real blocks and
-        an AB13MD structure; no polishing): for single matrices, where the
-        batched optimisation's per-call overhead dominates.
+        certificate as a start for real blocks where AB13MD applies); for a
+        single matrix (``nf == 1``) with real blocks and an AB13MD structure,
+        AB13MD's certificate polished only where a probe Newton step improves
+        it (see the module docstring).  ``"ab13md"``: AB13MD's certificate,
+        polished only where it certifies more than AB13MD reports (only with
+        real blocks and an AB13MD structure).
 
     Returns
     -------
