@@ -24,12 +24,15 @@ Compared:
 "Disagreement" is ``(ours - other) / other`` in the upper bound; negative
 means our bound is tighter (both are valid upper bounds).
 
-``issue13`` (``--only=issue13`` updates just that part): seeded random single
-matrices -- the mixed lower bound's gap to the upper bound on 60 mixed
-structures (and, where there is one complex block, against an independent
-Nelder-Mead search for a destabilising perturbation), the real-only and mixed
-upper bound against AB13MD, the scale invariance over c = 1e-8..1e8, and the
-single-matrix timing against AB13MD.
+``issue13`` (``--only=issue13`` updates just that part, ``--only=issue13-upper``
+only its upper-bound keys): seeded random single matrices -- the mixed lower
+bound's gap to the upper bound on 60 mixed structures (and, where there is one
+complex block, against an independent Nelder-Mead search for a destabilising
+perturbation), the real-only, mixed and complex-only upper bound against
+AB13MD (single-matrix calls and batched calls), the scale invariance over
+c = 1e-8..1e8 (every decade), the single-matrix timing against AB13MD (30
+matrices, best of 3 each; the machine's load average is recorded) and a
+200-frequency mixed sweep against an AB13MD loop.
 """
 from __future__ import annotations
 
@@ -236,62 +239,119 @@ def issue13_checks(seed=1000):
     }
     print(f"[mixed lower] gap median {np.median(gaps):.4f}, p90 {np.quantile(gaps, 0.9):.4f}, "
           f"max {gaps.max():.4f}; lower / brute-force min {lob.min():.4f} over {lob.size} cases")
-    # 2. real-only and mixed upper bound vs AB13MD (20 each)
+    out.update(issue13_upper_checks(seed))
+    return out
+
+
+def _single_cases(seed, n=30):
+    """Seeded single matrices: odd k purely real (2-5 1x1 real blocks), even k mixed."""
+    cases = []
+    for k in range(n):
+        rng = np.random.default_rng(seed + 500 + k)
+        if k % 2:
+            st = [(1, 1, "real")] * int(rng.integers(2, 6))
+        else:
+            st = [(1, 1, "real")] * int(rng.integers(1, 4)) + [int(x) for x in rng.integers(
+                1, 4, size=int(rng.integers(1, 3)))]
+        s_ = BlockStructure(st)
+        cases.append((s_, _crandn(rng, s_.n_rows, s_.n_cols)))
+    return cases
+
+
+def _rel_stats(r):
+    r = np.asarray(r)
+    return {"n": int(r.size), "max_rel_above_ab13md": float(r.max()), "min_rel": float(r.min()),
+            "median_rel": float(np.median(r)), "n_above_1e-6": int((r > 1e-6).sum()),
+            "n_below_minus_1e-6": int((r < -1e-6).sum())}
+
+
+def issue13_upper_checks(seed=1000):
+    """Upper-bound part of the issue 13 measurements (no lower bound): vs AB13MD, scale, timing."""
+    out = {"load_average_at_start": list(os.getloadavg())}
+    # 2. vs AB13MD: single-matrix calls (the default single-matrix path) and one batched call
+    #    over 20 matrices (the frequency-grid path), real-only / mixed / complex-only
     ab_rows = {}
-    for name, mk in (("real_only", lambda rng: [(1, 1, "real")] * int(rng.integers(2, 6))),
-                     ("mixed", lambda rng: [(1, 1, "real")] * int(rng.integers(1, 4))
-                      + [int(x) for x in rng.integers(1, 4, size=int(rng.integers(1, 3)))])):
-        r_ab = []
+    makers = (("real_only", lambda rng: [(1, 1, "real")] * int(rng.integers(2, 6))),
+              ("mixed", lambda rng: [(1, 1, "real")] * int(rng.integers(1, 4))
+               + [int(x) for x in rng.integers(1, 4, size=int(rng.integers(1, 3)))]),
+              ("complex_only", lambda rng: [int(x) for x in rng.integers(1, 4, size=int(rng.integers(2, 5)))]))
+    for name, mk in makers:
+        single, batched = [], []
         for k in range(20):
             rng = np.random.default_rng(seed + 500 + k)
-            st = mk(rng)
-            s_ = BlockStructure(st)
-            M = _crandn(rng, s_.n_rows, s_.n_cols)
-            u = float(mu_upper_bound(M, s_, progress=False).upper[0])
+            s_ = BlockStructure(mk(rng))
+            Ms = _crandn(rng, 4, s_.n_rows, s_.n_cols) * np.exp(rng.standard_normal((4, s_.n_rows, 1)))
             nb, it = s_.to_ab13md()
-            a = float(slycot.ab13md(M, nb, it)[0])
-            # relative excess over AB13MD (mu = 0 cases: absolute, relative to ||M||)
-            r_ab.append((u - a) / a if a > 0 else (u - a) / np.linalg.norm(M, 2))
-        r_ab = np.array(r_ab)
-        ab_rows[name] = {"n": 20, "max_rel_above_ab13md": float(r_ab.max()),
-                         "min_rel": float(r_ab.min()), "median_rel": float(np.median(r_ab))}
-        print(f"[{name} vs AB13MD] (ours - AB13MD)/AB13MD: max {r_ab.max():.2e}, min {r_ab.min():.2e}")
+            a = np.array([slycot.ab13md(M, nb, it)[0] for M in Ms])
+            den = np.maximum(a, 1e-12 * np.linalg.norm(Ms, 2, axis=(1, 2)))   # mu = 0 cases
+            u1 = float(mu_upper_bound(Ms[0], s_, progress=False).upper[0])
+            single.append((u1 - a[0]) / den[0])
+            batched.extend((mu_upper_bound(Ms, s_, progress=False).upper - a) / den)
+        ab_rows[name] = {"single_matrix_calls": _rel_stats(single), "batched_4_per_call": _rel_stats(batched)}
+        print(f"[{name} vs AB13MD] single: max {max(single):.2e} min {min(single):.2e}; "
+              f"batched: max {max(batched):.2e} min {min(batched):.2e}")
     out["upper_vs_ab13md_single_matrices"] = ab_rows
-    # 3. scale invariance: upper(c M) / c over c = 1e-8 .. 1e8
+    # 3. scale invariance: upper(c M) / c over c = 1e-8 .. 1e8, every decade
     inv = {}
     for name, st in (("mixed 2 real + 2x2", [(1, 1, "real"), (1, 1, "real"), 2]),
-                     ("real only 3", [(1, 1, "real")] * 3), ("complex 2,1,3", [2, 1, 3])):
+                     ("real only 3", [(1, 1, "real")] * 3), ("real only 4", [(1, 1, "real")] * 4),
+                     ("complex 2,1,3", [2, 1, 3]), ("repeated complex 2 + full 2", [(2, 2, "scalar"), 2]),
+                     ("repeated real 2 + 1 + 1", [(2, 2, "real"), 1, 1])):
         rng = np.random.default_rng(seed + 900)
         s_ = BlockStructure(st)
         M = _crandn(rng, 5, s_.n_rows, s_.n_cols)
         ref = mu_upper_bound(M, s_, progress=False).upper
         spread = 0.0
-        for c in 10.0 ** np.arange(-8, 9, 2):
+        for c in 10.0 ** np.arange(-8, 9):
             spread = max(spread, float(np.max(np.abs(mu_upper_bound(c * M, s_, progress=False).upper / c / ref - 1))))
-        inv[name] = {"max_rel_change_c_1e-8_to_1e8": spread}
+        inv[name] = {"max_rel_change_c_1e-8_to_1e8_every_decade": spread}
         print(f"[scale {name}] max |upper(cM)/c / upper(M) - 1| = {spread:.2e}")
     out["scale_invariance"] = inv
-    # 4. single-matrix timing: 4x4, two real 1x1 + one 2x2 complex
-    rng = np.random.default_rng(seed + 7)
-    st = [(1, 1, "real"), (1, 1, "real"), 2]
-    s_ = BlockStructure(st)
-    Ms = _crandn(rng, 10, 4, 4)
-    nb, it = s_.to_ab13md()
-    tm = {}
-    for name, f in (("ab13md", lambda M: slycot.ab13md(M, nb, it)),
-                    ("mu_upper_bound method=ab13md", lambda M: mu_upper_bound(M, s_, progress=False,
-                                                                               method="ab13md")),
-                    ("mu_upper_bound (auto)", lambda M: mu_upper_bound(M, s_, progress=False)),
-                    ("mu_bounds (upper + lower)", lambda M: mu_bounds(M, s_, progress=False))):
-        f(Ms[0])
-        t0 = time.perf_counter()
-        for M in Ms:
-            f(M)
-        tm[name] = (time.perf_counter() - t0) / len(Ms)
-    tm["ratio_method_ab13md_to_ab13md"] = tm["mu_upper_bound method=ab13md"] / tm["ab13md"]
-    tm["ratio_auto_to_ab13md"] = tm["mu_upper_bound (auto)"] / tm["ab13md"]
+    # 4. single-matrix timing: 30 seeded matrices (real-only and mixed), best of 3 per matrix
+    cases = _single_cases(seed)
+    fns = {"ab13md": lambda s_, M: slycot.ab13md(M, *s_.to_ab13md())[0],
+           "mu_upper_bound (default)": lambda s_, M: mu_upper_bound(M, s_, progress=False).upper[0],
+           "mu_upper_bound method=ab13md": lambda s_, M: mu_upper_bound(M, s_, progress=False,
+                                                                       method="ab13md").upper[0]}
+    times, vals = {}, {}
+    for name, f in fns.items():
+        f(*cases[0])
+        ts, vs = [], []
+        for s_, M in cases:
+            best = np.inf
+            for _ in range(3):
+                t0 = time.perf_counter()
+                v = f(s_, M)
+                best = min(best, time.perf_counter() - t0)
+            ts.append(best)
+            vs.append(v)
+        times[name], vals[name] = np.array(ts), np.array(vs)
+    tm = {"n_matrices": len(cases), "structures": "odd: 2-5 real 1x1; even: 1-3 real 1x1 + 1-2 full 1..3"}
+    for name in fns:
+        ratio = times[name] / times["ab13md"]
+        rel_ = (vals[name] - vals["ab13md"]) / vals["ab13md"]
+        tm[name] = {"median_s": float(np.median(times[name])), "mean_s": float(times[name].mean()),
+                    "ratio_to_ab13md_median": float(np.median(ratio)),
+                    "ratio_to_ab13md_p90": float(np.quantile(ratio, 0.9)),
+                    "ratio_to_ab13md_max": float(ratio.max()),
+                    "ratio_of_total_times": float(times[name].sum() / times["ab13md"].sum()),
+                    "rel_to_ab13md_max": float(rel_.max()), "rel_to_ab13md_min": float(rel_.min()),
+                    "n_below_ab13md_by_1e-6": int((rel_ < -1e-6).sum())}
     out["single_matrix_seconds"] = tm
-    print("[single matrix, s]", {k: round(v, 4) for k, v in tm.items()})
+    print("[single matrix]", json.dumps(tm, indent=1))
+    # 5. a mixed frequency sweep (AB13MD structure): the batched path with AB13MD starts
+    s_ = BlockStructure([(1, 1, "real"), 6, 6, 3, 8])
+    _, M = cfs_like_frd(nf=200, n=s_.n_rows, seed=2)
+    t0 = time.perf_counter()
+    ours = mu_upper_bound(M, s_, progress=False)
+    t_ours = time.perf_counter() - t0
+    ab, t_ab = time_ab13md(M, s_, warm=True)
+    r = rel(ours.upper, ab)
+    out["mixed_sweep_seconds"] = {"case": "mixed 24x24: real 1 + 6,6,3 + 8 perf, 200 frequencies",
+                                  "ours_upper_s": t_ours, "ab13md_warm_loop_s": t_ab,
+                                  "vs_ab13md_max_rel": float(r.max()), "vs_ab13md_min_rel": float(r.min())}
+    print("[mixed sweep]", out["mixed_sweep_seconds"])
+    out["load_average_at_end"] = list(os.getloadavg())
     return out
 
 
@@ -299,12 +359,16 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="200 frequencies, fewer dkpy points")
     ap.add_argument("--out", default=str(Path(__file__).with_name("results_mu.json")))
-    ap.add_argument("--only", choices=["issue13"], help="run only this part and update the results file")
+    ap.add_argument("--only", choices=["issue13", "issue13-upper"],
+                    help="run only this part and update the results file")
     args = ap.parse_args(argv)
-    if args.only == "issue13":
+    if args.only:
         path = Path(args.out)
         data = json.loads(path.read_text()) if path.exists() else {}
-        data["issue13"] = issue13_checks()
+        if args.only == "issue13":
+            data["issue13"] = issue13_checks()
+        else:
+            data.setdefault("issue13", {}).update(issue13_upper_checks())
         path.write_text(json.dumps(data, indent=2) + "\n")
         print(f"wrote {path}")
         return
