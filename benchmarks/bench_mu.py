@@ -329,14 +329,16 @@ def issue13_upper_checks(seed=1000):
     tm = {"n_matrices": len(cases), "structures": "odd: 2-5 real 1x1; even: 1-3 real 1x1 + 1-2 full 1..3"}
     for name in fns:
         ratio = times[name] / times["ab13md"]
-        rel_ = (vals[name] - vals["ab13md"]) / vals["ab13md"]
+        den = np.maximum(vals["ab13md"], [1e-12 * np.linalg.norm(M, 2) for _, M in cases])  # mu = 0 cases
+        rel_ = (vals[name] - vals["ab13md"]) / den
         tm[name] = {"median_s": float(np.median(times[name])), "mean_s": float(times[name].mean()),
                     "ratio_to_ab13md_median": float(np.median(ratio)),
                     "ratio_to_ab13md_p90": float(np.quantile(ratio, 0.9)),
                     "ratio_to_ab13md_max": float(ratio.max()),
                     "ratio_of_total_times": float(times[name].sum() / times["ab13md"].sum()),
                     "rel_to_ab13md_max": float(rel_.max()), "rel_to_ab13md_min": float(rel_.min()),
-                    "n_below_ab13md_by_1e-6": int((rel_ < -1e-6).sum())}
+                    "n_below_ab13md_by_1e-6": int((rel_ < -1e-6).sum()),
+                    "n_above_2x_ab13md_time": int((ratio > 2).sum())}
     out["single_matrix_seconds"] = tm
     print("[single matrix]", json.dumps(tm, indent=1))
     # 5. a mixed frequency sweep (AB13MD structure): the batched path with AB13MD starts
