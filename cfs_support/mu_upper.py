@@ -103,11 +103,20 @@ matrix with real blocks and an AB13MD structure the default is therefore
 AB13MD's certificate, followed by one probe Newton step at the sharpest
 smoothing level and the full D-G polish only where that step lowers the bound
 (``_PROBE_GAIN``) or where the certificate certifies more than AB13MD
-reports; timings against AB13MD in ``benchmarks/results_mu.json``
-(``issue13.single_matrix_seconds``).  Frequency grids use the batched
-optimisation (with AB13MD's certificate as a start at every frequency where
-AB13MD applies, so a mixed sweep costs at least an AB13MD loop; measured in
-``issue13.mixed_sweep_seconds``).  ``mu_bounds`` adds the mixed lower bound
+reports.  Measured (``benchmarks/results_mu.json``,
+``issue13.single_matrix_seconds``: 30 seeded matrices of 2-5 real 1x1 blocks
+or 1-3 real 1x1 + 1-2 full blocks, best of 3 each, on a shared machine):
+AB13MD ~2 ms per matrix; the default a median 4.6x AB13MD's time (the probe
+step costs a few ms of numpy calls whatever the size) and 0.3-1 s on the 4 of
+30 matrices where the polish runs -- exactly those where it ends 0.1-0.5 %
+below AB13MD; ``method="ab13md"`` a median 1.6x, never below AB13MD.  So the
+default is not within 2x of AB13MD's time; ``method="ab13md"`` is, at the
+price of AB13MD's early stops.  Frequency grids use the batched
+optimisation, with AB13MD's certificate as a start at every frequency where
+AB13MD applies: a mixed sweep then costs an AB13MD loop plus the
+optimisation (``issue13.mixed_sweep_seconds``: 200 frequencies, 24x24, one
+real block: 42 s against 22 s for a warm-started AB13MD loop, never above
+it).  ``mu_bounds`` adds the mixed lower bound
 (AB13MD has none).
 
 References
