@@ -869,12 +869,18 @@ def _ab13md_polished(M, s, probe):
     lowers ``lambda_max`` by more than ``_PROBE_GAIN`` relative (AB13MD
     stopped early, as on some purely real structures) the full polish runs
     from there.  The best point visited is kept: never above the certificate.
+    Where AB13MD fails (SLICOT error, no certificate) this module's own
+    optimisation (:func:`_solve_subset`) gives the bound.
     """
     st, rep = ab13md_state(M, s)
+    failed = ~np.isfinite(rep)
+    if np.any(failed):
+        idx = np.nonzero(failed)[0]
+        st.put(idx, _solve_subset(M[idx], s, True))
     l_ab = np.linalg.eigvalsh(st.N(st.scaled(M)))[:, -1]
-    loose = np.sqrt(np.maximum(l_ab, 0)) > rep * (1 + 1e-7)
-    if probe and np.any(~loose):
-        idx = np.nonzero(~loose)[0]
+    loose = (np.sqrt(np.maximum(l_ab, 0)) > rep * (1 + 1e-7)) & ~failed
+    if probe and np.any(~loose & ~failed):
+        idx = np.nonzero(~loose & ~failed)[0]
         pr = _optimise_upper(M[idx], s, use_g=True, state0=st.take(idx), t_levels=_WARM_LEVELS[-1:],
                              max_iter=1)
         gain = pr["l1"] < l_ab[idx] * (1 - _PROBE_GAIN)

@@ -57,3 +57,20 @@ def test_single_matrix_default_is_ab13md_certificate_polished_only_where_it_impr
             assert auto < ab * (1 - 1e-4)
         else:
             np.testing.assert_allclose(auto, cert, rtol=1e-9)
+
+
+def test_ab13md_failure_falls_back_to_the_own_optimisation():
+    """If SLICOT AB13MD raises, the single-matrix path (and method="ab13md") uses this module's
+    D-G optimisation: never above the complex bound, and within 1e-4 of the normal result."""
+    from unittest import mock
+
+    rng = np.random.default_rng(3)
+    s = BlockStructure([(1, 1, "real"), (1, 1, "real"), 2])
+    M = as_mu_matrix(_crandn(rng, 4, 4), s)
+    ref = dscale_upper_bound(M, s, progress=False).upper
+    cx = dscale_upper_bound(M, s, progress=False, mixed=False).upper
+    with mock.patch.object(slycot, "ab13md", side_effect=ArithmeticError("SLICOT failure")):
+        for method in ("auto", "ab13md"):
+            up = dscale_upper_bound(M, s, progress=False, method=method).upper
+            assert np.all(up <= cx * (1 + 1e-12))
+            np.testing.assert_allclose(up, ref, rtol=1e-4)
