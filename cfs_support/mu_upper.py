@@ -46,8 +46,10 @@ Upper bound (right side of eq. 6.5).  The thesis (following the mu-Tools
    does not, and returns the D-scales directly.  Any D gives a valid upper
    bound; the reported value is ``sigma_max`` at the best D found, so the
    optimiser's accuracy affects tightness only (complex structures: the
-   tests assert agreement with AB13MD to 1e-4 relative; the benchmark
-   measures the differences in ``benchmarks/results_mu.json``).
+   tests assert never above AB13MD by more than 1e-6 relative and agreement
+   to 1e-4; the benchmark measures the differences in
+   ``benchmarks/results_mu.json``).  The ">10x" holds for complex
+   structures; see item 4 for real blocks.
 4. With real repeated-scalar blocks (the docking block of Section 7.3, which
    the thesis replaced by a full complex block for lack of software) the
    bound is the D-G bound of Fan, Tits & Doyle (1991)::
@@ -70,25 +72,52 @@ Upper bound (right side of eq. 6.5).  The thesis (following the mu-Tools
    it can stop in long curved valleys (``|G| -> infinity``), still a valid,
    certified bound.
 5. Scale: every frequency's ``M`` is divided by the power of two nearest
-   ``||M||_F`` before the optimisation (exact in floating point) and the
-   bound, ``G`` and ``D M D^-1`` are multiplied back: the bounds of ``c M``
-   are ``c`` times those of ``M`` exactly for ``c`` a power of two; for other
-   ``c`` the normalised data differ by rounding, and the result agrees to
-   the optimiser's convergence (1e-7 relative on the tests for complex and
-   mixed structures; purely real structures sit in flat valleys where runs
-   from rounding-different data end up to ~1e-3 apart, still below AB13MD).
-   The tolerances inside (Newton decrement, floors) are relative to
-   ``lambda_max``.
+   ``||M||_F`` (exact in floating point); the optimisation then runs on
+   scale-free data (:func:`cfs_support.mu_structure.scale_free_data`: divided
+   by the largest entry modulus and rounded to 30 mantissa bits), which are
+   the same for ``M`` and ``c M`` for any ``c > 0`` unless an entry lies
+   within a few roundings of a rounding boundary (probability ~4e-6 per
+   entry part).  The optimiser therefore returns the same certificate ``(D,
+   G~)`` for ``M`` and ``c M`` even where it stops in a flat D-G valley, and
+   the reported bound is that certificate evaluated on the exact (power-of-two
+   normalised) ``M``: every returned bound is certified by the returned
+   scalings, and ``upper(c M) / c`` equals ``upper(M)`` to rounding
+   (``tests/test_mu.py``: c = 1e-8..1e8 every decade, to a tolerance derived
+   from the certificate's sensitivity, ~1e-15..1e-9; before, purely real
+   structures moved by up to ~3e-4).  The rounding to 30 bits changes the
+   data by at most ``2**-30`` elementwise relative, which changes the bound
+   by about that much times the certificate's conditioning.  The tolerances
+   inside (Newton decrement, floors) are relative to ``lambda_max``.
+
+Measured against AB13MD (``tests/test_mu.py::test_upper_bound_never_above_ab13md``,
+seeded random complex ``M``: purely real structures of 2-5 1x1 real blocks,
+mixed ones, complex-only ones): never above AB13MD's reported bound by more
+than 1e-6 relative (at most ~3e-9 measured), up to 2.5e-3 below it on purely
+real structures where AB13MD stops early.  ``benchmarks/results_mu.json``
+(``issue13``) records the distributions.
 
 Speed for single matrices: the optimisation is batched over frequencies
 (numpy calls on ``(nf, n, n)`` stacks), so for one matrix the per-call
-overhead of some hundred numpy calls dominates, not arithmetic.  Measured on
-4x4 mixed problems (2 real 1x1 + one 2x2 block; ``benchmarks/results_mu.json``,
-``issue13.single_matrix_seconds``): AB13MD 4.1 ms, ``method="auto"`` 73 ms
-(18x), ``method="ab13md"`` (AB13MD's certificate, polished only where it
-certifies more than AB13MD reports) 7.7 ms (1.9x).  ``mu_bounds`` adds the
-mixed lower bound (1.6 s there; AB13MD has no lower bound).  Over frequency
-grids the batched optimisation is the faster one (``cases`` in the same file).
+overhead of some hundred numpy calls dominates, not arithmetic.  For one
+matrix with real blocks and an AB13MD structure the default is therefore
+AB13MD's certificate, followed by one probe Newton step at the sharpest
+smoothing level and the full D-G polish only where that step lowers the bound
+(``_PROBE_GAIN``) or where the certificate certifies more than AB13MD
+reports.  Measured (``benchmarks/results_mu.json``,
+``issue13.single_matrix_seconds``: 30 seeded matrices of 2-5 real 1x1 blocks
+or 1-3 real 1x1 + 1-2 full blocks, best of 3 each, on a shared machine):
+AB13MD ~2 ms per matrix; the default a median 4.6x AB13MD's time (the probe
+step costs a few ms of numpy calls whatever the size) and 0.3-1 s on the 4 of
+30 matrices where the polish runs -- exactly those where it ends 0.1-0.5 %
+below AB13MD; ``method="ab13md"`` a median 1.6x, never below AB13MD.  So the
+default is not within 2x of AB13MD's time; ``method="ab13md"`` is, at the
+price of AB13MD's early stops.  Frequency grids use the batched
+optimisation, with AB13MD's certificate as a start at every frequency where
+AB13MD applies: a mixed sweep then costs an AB13MD loop plus the
+optimisation (``issue13.mixed_sweep_seconds``: 200 frequencies, 24x24, one
+real block: 42 s against 22 s for a warm-started AB13MD loop, never above
+it).  ``mu_bounds`` adds the mixed lower bound
+(AB13MD has none).
 
 References
 ----------
@@ -103,7 +132,7 @@ from typing import NamedTuple
 import numpy as np
 from tqdm import tqdm
 
-from .mu_structure import BlockStructure, frequency_chunks, power_of_two_scale
+from .mu_structure import BlockStructure, frequency_chunks, power_of_two_scale, scale_free_data
 
 __all__ = ["UpperBoundSolution", "dscale_upper_bound", "ab13md_supported", "ab13md_state"]
 
@@ -736,8 +765,11 @@ def _update_best(best, idx, l1, sub):
         best["state"].put(ii, sub.take(np.nonzero(improve)[0]))
 
 
-def _optimise_upper(M, s, use_g, state0=None, t_levels=(30, 1e3, 3e4, 1e6, 3e7)):
-    """Minimise lambda_max(N) over the scalings; returns the best state per frequency."""
+def _optimise_upper(M, s, use_g, state0=None, t_levels=(30, 1e3, 3e4, 1e6, 3e7), max_iter=None):
+    """Minimise lambda_max(N) over the scalings; returns the best state per frequency.
+
+    ``max_iter`` (default 300 with G, 80 without) bounds the Newton iterations.
+    """
     nf = M.shape[0]
     if state0 is None:
         st = _State(s, nf)
@@ -753,8 +785,10 @@ def _optimise_upper(M, s, use_g, state0=None, t_levels=(30, 1e3, 3e4, 1e6, 3e7))
     if gens.n == 0:
         return best
     # the D-G problem has long curved valleys (|G| large): allow more steps per level
+    if max_iter is None:
+        max_iter = 300 if use_g else 80
     _newton(M, st, gens, t_levels, best, best["stats"], max_per_level=50 if use_g else 12,
-            max_iter=300 if use_g else 80)
+            max_iter=max_iter)
     return best
 
 
@@ -820,6 +854,43 @@ def _solve_subset(M, s, mixed, warm=None):
             start.put(better, st_ab.take(better))
         best = _optimise_upper(M, s, use_g=True, state0=start)
     return best["state"]
+
+
+#: A probe step must lower lambda_max by more than this (relative) for the full polish to run.
+_PROBE_GAIN = 1e-9
+
+
+def _ab13md_polished(M, s, probe):
+    """AB13MD's D-G certificate per frequency, polished where that certifies a lower bound.
+
+    Frequencies whose certificate certifies more than AB13MD reports are
+    polished (D-G Newton from the certificate).  With ``probe``, every other
+    frequency gets one Newton step at the sharpest smoothing level; where it
+    lowers ``lambda_max`` by more than ``_PROBE_GAIN`` relative (AB13MD
+    stopped early, as on some purely real structures) the full polish runs
+    from there.  The best point visited is kept: never above the certificate.
+    Where AB13MD fails (SLICOT error, no certificate) this module's own
+    optimisation (:func:`_solve_subset`) gives the bound.
+    """
+    st, rep = ab13md_state(M, s)
+    failed = ~np.isfinite(rep)
+    if np.any(failed):
+        idx = np.nonzero(failed)[0]
+        st.put(idx, _solve_subset(M[idx], s, True))
+    l_ab = np.linalg.eigvalsh(st.N(st.scaled(M)))[:, -1]
+    loose = (np.sqrt(np.maximum(l_ab, 0)) > rep * (1 + 1e-7)) & ~failed
+    if probe and np.any(~loose & ~failed):
+        idx = np.nonzero(~loose & ~failed)[0]
+        pr = _optimise_upper(M[idx], s, use_g=True, state0=st.take(idx), t_levels=_WARM_LEVELS[-1:],
+                             max_iter=1)
+        gain = pr["l1"] < l_ab[idx] * (1 - _PROBE_GAIN)
+        st.put(idx, pr["state"])
+        loose[idx[gain]] = True
+    if np.any(loose):
+        idx = np.nonzero(loose)[0]
+        pol = _optimise_upper(M[idx], s, use_g=True, state0=st.take(idx), t_levels=_WARM_LEVELS)
+        st.put(idx, pol["state"])
+    return st
 
 
 def ab13md_supported(s: BlockStructure) -> bool:
@@ -939,10 +1010,12 @@ def dscale_upper_bound(M: np.ndarray, s: BlockStructure, *, progress: bool = Tru
         complex bound treating them as complex repeated scalars (False).
     method : {"auto", "ab13md"}
         ``"auto"``: the optimisation of this module (with AB13MD's
-        certificate as a start for real blocks where AB13MD applies).
-        ``"ab13md"``: AB13MD's certificate alone (only with real blocks and
-        an AB13MD structure; no polishing): for single matrices, where the
-        batched optimisation's per-call overhead dominates.
+        certificate as a start for real blocks where AB13MD applies); for a
+        single matrix (``nf == 1``) with real blocks and an AB13MD structure,
+        AB13MD's certificate polished only where a probe Newton step improves
+        it (see the module docstring).  ``"ab13md"``: AB13MD's certificate,
+        polished only where it certifies more than AB13MD reports (only with
+        real blocks and an AB13MD structure).
 
     Returns
     -------
@@ -962,27 +1035,30 @@ def dscale_upper_bound(M: np.ndarray, s: BlockStructure, *, progress: bool = Tru
     nf = M.shape[0]
     upper = np.empty(nf)
     full_state = _State(s, nf)
-    # scale invariance: optimise on M / c (c a power of two per frequency, so
-    # exact), then multiply the bound, G and D M D^-1 by c
+    # scale invariance: M / c (c a power of two per frequency) is exact; the
+    # optimisation runs on scale-free data Mq ~ (M / c) / sq (rounded to
+    # SCALE_FREE_BITS mantissa bits, the same for M and any multiple of M up
+    # to rare rounding ties), so its path -- and the certificate (D, G~) it
+    # returns -- does not depend on the scale of M even where it stops in a
+    # flat valley.  The certificate is then evaluated on the exact M / c
+    # (G~ scaled by sq) and the bound, G and D M D^-1 multiplied by c.
     c = power_of_two_scale(M)
     M = M / c[:, None, None]
+    Mq, sq = scale_free_data(M)
+    # a single matrix with an AB13MD mixed structure: AB13MD's certificate,
+    # polished only where a probe shows the polish improves it (the batched
+    # optimisation's per-call overhead dominates for one matrix)
+    single = (method == "auto" and nf == 1 and mixed and s.has_real and ab13md_supported(s))
     with tqdm(total=nf, desc="mu upper bound", disable=not progress, unit="freq") as bar:
         for sl in frequency_chunks(nf, chunk):
-            if method == "ab13md":
-                st, rep = ab13md_state(M[sl], s)
-                # AB13MD's returned D, G occasionally certify slightly more than
-                # the bound it reports: polish those frequencies from there
-                Ms = M[sl]
-                l_ab = np.linalg.eigvalsh(st.N(st.scaled(Ms)))[:, -1]
-                loose = np.nonzero(np.sqrt(np.maximum(l_ab, 0)) > rep * (1 + 1e-7))[0]
-                if loose.size:
-                    pol = _optimise_upper(Ms[loose], s, use_g=True, state0=st.take(loose),
-                                          t_levels=_WARM_LEVELS)
-                    st.put(loose, pol["state"])
+            if method == "ab13md" or single:
+                st = _ab13md_polished(Mq[sl], s, probe=single)
                 bar.update(sl.stop - sl.start)
             else:
-                st = _multilevel(M[sl], s, mixed, bar)
+                st = _multilevel(Mq[sl], s, mixed, bar)
             full_state.put(np.arange(sl.start, sl.stop), st)
+    for k in full_state.Gt:
+        full_state.Gt[k] = full_state.Gt[k] * sq[:, None, None]
     d, g = _export_scales(full_state, s)
     A = full_state.scaled(M)
     if mixed and s.has_real:
