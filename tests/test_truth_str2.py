@@ -531,10 +531,15 @@ def test_compliant_bolt_tends_to_the_rigid_bolt(params, rigid_params):
             assert abs(w - w_rigid) < abs(prev - w_rigid) / 10   # error ~ 1/k
         prev = w
     assert prev == pytest.approx(w_rigid, rel=1e-5)
-    # calibrated by a least-squares fit (stopping tolerances ~1e-8 in x): far inside the 3 % target tolerance
-    assert str2.bolted_flexible_mode(params, damped=False) == pytest.approx(11.0, rel=1e-4)
-    k, c = str2.bolt_rotational_stiffness(params)
-    assert c == pytest.approx(params["bolt"]["loss_factor"] * k / params["bolt"]["loss_reference_frequency"])
+    # a compliant joint calibrated by a least-squares fit (stopping tolerances ~1e-8 in x) puts the mode
+    # far inside the 3 % target tolerance of 11.0 rad/s (the committed Str2 keeps the rigid bolt)
+    soft = copy.deepcopy(params)
+    soft["bolt"]["rotational_stiffness"] = 100.0
+    soft, fits = str2.calibrate_fixtures(soft)
+    assert len(fits) == len(str2.FIXTURE_CALIBRATION)
+    assert str2.bolted_flexible_mode(soft, damped=False) == pytest.approx(11.0, rel=1e-4)
+    k, c = str2.bolt_rotational_stiffness(soft)
+    assert c == pytest.approx(soft["bolt"]["loss_factor"] * k / soft["bolt"]["loss_reference_frequency"])
     assert str2.bolt_rotational_stiffness(rigid_params) == (None, 0.0)
     bad = copy.deepcopy(params)
     bad["bolt"]["rotational_stiffness"] = -1.0
@@ -615,9 +620,10 @@ def test_case1_excitation_location_override(params):
 
 def test_calibrate_fixtures_reports_its_fits(params):
     p, fits = str2.calibrate_fixtures(params)
-    assert len(fits) == len(str2.FIXTURE_CALIBRATION)
+    # the committed bolt is rigid (rotational_stiffness None): its group is skipped, the fixture groups fitted
+    assert params["bolt"]["rotational_stiffness"] is None and p["bolt"]["rotational_stiffness"] is None
+    groups = [g for g in str2.FIXTURE_CALIBRATION if "str2:bolt.rotational_stiffness" not in g[0]]
+    assert len(fits) == len(groups)
     assert all(f.converged for f in fits)
-    for (names, _), f in zip(str2.FIXTURE_CALIBRATION, fits):
+    for (names, _), f in zip(groups, fits):
         assert len(f.values) == len(names)
-    # the committed parameters are the calibrated ones (a second calibration does not move them)
-    assert p["bolt"]["rotational_stiffness"] == pytest.approx(params["bolt"]["rotational_stiffness"], rel=1e-4)

@@ -144,10 +144,12 @@ Two fixture variants of Cases 1-2 (``fixture``, :func:`case_spec`):
 
 What the simulation gives (default parameters; Table 5.5/5.6 in brackets)
 -------------------------------------------------------------------------
-* Bolted to the CFS (compliant joint): first bending pair 4.56, 4.66 rad/s
-  ("about 4.7", 5.6); Str2 flexible mode 11.0 rad/s (11.0, calibrated);
-  Str2 rocking on the joint in direction 2 at 20.6 rad/s.  Rigid bolt:
-  4.58, 4.68 and 11.84 rad/s, nothing at 15-31 rad/s.
+* Bolted to the CFS (rigid bolt, the committed choice): first bending pair
+  4.58, 4.68 rad/s ("about 4.7", 5.6); Str2 flexible mode 11.84 rad/s
+  (thesis 11.0: target missed, reported), nothing at 15-31 rad/s.  A
+  compliant joint calibrated to 11.0 comes out at 34 N m/rad (a bolt through
+  a plate is ~1e4) and adds Str2 rocking on the joint at 20.6 rad/s, which
+  the thesis's combined data do not show; so it is an option, not the twin.
   Hinged instead: pair at 4.15, 4.16, two pendulum modes of Str2 under the
   plate at 6.52, 6.55, no flexible mode.
 * Case 1 (both directions alike): pendulum modes 3.65 and 8.83 rad/s
@@ -384,8 +386,10 @@ def default_parameters() -> dict[str, Any]:
                           "far below the band), so only Str2's own gravity terms remain"},
         },
         "bolt": {
-            "rotational_stiffness": 100.0, "loss_factor": 0.02, "loss_reference_frequency": 11.0,
-            "note": "compliance of the bolted joint of mass #1 to the CFS bottom plate (5.5.4, issue 14): "
+            "rotational_stiffness": None, "loss_factor": 0.02, "loss_reference_frequency": 11.0,
+            "note": "compliance of the bolted joint of mass #1 to the CFS bottom plate (5.5.4, issue 14); "
+                    "None = rigid bolt, the committed choice (a joint calibrated to 11.0 rad/s comes out ~300x "
+                    "softer than a bolt and adds a 20.6 rad/s mode the thesis's combined data do not show): "
                     "a rotational spring on each tilt of mass #1 to the (non-tilting) plate, calibrated "
                     "(calibration.fit) to the combined structure's measured Str2 mode, 11.0 rad/s (5.6, "
                     "target str2.bolted.flexible_mode); None = rigid bolt.  Joint damping: loss factor "
@@ -536,7 +540,9 @@ def calibrate_fixtures(params: dict[str, Any] | None = None, cfs_params: dict[st
       without the 0.614 kg at mass #2).
 
     Only fixture facts are targets; no 5.6 outcome is (``load_targets``
-    refuses one).
+    refuses one).  A group whose parameter is declared absent (``None``) is
+    skipped: the committed Str2 has a rigid bolt (see ``bolt`` in
+    :func:`default_parameters`), so its joint is not fitted.
 
     Parameters
     ----------
@@ -559,6 +565,8 @@ def calibrate_fixtures(params: dict[str, Any] | None = None, cfs_params: dict[st
     ts = cal.load_targets() if targets is None else targets
     fits = []
     for names, ids in FIXTURE_CALIBRATION:
+        if any(cal.get_parameter(p, n.split(":", 1)[1]) is None for n in names):
+            continue      # a parameter declared absent (``bolt.rotational_stiffness = None``: rigid bolt)
         f = cal.fit(list(names), ts, ids=list(ids), cfs_params=cfs_params, str2_params=p)
         p = f.str2_params
         fits.append(f)
