@@ -70,7 +70,8 @@ _ROOT = Path(__file__).resolve().parent.parent
 #: Where ``make book`` and the tests keep the cache (gitignored with ``build/``).
 DEFAULT_CACHE_DIR = _ROOT / "build" / "cache"
 
-_EXCLUDED_BENCHMARKS = ("results_book.json",)
+#: Timings of the book and of ``make test`` (no notebook reads them).
+_EXCLUDED_BENCHMARKS = ("results_book.json", "results_ci.json")
 
 
 #: Data files read only when the book's generated pages are written (:mod:`cfs_book.pages`), never by a
@@ -91,7 +92,8 @@ def input_files(root: str | os.PathLike = _ROOT) -> list[Path]:
     list of Path
         ``cfs_support/**/*.py``, every file under ``data/`` (except the
         book-only pages' data, :data:`BOOK_PAGE_DATA`),
-        ``benchmarks/results_*.json`` (without the book's own timings), the
+        ``benchmarks/results_*.json`` (without the book's and the CI's own
+        timings), the
         figure house style (``notebooks/matplotlibrc``, the kernel profile
         ``notebooks/ipython/**/*.py``) and ``requirements.txt``, sorted.
     """
@@ -137,7 +139,7 @@ def inputs_digest(root: str | os.PathLike = _ROOT) -> str:
 
 
 def execution_key(notebook: str | os.PathLike, parameters: Mapping[str, Any], inputs: str,
-                  coretype: str | None) -> str:
+                  coretype: str | None, figures: bool = True) -> str:
     """The cache key of one execution of one notebook.
 
     Parameters
@@ -151,6 +153,11 @@ def execution_key(notebook: str | os.PathLike, parameters: Mapping[str, Any], in
     coretype : str or None
         The OpenBLAS kernel (``OPENBLAS_CORETYPE``) of the execution; ``None``
         for the CPU's default.
+    figures : bool
+        Whether the execution renders its figures (``False``: the
+        :mod:`cfs_book.nofigures` backend; such an execution is never served
+        for one that renders them).  The key of a rendering execution is the
+        same as before this option existed.
 
     Returns
     -------
@@ -166,6 +173,8 @@ def execution_key(notebook: str | os.PathLike, parameters: Mapping[str, Any], in
         "openblas_coretype": coretype or "default",
         "python": platform.python_version(),
     }
+    if not figures:
+        payload["figures"] = False
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
 
 

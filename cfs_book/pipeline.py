@@ -253,7 +253,7 @@ def write_toc(book_dir: str | os.PathLike, stems: Sequence[str], generated_pages
 
 def chapter_jobs(profile: str, out_dir: str | os.PathLike, results_dir: str | os.PathLike,
                  stems: Sequence[str] | None = None, coretype: str | None = None,
-                 use_cache: bool = True) -> list[Job]:
+                 use_cache: bool = True, figures: bool = True) -> list[Job]:
     """The :class:`cfs_book.runner.Job` of each chapter notebook for one profile.
 
     Parameters
@@ -271,6 +271,10 @@ def chapter_jobs(profile: str, out_dir: str | os.PathLike, results_dir: str | os
         default the caller's setting.
     use_cache : bool
         Whether a stored execution may stand in for running the job.
+    figures : bool
+        Render the figures (``False``: built, never rendered -- for an
+        execution whose only product is its results JSON; see
+        :attr:`cfs_book.runner.Job.figures`).
 
     Returns
     -------
@@ -287,7 +291,7 @@ def chapter_jobs(profile: str, out_dir: str | os.PathLike, results_dir: str | os
             name=stem if not coretype else f"{stem}@{coretype}", stem=stem, notebook=src,
             parameters=notebook_parameters(stem, profile, results_dir), output=out_dir / f"{stem}.ipynb",
             results=results_dir / f"{stem}.json", cwd=NOTEBOOKS, coretype=coretype, use_cache=use_cache,
-            expected_seconds=TYPICAL_SECONDS.get(stem, 0.0),
+            expected_seconds=TYPICAL_SECONDS.get(stem, 0.0), figures=figures,
         ))
     return jobs
 

@@ -45,8 +45,12 @@ from typing import Any
 
 from .cache import NotebookCache, copy_if_changed, execution_key, inputs_digest
 
+#: ``MPLBACKEND`` of a job with ``figures=False`` (the value of :data:`cfs_book.nofigures.BACKEND`; the
+#: backend module imports matplotlib, which the parent process does not need).
+NO_FIGURES_BACKEND = "module://cfs_book.nofigures"
+
 __all__ = [
-    "BLAS_THREAD_VARS", "Job", "ChapterError", "Outcome", "RunReport", "ChapterFailures",
+    "BLAS_THREAD_VARS", "NO_FIGURES_BACKEND", "Job", "ChapterError", "Outcome", "RunReport", "ChapterFailures",
     "available_cores", "worker_environment", "run_jobs", "worker_main",
 ]
 
@@ -84,6 +88,11 @@ class Job:
         Look the job up in the cache before executing it.
     expected_seconds : float
         Wall time assumed for scheduling until one has been measured.
+    figures : bool
+        Render the notebook's figures (the default).  ``False`` runs the
+        kernel with the :mod:`cfs_book.nofigures` matplotlib backend: every
+        figure is built but none is rendered, for an execution whose only
+        product is its results JSON (the determinism check's second run).
     """
 
     name: str
@@ -96,6 +105,7 @@ class Job:
     coretype: str | None = None
     use_cache: bool = True
     expected_seconds: float = 0.0
+    figures: bool = True
 
     @property
     def effective_coretype(self) -> str | None:
@@ -156,6 +166,10 @@ class Outcome:
         The job's cache key.
     error : ChapterError or None
         Set when ``status == "failed"``.
+    cpu_seconds : float or None
+        CPU time (user + system) of the worker and its kernel, for an
+        execution of this run; ``None`` when not measured (cached, or the
+        worker died).
     """
 
     job: Job
@@ -163,6 +177,7 @@ class Outcome:
     seconds: float
     key: str
     error: ChapterError | None = None
+    cpu_seconds: float | None = None
 
     def line(self) -> str:
         """One line for the summary."""
@@ -172,7 +187,8 @@ class Outcome:
                 "\n", " -- ")
         if self.status == "cached":
             return f"{self.job.name}: cached (executed in {self.seconds:.1f} s, key {self.key[:12]})"
-        return f"{self.job.name}: executed in {self.seconds:.1f} s"
+        cpu = "" if self.cpu_seconds is None else f" ({self.cpu_seconds:.1f} s CPU)"
+        return f"{self.job.name}: executed in {self.seconds:.1f} s{cpu}"
 
 
 @dataclass
@@ -199,13 +215,18 @@ class RunReport:
         """Sum of the wall times of the jobs executed in this run."""
         return sum(o.seconds for o in self.outcomes if o.status != "cached")
 
+    @property
+    def cpu_seconds(self) -> float:
+        """Sum of the measured CPU times of the jobs executed in this run."""
+        return sum(o.cpu_seconds or 0.0 for o in self.outcomes if o.status != "cached")
+
     def summary(self) -> str:
         """One line per job and a total."""
         n = {s: sum(o.status == s for o in self.outcomes) for s in ("executed", "cached", "failed")}
         lines = [o.line() for o in self.outcomes]
         lines.append(f"{len(self.outcomes)} notebooks: {n['executed']} executed, {n['cached']} cached, "
                      f"{n['failed']} failed; {self.wall_seconds:.1f} s wall, "
-                     f"{self.executed_seconds:.1f} s of execution")
+                     f"{self.executed_seconds:.1f} s of execution ({self.cpu_seconds:.1f} s CPU)")
         return "\n".join(lines)
 
     def raise_for_failures(self) -> None:
@@ -247,7 +268,8 @@ def available_cores() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def worker_environment(coretype: str | None = None, base: Mapping[str, str] | None = None) -> dict[str, str]:
+def worker_environment(coretype: str | None = None, base: Mapping[str, str] | None = None,
+                       figures: bool = True) -> dict[str, str]:
     """The environment of a worker process and its kernel.
 
     Parameters
@@ -257,6 +279,11 @@ def worker_environment(coretype: str | None = None, base: Mapping[str, str] | No
         keeps ``base``'s setting.
     base : mapping, optional
         Starting environment; default ``os.environ``.
+    figures : bool
+        ``True``: no ``MPLBACKEND`` (a caller's setting is dropped), so the
+        kernel renders its figures inline as the book needs; ``False``:
+        ``MPLBACKEND`` selects :data:`cfs_book.nofigures.BACKEND` (figures
+        built, never rendered).
 
     Returns
     -------
@@ -266,9 +293,12 @@ def worker_environment(coretype: str | None = None, base: Mapping[str, str] | No
         ``PYTHONPATH`` (the kernel imports this checkout's ``cfs_support``, the
         one the cache key hashed), ``IPYTHONDIR`` the book's kernel profile
         (``notebooks/ipython``: SVG inline figures, no history database) and
-        the kernel set.
+        the kernel set; ``MPLBACKEND`` as ``figures`` says.
     """
     env = dict(os.environ if base is None else base)
+    env.pop("MPLBACKEND", None)
+    if not figures:
+        env["MPLBACKEND"] = NO_FIGURES_BACKEND
     for var in BLAS_THREAD_VARS:
         env[var] = "1"
     env["PYDEVD_DISABLE_FILE_VALIDATION"] = "1"
@@ -403,7 +433,7 @@ class _Runner:
             proc = subprocess.Popen(
                 [sys.executable, "-m", "cfs_book.runner", str(tmp / "job.json"), str(status_file)],
                 stdout=subprocess.PIPE, stderr=log_fh, stdin=subprocess.DEVNULL, text=True, cwd=str(_ROOT),
-                env=worker_environment(job.coretype), start_new_session=True,
+                env=worker_environment(job.coretype, figures=job.figures), start_new_session=True,
             )
             with self.lock:
                 self.procs[proc.pid] = proc
@@ -439,15 +469,16 @@ class _Runner:
                                  status.get("traceback", "") or _log_tail(log))
         elif not job.results.is_file():
             error = ChapterError("MissingResults", f"the notebook ran but wrote no results file {job.results}")
+        cpu = None if status is None else status.get("cpu_seconds")
         if executed.is_file():
             copy_if_changed(executed, job.output)
         if error is not None:
             job.results.unlink(missing_ok=True)
             _rmtree(tmp)
-            return Outcome(job, "failed", seconds, key, error)
+            return Outcome(job, "failed", seconds, key, error, cpu)
         self.cache.store(key, job.stem, executed, job.results, seconds, job.effective_coretype)
         _rmtree(tmp)
-        return Outcome(job, "executed", seconds, key)
+        return Outcome(job, "executed", seconds, key, cpu_seconds=cpu)
 
     def stop(self) -> None:
         self.stopping = True
@@ -529,7 +560,7 @@ def run_jobs(jobs: Sequence[Job], n_jobs: int | None = None, cache: NotebookCach
     todo: list[tuple[int, Job, str]] = []
     try:
         for i, job in enumerate(jobs):
-            key = execution_key(job.notebook, job.parameters, inputs, job.effective_coretype)
+            key = execution_key(job.notebook, job.parameters, inputs, job.effective_coretype, job.figures)
             entry = cache.lookup(key) if (job.use_cache and not fresh) else None
             if entry is not None:
                 copy_if_changed(entry.notebook, job.output)
@@ -596,13 +627,22 @@ def _execute(spec: Mapping[str, Any]) -> dict[str, Any]:
     return status
 
 
+def _cpu_seconds() -> float:
+    """User + system CPU time of this process and of its finished children (the kernel)."""
+    import resource
+
+    own, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
 def worker_main(argv: Sequence[str] | None = None) -> int:
     """Worker entry: ``python -m cfs_book.runner JOB_JSON STATUS_JSON``.
 
     Executes the notebook described in ``JOB_JSON`` (``notebook``, ``output``,
     ``parameters``, ``cwd``) with papermill, printing ``@@cfs start <n>`` and
     ``@@cfs cell <i> <n>`` progress lines, and writes ``STATUS_JSON``
-    (``ok``, or the error with the failing cell).
+    (``ok``, or the error with the failing cell; ``cpu_seconds``, the CPU
+    time of the worker and its kernel).
 
     Parameters
     ----------
@@ -620,6 +660,7 @@ def worker_main(argv: Sequence[str] | None = None) -> int:
         return 2
     spec = json.loads(Path(argv[0]).read_text())
     status = _execute(spec)
+    status["cpu_seconds"] = round(_cpu_seconds(), 2)
     Path(argv[1]).write_text(json.dumps(status))
     return 0 if status["ok"] else 1
 

@@ -19,7 +19,10 @@ identical except for computed numbers, which may move by 1 % of their claim's
 tolerance band -- and every claim's pass/fail must be the same.  With
 ``CFS_SECOND_KERNEL=`` (empty) the second execution uses the same kernel and
 the JSON must be byte-identical.  The first execution may come from the cache
-(``build/cache``); the second never does.
+(``build/cache``); the second never does.  The second execution builds every
+figure but renders none (:mod:`cfs_book.nofigures`): only its results JSON is
+compared, and the book is built from the first (measured: a quarter of a
+chapter's CPU time is the SVG rendering of its figures).
 """
 from __future__ import annotations
 
@@ -54,7 +57,7 @@ def executions():
         shutil.rmtree(BUILD)
     first = pipeline.chapter_jobs("quick", BUILD / "book" / "chapters", BUILD / "results")
     second = pipeline.chapter_jobs("quick", SECOND / "chapters", SECOND / "results", coretype=SECOND_KERNEL,
-                                   use_cache=False)
+                                   use_cache=False, figures=False)
     report = runner.run_jobs(first + second, inputs=inputs_digest(pipeline.ROOT))
     print(report.summary())
     n = len(first)

@@ -20,6 +20,7 @@ def _repo(tmp_path):
     (root / "benchmarks").mkdir()
     (root / "benchmarks" / "results_identification.json").write_text("{}")
     (root / "benchmarks" / "results_book.json").write_text("{}")
+    (root / "benchmarks" / "results_ci.json").write_text("{}")
     (root / "requirements.txt").write_text("numpy==2.4.6\n")
     (root / "README.md").write_text("docs\n")
     nb = root / "nb.ipynb"
@@ -66,6 +67,9 @@ def test_key_covers_notebook_parameters_and_kernel(tmp_path):
     assert execution_key(nb, {**p, "profile": "full"}, d, None) != k
     assert execution_key(nb, p, d, "Sandybridge") != k
     assert execution_key(nb, p, d, "default") == k
+    # an execution that renders no figures is another key; one that renders them keeps the key it always had
+    assert execution_key(nb, p, d, None, figures=False) != k
+    assert execution_key(nb, p, d, None, figures=True) == k
     nb.write_text('{"cells": [1]}')
     assert execution_key(nb, p, d, None) != k
 

@@ -103,7 +103,17 @@ def test_a_missing_mode_is_far_above_the_noise_floor_and_the_remedy_works(noisy)
     assert r6.converged
 
 
-def test_the_hint_of_too_many_modes_works(noisy):
+def test_the_hint_of_too_many_modes_works():
+    """On one noise seed; the four-seed sweep of this test is benchmarks/test_seed_sweeps.py.
+
+    The 9-mode fit is the suite's most expensive (7 s a seed, under each of three BLAS kernels) and what it
+    checks -- the hint leads to a start that fits -- is not a statistical property of the noise.
+    """
+    check_hint_of_too_many_modes(chain_modal_test(0))
+
+
+def check_hint_of_too_many_modes(noisy):
+    """The hint of ``initial_estimates`` for too many modes, followed, gives a fit with that many modes."""
     with pytest.raises(ValueError, match="pass allow_unstable=True"):
         initial_estimates(noisy.omega, noisy.H, 9, form="receptance")
     m = initial_estimates(noisy.omega, noisy.H, 9, form="receptance", allow_unstable=True)

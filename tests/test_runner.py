@@ -4,6 +4,7 @@ Each execution starts a kernel (about two seconds), hence the marker.
 """
 from __future__ import annotations
 
+import dataclasses
 import io
 import json
 
@@ -11,7 +12,9 @@ import nbformat
 import pytest
 
 from cfs_book.cache import NotebookCache
-from cfs_book.runner import BLAS_THREAD_VARS, ChapterFailures, Job, run_jobs, worker_environment
+from cfs_book import nofigures
+from cfs_book.runner import (BLAS_THREAD_VARS, NO_FIGURES_BACKEND, ChapterFailures, Job, run_jobs,
+                             worker_environment)
 
 pytestmark = pytest.mark.pipeline
 
@@ -31,12 +34,12 @@ env = {k: os.environ.get(k) for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS",
 pathlib.Path(results_dir, stem + ".json").write_text(json.dumps({"notebook": stem, "env": env}))'''
 
 
-def _job(tmp_path, stem, body, coretype=None):
+def _job(tmp_path, stem, body, coretype=None, figures=True):
     nb = _notebook(tmp_path / f"{stem}.ipynb", body)
     return Job(name=stem, stem=stem, notebook=nb,
                parameters={"stem": stem, "results_dir": str(tmp_path / "res")},
                output=tmp_path / "out" / f"{stem}.ipynb", results=tmp_path / "res" / f"{stem}.json",
-               cwd=tmp_path, coretype=coretype)
+               cwd=tmp_path, coretype=coretype, figures=figures)
 
 
 def test_worker_environment_has_single_threaded_blas_and_the_kernel():
@@ -44,6 +47,10 @@ def test_worker_environment_has_single_threaded_blas_and_the_kernel():
     assert all(env[v] == "1" for v in BLAS_THREAD_VARS)
     assert env["OPENBLAS_CORETYPE"] == "Nehalem" and env["PATH"] == "/bin" and env["CFS_SWEEP_JOBS"] == "1"
     assert "OPENBLAS_CORETYPE" not in worker_environment(None, base={})
+    # figures: the book's kernels render inline whatever the caller's MPLBACKEND; figures=False selects
+    # the backend that renders nothing
+    assert "MPLBACKEND" not in worker_environment(None, base={"MPLBACKEND": "Agg"})
+    assert worker_environment(None, base={}, figures=False)["MPLBACKEND"] == nofigures.BACKEND == NO_FIGURES_BACKEND
 
 
 def test_parallel_run_caches_successes_and_reports_failures(tmp_path):
@@ -83,3 +90,33 @@ def test_jobs_must_not_share_files_and_n_jobs_is_checked(tmp_path):
         run_jobs([a, a], progress=False, inputs="x")
     with pytest.raises(ValueError, match="n_jobs must be at least 1"):
         run_jobs([a], n_jobs=0, progress=False, inputs="x")
+
+
+_FIGURE = _WRITE + '''
+import matplotlib.pyplot as plt
+fig, ax = plt.subplots()
+ax.plot([0, 1], [1, 0])
+fig.tight_layout()
+plt.show()
+print("open figures", len(plt.get_fignums()))'''
+
+
+def _images(path):
+    nb = nbformat.read(path, as_version=4)
+    return [m for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])
+            for m in o.get("data", {}) if m.startswith("image/")]
+
+
+def test_an_execution_without_figures_builds_them_renders_none_and_is_cached_apart(tmp_path):
+    cache = NotebookCache(tmp_path / "cache")
+    shown = _job(tmp_path, "shown", _FIGURE)
+    built = _job(tmp_path, "built", _FIGURE, figures=False)
+    report = run_jobs([shown, built], n_jobs=2, cache=cache, progress=False, inputs="x")
+    assert [o.status for o in report.outcomes] == ["executed", "executed"]
+    assert _images(shown.output) == ["image/svg+xml"]          # the book's kernel profile: SVG inline
+    assert _images(built.output) == []
+    assert "open figures 0" in built.output.read_text()         # plt.show() closed the figure unrendered
+    assert all(o.cpu_seconds > 0 for o in report.outcomes)
+    # the same notebook rendering its figures is another cache entry than the one without
+    again = dataclasses.replace(built, figures=True)
+    assert run_jobs([again], cache=cache, progress=False, inputs="x").outcomes[0].status == "executed"
