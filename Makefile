@@ -1,7 +1,8 @@
 # Entry points (see README.md):
 #   make book [FRESH=1] [JOBS=n]   execute every chapter (full profile; in parallel, cached), build book/_build/html
-#   make test                      ruff, unit tests (also under two other OpenBLAS kernels), quick-profile
-#                                  notebooks twice (second run under another kernel), book build, browser check
+#   make test                      ruff, unit tests (the numeric ones also under two other OpenBLAS kernels),
+#                                  quick-profile notebooks twice (second run under another kernel), book build,
+#                                  browser check
 #   make chapter NB=<stem> PROFILE=quick|full [FRESH=1]
 #   make bench-book                cold / warm / one-chapter-changed book timings -> benchmarks/results_book.json
 SHELL := /bin/bash
@@ -28,10 +29,17 @@ BOOK_FLAGS := $(if $(FRESH),--fresh) $(if $(JOBS),--jobs $(JOBS))
 
 .PHONY: book test chapter venv browser clean data bench bench-book lint setup
 
+# requirements.txt is a complete freeze, so pip installs it without resolving (--no-deps; `pip check` then
+# fails loudly if a dependency is missing) and without compiling (--no-compile): compileall does that on
+# both cores (measured on 2 cores: pip 86 s of CPU with deps and compile, 40 s without; compileall 34 s
+# of CPU in half the wall time).  The package itself builds with the venv's setuptools (no isolated build
+# environment to download: 6 s -> 1.6 s).
 $(STAMP): requirements.txt pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.txt
-	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps -e .
+	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-compile -r requirements.txt
+	$(PY) -m compileall -q -j 2 $(VENV)/lib >/dev/null 2>&1 || true
+	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	$(PY) -m pip check --disable-pip-version-check
 	touch $(STAMP)
 
 venv: $(STAMP)
@@ -55,30 +63,47 @@ chapter: $(STAMP)
 lint: $(STAMP)
 	$(PY) -m ruff check .
 
-# Stages, two at a time on two cores (each stage's own processes are single-threaded):
-#   1. unit tests (default kernel)            | unit tests under OPENBLAS_CORETYPE=$(KERNEL_A)
-#   2. pipeline tests (notebooks executed      | unit tests under OPENBLAS_CORETYPE=$(KERNEL_B)
-#      twice in parallel workers, book, browser)
-# Every stage runs whatever an earlier one gave; the exit status is non-zero if any failed.
+# `make test` runs four pytest processes at once from the start, on two cores (each single-threaded):
+#   pipeline   tests marked `pipeline`: every quick notebook executed twice in a pool of two workers
+#              (the second time under OPENBLAS_CORETYPE=$(CFS_SECOND_KERNEL), rendering no figures), the
+#              determinism check, the book build and the browser check
+#   unit       every unit test, under the machine's own OpenBLAS kernel
+#   unit-$(KERNEL_A), unit-$(KERNEL_B)
+#              the unit tests under the two other kernels: every test module except the kernel-free ones
+#              (KERNEL_FREE_TESTS: layout, imports, caching, page generation, parallel-map plumbing,
+#              figures, validation and file formats -- no floating-point linear algebra, so nothing
+#              a BLAS kernel can change); a new test module runs under all three kernels unless listed.
+#              These two run at the lowest priority (nice 19): they take the CPU the others leave
+#              (while a notebook worker waits for its last chapter, during the book build and the
+#              browser check) and finish together at the end, so no core idles while work remains.
+# Logs: $(LOGS)/<run>.log.  The exit status is non-zero if ruff or any run failed.
+KERNEL_FREE_TESTS := test_package_layout.py test_hard_wall.py test_pipeline.py test_pages.py test_cache.py \
+  test_determinism.py test_nofigures.py test_plotting.py test_sweep.py test_results.py test_uff.py \
+  test_validation.py test_truth_parameters.py
+KERNEL_IGNORE := $(foreach t,$(KERNEL_FREE_TESTS),--ignore=tests/$(t))
+PYTEST := $(PY) -m pytest -q -p no:cacheprovider
+RUNS := unit unit-$(KERNEL_A) unit-$(KERNEL_B) pipeline
+
+test: export PYTHONDONTWRITEBYTECODE :=
 test: setup
-	@mkdir -p $(LOGS); status=0; \
+	@mkdir -p $(LOGS); rm -f $(LOGS)/*.rc; status=0; t0=$$(date +%s); \
 	echo "== ruff"; $(PY) -m ruff check . || status=1; \
-	echo "== unit tests (default OpenBLAS kernel) | in the background: unit tests under $(KERNEL_A)"; \
-	OPENBLAS_CORETYPE=$(KERNEL_A) $(PY) -m pytest -q -m "not pipeline" -p no:cacheprovider \
-	  > $(LOGS)/unit-$(KERNEL_A).log 2>&1 & bg=$$!; \
-	$(PY) -m pytest -q -m "not pipeline" || status=1; \
-	wait $$bg; rc_a=$$?; \
-	echo "== pipeline tests (quick book, second execution under $(CFS_SECOND_KERNEL)) | in the background: unit tests under $(KERNEL_B)"; \
-	OPENBLAS_CORETYPE=$(KERNEL_B) $(PY) -m pytest -q -m "not pipeline" -p no:cacheprovider \
-	  > $(LOGS)/unit-$(KERNEL_B).log 2>&1 & bg=$$!; \
-	$(PY) -m pytest -q -m pipeline || status=1; \
-	wait $$bg; rc_b=$$?; \
-	for k in $(KERNEL_A):$$rc_a $(KERNEL_B):$$rc_b; do \
-	  name=$${k%%:*}; rc=$${k##*:}; \
-	  echo "== unit tests under OPENBLAS_CORETYPE=$$name (log: $(LOGS)/unit-$$name.log)"; \
-	  if [ "$$rc" != 0 ]; then status=1; grep -E '^(FAILED|ERROR) ' $(LOGS)/unit-$$name.log || true; fi; \
-	  tail -n 1 $(LOGS)/unit-$$name.log; \
+	run() { name=$$1; shift; ( "$$@" > $(LOGS)/$$name.log 2>&1; rc=$$?; echo $$rc > $(LOGS)/$$name.rc; \
+	  echo "== $$name finished after $$(( $$(date +%s) - t0 )) s (exit $$rc): $$(tail -n 1 $(LOGS)/$$name.log)" ) & }; \
+	echo "== started together (logs in $(LOGS)/): pipeline tests (quick book twice, book, browser) | unit tests" \
+	  "| unit tests under $(KERNEL_A) and $(KERNEL_B) (numeric modules, lowest priority)"; \
+	run pipeline $(PYTEST) -m pipeline; \
+	run unit $(PYTEST) -m "not pipeline"; \
+	run unit-$(KERNEL_A) env OPENBLAS_CORETYPE=$(KERNEL_A) nice -n 19 $(PYTEST) -m "not pipeline" $(KERNEL_IGNORE); \
+	run unit-$(KERNEL_B) env OPENBLAS_CORETYPE=$(KERNEL_B) nice -n 19 $(PYTEST) -m "not pipeline" $(KERNEL_IGNORE); \
+	wait; \
+	for name in $(RUNS); do \
+	  log=$(LOGS)/$$name.log; rc=$$(cat $(LOGS)/$$name.rc 2>/dev/null || echo 1); \
+	  echo "== $$name (log: $$log)"; \
+	  if [ "$$rc" != 0 ]; then status=1; grep -E '^(FAILED|ERROR) ' $$log || tail -n 40 $$log; fi; \
+	  tail -n 1 $$log; \
 	done; \
+	echo "== make test: $$(( $$(date +%s) - t0 )) s after set-up"; \
 	exit $$status
 
 bench-book: $(STAMP)
