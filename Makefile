@@ -86,10 +86,12 @@ RUNS := unit unit-$(KERNEL_A) unit-$(KERNEL_B) pipeline
 
 test: export PYTHONDONTWRITEBYTECODE :=
 test: setup
-	@mkdir -p $(LOGS); rm -f $(LOGS)/*.rc; status=0; t0=$$(date +%s); \
+	@mkdir -p $(LOGS); rm -f $(LOGS)/*.rc $(LOGS)/*.times; status=0; t0=$$(date +%s); \
 	echo "== ruff"; $(PY) -m ruff check . || status=1; \
 	run() { name=$$1; shift; ( "$$@" > $(LOGS)/$$name.log 2>&1; rc=$$?; echo $$rc > $(LOGS)/$$name.rc; \
-	  echo "== $$name finished after $$(( $$(date +%s) - t0 )) s (exit $$rc): $$(tail -n 1 $(LOGS)/$$name.log)" ) & }; \
+	  times > $(LOGS)/$$name.times; cpu=$$(tail -n 1 $(LOGS)/$$name.times); \
+	  echo "== $$name finished after $$(( $$(date +%s) - t0 )) s, CPU user/sys $$cpu (exit $$rc):" \
+	    "$$(tail -n 1 $(LOGS)/$$name.log)" ) & }; \
 	echo "== started together (logs in $(LOGS)/): pipeline tests (quick book twice, book, browser) | unit tests" \
 	  "| unit tests under $(KERNEL_A) and $(KERNEL_B) (numeric modules, lowest priority)"; \
 	run pipeline $(PYTEST) -m pipeline; \
@@ -103,7 +105,7 @@ test: setup
 	  if [ "$$rc" != 0 ]; then status=1; grep -E '^(FAILED|ERROR) ' $$log || tail -n 40 $$log; fi; \
 	  tail -n 1 $$log; \
 	done; \
-	echo "== make test: $$(( $$(date +%s) - t0 )) s after set-up"; \
+	echo "== make test: $$(( $$(date +%s) - t0 )) s after set-up, load average $$(cut -d' ' -f1-3 /proc/loadavg)"; \
 	exit $$status
 
 bench-book: $(STAMP)
