@@ -32,13 +32,12 @@ BOOK_FLAGS := $(if $(FRESH),--fresh) $(if $(JOBS),--jobs $(JOBS))
 # requirements.txt is a complete freeze, so pip installs it without resolving (--no-deps; `pip check` then
 # fails loudly if a dependency is missing) and without compiling (--no-compile): compileall does that on
 # both cores (measured on 2 cores: pip 86 s of CPU with deps and compile, 40 s without; compileall 34 s
-# of CPU in half the wall time).  The package itself builds with the venv's setuptools (no isolated build
-# environment to download: 6 s -> 1.6 s).
+# of CPU in half the wall time).
 $(STAMP): requirements.txt pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-compile -r requirements.txt
 	$(PY) -m compileall -q -j 2 $(VENV)/lib >/dev/null 2>&1 || true
-	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps -e .
 	$(PY) -m pip check --disable-pip-version-check
 	touch $(STAMP)
 
@@ -85,11 +84,15 @@ PYTEST := $(PY) -m pytest -q -p no:cacheprovider
 RUNS := unit unit-$(KERNEL_A) unit-$(KERNEL_B) pipeline
 
 test: export PYTHONDONTWRITEBYTECODE :=
-test: setup
-	@mkdir -p $(LOGS); rm -f $(LOGS)/*.rc $(LOGS)/*.times; status=0; t0=$$(date +%s); \
+test:
+	@mkdir -p $(LOGS); rm -f $(LOGS)/*.rc $(LOGS)/*.times $(LOGS)/*.wall $(LOGS)/loadavg*; t0=$$(date +%s); \
+	( $(MAKE) --no-print-directory setup; rc=$$?; times > $(LOGS)/setup.times; exit $$rc ) || exit 1; \
+	echo "== set-up finished after $$(( $$(date +%s) - t0 )) s, CPU user/sys $$(tail -n 1 $(LOGS)/setup.times)"; \
+	echo $$(( $$(date +%s) - t0 )) > $(LOGS)/setup.wall; status=0; t0=$$(date +%s); \
+	cut -d' ' -f1-3 /proc/loadavg > $(LOGS)/loadavg-start; \
 	echo "== ruff"; $(PY) -m ruff check . || status=1; \
 	run() { name=$$1; shift; ( "$$@" > $(LOGS)/$$name.log 2>&1; rc=$$?; echo $$rc > $(LOGS)/$$name.rc; \
-	  times > $(LOGS)/$$name.times; cpu=$$(tail -n 1 $(LOGS)/$$name.times); \
+	  times > $(LOGS)/$$name.times; cpu=$$(tail -n 1 $(LOGS)/$$name.times); echo $$(( $$(date +%s) - t0 )) > $(LOGS)/$$name.wall; \
 	  echo "== $$name finished after $$(( $$(date +%s) - t0 )) s, CPU user/sys $$cpu (exit $$rc):" \
 	    "$$(tail -n 1 $(LOGS)/$$name.log)" ) & }; \
 	echo "== started together (logs in $(LOGS)/): pipeline tests (quick book twice, book, browser) | unit tests" \
@@ -105,7 +108,8 @@ test: setup
 	  if [ "$$rc" != 0 ]; then status=1; grep -E '^(FAILED|ERROR) ' $$log || tail -n 40 $$log; fi; \
 	  tail -n 1 $$log; \
 	done; \
-	echo "== make test: $$(( $$(date +%s) - t0 )) s after set-up, load average $$(cut -d' ' -f1-3 /proc/loadavg)"; \
+	echo $$(( $$(date +%s) - t0 )) > $(LOGS)/runs.wall; cut -d' ' -f1-3 /proc/loadavg > $(LOGS)/loadavg; \
+	echo "== make test: $$(( $$(date +%s) - t0 )) s after set-up, load average $$(cat $(LOGS)/loadavg)"; \
 	exit $$status
 
 bench-book: $(STAMP)

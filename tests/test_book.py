@@ -60,6 +60,10 @@ def executions():
                                    use_cache=False, figures=False)
     report = runner.run_jobs(first + second, inputs=inputs_digest(pipeline.ROOT))
     print(report.summary())
+    # each execution's wall and CPU time, for benchmarks/ci_model.py
+    (BUILD / "executions.json").write_text(json.dumps(
+        [{"name": o.job.name, "status": o.status, "seconds": round(o.seconds, 2), "cpu_seconds": o.cpu_seconds}
+         for o in report.outcomes], indent=1))
     n = len(first)
     return {"first": report.outcomes[:n], "second": report.outcomes[n:]}
 
