@@ -32,10 +32,12 @@ BOOK_FLAGS := $(if $(FRESH),--fresh) $(if $(JOBS),--jobs $(JOBS))
 # requirements.txt is a complete freeze, so pip installs it without resolving (--no-deps; `pip check` then
 # fails loudly if a dependency is missing) and without compiling (--no-compile): compileall does that on
 # both cores (measured on 2 cores: pip 86 s of CPU with deps and compile, 40 s without; compileall 34 s
-# of CPU in half the wall time).
+# of CPU in half the wall time).  `pip freeze` leaves out wheel, which sphinx-togglebutton requires (the
+# resolver used to add it): pinned here, at the version the resolver chose.
+FREEZE_OMITS := wheel==0.48.0
 $(STAMP): requirements.txt pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-compile -r requirements.txt
+	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-compile -r requirements.txt $(FREEZE_OMITS)
 	$(PY) -m compileall -q -j 2 $(VENV)/lib >/dev/null 2>&1 || true
 	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps -e .
 	$(PY) -m pip check --disable-pip-version-check
