@@ -2,7 +2,7 @@
 
 Run after ``make test`` (in the same checkout)::
 
-    .venv/bin/python benchmarks/ci_model.py [--label "fresh clone"]
+    .venv/bin/python benchmarks/ci_model.py [--label "fresh clone"] [--root CHECKOUT]
 
 It reads what ``make test`` records in ``build/test-logs/`` (wall time and, from bash's ``times``, the
 user + system CPU time of the set-up and of each of the four pytest runs, with the load average at the
@@ -12,8 +12,9 @@ notebook execution), and writes ``benchmarks/results_ci.json``.
 On a shared machine the wall times are inflated by the other users; CPU times are not (much).  The
 model of an idle machine with two cores:
 
-* set-up: its CPU time, serial (one pip process; compileall's two processes make this an upper bound;
-  downloads add to it);
+* set-up: its measured wall time (one pip process, then compileall on both cores, with the downloads of
+  the packages not in the machine's local index; the load of a shared machine only slows it, so the
+  measurement bounds the idle machine's time from above);
 * the four runs, started together after set-up: at least half their total CPU time (two cores, never
   idle: the two lowest-priority runs fill every gap), and at least the pipeline's own critical path -- its
   notebook executions on two workers, longest first (the makespan of their measured CPU times), then
@@ -29,8 +30,6 @@ import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-LOGS = ROOT / "build" / "test-logs"
-EXECUTIONS = ROOT / "build" / "quick" / "executions.json"
 OUT = Path(__file__).resolve().parent / "results_ci.json"
 RUNS = ("pipeline", "unit", "unit-Sandybridge", "unit-Nehalem")
 CORES = 2
@@ -49,6 +48,13 @@ def children_cpu(path: Path) -> float:
     return round(_seconds(user) + _seconds(sys_), 1)
 
 
+def _commit(root: Path) -> str:
+    import subprocess
+
+    proc = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True)
+    return proc.stdout.strip()
+
+
 def makespan(durations: list[float], workers: int) -> float:
     """Longest-first list schedule of ``durations`` on ``workers`` (what cfs_book.runner does)."""
     loads = [0.0] * workers
@@ -58,14 +64,17 @@ def makespan(durations: list[float], workers: int) -> float:
     return max(loads)
 
 
-def model(label: str = "") -> dict:
-    """The measured times and the idle-machine model (see the module docstring)."""
+def model(label: str = "", root: Path = ROOT) -> dict:
+    """The measured times and the idle-machine model (see the module docstring) of the run in ``root``."""
+    logs = Path(root) / "build" / "test-logs"
+    executions = Path(root) / "build" / "quick" / "executions.json"
     runs = {}
     for name in RUNS:
-        runs[name] = {"cpu_s": children_cpu(LOGS / f"{name}.times"),
-                      "wall_s_measured": int((LOGS / f"{name}.wall").read_text())}
-    setup_cpu = children_cpu(LOGS / "setup.times")
-    ex = json.loads(EXECUTIONS.read_text())
+        runs[name] = {"cpu_s": children_cpu(logs / f"{name}.times"),
+                      "wall_s_measured": int((logs / f"{name}.wall").read_text())}
+    setup_cpu = children_cpu(logs / "setup.times")
+    setup_wall = int((logs / "setup.wall").read_text())
+    ex = json.loads(executions.read_text())
     nb_cpu = [e["cpu_seconds"] for e in ex if e["status"] == "executed"]
     if len(nb_cpu) != len(ex) or any(c is None for c in nb_cpu):
         raise ValueError("every notebook must have been executed in this run, with its CPU time")
@@ -77,25 +86,26 @@ def model(label: str = "") -> dict:
         "what": "make test from a fresh clone: measured CPU times, and the wall time they give on an idle 2-core "
                 "machine (model: benchmarks/ci_model.py docstring)",
         "label": label,
+        "commit": _commit(Path(root)),
         "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         "measured": {
-            "setup": {"cpu_s": setup_cpu, "wall_s": int((LOGS / "setup.wall").read_text())},
+            "setup": {"cpu_s": setup_cpu, "wall_s": setup_wall},
             "runs": runs,
-            "runs_wall_s": int((LOGS / "runs.wall").read_text()),
-            "load_average_at_start_of_runs": (LOGS / "loadavg-start").read_text().split(),
-            "load_average_at_end": (LOGS / "loadavg").read_text().split(),
+            "runs_wall_s": int((logs / "runs.wall").read_text()),
+            "load_average_at_start_of_runs": (logs / "loadavg-start").read_text().split(),
+            "load_average_at_end": (logs / "loadavg").read_text().split(),
             "notebook_executions": {e["name"]: {"cpu_s": e["cpu_seconds"], "wall_s": e["seconds"]} for e in ex},
             "notebook_cpu_s": round(sum(nb_cpu), 1),
             "pipeline_other_cpu_s": round(rest, 1),
         },
         "idle_2_cores_model": {
-            "setup_s": setup_cpu,
+            "setup_s": setup_wall,
             "runs_total_cpu_s": round(total, 1),
             "runs_half_total_cpu_s": round(total / CORES, 1),
             "pipeline_critical_path_s": round(pool + rest, 1),
             "notebook_pool_makespan_s": round(pool, 1),
             "runs_s": round(phase, 1),
-            "make_test_s": round(setup_cpu + phase, 1),
+            "make_test_s": round(setup_wall + phase, 1),
             "goal_s": 540,
         },
     }
@@ -104,8 +114,9 @@ def model(label: str = "") -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--label", default="", help="what was measured (e.g. 'fresh clone, shared machine')")
+    ap.add_argument("--root", type=Path, default=ROOT, help="the checkout that ran make test (default: this one)")
     args = ap.parse_args()
-    result = model(args.label)
+    result = model(args.label, args.root)
     OUT.write_text(json.dumps(result, indent=1) + "\n")
     m = result["idle_2_cores_model"]
     print(f"idle 2-core model: set-up {m['setup_s']} s + runs {m['runs_s']} s = {m['make_test_s']} s "
