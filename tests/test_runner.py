@@ -4,14 +4,13 @@ Each execution starts a kernel (about two seconds), hence the marker.
 """
 from __future__ import annotations
 
-import dataclasses
 import io
 import json
 
 import nbformat
 import pytest
 
-from cfs_book.cache import NotebookCache
+from cfs_book.cache import NotebookCache, execution_key
 from cfs_book import nofigures
 from cfs_book.runner import (BLAS_THREAD_VARS, NO_FIGURES_BACKEND, ChapterFailures, Job, run_jobs,
                              worker_environment)
@@ -118,5 +117,6 @@ def test_an_execution_without_figures_builds_them_renders_none_and_is_cached_apa
     assert "open figures 0" in built.output.read_text()         # plt.show() closed the figure unrendered
     assert all(o.cpu_seconds > 0 for o in report.outcomes)
     # the same notebook rendering its figures is another cache entry than the one without
-    again = dataclasses.replace(built, figures=True)
-    assert run_jobs([again], cache=cache, progress=False, inputs="x").outcomes[0].status == "executed"
+    assert report.outcomes[1].key == execution_key(built.notebook, built.parameters, "x", None, figures=False)
+    assert report.outcomes[1].key != execution_key(built.notebook, built.parameters, "x", None)
+    assert cache.lookup(execution_key(built.notebook, built.parameters, "x", None)) is None
