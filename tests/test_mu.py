@@ -424,7 +424,10 @@ def _rounding_rtol(Ms, res):
                                        [(2, 2, "scalar"), 2],
                                        [(2, 2, "real"), 1, 1]])
 def test_bounds_are_invariant_to_the_scale_of_M(structure):
-    """mu(c M) = c mu(M) for the upper bound, c = 1e-8, 1e-7, ..., 1e8 and powers of two.
+    """mu(c M) = c mu(M) for the upper bound, c = 1e-8, 1e-4, 1e4, 1e8 and powers of two.
+
+    (16 decades apart; every decade 1e-8..1e8 is swept by benchmarks/bench_mu.py --only=issue13-upper,
+    kept out of the suite for its CPU time.)
 
     The upper-bound optimisation runs on scale-free data (mu_structure.scale_free_data:
     M / max|M_ij| rounded to 30 mantissa bits), identical for M and c M (the seeded data
@@ -441,7 +444,7 @@ def test_bounds_are_invariant_to_the_scale_of_M(structure):
     ref = mu_bounds(M, s, progress=False)
     rtol = _rounding_rtol(M, ref)
     assert np.all(rtol < 1e-9)           # the derived tolerance is a rounding-level one
-    for c in list(10.0 ** np.arange(-8, 9)) + [2.0 ** -27, 2.0 ** 27]:
+    for c in [1e-8, 1e-4, 1e4, 1e8, 2.0 ** -27, 2.0 ** 27]:
         both = c in (1e-8, 1e8, 2.0 ** 27)           # the lower bound too (it is the slow part)
         r = mu_bounds(c * M, s, progress=False) if both else mu_upper_bound(c * M, s, progress=False)
         exact = np.log2(c) == np.round(np.log2(c))
