@@ -120,10 +120,14 @@ def test_evaluation_reproduces_the_truth(targets, params):
         if r.target.kind in ("value", "ratio") and r.target.scale > 0:
             assert r.residual == pytest.approx((r.truth - r.target.target) / r.target.scale)
             assert r.within == (abs(r.residual) <= 1)
-    # Table 5.5: a pure mass can raise no mode, so today's truth misses every rising mode
+    # Table 5.5: a pure mass can raise no mode, so the pure-mass truth misses every rising mode
     rising = [i for i in range(9) if targets[f"cfs.table_5_5.ratio_{i + 1}"].target > 1]
     assert len(rising) == 6
-    assert all(res[f"cfs.table_5_5.ratio_{i + 1}"].truth <= 1 + 1e-12 for i in rising)
+    pure = {r.target.id: r for r in cal.evaluate(targets, gravity_stiffening=False,
+                                                 ids=[f"cfs.table_5_5.ratio_{i + 1}" for i in rising])}
+    assert all(pure[f"cfs.table_5_5.ratio_{i + 1}"].truth <= 1 + 1e-12 for i in rising)
+    # the default evaluation is the hanging truss's (the weight in the tensions): the torsion modes rise
+    assert all(res[f"cfs.table_5_5.ratio_{i}"].truth > 1 for i in (3, 6, 9))
 
 
 def test_label_and_interval_targets(targets):

@@ -179,7 +179,8 @@ def test_ports_and_mass_addition_by_feedback(params):
     P = truth.cfs_truth(params, extra_ports=True)
     assert list(P.input_labels[-3:]) == list(truth.PORT_INPUT_NAMES)
     assert list(P.output_labels[-3:]) == list(truth.PORT_OUTPUT_NAMES)
-    direct = truth.cfs_truth(params, mass_at_bottom_centre=m, extra_ports=True)
+    # a pure mass (no weight in the bay tensions) is exactly the port feedback
+    direct = truth.cfs_truth(params, mass_at_bottom_centre=m, extra_ports=True, gravity_stiffening=False)
     for w in (2.0, 5.2, 14.0, 40.0):
         s = 1j * w
         G = P(s)
@@ -189,7 +190,7 @@ def test_ports_and_mass_addition_by_feedback(params):
         Hlft = G11 - G12 @ Z @ np.linalg.solve(np.eye(3) + G22 @ Z, G21)
         assert np.allclose(Hlft, direct(s)[:6, :6], rtol=1e-8, atol=1e-10)
     # modified frequencies drop for the bending modes and keep torsion
-    mm = truth.modal_properties(params, mass_at_bottom_centre=m)
+    mm = truth.modal_properties(params, mass_at_bottom_centre=m, gravity_stiffening=False)
     w0 = np.array([v[0] for v in TABLE_3_3.values()])
     assert np.all(mm["omega"][[0, 1]] < 0.95 * w0[[0, 1]])
     assert np.allclose(mm["omega"][[2, 5, 8]], w0[[2, 5, 8]], rtol=2e-3)
@@ -324,7 +325,7 @@ def test_bolted_structure_equals_port_impedance_feedback(params):
     M2, D2, K2, T2 = _str2_like()
     C2 = np.array([[0.0, 0.0, 0.0, 1.0]])            # accelerometer on the lower mass
     sb = truth.cfs_truth_with_structure(M2, D2, K2, T2, C2=C2, params=params,
-                                        output_names2=["s2acc"])
+                                        output_names2=["s2acc"], gravity_stiffening=False)
     assert sb.output_labels[-1] == "s2acc"
     P = truth.cfs_truth(params, extra_ports=True)
     i, o = [0, 1, 2], [3]
@@ -346,8 +347,9 @@ def test_bolted_structure_equals_port_impedance_feedback(params):
 
 def test_gravity_stiffening_option(params):
     m = MASS_5_5_3
-    pure = truth.modal_properties(params, mass_at_bottom_centre=m)["omega"]
+    pure = truth.modal_properties(params, mass_at_bottom_centre=m, gravity_stiffening=False)["omega"]
     grav = truth.modal_properties(params, mass_at_bottom_centre=m, gravity_stiffening=True)["omega"]
+    assert np.array_equal(grav, truth.modal_properties(params, mass_at_bottom_centre=m)["omega"])  # default
     bend = [0, 1, 3, 4, 6, 7]
     assert np.all(grav[bend] > pure[bend])
     assert np.all(grav[bend] < 1.05 * pure[bend])
@@ -443,7 +445,7 @@ def test_gravity_stiffening_heavy_bottom_mass_is_a_pendulum(params):
     w_pend = np.sqrt(g / H)
     for M in (1e3, 1e4):
         grav = truth.modal_properties(p, mass_at_bottom_centre=M, gravity_stiffening=True)["undamped_omega"][0]
-        pure = truth.modal_properties(p, mass_at_bottom_centre=M)["undamped_omega"][0]
+        pure = truth.modal_properties(p, mass_at_bottom_centre=M, gravity_stiffening=False)["undamped_omega"][0]
         # first-order correction of the chain's own masses: O(m / M)
         assert grav == pytest.approx(w_pend, rel=10.0 / M)
         assert pure < 5 * w_pend / np.sqrt(M)
@@ -458,7 +460,7 @@ def test_gravity_stiffening_on_table_5_5(params):
     physics is asserted."""
     m = MASS_5_5_3
     w0 = truth.modal_properties(params)["undamped_omega"]
-    pure = truth.modal_properties(params, mass_at_bottom_centre=m)["undamped_omega"] / w0
+    pure = truth.modal_properties(params, mass_at_bottom_centre=m, gravity_stiffening=False)["undamped_omega"] / w0
     grav = truth.modal_properties(params, mass_at_bottom_centre=m, gravity_stiffening=True)["undamped_omega"] / w0
     assert np.all(pure <= 1 + 1e-12)
     assert np.all(grav > pure)

@@ -16,7 +16,14 @@ Files
     pm1-pm3 to accelerometers acc1-acc6), UFF 58b, one record per pair.
 ``data/cfs_frf_massmod_0953.uff``
     The same experiment on the truth with 0.953 kg at the bottom-plate
-    centre (5.5.3), as a pure mass modification (``GRAVITY_STIFFENING``).
+    centre (5.5.3), with the mass's weight in the bay tensions
+    (``GRAVITY_STIFFENING = True``): the hardware hangs (3.4), so the mass
+    placed on it is a mass *and* a (geometric) stiffness change.  Chapter 4
+    and 5's LFT prediction models it as a pure mass, so that prediction now
+    carries a physical model error, as the thesis's did (its Table 5.5 shows
+    six of nine modes rising, which no pure mass can do).  With 0.953 kg the
+    stiffening raises the first pair by ~2 % over the pure-mass value and
+    the torsion modes by ~1 %.
 
 Experiment (both FRF files): the eq. 3.13 chirp, 0.2-20 Hz, T = 40.96 s at
 200 Hz, applied to one input at a time, exact ZOH time simulation, white
@@ -50,11 +57,13 @@ from cfs_support.uff import write_frf_uff           # noqa: E402
 SEED_FULL = 1992
 SEED_MASSMOD = 1993
 MASS_MODIFICATION = 0.953            # kg at the bottom-plate centre (5.5.3)
-#: The mass-modified data are a pure mass modification (Chapter 4's LFT
-#: model of it is exact).  True would also add the mass's weight to the bay
-#: tensions (pendulum stiffening), which the hanging hardware has: it raises
-#: the torsion modes by ~1 %, as Table 5.5's "Modified" torsion frequencies do.
-GRAVITY_STIFFENING = False
+#: The mass-modified data include the added mass's weight in the bay tensions
+#: (pendulum stiffening), as on the hanging hardware: it raises the torsion
+#: modes by ~1 %, as Table 5.5's "Modified" torsion frequencies do, and the
+#: first pair falls by 9.5 % instead of 11.4 %.  Chapter 4's pure-mass LFT
+#: model of the modification is therefore no longer exact (a physical model
+#: error, as in the thesis).  False gives the pure mass modification.
+GRAVITY_STIFFENING = True
 EXPERIMENT = dict(noise=0.01, n_avg=3, record=163.84, fs=200.0, excitation="chirp",
                   excitation_length=40.96, band=(0.2, 20.0), hold="zoh", grid="excitation")
 DESCRIPTION = "CFS sim: chirp 0.2-20Hz 40.96s+silence to 163.84s, 200Hz, ZOH, 3 avg, 1% noise"
@@ -77,8 +86,7 @@ def make_truth_json(outdir):
 
 
 def _measure_and_write(params, path, mass, seed):
-    sys_ = truth.cfs_truth(params, mass_at_bottom_centre=mass,
-                           gravity_stiffening=GRAVITY_STIFFENING and mass > 0)
+    sys_ = truth.cfs_truth(params, mass_at_bottom_centre=mass, gravity_stiffening=GRAVITY_STIFFENING)
     omega, H = measure_frf(sys_, rng=np.random.default_rng(seed), **EXPERIMENT)
     desc = DESCRIPTION if mass == 0 else f"{DESCRIPTION[:60]}; +{mass}kg bc"
     write_frf_uff(path, omega, H, list(sys_.input_labels), list(sys_.output_labels),

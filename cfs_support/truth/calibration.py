@@ -21,7 +21,12 @@ nothing with that claim.  This module makes the calibration explicit:
   for the book.
 * :func:`fit` adjusts a declared set of truth parameters (paths into the
   parameter dicts) to the declared targets with
-  :func:`scipy.optimize.least_squares`, residuals scaled by the tolerances.
+  :func:`scipy.optimize.least_squares`, residuals scaled by the tolerances
+  (``retune=True`` keeps Table 3.3 met exactly while masses move).
+* :func:`mass_modification_bound` is the reason the Table 5.5 ratios are not
+  met: a sum rule (the trace of the flexibility-mass product) that bounds
+  what *any* pure mass addition can do to the nine frequencies of a structure
+  of the CFS's mass, and what the hanging truss's gravity stiffening adds.
 
 Only the truth side imports this module (it is inside the hard wall).
 """
@@ -62,6 +67,8 @@ __all__ = [
     "get_parameter",
     "set_parameter",
     "fit",
+    "MassModificationBound",
+    "mass_modification_bound",
 ]
 
 #: The committed declaration of targets and outcomes.
@@ -539,7 +546,7 @@ def target_residual(t: Target, value: Any) -> tuple[float, bool]:
 
 
 def evaluate(targets: TargetSet | None = None, cfs_params: dict[str, Any] | None = None,
-             str2_params: dict[str, Any] | None = None, gravity_stiffening: bool = False,
+             str2_params: dict[str, Any] | None = None, gravity_stiffening: bool = True,
              ids: Iterable[str] | None = None) -> list[TargetResult]:
     """Evaluate the truth on the declared targets.
 
@@ -551,8 +558,9 @@ def evaluate(targets: TargetSet | None = None, cfs_params: dict[str, Any] | None
         Truth parameters (defaults: the committed files).
     gravity_stiffening : bool
         Evaluate mass-modified targets with the added mass's weight in the bay
-        tensions (:func:`cfs_support.truth.cfs.build_mdk`); default False (the
-        truth as the book uses it today).
+        tensions (:func:`cfs_support.truth.cfs.build_mdk`); default True (the
+        truth's default: the hardware hangs).  False: a pure mass
+        modification.
     ids : iterable of str, optional
         Evaluate only these targets.
 
@@ -725,7 +733,8 @@ class CalibrationFit:
 
 def fit(parameters: Sequence[str], targets: TargetSet | None = None, ids: Iterable[str] | None = None,
         cfs_params: dict[str, Any] | None = None, str2_params: dict[str, Any] | None = None,
-        gravity_stiffening: bool = False, max_factor: float = 10.0, max_nfev: int = 200) -> CalibrationFit:
+        gravity_stiffening: bool = True, max_factor: float = 10.0, max_nfev: int = 200,
+        retune: bool = False) -> CalibrationFit:
     """Fit declared truth parameters to declared targets (least squares in tolerances).
 
     Each parameter must be positive; it is fitted as ``p0 * exp(x)`` with
@@ -750,6 +759,12 @@ def fit(parameters: Sequence[str], targets: TargetSet | None = None, ids: Iterab
         Bound on the change of each parameter (a factor).
     max_nfev : int
         Function-evaluation budget of the fit.
+    retune : bool
+        After every change of the CFS parameters, re-solve the nine bay
+        stiffnesses so that Table 3.3's frequencies stay met exactly
+        (:func:`cfs_support.truth.cfs.tune_parameters` with
+        ``warm_start=True``); use it when fitting masses or geometry, not
+        when fitting the stiffnesses themselves.
 
     Returns
     -------
@@ -787,9 +802,18 @@ def fit(parameters: Sequence[str], targets: TargetSet | None = None, ids: Iterab
     def apply(x):
         for (which, path), v in zip(paths, x0 * np.exp(x)):
             set_parameter(sets[which], path, float(v))
+        if retune and any(w == "cfs" for w, _ in paths):
+            tuned = cfs.tune_parameters(sets["cfs"], warm_start=True)
+            for b, tb in zip(sets["cfs"]["bays"], tuned["bays"]):
+                b.update({k: tb[k] for k in ("k_u", "k_v", "k_theta")})
+
+    n_res = len(residual_vector(evaluate(ts, p_cfs, p_str2, gravity_stiffening, ids)))
 
     def resid(x):
-        apply(x)
+        try:
+            apply(x)
+        except ValueError:                  # no stiffness branch meets Table 3.3 here
+            return np.full(n_res, 1e3)
         return residual_vector(evaluate(ts, p_cfs, p_str2, gravity_stiffening, ids))
 
     before = evaluate(ts, p_cfs, p_str2, gravity_stiffening, ids)
@@ -801,3 +825,117 @@ def fit(parameters: Sequence[str], targets: TargetSet | None = None, ids: Iterab
     return CalibrationFit(parameters=parameters, initial=x0, values=x0 * np.exp(r.x), ids=ids, before=before,
                           after=after, cost=float(r.cost), converged=bool(r.success and r.status > 0),
                           message=str(r.message), nfev=int(r.nfev), cfs_params=p_cfs, str2_params=p_str2)
+
+
+# ----------------------------------------------------------------------------
+# why Table 5.5 is not met: the mass-modification sum rule
+# ----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class MassModificationBound:
+    """The trace sum rule for a mass added at the bottom-plate centre (Table 5.5).
+
+    For any linear conservative model, ``sum_k 1/omega_k**2 = trace(K^-1 M)``.
+    A point mass ``m`` at a point with displacement map ``c`` (no rotary
+    inertia) and no stiffness change gives exactly
+    ``sum_k (1/omega'_k**2 - 1/omega_k**2) = m c^T K^-1 c`` (``m`` times the
+    static flexibility there).  If that point is the most flexible one of
+    the structure (true at the free end of a hanging chain, and for every
+    model whose platforms carry no rotary inertia about horizontal axes),
+    ``trace(K^-1 M) <= M_moving c^T K^-1 c`` per direction, so the pure-mass
+    change of the trace is at least ``m S / M_moving`` with ``S`` the
+    bending part of ``sum 1/omega**2`` (Table 3.3).  Stiffening (the added
+    weight in the hanging truss's tensions) lowers the change.
+
+    Attributes (s^2 unless noted)
+    ----------
+    thesis : float
+        Table 5.5's change of ``sum 1/omega**2`` (its ratios applied to
+        Table 3.3's frequencies).
+    pure_mass_lower_bound : float
+        ``m S_bending / M_moving``: the least change any pure mass addition
+        can make to a structure of this moving mass.
+    truth_pure_mass, truth_gravity : float
+        The truth's change without / with the weight in the tensions.
+    first_pair_ratio_bound : float
+        The largest mean ratio modified/original of modes 1-2 that the pure
+        mass bound allows when modes 3-9 take Table 5.5's ratios (1).
+    thesis_first_pair_ratio : float
+        Table 5.5's mean ratio of modes 1-2 (1).
+    stiffening_needed : float
+        The least decrease of the trace change (s^2) that a stiffness
+        increase must make to bring the pure-mass bound down to the thesis
+        (``pure_mass_lower_bound - thesis``; zero if the bound allows it).
+    gravity_stiffening_effect : float
+        What the truth's gravity stiffening actually removes
+        (``truth_pure_mass - truth_gravity``).
+    moving_mass, mass : float
+        kg.
+    """
+
+    thesis: float
+    pure_mass_lower_bound: float
+    truth_pure_mass: float
+    truth_gravity: float
+    first_pair_ratio_bound: float
+    thesis_first_pair_ratio: float
+    stiffening_needed: float
+    gravity_stiffening_effect: float
+    moving_mass: float
+    mass: float
+
+
+def mass_modification_bound(targets: TargetSet | None = None,
+                            cfs_params: dict[str, Any] | None = None) -> MassModificationBound:
+    """Evaluate the mass-modification sum rule on the truth and on Table 5.5.
+
+    Parameters
+    ----------
+    targets : TargetSet, optional
+        Declared targets (default :func:`load_targets`): Table 3.3's
+        frequencies (``cfs.table_3_3.freq_k``) and Table 5.5's ratios
+        (``cfs.table_5_5.ratio_k``, whose evaluator gives the added mass).
+    cfs_params : dict, optional
+        CFS truth parameters (default: the committed file).
+
+    Returns
+    -------
+    MassModificationBound
+
+    Raises
+    ------
+    ValueError
+        If the target set lacks the Table 3.3 or Table 5.5 targets.
+    """
+    ts = load_targets() if targets is None else targets
+    p = cfs.parameters_or_default(cfs_params)
+    try:
+        w = np.array([ts[f"cfs.table_3_3.freq_{k}"].target for k in range(1, 10)], float)
+        rat_t = [ts[f"cfs.table_5_5.ratio_{k}"] for k in range(1, 10)]
+    except KeyError as exc:
+        raise ValueError(f"the target set lacks a Table 3.3 / 5.5 target: {exc}") from exc
+    rat = np.array([t.target for t in rat_t], float)
+    m = float(rat_t[0].evaluator["mass"])
+    shapes = [ts[f"cfs.table_3_3.shape_{k}"].target if f"cfs.table_3_3.shape_{k}" in ts.ids else
+              cfs.TABLE_3_3_SHAPES[k - 1] for k in range(1, 10)]
+    bend = np.array([s == "bending" for s in shapes])
+    thesis = float(np.sum(1.0 / (rat * w) ** 2 - 1.0 / w ** 2))
+    M_mov = float(cfs.mass_budget(p)["moving"])
+    bound = m * float(np.sum(1.0 / w[bend] ** 2)) / M_mov
+    # the largest first-pair ratio the bound allows with modes 3-9 as measured
+    rest = float(np.sum((1.0 / (rat * w) ** 2 - 1.0 / w ** 2)[2:]))
+    need12 = bound - rest                          # what modes 1-2 must take together
+    from scipy.optimize import brentq
+    f12 = lambda r: float(np.sum(1.0 / (r * w[:2]) ** 2 - 1.0 / w[:2] ** 2)) - need12  # noqa: E731
+    r_bound = brentq(f12, 1e-3, 1.0) if need12 > 0 else 1.0
+
+    def trace_change(grav):
+        w0 = cfs.modal_properties(p, gravity_stiffening=grav)["undamped_omega"]
+        w1 = cfs.modal_properties(p, mass_at_bottom_centre=m, gravity_stiffening=grav)["undamped_omega"]
+        return float(np.sum(1.0 / w1 ** 2 - 1.0 / w0 ** 2))
+
+    pure, grav = trace_change(False), trace_change(True)
+    return MassModificationBound(thesis=thesis, pure_mass_lower_bound=bound, truth_pure_mass=pure,
+                                 truth_gravity=grav, first_pair_ratio_bound=float(r_bound),
+                                 thesis_first_pair_ratio=float(np.mean(rat[:2])),
+                                 stiffening_needed=max(bound - thesis, 0.0),
+                                 gravity_stiffening_effect=pure - grav, moving_mass=M_mov, mass=m)

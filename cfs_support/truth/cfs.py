@@ -56,6 +56,40 @@ among the branches of this inverse eigenvalue problem the one with the most
 nearly uniform bay stiffnesses is taken (bays 2 and 3 are of identical
 construction).
 
+Gravity and added mass (Table 5.5): mass placed on the bottom platform (the
+0.953 kg of 5.5.3, Str2) also hangs from the bays, so by default
+(``gravity_stiffening=True``) its weight is added to every bay's tension
+(``m g / L`` laterally, ``m g R**2 / L`` in twist, per bay).  This is a
+stiffness change as well as a mass change: Chapter 4's pure-mass LFT does
+not contain it, which gives the book's mass-modification predictions a
+physical model error, as the thesis's had.
+
+Why not a truss with tilt (measured, issue 14): a prototype with two tilt
+DOFs per platform (15 DOF), bays as Timoshenko beams (bending ``EI`` +
+shear ``GA`` per bay and direction), a rotational spring at the ceiling, the
+platforms' tilt inertia from the mass budget and gravity strings, fitted to
+Table 3.3 and Table 5.5's x-chain ratios (modes 1, 4, 7) from 200 random
+starts, reached ratios 0.9075 / 0.9974 / 0.9910 (thesis 0.9361 / 1.0037 /
+1.0018; this model: 0.9049 / 0.9959 / 0.9899), and only with a bottom bay of
+``EI`` = 68 N m^2 (a hinge: the longerons' axial stiffness gives ~2.5e5);
+with the added mass's centre of gravity 5 cm below the plate 0.9107 / 1.0015
+/ 1.0059.  Mode 1 came near the thesis only with tilt inertias 15 times the
+platforms'.  The ceiling spring went to the rigid limit (the data do not ask
+for a compliant suspension).  Redistributing the platform masses of this
+model over all branches of the inverse problem gave at best 0.906 / 0.992 /
+1.006.  The reason is the sum rule of
+:func:`cfs_support.truth.calibration.mass_modification_bound`: a point mass
+``m`` changes ``sum 1/omega_k**2`` by ``m`` times the static flexibility at
+its point, at least ``m S / M_moving`` = 0.0108 s^2 for the CFS (``S`` =
+Table 3.3's bending ``sum 1/omega**2``), while Table 5.5 gives 0.0085 s^2 -
+no pure mass can do that (the first pair's mean ratio is at most 0.924 with
+modes 3-9 as measured; thesis 0.939).  Gravity stiffening removes 0.0042
+s^2 here, but this model's bottom is about 1.7 times more flexible than that
+minimum (the change is 0.0183 s^2 as a pure mass, 0.0141 with gravity), and
+with Table 3.3's nine frequencies and the 5.5.1 mass budget that
+flexibility is fixed.  So the 9-DOF model is kept, with gravity stiffening
+on, and the Table 5.5 misses are reported, not forced.
+
 Damping: classical modal damping, exactly Table 3.3's values:
 ``D = M Phi diag(2 zeta_m omega_m) Phi^T M`` with ``Phi`` the mass-normalised
 mode shapes of the nominal structure (``Phi^T M Phi = I``).  ``D`` is a
@@ -246,7 +280,9 @@ def default_parameters() -> dict[str, Any]:
     V, mids, tdir = _triangle(a)
     m_bracket = 0.08
     m_vc = 0.40
-    m_pm = 0.45
+    # proof-mass actuator: 0.45 kg engineering estimate, calibrated to 0.49 kg by
+    # calibration.fit (issue 14; the cabling still closes the 7.78 kg budget)
+    m_pm = 0.49
     m_acc = 0.04
     m_half_long = lam * L / 2.0      # half a longeron segment
     m_half_diag = lam * L_diag / 2.0  # half a tubular diagonal
@@ -354,15 +390,16 @@ def default_parameters() -> dict[str, Any]:
             "Damping is classical modal damping set exactly to Table 3.3 from the nominal mass-normalised shapes.",
             "Masses lumped at platforms: half of each member to each end; "
             "the top half of bay 1 is on the fixed ceiling.",
-            "Truss tubes 0.12 kg/m, brackets 0.08 kg, voice coils 0.40 kg, proof-mass actuators 0.45 kg, "
-            "accelerometers 0.04 kg (engineering estimates); cabling closes the total to 7.78 kg (5.5.1).",
+            "Truss tubes 0.12 kg/m, brackets 0.08 kg, voice coils 0.40 kg, accelerometers 0.04 kg (engineering "
+            "estimates); proof-mass actuators 0.49 kg (estimate 0.45, calibrated by calibration.fit to the "
+            "declared targets, issue 14); cabling closes the total to 7.78 kg (5.5.1).",
             "Voice coils: bay-1 diagonals; only the horizontal force component (a/L_diag) on platform 1 is modelled.",
             "Proof masses: cascade local loop of eq. 3.14; platform-acceleration feedback into the loop neglected.",
             "Accelerometers at mid-sides along the sides: condition (ii) of 4.4.1 (axis perpendicular to radius); "
             "axes at 0/+-60 deg (the thesis's +-45 deg is incompatible with (ii) at a mid-side).",
             "Sensor dynamics neglected (3.4.3); the 4-pole 100 Hz Butterworth is optional.",
-            "Mass added at the bottom centre changes M only (D, K kept) unless gravity_stiffening=True, "
-            "which also adds its weight to every bay's tension.",
+            "Mass added at the bottom centre adds to M (D kept) and, by default (gravity_stiffening=True), "
+            "its weight to every bay's tension (K); gravity_stiffening=False gives a pure mass modification.",
             "Secondary structures bolt to the bottom-plate centre (x, y, theta constrained; the platform "
             "does not tilt): bolted_assembly / cfs_truth_with_structure.",
         ],
@@ -499,7 +536,8 @@ def _chain_branches(masses, geo, targets, n_starts=60):
     return sols
 
 
-def tune_parameters(params: dict[str, Any] | None = None, progress: bool = False) -> dict[str, Any]:
+def tune_parameters(params: dict[str, Any] | None = None, progress: bool = False,
+                    warm_start: bool = False) -> dict[str, Any]:
     """Tune the nine elastic bay stiffnesses to Table 3.3's frequencies.
 
     Step 1 solves the decoupled u-, v- and torsion-chain inverse eigenvalue
@@ -517,6 +555,11 @@ def tune_parameters(params: dict[str, Any] | None = None, progress: bool = False
     progress : bool
         Unused (the tuning takes well under a second); kept for the package
         convention.
+    warm_start : bool
+        Skip step 1 and refine from the stiffnesses already in ``params``
+        (all nine must be set): the branch they lie on is followed
+        continuously.  Used by :func:`cfs_support.truth.calibration.fit`
+        when masses change (``retune=True``).
 
     Returns
     -------
@@ -552,10 +595,18 @@ def tune_parameters(params: dict[str, Any] | None = None, progress: bool = False
     def most_uniform(sols):
         return min(sols, key=lambda k: np.std(np.log(k)))
 
-    k_u = most_uniform(_chain_branches(m_lat, T / L, t_u))
-    k_v = most_uniform(_chain_branches(m_lat, T / L, t_v))
-    k_t = most_uniform(_chain_branches(J, T * R ** 2 / L, t_t))
-    x0 = np.log(np.column_stack([k_u, k_v, k_t]).ravel())
+    if warm_start:
+        try:
+            x0 = np.log(np.array([[float(b[k]) for k in ("k_u", "k_v", "k_theta")] for b in params["bays"]]).ravel())
+        except (TypeError, KeyError) as exc:
+            raise ValueError("warm_start=True needs all nine bay stiffnesses set") from exc
+        if not np.all(np.isfinite(x0)):
+            raise ValueError("warm_start=True needs positive bay stiffnesses")
+    else:
+        k_u = most_uniform(_chain_branches(m_lat, T / L, t_u))
+        k_v = most_uniform(_chain_branches(m_lat, T / L, t_v))
+        k_t = most_uniform(_chain_branches(J, T * R ** 2 / L, t_t))
+        x0 = np.log(np.column_stack([k_u, k_v, k_t]).ravel())
 
     def resid(lx):
         K = _stiffness_matrix(params, np.exp(lx).reshape(3, 3))
@@ -687,7 +738,7 @@ def bottom_centre_map(params: dict[str, Any] | None = None) -> np.ndarray:
 
 def build_mdk(params: dict[str, Any] | None = None, mass_at_bottom_centre: float = 0.0,
               inertia_at_bottom_centre: float = 0.0,
-              gravity_stiffening: bool = False) -> dict[str, np.ndarray]:
+              gravity_stiffening: bool = True) -> dict[str, np.ndarray]:
     """Build M, D, K and the input/output maps of the CFS from a parameter dict.
 
     Parameters
@@ -701,13 +752,17 @@ def build_mdk(params: dict[str, Any] | None = None, mass_at_bottom_centre: float
     inertia_at_bottom_centre : float
         Its own polar moment of inertia (kg m^2) about the vertical axis.
     gravity_stiffening : bool
-        Also add the pendulum stiffening by the added mass's weight, which
-        raises the tension of every bay by ``m g`` (physically present on the
-        hanging hardware, about +12 N/m per bay for 0.953 kg; it is *not* a
-        pure mass modification, so Chapter 4's mass LFT does not contain
-        it).  Default False: a pure mass modification.  With True and
-        0.953 kg the torsion modes rise by about 1 % (a pure mass can only
-        lower frequencies), as Table 5.5's "Modified" torsion frequencies do.
+        Add the pendulum (geometric) stiffening by the added mass's weight,
+        which raises the tension of every bay by ``m g``: ``m g / L``
+        laterally and ``m g R**2 / L`` in twist per bay (about +12 N/m per
+        bay for 0.953 kg).  Default True: the hardware hangs (3.4), so a mass
+        placed on it also loads the bays.  This is *not* a pure mass
+        modification, so Chapter 4's mass LFT does not contain it - a
+        physical model error of the LFT prediction, as the thesis's had.
+        With 0.953 kg the torsion modes rise by about 1 % and the first
+        pair falls by 9.5 % instead of 11.4 % (a pure mass can only lower
+        frequencies; Table 5.5's "Modified" torsion frequencies rise).
+        False gives the pure mass modification.
 
     Returns
     -------
@@ -752,7 +807,7 @@ def build_mdk(params: dict[str, Any] | None = None, mass_at_bottom_centre: float
 
 def cfs_truth_matrices(params: dict[str, Any] | None = None, mass_at_bottom_centre: float = 0.0,
                        inertia_at_bottom_centre: float = 0.0,
-                       gravity_stiffening: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                       gravity_stiffening: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Mass, damping and stiffness matrices of the truth, optionally with added mass.
 
     Parameters
@@ -782,7 +837,7 @@ def _damped_modes(M, D, K):
 
 def modal_properties(params: dict[str, Any] | None = None, mass_at_bottom_centre: float = 0.0,
                      inertia_at_bottom_centre: float = 0.0,
-                     gravity_stiffening: bool = False) -> dict[str, Any]:
+                     gravity_stiffening: bool = True) -> dict[str, Any]:
     """Natural frequencies, dampings, mass-normalised shapes and participations.
 
     For the nominal structure the frequencies and dampings are Table 3.3's;
@@ -825,7 +880,8 @@ _PORT_AXES = {"x": 0, "y": 1, "theta": 2}
 def bolted_assembly(M2: ArrayLike, D2: ArrayLike, K2: ArrayLike, interface: ArrayLike,
                     params: dict[str, Any] | None = None,
                     constrain: Sequence[str] = ("x", "y", "theta"),
-                    gravity_stiffening: bool = False) -> dict[str, Any]:
+                    gravity_stiffening: bool = True,
+                    hanging_mass: float | None = None) -> dict[str, Any]:
     """Bolt a secondary M-D-K structure to the bottom-plate centre (5.5-5.6).
 
     The secondary structure (e.g. Str2) has ``n2`` DOFs; ``interface`` (3 x
@@ -848,8 +904,11 @@ def bolted_assembly(M2: ArrayLike, D2: ArrayLike, K2: ArrayLike, interface: Arra
     constrain : sequence of {"x", "y", "theta"}
     gravity_stiffening : bool
         Add the secondary structure's weight to the tension of every bay
-        (pendulum stiffening; the hanging mass is estimated as in the Notes).
-        Default False.
+        (pendulum stiffening).  Default True (the hardware hangs, 3.4).
+    hanging_mass : float, optional
+        The mass (kg) whose weight hangs from the bottom plate.  Default:
+        estimated as in the Notes (exact for a rigid secondary structure);
+        give it explicitly for a flexible one (e.g. Str2's 1.48 kg).
 
     Returns
     -------
@@ -883,9 +942,14 @@ def bolted_assembly(M2: ArrayLike, D2: ArrayLike, K2: ArrayLike, interface: Arra
         raise ValueError(f"constrain must list distinct axes among 'x', 'y', 'theta', got {constrain!r}")
     rows = [_PORT_AXES[c] for c in constrain]
     K = d["K"]
+    if hanging_mass is not None and (not np.isscalar(hanging_mass) or not np.isfinite(hanging_mass)
+                                     or hanging_mass < 0):
+        raise ValueError(f"hanging_mass must be a finite non-negative number, got {hanging_mass!r}")
     if gravity_stiffening:
-        t = np.linalg.lstsq(T2, np.array([1.0, 0.0, 0.0]), rcond=None)[0]
-        K = _stiffness_matrix(parameters_or_default(params), extra_hanging_mass=float(t @ M2 @ t))
+        if hanging_mass is None:
+            t = np.linalg.lstsq(T2, np.array([1.0, 0.0, 0.0]), rcond=None)[0]
+            hanging_mass = float(t @ M2 @ t)
+        K = _stiffness_matrix(parameters_or_default(params), extra_hanging_mass=float(hanging_mass))
     G = np.hstack([d["C_bc"][rows], -T2[rows]])
     L = sla.null_space(G)
     M_all = sla.block_diag(d["M"], M2)
@@ -1040,7 +1104,7 @@ def _mdk_state_space(M, D, K, Bq, C_out, i_pm, params, proof_mass_input, antiali
 def cfs_truth(params: dict[str, Any] | None = None, mass_at_bottom_centre: float = 0.0,
               extra_ports: bool = False, inertia_at_bottom_centre: float = 0.0,
               proof_mass_input: str = "displacement", antialias: bool = False,
-              gravity_stiffening: bool = False) -> control.StateSpace:
+              gravity_stiffening: bool = True) -> control.StateSpace:
     """StateSpace of the CFS truth.
 
     Parameters
@@ -1063,7 +1127,8 @@ def cfs_truth(params: dict[str, Any] | None = None, mass_at_bottom_centre: float
         Put the 4-pole 100 Hz Butterworth of 3.4.3 on the six accelerometer
         outputs (not on the port outputs).
     gravity_stiffening : bool
-        See :func:`build_mdk` (default False: pure mass modification).
+        See :func:`build_mdk` (default True: the added mass's weight loads
+        the bays; False: a pure mass modification).
 
     Returns
     -------
@@ -1094,14 +1159,15 @@ def cfs_truth_with_structure(M2: ArrayLike, D2: ArrayLike, K2: ArrayLike, interf
                              params: dict[str, Any] | None = None,
                              constrain: Sequence[str] = ("x", "y", "theta"),
                              proof_mass_input: str = "displacement", antialias: bool = False,
-                             gravity_stiffening: bool = False,
+                             gravity_stiffening: bool = True,
                              input_names2: Sequence[str] | None = None,
-                             output_names2: Sequence[str] | None = None) -> control.StateSpace:
+                             output_names2: Sequence[str] | None = None,
+                             hanging_mass: float | None = None) -> control.StateSpace:
     """StateSpace of the CFS with a secondary structure bolted on (5.5-5.6).
 
     Parameters
     ----------
-    M2, D2, K2, interface, constrain, gravity_stiffening
+    M2, D2, K2, interface, constrain, gravity_stiffening, hanging_mass
         See :func:`bolted_assembly`.
     B2 : array_like (n2, m2), optional
         Force inputs acting on the secondary structure's DOFs.
@@ -1119,7 +1185,7 @@ def cfs_truth_with_structure(M2: ArrayLike, D2: ArrayLike, K2: ArrayLike, interf
     if proof_mass_input not in ("displacement", "force"):
         raise ValueError(f"proof_mass_input must be 'displacement' or 'force', got {proof_mass_input!r}")
     params = parameters_or_default(params)
-    a = bolted_assembly(M2, D2, K2, interface, params, constrain, gravity_stiffening)
+    a = bolted_assembly(M2, D2, K2, interface, params, constrain, gravity_stiffening, hanging_mass)
     n2, L = a["n2"], a["L"]
     B_in = [a["B_vc"], a["B_pm"]]
     C_out = [a["C_acc"]]
