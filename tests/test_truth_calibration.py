@@ -200,3 +200,52 @@ def test_fit_does_not_claim_convergence_it_did_not_reach(targets, params):
                 cfs_params=params, max_nfev=2)
     assert not f.converged
     assert re.search("maximum number of function evaluations", f.message)
+
+
+# --- the mass-modification sum rule (why Table 5.5 is not met) -------------------------
+def test_trace_sum_rule_is_exact_for_a_pure_mass(params):
+    """sum 1/omega'^2 - sum 1/omega^2 = m c^T K^-1 c for a point mass (no stiffness change),
+    computed here from the static flexibility (a linear solve), not from eigenvalues.  Both
+    sides are sums of 1/omega^2 ~ 0.03 s^2 from a pencil of condition ~ (40/5.5)^2, so they
+    agree to ~1e-12 relative."""
+    m = 0.953
+    K = truth.cfs_truth_matrices(params)[2]
+    c = truth.bottom_centre_map(params)
+    flex = sum(float(c[i] @ np.linalg.solve(K, c[i])) for i in (0, 1))       # x and y of the point mass
+    w0 = truth.modal_properties(params)["undamped_omega"]
+    w1 = truth.modal_properties(params, mass_at_bottom_centre=m, gravity_stiffening=False)["undamped_omega"]
+    assert np.sum(1 / w1 ** 2 - 1 / w0 ** 2) == pytest.approx(m * flex, rel=1e-10)
+
+
+def test_mass_modification_bound(targets, params):
+    """The pure-mass lower bound m S / M_moving holds for the truth (its bottom is its most
+    flexible point), Table 5.5's change is below it (no pure mass can give Table 5.5), the
+    gravity stiffening lowers the truth's change, and the first-pair ratio bound is consistent."""
+    b = cal.mass_modification_bound(targets, params)
+    w = np.array([targets[f"cfs.table_3_3.freq_{k}"].target for k in range(1, 10)])
+    bend = [0, 1, 3, 4, 6, 7]
+    assert b.pure_mass_lower_bound == pytest.approx(0.953 * np.sum(1 / w[bend] ** 2)
+                                                    / truth.mass_budget(params)["moving"], rel=1e-12)
+    assert b.truth_pure_mass >= b.pure_mass_lower_bound
+    assert b.thesis < b.pure_mass_lower_bound
+    assert b.stiffening_needed == pytest.approx(b.pure_mass_lower_bound - b.thesis, rel=1e-12)
+    assert 0 < b.truth_gravity < b.truth_pure_mass
+    assert b.gravity_stiffening_effect == pytest.approx(b.truth_pure_mass - b.truth_gravity, rel=1e-12)
+    assert b.first_pair_ratio_bound < b.thesis_first_pair_ratio < 1
+    # the ratio bound: modes 1-2 at that ratio and modes 3-9 at Table 5.5's take the bound exactly
+    rat = np.array([targets[f"cfs.table_5_5.ratio_{k}"].target for k in range(1, 10)])
+    rat[:2] = b.first_pair_ratio_bound
+    assert np.sum(1 / (rat * w) ** 2 - 1 / w ** 2) == pytest.approx(b.pure_mass_lower_bound, rel=1e-9)
+    with pytest.raises(ValueError, match="lacks a Table 3.3 / 5.5 target"):
+        cal.mass_modification_bound(cal.TargetSet(targets=targets.targets[:5], outcomes=()), params)
+
+
+def test_fit_with_retune_keeps_table_3_3(targets, params):
+    """Fitting a mass with retune=True keeps Table 3.3's frequencies exactly (the nine bay
+    stiffnesses are re-solved after every step) and lowers the Table 5.5 residual."""
+    ids = [i for i in targets.ids if i.startswith(("cfs.table_3_3.freq", "cfs.table_5_5"))]
+    f = cal.fit(["cfs:components.proof_mass_actuator1.mass"], targets, ids=ids, cfs_params=params,
+                retune=True, max_factor=1.2, max_nfev=8)
+    w = truth.modal_properties(f.cfs_params)["undamped_omega"]
+    assert np.allclose(w, [targets[f"cfs.table_3_3.freq_{k}"].target for k in range(1, 10)], rtol=1e-9)
+    assert 2 * f.cost <= np.sum(cal.residual_vector(f.before) ** 2)

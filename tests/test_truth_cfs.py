@@ -466,3 +466,165 @@ def test_gravity_stiffening_on_table_5_5(params):
     assert np.all(grav > pure)
     assert set(np.flatnonzero(grav > 1)) == {2, 5, 8}
     assert 1 - grav[0] < 1 - pure[0]
+
+
+# --- the hanging truss's gravity stiffness: limits and an independent computation (issue 14) ---
+def _longeron_geometric_stiffness(params, extra=0.0):
+    """Independent computation of the gravity (geometric) stiffness: each of the three
+    longerons of bay b is a string of tension T_b/3 (T_b = weight below the bay) and
+    length L between its two joints; its potential is (T_b/3) / (2L) |du_joint|^2 with
+    du_joint the relative horizontal displacement of its end joints, and a joint at
+    vertex r of a platform moves by (x - th r_y, y + th r_x).  Built joint by joint from
+    the vertex coordinates (no use of the truth's T R^2 / L formula)."""
+    g, L, a = params["gravity"], params["geometry"]["bay_height"], params["geometry"]["side"]
+    R = a / np.sqrt(3.0)
+    ang = np.deg2rad([210.0, 330.0, 90.0])
+    V = R * np.column_stack([np.cos(ang), np.sin(ang)])
+    plat = list(truth.mass_budget(params)["platform"])
+    plat[2] += extra
+    K = np.zeros((9, 9))
+    for b in range(3):
+        T = g * sum(plat[b:])
+        for r in V:
+            J = np.zeros((2, 9))                      # joint displacement of the lower end - upper end
+            for sign, p in ((1.0, b), (-1.0, b - 1)):
+                if p < 0:
+                    continue                          # the ceiling does not move
+                J[:, 3 * p: 3 * p + 3] += sign * np.array([[1.0, 0.0, -r[1]], [0.0, 1.0, r[0]]])
+            K += (T / 3.0) / L * J.T @ J
+    return K
+
+
+def _no_gravity(params):
+    import copy
+    p = copy.deepcopy(params)
+    p["gravity"] = 0.0
+    return p
+
+
+def test_gravity_stiffness_is_the_weight_below_each_bay(params):
+    """K(g) - K(g = 0) is the longerons' string stiffness, nominal and with 0.953 kg added
+    (its weight in every bay); exact assembly, so the agreement is to rounding of ||K||."""
+    K0 = truth.cfs_truth_matrices(_no_gravity(params))[2]
+    tol = 1e-12 * np.max(np.abs(truth.cfs_truth_matrices(params)[2]))
+    for m in (0.0, MASS_5_5_3):
+        K = truth.cfs_truth_matrices(params, mass_at_bottom_centre=m)[2]
+        assert np.allclose(K - K0, _longeron_geometric_stiffness(params, m), rtol=0, atol=tol)
+    # the pure mass keeps the nominal K
+    Kp = truth.cfs_truth_matrices(params, mass_at_bottom_centre=MASS_5_5_3, gravity_stiffening=False)[2]
+    assert np.array_equal(Kp, truth.cfs_truth_matrices(params)[2])
+
+
+def test_zero_gravity_limit_is_the_elastic_model(params):
+    """With g = 0 the stiffness is the elastic bay springs alone (assembled here from
+    k_u, k_v, psi, k_theta by hand) and gravity stiffening changes nothing."""
+    p = _no_gravity(params)
+    K = np.zeros((9, 9))
+    for b, bay in enumerate(p["bays"]):
+        c, s = np.cos(np.radians(bay["psi_deg"])), np.sin(np.radians(bay["psi_deg"]))
+        kb = np.zeros((3, 3))
+        kb[:2, :2] = np.array([[c, -s], [s, c]]) @ np.diag([bay["k_u"], bay["k_v"]]) @ np.array([[c, s], [-s, c]])
+        kb[2, 2] = bay["k_theta"]
+        E = np.zeros((3, 9))
+        E[:, 3 * b: 3 * b + 3] = np.eye(3)
+        if b > 0:
+            E[:, 3 * b - 3: 3 * b] = -np.eye(3)
+        K += E.T @ kb @ E
+    got = truth.cfs_truth_matrices(p, mass_at_bottom_centre=MASS_5_5_3)[2]
+    assert np.allclose(got, K, rtol=0, atol=1e-12 * np.max(np.abs(K)))
+    assert np.array_equal(got, truth.cfs_truth_matrices(p, mass_at_bottom_centre=MASS_5_5_3,
+                                                        gravity_stiffening=False)[2])
+
+
+def test_rigid_lower_bays_limit_is_one_body_on_bay_1(params):
+    """Bays 2 and 3 made (nearly) rigid: the lower structure moves as one body of mass
+    M_moving on bay 1, so the lowest lateral mode along a principal axis of bay 1 is
+    omega^2 = (k_u1 + g M / L) / M; with m added and its weight in the tension,
+    (k_u1 + g (M + m) / L) / (M + m).  The stiff bays perturb this by O(k_u1 / k_rigid)."""
+    import copy
+    p = copy.deepcopy(params)
+    for c in p["components"]:                 # centred masses: no bending-torsion coupling
+        c["position"] = [0.0, 0.0] if c["name"].startswith("cable") else c["position"]
+    k_rigid = 1e9
+    for b in p["bays"][1:]:
+        b["k_u"] = b["k_v"] = b["k_theta"] = k_rigid
+    p["bays"][0]["k_v"] = 2.0 * p["bays"][0]["k_u"]       # separate the two lateral modes
+    g, L = p["gravity"], p["geometry"]["bay_height"]
+    M = truth.mass_budget(p)["moving"]
+    k1 = p["bays"][0]["k_u"]
+    tol = 10 * (k1 + g * M / L) / k_rigid
+    for m, grav in ((0.0, True), (MASS_5_5_3, True), (MASS_5_5_3, False)):
+        w = truth.modal_properties(p, mass_at_bottom_centre=m, gravity_stiffening=grav)["undamped_omega"][0]
+        want = np.sqrt((k1 + g * (M + (m if grav else 0.0)) / L) / (M + m))
+        assert w == pytest.approx(want, rel=tol)
+
+
+def test_gravity_stiffening_keeps_symmetry(params):
+    """A symmetric truss (psi = 0, k_u = k_v, centred masses) has exactly degenerate bending
+    pairs; the weight of a mass at the centre keeps them degenerate and K symmetric."""
+    import copy
+    p = copy.deepcopy(params)
+    for c in p["components"]:
+        if c["name"].startswith("cable"):
+            c["position"] = [0.0, 0.0]
+    for b in p["bays"]:
+        b["psi_deg"] = 0.0
+        b["k_v"] = b["k_u"]
+    for m in (0.0, MASS_5_5_3):
+        K = truth.cfs_truth_matrices(p, mass_at_bottom_centre=m)[2]
+        assert np.array_equal(K, K.T)
+        mp = truth.modal_properties(p, mass_at_bottom_centre=m)
+        w, sh = mp["undamped_omega"], mp["shape"]
+        bend = np.array([w[i] for i in range(9) if sh[i] == "bending"])
+        # eigenvalues of a symmetric pencil: a double eigenvalue agrees to ~eps * cond
+        assert np.allclose(bend[0::2], bend[1::2], rtol=1e-9)
+
+
+def test_mass_budget_closes_with_the_calibrated_actuators(params):
+    """The cabling closes the 7.78 kg of 5.5.1 exactly, with non-negative masses, also with the
+    proof-mass actuators calibrated to 0.49 kg; moving + fixed = total."""
+    mb = truth.mass_budget(params)
+    assert mb["total"] == pytest.approx(TOTAL_MASS_5_5_1, rel=1e-12)
+    assert mb["moving"] + mb["fixed"] == pytest.approx(mb["total"], rel=1e-14)
+    assert sum(mb["platform"]) == pytest.approx(mb["moving"], rel=1e-14)
+    assert all(c["mass"] >= 0 for c in params["components"])
+    assert {c["mass"] for c in params["components"] if c["name"].startswith("proof_mass")} == {0.49}
+
+
+def test_bolted_hanging_mass(params):
+    """A rigid body bolted on with its weight given explicitly equals the added mass with
+    gravity stiffening; the default estimate is exact for a rigid body; bad values are refused."""
+    m, J = MASS_5_5_3, 3e-4
+    M2 = np.diag([m, m, J])
+    Z = np.zeros((3, 3))
+    sm = truth.cfs_truth(params, mass_at_bottom_centre=m, inertia_at_bottom_centre=J)
+    for hm in (None, m):
+        sb = truth.cfs_truth_with_structure(M2, Z, Z, np.eye(3), params=params, hanging_mass=hm)
+        for w in (3.0, 5.2, 30.0):
+            assert np.allclose(sb(1j * w), sm(1j * w), rtol=1e-8, atol=1e-10)
+    a0 = truth.bolted_assembly(M2, Z, Z, np.eye(3), params, hanging_mass=0.0)
+    a1 = truth.bolted_assembly(M2, Z, Z, np.eye(3), params, gravity_stiffening=False)
+    assert np.allclose(a0["K"], a1["K"], rtol=0, atol=1e-12 * np.max(np.abs(a1["K"])))
+    for bad in (-1.0, float("nan"), "1"):
+        with pytest.raises(ValueError, match="hanging_mass"):
+            truth.bolted_assembly(M2, Z, Z, np.eye(3), params, hanging_mass=bad)
+
+
+def test_tune_warm_start_follows_the_branch(params):
+    """Warm-started tuning from the committed stiffnesses returns them (same branch), and
+    after a small mass change still meets Table 3.3 exactly; missing stiffnesses are refused."""
+    import copy
+    again = truth.tune_parameters(params, warm_start=True)
+    for a, b in zip(again["bays"], params["bays"]):
+        for k in ("k_u", "k_v", "k_theta"):
+            assert a[k] == pytest.approx(b[k], rel=1e-8)
+    p = copy.deepcopy(params)
+    for c in p["components"]:
+        if c["name"].startswith("proof_mass"):
+            c["mass"] *= 1.02
+    w = truth.modal_properties(truth.tune_parameters(p, warm_start=True))["undamped_omega"]
+    assert np.allclose(w, [v[0] for v in TABLE_3_3.values()], rtol=1e-9)
+    bad = copy.deepcopy(params)
+    bad["bays"][0]["k_u"] = None
+    with pytest.raises(ValueError, match="warm_start"):
+        truth.tune_parameters(bad, warm_start=True)

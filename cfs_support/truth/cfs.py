@@ -942,8 +942,9 @@ def bolted_assembly(M2: ArrayLike, D2: ArrayLike, K2: ArrayLike, interface: Arra
         raise ValueError(f"constrain must list distinct axes among 'x', 'y', 'theta', got {constrain!r}")
     rows = [_PORT_AXES[c] for c in constrain]
     K = d["K"]
-    if hanging_mass is not None and (not np.isscalar(hanging_mass) or not np.isfinite(hanging_mass)
-                                     or hanging_mass < 0):
+    if hanging_mass is not None and (isinstance(hanging_mass, bool)
+                                     or not isinstance(hanging_mass, (int, float, np.integer, np.floating))
+                                     or not np.isfinite(hanging_mass) or hanging_mass < 0):
         raise ValueError(f"hanging_mass must be a finite non-negative number, got {hanging_mass!r}")
     if gravity_stiffening:
         if hanging_mass is None:
