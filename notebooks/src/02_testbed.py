@@ -288,6 +288,48 @@ display(HTML(mode_animation_html(scb["nodes"], scb["members"], bpanels, groups=b
 display(Markdown(calibration.report_markdown(calibration.evaluate(targets))))
 
 # %% [markdown]
+# ### Why Table 5.5's mass-modified frequencies are missed
+#
+# The hardware hangs (3.4), so the 0.953 kg placed on the bottom plate also
+# loads every bay: the truth adds its weight to the bay tensions (gravity, or
+# geometric, stiffness), which is what lets the torsion modes rise, as they
+# do in Table 5.5.  The first pair still falls too far.  The reason is a sum
+# rule: for any structure, the sum of ``1/omega**2`` over its modes is the
+# trace of its flexibility times its mass, so a point mass ``m`` changes it
+# by ``m`` times the static flexibility at its point - at least
+# ``m S / M_moving`` (``S``: Table 3.3's bending part) if the bottom is the
+# most flexible point.  Table 5.5's change is *below* that bound: no pure mass
+# addition to a structure of the CFS's mass can produce it, and a stiffness
+# increase of at least the amount below is needed.  The truth's gravity
+# stiffening supplies that much, but its bottom plate is more flexible than
+# the bound's minimum, and with Table 3.3's nine frequencies and the mass
+# budget that flexibility is fixed.  A truss model with platform tilt and
+# bending + shear bays (15 DOF) was tried and did no better with physical
+# tilt inertias (see the docstring of `cfs_support.truth.cfs`), so the
+# misses are reported, not forced.  Chapter 5's pure-mass LFT prediction of
+# the modification therefore carries a physical model error, as the thesis's
+# did.
+
+# %%
+bound = calibration.mass_modification_bound(targets)
+pure55 = {r.target.id: r.truth for r in calibration.evaluate(
+    targets, gravity_stiffening=False, ids=[f"cfs.table_5_5.ratio_{k}" for k in range(1, 10)])}
+hang55 = {r.target.id: r.truth for r in calibration.evaluate(
+    targets, ids=[f"cfs.table_5_5.ratio_{k}" for k in range(1, 10)])}
+show_table([[k, f"{targets[f'cfs.table_5_5.ratio_{k}'].target:.4f} (thesis)",
+             f"{pure55[f'cfs.table_5_5.ratio_{k}']:.4f}", f"{hang55[f'cfs.table_5_5.ratio_{k}']:.4f}"]
+            for k in range(1, 10)],
+           ["mode", "Table 5.5 modified/original", "truth, pure mass", "truth, hanging (weight in the bays)"])
+show_table([["Table 5.5 (thesis)", f"{bound.thesis:.5f}"],
+             ["least change any pure mass can make (m S / M_moving)", f"{bound.pure_mass_lower_bound:.5f}"],
+             ["truth, pure mass", f"{bound.truth_pure_mass:.5f}"],
+             ["truth, hanging (gravity stiffening)", f"{bound.truth_gravity:.5f}"],
+             ["stiffening needed to reach the thesis from the bound", f"{bound.stiffening_needed:.5f}"],
+             ["first-pair mean ratio allowed to a pure mass (modes 3-9 as measured)",
+              f"{bound.first_pair_ratio_bound:.4f} (thesis {bound.thesis_first_pair_ratio:.4f})"]],
+           ["change of sum 1/omega^2 with 0.953 kg (s^2)", "value"])
+
+# %% [markdown]
 # ## Claims of this chapter
 
 # %%
