@@ -158,6 +158,10 @@ targets:
   # Ratios of the two columns of one identification, so the truth's own Table 3.3 error does
   # not enter; the tolerance (0.3 %) is the thesis's 4-digit precision plus the partial
   # identification's scatter.  Six of nine ratios exceed 1: a pure mass addition cannot do that.
+  # The truth evaluates them on the hanging truss (the mass's weight in the bay tensions,
+  # cfs.build_mdk(gravity_stiffening=True), the default).  They are missed for a reason computed by
+  # calibration.mass_modification_bound: Table 5.5's change of sum 1/omega^2 is below the least
+  # change any pure mass can make to a structure of the CFS's moving mass (a trace sum rule).
   - {id: cfs.table_5_5.ratio_1, quantity: mode 1 modified/original, source: {table: "5.5", section: "5.5.3", page: 100}, value: [5.203, 5.558], kind: ratio, unit: "1", tolerance: {abs: 0.003}, evaluator: {name: cfs.massmod_ratio, mode: 1, mass: 0.953}, scored_by: [table_5_5.lss.modified_1]}
   - {id: cfs.table_5_5.ratio_2, quantity: mode 2 modified/original, source: {table: "5.5", section: "5.5.3", page: 100}, value: [5.278, 5.607], kind: ratio, unit: "1", tolerance: {abs: 0.003}, evaluator: {name: cfs.massmod_ratio, mode: 2, mass: 0.953}, scored_by: [table_5_5.lss.modified_2]}
   - {id: cfs.table_5_5.ratio_3, quantity: mode 3 modified/original, source: {table: "5.5", section: "5.5.3", page: 100}, value: [10.301, 10.267], kind: ratio, unit: "1", tolerance: {abs: 0.003}, evaluator: {name: cfs.massmod_ratio, mode: 3, mass: 0.953}, scored_by: [table_5_5.lss.modified_3]}
