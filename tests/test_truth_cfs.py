@@ -580,15 +580,17 @@ def test_gravity_stiffening_keeps_symmetry(params):
         assert np.allclose(bend[0::2], bend[1::2], rtol=1e-9)
 
 
-def test_mass_budget_closes_with_the_calibrated_actuators(params):
-    """The cabling closes the 7.78 kg of 5.5.1 exactly, with non-negative masses, also with the
-    proof-mass actuators calibrated to 0.49 kg; moving + fixed = total."""
+def test_mass_budget_closes(params):
+    """The cabling closes the 7.78 kg of 5.5.1 exactly, with non-negative masses; moving + fixed
+    = total; the platform masses are the sums of their components."""
     mb = truth.mass_budget(params)
     assert mb["total"] == pytest.approx(TOTAL_MASS_5_5_1, rel=1e-12)
     assert mb["moving"] + mb["fixed"] == pytest.approx(mb["total"], rel=1e-14)
     assert sum(mb["platform"]) == pytest.approx(mb["moving"], rel=1e-14)
     assert all(c["mass"] >= 0 for c in params["components"])
-    assert {c["mass"] for c in params["components"] if c["name"].startswith("proof_mass")} == {0.49}
+    for p in (1, 2, 3):
+        assert mb["platform"][p - 1] == pytest.approx(
+            sum(c["mass"] for c in params["components"] if c["platform"] == p), rel=1e-14)
 
 
 def test_bolted_hanging_mass(params):

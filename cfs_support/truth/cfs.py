@@ -88,7 +88,14 @@ s^2 here, but this model's bottom is about 1.7 times more flexible than that
 minimum (the change is 0.0183 s^2 as a pure mass, 0.0141 with gravity), and
 with Table 3.3's nine frequencies and the 5.5.1 mass budget that
 flexibility is fixed.  So the 9-DOF model is kept, with gravity stiffening
-on, and the Table 5.5 misses are reported, not forced.
+on, and the Table 5.5 misses are reported, not forced.  A
+:func:`~cfs_support.truth.calibration.fit` of the proof-mass actuator and
+voice-coil masses (``retune=True``, every ``cfs.*`` target) moved only the
+actuators, 0.45 -> 0.49 kg, for a total residual 535 -> 490 (tolerances
+squared; 514 with the cabling still closing 7.78 kg) and no target newly
+met; it is not adopted: the gain is small against the Table 5.5 misses, and
+it would change the nominal data and Str2's tuning (its bolted mode depends
+on the CFS) for it.
 
 Damping: classical modal damping, exactly Table 3.3's values:
 ``D = M Phi diag(2 zeta_m omega_m) Phi^T M`` with ``Phi`` the mass-normalised
@@ -280,9 +287,7 @@ def default_parameters() -> dict[str, Any]:
     V, mids, tdir = _triangle(a)
     m_bracket = 0.08
     m_vc = 0.40
-    # proof-mass actuator: 0.45 kg engineering estimate, calibrated to 0.49 kg by
-    # calibration.fit (issue 14; the cabling still closes the 7.78 kg budget)
-    m_pm = 0.49
+    m_pm = 0.45
     m_acc = 0.04
     m_half_long = lam * L / 2.0      # half a longeron segment
     m_half_diag = lam * L_diag / 2.0  # half a tubular diagonal
@@ -390,9 +395,8 @@ def default_parameters() -> dict[str, Any]:
             "Damping is classical modal damping set exactly to Table 3.3 from the nominal mass-normalised shapes.",
             "Masses lumped at platforms: half of each member to each end; "
             "the top half of bay 1 is on the fixed ceiling.",
-            "Truss tubes 0.12 kg/m, brackets 0.08 kg, voice coils 0.40 kg, accelerometers 0.04 kg (engineering "
-            "estimates); proof-mass actuators 0.49 kg (estimate 0.45, calibrated by calibration.fit to the "
-            "declared targets, issue 14); cabling closes the total to 7.78 kg (5.5.1).",
+            "Truss tubes 0.12 kg/m, brackets 0.08 kg, voice coils 0.40 kg, proof-mass actuators 0.45 kg, "
+            "accelerometers 0.04 kg (engineering estimates); cabling closes the total to 7.78 kg (5.5.1).",
             "Voice coils: bay-1 diagonals; only the horizontal force component (a/L_diag) on platform 1 is modelled.",
             "Proof masses: cascade local loop of eq. 3.14; platform-acceleration feedback into the loop neglected.",
             "Accelerometers at mid-sides along the sides: condition (ii) of 4.4.1 (axis perpendicular to radius); "
