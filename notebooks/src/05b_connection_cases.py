@@ -382,7 +382,8 @@ S_bolt = str2_ports[1]["mass1"]        # both Str2 directions connect at mass #1
 preds = {}
 for case in (1, 2):
     preds[case] = cn.predict_directional_connection(P_sys, P_port, [str2_fit[case, d] for d in (1, 2)],
-                                                    [str2_w[case, d] for d in (1, 2)], S_bolt, p_weights=cfs_w)
+                                                    [str2_w[case, d] for d in (1, 2)], S_bolt, p_weights=cfs_w,
+                                                    allow_unconverged=True)   # flagged if a fit did not converge
     print(f"Case {case}: {preds[case].joined.nstates} states; unstable poles of the full model: "
           f"{np.round(preds[case].unstable_poles, 4)}; flagged: {preds[case].flagged}")
 
@@ -406,7 +407,7 @@ str2_w_weighed = {(c, d): mw.weighed_mass_residual(str2_fit[c, d], str2_w[c, d],
 for case in (1, 2):
     preds[f"{case}w"] = cn.predict_directional_connection(
         P_sys, P_port, [str2_fit[case, d] for d in (1, 2)], [str2_w_weighed[case, d] for d in (1, 2)], S_bolt,
-        p_weights=cfs_w)
+        p_weights=cfs_w, allow_unconverged=True)
     print(f"Case {case}, weighed-mass α_res {[round(str2_w_weighed[case, d].alpha_res, 6) for d in (1, 2)]}: "
           f"unstable poles {np.round(preds[f'{case}w'].unstable_poles, 4)}, flagged {preds[f'{case}w'].flagged}")
 
@@ -762,7 +763,7 @@ print("CFS modal weights from the mass + inertia test (unit 0.953 kg):", np.roun
 # %%
 cfs_w_kg = mw.mass_ratio_normalisation(cfs_wj, 1.0)        # Str2's port is calibrated in N and kg
 P3, P3_port = cn.attachment_model(cfs, cfs_w_kg, S_xyt, n_ground=2)
-preds[3] = cn.predict_connection(P3, K3, P3_port, K3_port, weights=[cfs_wj], n_drop=0)
+preds[3] = cn.predict_connection(P3, K3, P3_port, K3_port, weights=[cfs_wj], n_drop=0, allow_unconverged=True)
 outs3 = list(range(6)) + [P3.noutputs + oi[n] for n in ("str2_acc1_d1", "str2_acc2_d1", "str2_acc1_d2", "str2_acc2_d2")]
 H_pred[3] = cn.prediction_frf(preds[3], w_exp, exp_inputs, outs3, hold_fs=sample_rate_hz)
 metric[3] = cn.log_magnitude_rms_error(w_exp, H_pred[3], H_exp, band=metric_band)
@@ -786,7 +787,7 @@ for i, e in enumerate(err3):
 
 # %%
 Kx, Kx_port = sys3, asm.Port(inputs=tuple(port_in), outputs=tuple(port_out))
-pred3x = cn.predict_connection(P3, Kx, P3_port, Kx_port, weights=[cfs_wj], n_drop=0)
+pred3x = cn.predict_connection(P3, Kx, P3_port, Kx_port, weights=[cfs_wj], n_drop=0, allow_unconverged=True)
 _, _, err3x = cn.predicted_mode_errors(pred3x, ref, band=(0.3, 150))
 res.claim("sec_5_7.case3_exact_fixture.max_mode_freq_err", float(np.max(np.abs(err3x))), tol=0.01,
           note="identified CFS (+ mass/inertia test) joined to the exact Case-3 fixture model (truth reference): "
