@@ -174,7 +174,10 @@ def test_bolt_versus_hinge(bolted, hinged):
 def test_bolted_equals_direct_dof_substitution(rigid_params):
     """Independent assembly: substitute u1, v1, theta = CFS bottom centre and
     phi1 = psi1 = 0 directly into the DOF vector (no null space) and compare
-    eigenvalues and FRFs with the constrained route of truth.bolted_assembly."""
+    eigenvalues and FRFs with the constrained route of truth.bolted_assembly.
+    (Pure assembly algebra: Str2's weight on the CFS bays, gravity_stiffening=True, is tested
+    separately against build_mdk.)
+    """
     cfs = truth.build_mdk()
     d = str2.str2_mdk(rigid_params)
     Tbc = truth.bottom_centre_map()
@@ -188,12 +191,12 @@ def test_bolted_equals_direct_dof_substitution(rigid_params):
     for j, k in enumerate(free):
         T[9 + k, 9 + j] = 1.0
     Ms, Ds, Ks = (T.T @ sla.block_diag(cfs[X], d[X]) @ T for X in ("M", "D", "K"))
-    a = str2.str2_bolted_mdk(rigid_params)
+    a = str2.str2_bolted_mdk(rigid_params, gravity_stiffening=False)
     w_direct = np.sort(np.sqrt(sla.eigh(Ks, Ms, eigvals_only=True)))
     w_null = np.sort(np.sqrt(sla.eigh(a["K"], a["M"], eigvals_only=True)))
     assert np.allclose(w_direct, w_null, rtol=1e-9)
     # FRF voice coil 1 -> Str2 accelerometer 2 (direction 1 and 2), force inputs
-    sys = str2.str2_bolted_to_cfs(rigid_params, proof_mass_input="force")
+    sys = str2.str2_bolted_to_cfs(rigid_params, proof_mass_input="force", gravity_stiffening=False)
     w = np.array([3.0, 4.6, 8.0, 11.0, 11.8, 20.0])
     H = str2.frequency_response(sys, w)
     C2 = np.vstack([str2.sensor_rows(rigid_params, 1), str2.sensor_rows(rigid_params, 2)])
@@ -403,8 +406,22 @@ def test_bolted_options(params):
     t = np.linalg.lstsq(T2, np.array([1.0, 0.0, 0.0]), rcond=None)[0]
     M2 = a["str2"]["M"][np.ix_(a["keep"], a["keep"])]
     assert t @ M2 @ t < 0.6 * str2.mass_budget(params)["total"]
-    with pytest.raises(ValueError, match="gravity_stiffening=True is not supported"):
-        str2.str2_bolted_to_cfs(params, gravity_stiffening=True)
+    # ... so the bolted truth hangs Str2's whole weight on the plate explicitly: the docked K with and
+    # without stiffening differs by exactly the CFS bays' stiffening under a 1.48 kg bottom mass
+    # (build_mdk's independent path: a rigid mass at the bottom centre), mapped through the same L
+    cfs_p = truth.load_parameters()
+    m_tot = str2.mass_budget(params)["total"]
+    a_t = str2.str2_bolted_mdk(params, gravity_stiffening=True)
+    a_f = str2.str2_bolted_mdk(params, gravity_stiffening=False)
+    dK_cfs = (truth.build_mdk(cfs_p, mass_at_bottom_centre=m_tot, gravity_stiffening=True)["K"]
+              - truth.build_mdk(cfs_p, mass_at_bottom_centre=m_tot, gravity_stiffening=False)["K"])
+    n2 = a_t["n2"]
+    L = a_t["L"]
+    assert np.allclose(a_f["L"], L, atol=0.0)
+    dK = L.T @ np.block([[dK_cfs, np.zeros((9, n2))], [np.zeros((n2, 9)), np.zeros((n2, n2))]]) @ L
+    scale = np.max(np.abs(a_t["K"]))
+    assert np.max(np.abs(dK)) > 1e-6 * scale                      # the stiffening is not negligible
+    assert np.allclose(a_t["K"] - a_f["K"], dK, atol=1e-12 * scale)   # rounding of K's entries only
 
 
 def test_case_description(params):
@@ -450,10 +467,14 @@ def test_ideal_case3_joined_to_cfs_ports_reproduces_the_truth(rigid_params, atta
     """Case 3 exposes every motion the bolt constrains (translations, both
     rotations, twist) at the bolt point: joining its exact model to the CFS
     bottom-centre ports (independent frequency-based substructuring) gives the
-    bolted truth; dropping the two rotation constraints gives the hinged one."""
+    bolted truth; dropping the two rotation constraints gives the hinged one.
+    (Pure assembly algebra: Str2's weight on the CFS bays, gravity_stiffening=True, is tested
+    separately against build_mdk.)
+    """
     cfs = truth.cfs_truth(extra_ports=True, proof_mass_input="force")
     s3 = str2.str2_case_truth(3, direction="both", twist_port=True, params=rigid_params)
-    joined = str2.str2_bolted_to_cfs(rigid_params, attachment=attachment, proof_mass_input="force")
+    joined = str2.str2_bolted_to_cfs(rigid_params, attachment=attachment, proof_mass_input="force",
+                                    gravity_stiffening=False)
     w = np.array([2.0, 8.0, 10.2, 11.8, 20.0, 35.0])
     # interface motions [x_c, y_c, th_c, x_s, r2_s, y_s, r1_s, th_s]
     rows = [(0, 3), (1, 5), (2, 7)] + ([(4,), (6,)] if attachment == "bolt" else [])

@@ -1146,16 +1146,8 @@ def _oriented(T, orientation):
     return T
 
 
-def _check_no_gravity_stiffening(flag):
-    if flag:
-        raise ValueError(
-            "gravity_stiffening=True is not supported: truth.bolted_assembly would take only "
-            "mass #1's share of Str2's weight (the mass moving with a unit interface "
-            "translation), not the 1.48 kg that hangs from the plate")
-
-
 def str2_bolted_mdk(params: dict[str, Any] | None = None, cfs_params: dict[str, Any] | None = None,
-                    attachment: str = "bolt", gravity_stiffening: bool = False,
+                    attachment: str = "bolt", gravity_stiffening: bool = True,
                     orientation: float = 0.0) -> dict[str, Any]:
     """Reduced M, D, K of the CFS with Str2 attached at the bottom-plate centre.
 
@@ -1173,14 +1165,13 @@ def str2_bolted_mdk(params: dict[str, Any] | None = None, cfs_params: dict[str, 
         rotation sensing implies (5.6.1); gravity makes the hinged Str2 a
         pendulum under the plate.
     gravity_stiffening : bool
-        Must be False (the CFS module's default convention: the CFS bays'
-        tension is not raised by Str2's weight).  Str2's own gravity terms
-        are always included.  True raises ValueError:
-        :func:`cfs_support.truth.bolted_assembly` estimates the hanging mass
-        as the mass that moves with a unit interface translation, which for
-        Str2 is only mass #1's share (~0.73 of 1.48 kg), so the stiffening
-        would be silently wrong; it needs an explicit hanging-mass argument
-        in :mod:`cfs_support.truth`.
+        True (default, the hanging hardware): Str2's whole weight (its
+        :func:`mass_budget` total, 1.48 kg, passed to
+        :func:`cfs_support.truth.bolted_assembly` as ``hanging_mass``) hangs
+        from the bottom plate and raises every CFS bay's tension, as the
+        0.953 kg of 5.5.3 does in the mass-modified data.  False: the CFS
+        bays keep their own tension (the pure-structure assembly).  Str2's
+        own gravity terms are always included.
     orientation : float
         Angle (rad) of Str2's principal bending axes about the vertical: its
         direction 1 points at this angle from the CFS ``x`` axis (Fig. 5.5;
@@ -1197,11 +1188,11 @@ def str2_bolted_mdk(params: dict[str, Any] | None = None, cfs_params: dict[str, 
         of mass #1 and #2, columns ``F1_m1, F2_m1, F1_m2, F2_m2``).
     """
     p = _resolve(params)
-    _check_no_gravity_stiffening(gravity_stiffening)
     M2, D2, K2, T, keep, d = _str2_reduced(p, attachment)
     T = _oriented(T, orientation)
     a = cfs.bolted_assembly(M2, D2, K2, T, cfs_params, constrain=("x", "y", "theta"),
-                              gravity_stiffening=gravity_stiffening)
+                              gravity_stiffening=gravity_stiffening,
+                              hanging_mass=mass_budget(p)["total"] if gravity_stiffening else None)
     L = a["L"]
     n_cfs = L.shape[0] - len(keep)
     E2 = np.vstack([np.zeros((n_cfs, len(keep))), np.eye(len(keep))])
@@ -1220,7 +1211,7 @@ def str2_bolted_mdk(params: dict[str, Any] | None = None, cfs_params: dict[str, 
 def str2_bolted_to_cfs(params: dict[str, Any] | None = None, cfs_params: dict[str, Any] | None = None,
                        attachment: str = "bolt", direction: int | str = "both",
                        str2_inputs: bool = False, proof_mass_input: str = "displacement",
-                       gravity_stiffening: bool = False, cross_axis: bool = True,
+                       gravity_stiffening: bool = True, cross_axis: bool = True,
                        antialias: bool = False, orientation: float = 0.0) -> control.StateSpace:
     """StateSpace of the CFS truth with Str2 bolted on (the 5.5.4 experiment).
 
@@ -1257,7 +1248,6 @@ def str2_bolted_to_cfs(params: dict[str, Any] | None = None, cfs_params: dict[st
         ``str2_acc1_d2, str2_acc2_d2`` (m/s^2).
     """
     p = _resolve(params)
-    _check_no_gravity_stiffening(gravity_stiffening)
     dirs = _directions(direction)
     M2, D2, K2, T, keep, _ = _str2_reduced(p, attachment)
     T = _oriented(T, orientation)
@@ -1273,6 +1263,7 @@ def str2_bolted_to_cfs(params: dict[str, Any] | None = None, cfs_params: dict[st
     sys = cfs.cfs_truth_with_structure(
         M2, D2, K2, T, B2=B2, C2=C2, params=cfs_params, constrain=("x", "y", "theta"),
         proof_mass_input=proof_mass_input, gravity_stiffening=gravity_stiffening,
+        hanging_mass=mass_budget(p)["total"] if gravity_stiffening else None,
         input_names2=in_names, output_names2=out_names)
     if antialias:
         aa = _with_daq(p, sys, False, True)
