@@ -213,7 +213,8 @@ def test_trace_sum_rule_is_exact_for_a_pure_mass(params):
     c = truth.bottom_centre_map(params)
     flex = sum(float(c[i] @ np.linalg.solve(K, c[i])) for i in (0, 1))       # x and y of the point mass
     w0 = truth.modal_properties(params)["undamped_omega"]
-    w1 = truth.modal_properties(params, mass_at_bottom_centre=m, gravity_stiffening=False)["undamped_omega"]
+    w1 = truth.modal_properties(params, mass_at_bottom_centre=m, inertia_at_bottom_centre=0.0,
+                                gravity_stiffening=False)["undamped_omega"]
     assert np.sum(1 / w1 ** 2 - 1 / w0 ** 2) == pytest.approx(m * flex, rel=1e-10)
 
 
@@ -249,3 +250,46 @@ def test_fit_with_retune_keeps_table_3_3(targets, params):
     w = truth.modal_properties(f.cfs_params)["undamped_omega"]
     assert np.allclose(w, [targets[f"cfs.table_3_3.freq_{k}"].target for k in range(1, 10)], rtol=1e-9)
     assert 2 * f.cost <= np.sum(cal.residual_vector(f.before) ** 2)
+
+
+# --- the modification mass's own inertia (issue 14) -----------------------------------------------
+def test_added_mass_inertia_is_m_rg_squared_unless_given():
+    p = truth.load_parameters()
+    rg = p["added_mass"]["radius_of_gyration"]
+    assert truth.added_mass_inertia(0.953, None, p) == pytest.approx(0.953 * rg ** 2, rel=1e-15)
+    assert truth.added_mass_inertia(0.953, 0.0, p) == 0.0                    # explicit point mass
+    q = copy.deepcopy(p)
+    del q["added_mass"]
+    assert truth.added_mass_inertia(0.953, None, q) == 0.0                   # no entry: a point mass
+    q["added_mass"] = {"radius_of_gyration": -0.01}
+    with pytest.raises(ValueError, match="radius_of_gyration"):
+        truth.added_mass_inertia(0.953, None, q)
+    # build_mdk's default uses it: same M as an explicit inertia
+    a = truth.build_mdk(p, mass_at_bottom_centre=0.953)
+    b = truth.build_mdk(p, mass_at_bottom_centre=0.953, inertia_at_bottom_centre=0.953 * rg ** 2)
+    assert np.array_equal(a["M"], b["M"])
+
+
+def test_added_mass_inertia_lowers_torsion_only():
+    """Inertia at the bottom centre lowers the torsion modes and leaves bending (nearly) alone: the
+    bending modes twist only through the small psi / cable-clamp couplings (torsion fraction < 1 %)."""
+    p = truth.load_parameters()
+    w_point = truth.modal_properties(p, 0.953, inertia_at_bottom_centre=0.0)["undamped_omega"]
+    w_body = truth.modal_properties(p, 0.953)["undamped_omega"]
+    shapes = truth.modal_properties(p)["shape"]
+    for k, s in enumerate(shapes):
+        if s == "torsion":
+            assert w_body[k] < w_point[k] * (1 - 1e-4)
+        else:
+            assert abs(w_body[k] / w_point[k] - 1) < 1e-3
+
+
+def test_committed_radius_of_gyration_is_the_calibrated_one():
+    """calibrate_added_mass from another start returns the committed r_g exactly (a least-squares
+    fit in the targets' tolerances, ~1e-6 relative spread with the start, rounded to 0.1 mm)."""
+    p = truth.load_parameters()
+    f = cal.calibrate_added_mass(p, start=0.02)
+    assert f.converged
+    assert f.cfs_params["added_mass"]["radius_of_gyration"] == p["added_mass"]["radius_of_gyration"]
+    with pytest.raises(ValueError, match="start"):
+        cal.calibrate_added_mass(p, start=-1.0)

@@ -84,10 +84,14 @@ def test_total_mass_geometry_and_bottom_mass(params):
     g = params["geometry"]
     assert 3 * g["bay_height"] == pytest.approx(HEIGHT_3_4)
     assert g["side"] == SIDE_3_4
-    M2 = truth.build_mdk(params, mass_at_bottom_centre=MASS_5_5_3)["M"]
+    M2 = truth.build_mdk(params, mass_at_bottom_centre=MASS_5_5_3, inertia_at_bottom_centre=0.0)["M"]
     dM = M2 - M
     assert dM[6, 6] == pytest.approx(MASS_5_5_3) and dM[7, 7] == pytest.approx(MASS_5_5_3)
     assert np.count_nonzero(np.abs(dM) > 1e-15) == 2
+    # by default the mass is a body: its polar inertia m r_g^2 (calibrated) adds to the bottom twist
+    dJ = truth.build_mdk(params, mass_at_bottom_centre=MASS_5_5_3)["M"] - M2
+    assert dJ[8, 8] == pytest.approx(truth.added_mass_inertia(MASS_5_5_3, None, params), rel=1e-12)
+    assert np.count_nonzero(np.abs(dJ) > 1e-15) == 1
 
 
 def test_sensor_condition_ii_and_layout(params):
@@ -180,7 +184,8 @@ def test_ports_and_mass_addition_by_feedback(params):
     assert list(P.input_labels[-3:]) == list(truth.PORT_INPUT_NAMES)
     assert list(P.output_labels[-3:]) == list(truth.PORT_OUTPUT_NAMES)
     # a pure mass (no weight in the bay tensions) is exactly the port feedback
-    direct = truth.cfs_truth(params, mass_at_bottom_centre=m, extra_ports=True, gravity_stiffening=False)
+    direct = truth.cfs_truth(params, mass_at_bottom_centre=m, inertia_at_bottom_centre=0.0, extra_ports=True,
+                             gravity_stiffening=False)
     for w in (2.0, 5.2, 14.0, 40.0):
         s = 1j * w
         G = P(s)
@@ -189,8 +194,9 @@ def test_ports_and_mass_addition_by_feedback(params):
         # u_p = -Z a_p, a_p = G21 u + G22 u_p  ->  a = G11 u + G12 u_p
         Hlft = G11 - G12 @ Z @ np.linalg.solve(np.eye(3) + G22 @ Z, G21)
         assert np.allclose(Hlft, direct(s)[:6, :6], rtol=1e-8, atol=1e-10)
-    # modified frequencies drop for the bending modes and keep torsion
-    mm = truth.modal_properties(params, mass_at_bottom_centre=m, gravity_stiffening=False)
+    # modified frequencies drop for the bending modes and keep torsion (a point mass)
+    mm = truth.modal_properties(params, mass_at_bottom_centre=m, inertia_at_bottom_centre=0.0,
+                                gravity_stiffening=False)
     w0 = np.array([v[0] for v in TABLE_3_3.values()])
     assert np.all(mm["omega"][[0, 1]] < 0.95 * w0[[0, 1]])
     assert np.allclose(mm["omega"][[2, 5, 8]], w0[[2, 5, 8]], rtol=2e-3)

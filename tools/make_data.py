@@ -10,7 +10,9 @@ Files
 ``data/cfs_truth.json``
     Truth parameters: ``tune_parameters(default_parameters())`` of
     :mod:`cfs_support.truth` (mass budget, geometry, tuned bay stiffnesses,
-    Table 3.3 modal targets, actuator/sensor layout, assumptions).
+    Table 3.3 modal targets, actuator/sensor layout, assumptions), then the
+    modification mass's radius of gyration calibrated to Table 5.5
+    (:func:`cfs_support.truth.calibration.calibrate_added_mass`).
 ``data/cfs_frf_full.uff``
     The 36-channel measured set of 3.5 (voice coils vc1-vc3 and proof masses
     pm1-pm3 to accelerometers acc1-acc6), UFF 58b, one record per pair.
@@ -51,6 +53,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from cfs_support import truth                       # noqa: E402
+from cfs_support.truth import calibration           # noqa: E402
 from cfs_support.experiment import measure_frf      # noqa: E402
 from cfs_support.uff import write_frf_uff           # noqa: E402
 
@@ -81,6 +84,11 @@ INPUT_QUANTITIES = ["force"] * 3 + ["displacement"] * 3
 def make_truth_json(outdir):
     """Tune the truth parameters and write ``cfs_truth.json``; return the dict."""
     params = truth.tune_parameters(truth.default_parameters())
+    # the modification mass's own inertia, calibrated to Table 5.5 (declared targets, not outcomes)
+    fit = calibration.calibrate_added_mass(params)
+    if not fit.converged:
+        raise RuntimeError(f"added-mass calibration did not converge: {fit.message}")
+    params = fit.cfs_params
     truth.save_parameters(params, Path(outdir) / "cfs_truth.json")
     return params
 

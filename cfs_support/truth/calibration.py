@@ -69,6 +69,8 @@ __all__ = [
     "fit",
     "MassModificationBound",
     "mass_modification_bound",
+    "ADDED_MASS_PARAMETER",
+    "calibrate_added_mass",
 ]
 
 #: The committed declaration of targets and outcomes.
@@ -940,3 +942,53 @@ def mass_modification_bound(targets: TargetSet | None = None,
                                  thesis_first_pair_ratio=float(np.mean(rat[:2])),
                                  stiffening_needed=max(bound - thesis, 0.0),
                                  gravity_stiffening_effect=pure - grav, moving_mass=M_mov, mass=m)
+
+
+#: The calibrated property of the laboratory modification mass (see :func:`calibrate_added_mass`).
+ADDED_MASS_PARAMETER = "cfs:added_mass.radius_of_gyration"
+
+
+def calibrate_added_mass(cfs_params: dict[str, Any] | None = None, targets: TargetSet | None = None,
+                         start: float = 0.03) -> CalibrationFit:
+    """Fit the modification mass's radius of gyration to Table 5.5's nine ratios.
+
+    The 0.953 kg of 5.5.3 is a body at the bottom-plate centre, not a point:
+    its polar inertia ``m r_g**2`` lowers the torsion modes while its weight
+    (gravity stiffening) raises them; bending modes do not see it.  The
+    thesis does not describe the mass's shape, so ``r_g`` is fitted (with
+    :func:`fit`, residuals in the targets' tolerances) to the declared
+    targets ``cfs.table_5_5.ratio_1..9`` - physical measurements of the
+    hardware, not outcomes.  The fitted ``r_g`` is rounded to 0.1 mm.  A
+    fitted ``r_g`` of a few centimetres is a steel disc of about a hand's
+    width; the book reports the value.
+
+    Parameters
+    ----------
+    cfs_params : dict, optional
+        Tuned CFS truth parameters (default: the committed file).
+    targets : TargetSet, optional
+        Declared targets (default :data:`TARGETS_FILE`).
+    start : float
+        Starting radius of gyration (m), positive.
+
+    Returns
+    -------
+    CalibrationFit
+        ``cfs_params`` holds the calibrated copy.
+    """
+    if not (isinstance(start, (int, float)) and math.isfinite(start) and start > 0):
+        raise ValueError(f"start must be a positive length (m), got {start!r}")
+    p = copy.deepcopy(cfs.parameters_or_default(cfs_params))
+    p.setdefault("added_mass", {})["radius_of_gyration"] = float(start)
+    ts = load_targets() if targets is None else targets
+    ids = [f"cfs.table_5_5.ratio_{k}" for k in range(1, 10)]
+    f = fit([ADDED_MASS_PARAMETER], ts, ids=ids, cfs_params=p)
+    if not f.converged:
+        return f
+    # the fit stops at least_squares' tolerance (r_g reproducible to ~1e-6 relative, depending on the
+    # start); a length is meaningful to 0.1 mm, and rounding to it makes tools/make_data.py's
+    # regenerated files bit-reproducible (a start-dependent last digit would move the FRFs)
+    q = copy.deepcopy(f.cfs_params)
+    q["added_mass"]["radius_of_gyration"] = round(float(q["added_mass"]["radius_of_gyration"]), 4)
+    f = replace(f, cfs_params=q)
+    return f

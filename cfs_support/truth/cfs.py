@@ -180,6 +180,7 @@ __all__ = [
     "save_parameters",
     "parameters_or_default",
     "mass_budget",
+    "added_mass_inertia",
     "build_mdk",
     "modal_properties",
     "bottom_centre_map",
@@ -369,6 +370,11 @@ def default_parameters() -> dict[str, Any]:
         "geometry": {"side": a, "height": H, "bay_height": L, "n_bays": 3,
                      "longeron_radius": R, "in_radius": r_in, "diagonal_length": L_diag},
         "gravity": 9.80665,
+        "added_mass": {"radius_of_gyration": 0.0,
+                       "note": "radius of gyration (m) about the vertical of the laboratory modification masses "
+                               "placed at the bottom-plate centre (5.5.3's 0.953 kg, 7.3.2's 430 and 953 g); "
+                               "the thesis does not describe their shape: calibrated to Table 5.5's torsion "
+                               "ratios (calibration.fit, cfs:added_mass.radius_of_gyration)"},
         "components": comps,
         "bays": [
             {"bay": 1, "psi_deg": 20.0, "k_u": None, "k_v": None, "k_theta": None},
@@ -740,8 +746,38 @@ def bottom_centre_map(params: dict[str, Any] | None = None) -> np.ndarray:
     return np.array(rows)
 
 
+def added_mass_inertia(mass: float, inertia: float | None = None,
+                       params: dict[str, Any] | None = None) -> float:
+    """Polar inertia (kg m^2) of a modification mass placed at the bottom-plate centre.
+
+    Parameters
+    ----------
+    mass : float
+        The mass (kg), e.g. 5.5.3's 0.953 kg.
+    inertia : float, optional
+        An explicit inertia, returned unchanged; None (default) gives
+        ``mass * r_g**2`` with ``r_g = params["added_mass"]["radius_of_gyration"]``
+        (m; 0 if the parameters have no ``added_mass`` entry).
+    params : dict, optional
+        Truth parameters (default: the committed file).
+
+    Returns
+    -------
+    float
+    """
+    if inertia is not None:
+        return inertia
+    params = parameters_or_default(params)
+    if not np.isscalar(mass) or not np.isfinite(mass) or mass < 0:
+        raise ValueError(f"mass_at_bottom_centre must be a finite non-negative number, got {mass!r}")
+    rg = float((params.get("added_mass") or {}).get("radius_of_gyration", 0.0))
+    if not np.isfinite(rg) or rg < 0:
+        raise ValueError(f"added_mass.radius_of_gyration must be a finite non-negative length, got {rg!r}")
+    return float(mass) * rg ** 2
+
+
 def build_mdk(params: dict[str, Any] | None = None, mass_at_bottom_centre: float = 0.0,
-              inertia_at_bottom_centre: float = 0.0,
+              inertia_at_bottom_centre: float | None = None,
               gravity_stiffening: bool = True) -> dict[str, np.ndarray]:
     """Build M, D, K and the input/output maps of the CFS from a parameter dict.
 
@@ -753,8 +789,17 @@ def build_mdk(params: dict[str, Any] | None = None, mass_at_bottom_centre: float
         Rigid mass (kg) added at the bottom-plate centre (Chapter 5 uses
         0.953 kg, 5.5.3).  It adds to M; D is kept (a property of the
         structure).
-    inertia_at_bottom_centre : float
+    inertia_at_bottom_centre : float, optional
         Its own polar moment of inertia (kg m^2) about the vertical axis.
+        Default None: ``m * r_g**2`` with ``r_g`` the laboratory
+        modification masses' radius of gyration,
+        ``params["added_mass"]["radius_of_gyration"]`` (0 if absent).  A
+        real mass is a body, not a point: its inertia lowers the torsion
+        modes while its weight raises them (``gravity_stiffening``); ``r_g``
+        is calibrated to Table 5.5's torsion ratios
+        (:mod:`cfs_support.truth.calibration`, targets
+        ``cfs.table_5_5.ratio_3/6/9``; the thesis does not describe the
+        mass's shape).
     gravity_stiffening : bool
         Add the pendulum (geometric) stiffening by the added mass's weight,
         which raises the tension of every bay by ``m g``: ``m g / L``
@@ -778,6 +823,7 @@ def build_mdk(params: dict[str, Any] | None = None, mass_at_bottom_centre: float
         ``Phi`` of the *nominal* structure (damping is built from these).
     """
     params = parameters_or_default(params)
+    inertia_at_bottom_centre = added_mass_inertia(mass_at_bottom_centre, inertia_at_bottom_centre, params)
     for val, name in ((mass_at_bottom_centre, "mass_at_bottom_centre"),
                       (inertia_at_bottom_centre, "inertia_at_bottom_centre")):
         if not np.isscalar(val) or not np.isfinite(val) or val < 0:
@@ -810,7 +856,7 @@ def build_mdk(params: dict[str, Any] | None = None, mass_at_bottom_centre: float
 
 
 def cfs_truth_matrices(params: dict[str, Any] | None = None, mass_at_bottom_centre: float = 0.0,
-                       inertia_at_bottom_centre: float = 0.0,
+                       inertia_at_bottom_centre: float | None = None,
                        gravity_stiffening: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Mass, damping and stiffness matrices of the truth, optionally with added mass.
 
@@ -840,7 +886,7 @@ def _damped_modes(M, D, K):
 
 
 def modal_properties(params: dict[str, Any] | None = None, mass_at_bottom_centre: float = 0.0,
-                     inertia_at_bottom_centre: float = 0.0,
+                     inertia_at_bottom_centre: float | None = None,
                      gravity_stiffening: bool = True) -> dict[str, Any]:
     """Natural frequencies, dampings, mass-normalised shapes and participations.
 
@@ -864,7 +910,7 @@ def modal_properties(params: dict[str, Any] | None = None, mass_at_bottom_centre
     d = build_mdk(params, mass_at_bottom_centre, inertia_at_bottom_centre, gravity_stiffening)
     M, D, K = d["M"], d["D"], d["K"]
     w_u, Phi = _eig(K, M)
-    if mass_at_bottom_centre == 0 and inertia_at_bottom_centre == 0:
+    if mass_at_bottom_centre == 0 and added_mass_inertia(0.0, inertia_at_bottom_centre, params) == 0:
         w, z = d["omega"], d["zeta"]
     else:
         w, z = _damped_modes(M, D, K)
@@ -1107,7 +1153,7 @@ def _mdk_state_space(M, D, K, Bq, C_out, i_pm, params, proof_mass_input, antiali
 
 
 def cfs_truth(params: dict[str, Any] | None = None, mass_at_bottom_centre: float = 0.0,
-              extra_ports: bool = False, inertia_at_bottom_centre: float = 0.0,
+              extra_ports: bool = False, inertia_at_bottom_centre: float | None = None,
               proof_mass_input: str = "displacement", antialias: bool = False,
               gravity_stiffening: bool = True) -> control.StateSpace:
     """StateSpace of the CFS truth.
