@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg as sla
 from numpy.typing import ArrayLike
-from scipy.optimize import least_squares
+from scipy.optimize import least_squares, linear_sum_assignment
 from tqdm import tqdm
 
 from .frf_model import hold_terms
@@ -998,27 +998,68 @@ def colocated_alpha(base: ModalModel, port_inputs: Sequence[int], port_outputs: 
     return a
 
 
-def modified_frequency_start(f_base: ArrayLike, f_estimates: ArrayLike, max_shift: float = 0.2) -> np.ndarray:
+def modified_frequency_start(f_base: ArrayLike, f_estimates: ArrayLike, max_shift: float = 0.2,
+                             max_rise: float = 0.02) -> np.ndarray:
     """Starting natural frequencies of the mass-modified structure (5.3.3).
 
-    An attached mass only lowers natural frequencies; for each base mode
-    the nearest automatic estimate (e.g. LSCF,
-    :func:`cfs_support.initial_estimation.initial_estimates`) in
-    ``[f (1 - max_shift), 1.001 f]`` is taken, else the base frequency.  A
+    An attached mass lowers natural frequencies; on a hanging structure its
+    weight also raises the bays' tension, which can lift a mode slightly
+    (Table 5.5's torsion modes).  Each base mode ``f`` may take an automatic
+    estimate (e.g. LSCF, :func:`cfs_support.initial_estimation.initial_estimates`)
+    in ``[f (1 - max_shift), f (1 + max_rise)]``.  Base modes and estimates
+    are paired one to one, minimising the total ``log(f_est / f)**2`` (a
+    convex cost, so the pairing keeps the frequency order)
+    (:func:`scipy.optimize.linear_sum_assignment`): with each mode taking
+    its own nearest estimate, both modes of a close pair would take the
+    same (upper) estimate when the lower one is farther than the gap.  A
+    mode left without an estimate takes the nearest one in its window - a
     close pair that the estimates of the modified data do not resolve gets
-    the same start for both modes; the LFT fit separates them.
+    the same start for both modes, and the LFT fit separates them - else
+    its base frequency.
+
+    Parameters
+    ----------
+    f_base : (M,) array_like
+        Natural frequencies of the base (unmodified) model.
+    f_estimates : array_like
+        Frequencies estimated from the modified data (any number).
+    max_shift : float
+        Largest relative drop accepted, in (0, 1).
+    max_rise : float
+        Largest relative rise accepted, in [0, 1).
+
+    Returns
+    -------
+    (M,) array
+        A start for each base mode, in the order of ``f_base``.
     """
     fb = np.atleast_1d(np.asarray(f_base, float))
     fe = np.sort(np.atleast_1d(np.asarray(f_estimates, float)))
     if fb.size == 0 or not np.all(np.isfinite(fb)) or np.any(fb <= 0):
         raise ValueError("f_base must be positive finite frequencies")
+    if fe.size and (not np.all(np.isfinite(fe)) or np.any(fe <= 0)):
+        raise ValueError("f_estimates must be positive finite frequencies")
     if not 0 < max_shift < 1:
         raise ValueError(f"max_shift must be in (0, 1), got {max_shift}")
-    out = []
-    for f in fb:
-        c = fe[(fe <= 1.001 * f) & (fe >= (1 - max_shift) * f)]
-        out.append(c[np.argmin(np.abs(c - f))] if c.size else f)
-    return np.array(out)
+    if not 0 <= max_rise < 1:
+        raise ValueError(f"max_rise must be in [0, 1), got {max_rise}")
+    out = fb.copy()
+    if fe.size == 0:
+        return out
+    inside = (fe[None, :] <= (1 + max_rise) * fb[:, None]) & (fe[None, :] >= (1 - max_shift) * fb[:, None])
+    dist = np.abs(np.log(fe[None, :] / fb[:, None]))
+    big = 1e6
+    rows, cols = linear_sum_assignment(np.where(inside, dist ** 2, big))   # convex cost: keeps the order
+    taken = np.zeros(fb.size, bool)
+    for r, c in zip(rows, cols):
+        if inside[r, c]:
+            out[r] = fe[c]
+            taken[r] = True
+    for r in np.flatnonzero(~taken):
+        c = np.flatnonzero(inside[r])
+        if c.size:
+            out[r] = fe[c[np.argmin(dist[r, c])]]
+    return out
 
 
 # ----------------------------------------------------------------------------

@@ -178,6 +178,17 @@ def test_match_modes_and_frequency_start():
     assert np.allclose(err, [4.0 / 4.2 - 1, 0.05])
     assert np.allclose(mw.modified_frequency_start([5.5, 5.6, 10.0, 40.0], [5.0, 9.99, 12.0]),
                        [5.0, 5.0, 9.99, 40.0])
+    # a resolved close pair whose lower estimate is farther than the gap: one estimate each, in order
+    # (nearest-per-mode would give both 5.2155); a weight-stiffened mode that rose 0.3 % keeps its rise
+    assert np.allclose(mw.modified_frequency_start([5.557, 5.602, 10.258], [5.0448, 5.2155, 10.288]),
+                       [5.0448, 5.2155, 10.288])
+    assert np.allclose(mw.modified_frequency_start([5.602, 5.557], [5.2155, 5.0448]), [5.2155, 5.0448])
+    assert np.allclose(mw.modified_frequency_start([10.0], [10.5]), [10.0])      # a 5 % rise: not this mode
+    assert np.allclose(mw.modified_frequency_start([10.0], []), [10.0])
+    with pytest.raises(ValueError, match="max_rise"):
+        mw.modified_frequency_start([10.0], [9.0], max_rise=-0.1)
+    with pytest.raises(ValueError, match="f_estimates"):
+        mw.modified_frequency_start([10.0], [float("nan")])
 
 
 def test_bad_input_messages(primary):

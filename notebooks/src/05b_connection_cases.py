@@ -262,13 +262,17 @@ print({k: (rows_fmt(v.alpha), v.alpha_res) for k, v in str2_w.items()})
 lss_mod = cn.frequencies_in_band(cn.modified_frequencies(cfs, cfs_w, S_bc))
 lss_orig = np.sort(cfs.f)
 lss_truth_mod = truth.modal_properties(mass_at_bottom_centre=lss_mass)["omega"]
+pair_shift_truth = 1 - np.mean(lss_truth_mod[:2]) / np.mean(truth.modal_properties()["omega"][:2])
+pair_shift_thesis = 1 - np.mean(t55["lss"]["modified"][:2]) / np.mean(t55["lss"]["original"][:2])
 rows = []
 for i in range(9):
     res.claim(f"table_5_5.lss.original_{i + 1}", lss_orig[i], thesis=t55["lss"]["original"][i], tol=0.02)
     res.claim(f"table_5_5.lss.modified_{i + 1}", lss_mod[i], thesis=t55["lss"]["modified"][i], tol=0.06,
               reference=lss_truth_mod[i],
               note="LFT of the identified CFS model with the identified alpha; the simulated CFS's modified pair "
-                   "sits lower than the thesis's (its 0.953 kg shifts the pair by 11 %, the thesis's by 6 %)")
+                   f"sits lower than the thesis's (its 0.953 kg shifts the pair by {100 * pair_shift_truth:.1f} %, "
+                   f"the thesis's by {100 * pair_shift_thesis:.1f} %: calibration targets missed, see the testbed "
+                   f"chapter); alpha fit: {'converged' if cfs_w.converged else 'NOT converged'}")
     res.claim(f"table_5_5.lss.modified_{i + 1}_truth_err", abs(lss_mod[i] / lss_truth_mod[i] - 1), tol=5e-3,
               note="identified + LFT vs the modified truth (reference)")
     rows.append([i + 1, lss_orig[i], t55["lss"]["original"][i], lss_mod[i], lss_truth_mod[i], t55["lss"]["modified"][i]])
