@@ -635,10 +635,10 @@ show_table([[lv, mu_lv, mu_lv <= 1.0] for lv, mu_lv in zip(level_search.levels, 
            caption=f"Design (b): levels tried; kept level {level_search.level:.3g} "
                    f"({'μ ≤ 1 reached' if level_search.met else 'μ ≤ 1 NOT reached in the bracket'}), "
                    f"final design ({n_iter} K-steps) μ peak {des_rob.mu_peak:.3f}")
-res.claim("fig_7_12.level_for_mu_1", float(level_search.level), tol=1.0,
-          note=f"performance level (x the nominal disturbance gain {disturbance_gain:g}) at which design (b) on P_hat "
-               f"reaches mu <= 1 ({'reached' if level_search.met else 'not reached down to the lowest level tried'}); "
-               "informative, passes if <= 1 (the search starts at 1)")
+res.claim("fig_7_12.level_for_mu_1", bool(level_search.met), expected=True,
+          note=f"the search found a performance level (x the nominal disturbance gain {disturbance_gain:g}) at which "
+               f"design (b) on P_hat reaches mu <= 1 with {level_n_iter} K-steps: kept level {level_search.level:.3g} "
+               f"({'reached' if level_search.met else 'NOT reached down to the lowest level tried'})")
 res.claim("fig_7_12.nominal_level_robust", bool(level_search.met and level_search.level >= 1.0), expected=True,
           note="the thesis's (b) used the same weights as the nominal controller (7.3.2 mentions scaling back only for "
                f"(c)); here mu <= 1 needs level {level_search.level:.3g} (1 = the nominal level)")
