@@ -1169,12 +1169,15 @@ pair = truth_modes[:2]
 res.claim("sec_5_6.experiment.first_bending_pair", float(np.mean(pair)), thesis=t56["experiment"]["first_bending_pair"],
           tol=0.05, note="mean of the joined truth's first bending pair (rad/s)")
 res.claim("sec_5_6.experiment.str2_flexible_mode", float(str2.bolted_flexible_mode()[0]), thesis=t56["experiment"]["str2_flexible_mode"],
-          tol=0.1, note="Str2 flexible mode in the joined truth (rad/s); calibration check (the bolt's compliance is "
-                        "calibrated to it)")
-n_cfs_band = int(np.sum((truth.modal_properties()["omega"] > metric_band[0]) & (truth.modal_properties()["omega"] < metric_band[1])))
-n_joined_band = int(np.sum((truth_modes > metric_band[0]) & (truth_modes < metric_band[1])))
+          tol=0.1, note="Str2 flexible mode in the joined truth (rad/s); a calibration target of the twin "
+                        "(str2.bolted.flexible_mode), so a check of the calibration, not a prediction")
+# counted up to 45 rad/s (the band truth_modes was taken in), not the metric band's 40: the CFS's mode 9
+# sits at 40 rad/s, and Str2's weight on the bays lifts it across a 40 rad/s edge
+count_band = (metric_band[0], 45.0)
+n_cfs_band = int(np.sum((truth.modal_properties()["omega"] > count_band[0]) & (truth.modal_properties()["omega"] < count_band[1])))
+n_joined_band = int(np.sum((truth_modes > count_band[0]) & (truth_modes < count_band[1])))
 res.claim("sec_5_6.experiment.added_modes", n_joined_band - n_cfs_band, thesis=t56["experiment"]["added_modes"], tol=0,
-          note=f"modes the joined truth has in {metric_band[0]:g}-{metric_band[1]:g} rad/s beyond the CFS's own (truth "
+          note=f"modes the joined truth has in {count_band[0]:g}-{count_band[1]:g} rad/s beyond the CFS's own (truth "
                "reference); the thesis's combined data showed one (5.6: 'additional dynamics ... at 11.0 rad/sec')")
 print(f"wall time: {time.perf_counter() - t_start:.1f} s")
 
