@@ -333,6 +333,22 @@ show_table([["Table 5.5 (thesis)", f"{bound.thesis:.5f}"],
            ["change of sum 1/omega^2 with 0.953 kg (s^2)", "value"])
 
 # %% [markdown]
+# The 0.953 kg is a body, not a point: its own polar inertia lowers the
+# torsion modes while its weight raises them.  The thesis does not describe
+# its shape, so its radius of gyration is calibrated to Table 5.5's nine
+# ratios (`calibration.calibrate_added_mass`; only the torsion modes respond):
+
+# %%
+rg_fit = calibration.calibrate_added_mass()
+rg = rg_fit.cfs_params["added_mass"]["radius_of_gyration"]
+show_table([["radius of gyration r_g (m)", f"{rg:.4f}"],
+            ["polar inertia 0.953 kg x r_g^2 (kg m^2)", f"{0.953 * rg ** 2:.3g}"],
+            ["radius of a 1.2 cm thick steel disc of 0.953 kg (m)", f"{math.sqrt(0.953 / (7850 * math.pi * 0.012)):.4f}"],
+            ["r_g of that disc, radius / sqrt(2) (m)", f"{math.sqrt(0.953 / (7850 * math.pi * 0.012)) / math.sqrt(2):.4f}"],
+            ["fit converged", rg_fit.converged]],
+           ["the modification mass, calibrated", "value"])
+
+# %% [markdown]
 # ## Claims of this chapter
 
 # %%
