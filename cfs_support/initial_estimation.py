@@ -329,6 +329,23 @@ def rank_one_split(R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 # ===================================================== LSCF initial poles
+def _physical_poles(z, Ts, w, zeta_max):
+    """Discrete denominator roots ``z`` -> (frequencies, dampings) of the physical poles, by frequency.
+
+    ``s = log(z) / Ts``; kept: upper half plane, ``0 < zeta < zeta_max`` and
+    frequency inside the data band ``[w[0], w[-1]]`` (shared by the scalar
+    and the poly-reference LSCF).
+    """
+    z = z[np.abs(z) > 0]
+    s = np.log(z) / Ts
+    s = s[s.imag > 0]
+    fm = np.abs(s)
+    zm = -s.real / fm
+    keep = (zm > 0) & (zm < zeta_max) & (fm >= w[0]) & (fm <= w[-1])
+    o = np.argsort(fm[keep])
+    return fm[keep][o], zm[keep][o]
+
+
 def lscf_poles(omega: ArrayLike, H: ArrayLike, order: int | Sequence[int], zeta_max: float = 0.2,
                weight: ArrayLike | None = None) -> list[tuple[np.ndarray, np.ndarray]]:
     """Physical poles of a least-squares complex-frequency (LSCF) fit.
@@ -386,14 +403,7 @@ def lscf_poles(omega: ArrayLike, H: ArrayLike, order: int | Sequence[int], zeta_
             a = np.linalg.lstsq(Mred[:n, :n], -Mred[:n, n], rcond=None)[0]
         coeffs = np.concatenate([a, [1.0]])
         z = np.roots(coeffs[::-1])
-        z = z[np.abs(z) > 0]
-        s = np.log(z) / Ts
-        s = s[s.imag > 0]
-        fm = np.abs(s)
-        zm = -s.real / fm
-        keep = (zm > 0) & (zm < zeta_max) & (fm >= w[0]) & (fm <= w[-1])
-        o = np.argsort(fm[keep])
-        out.append((fm[keep][o], zm[keep][o]))
+        out.append(_physical_poles(z, Ts, w, zeta_max))
     return out
 
 
@@ -462,14 +472,7 @@ def plscf_poles(omega: ArrayLike, H: ArrayLike, order: int | Sequence[int], zeta
         C[: m - nu, nu:] = np.eye(m - nu)
         C[m - nu:, :] = -np.hstack([alpha[r * nu:(r + 1) * nu] for r in range(p)])   # D(z) u = 0
         z = np.linalg.eigvals(C).astype(complex)
-        z = z[np.abs(z) > 0]
-        s = np.log(z) / Ts
-        s = s[s.imag > 0]
-        fm = np.abs(s)
-        zm = -s.real / fm
-        keep = (zm > 0) & (zm < zeta_max) & (fm >= w[0]) & (fm <= w[-1])
-        o = np.argsort(fm[keep])
-        out.append((fm[keep][o], zm[keep][o]))
+        out.append(_physical_poles(z, Ts, w, zeta_max))
     return out
 
 
