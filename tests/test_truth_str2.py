@@ -648,3 +648,25 @@ def test_calibrate_fixtures_reports_its_fits(params):
     assert all(f.converged for f in fits)
     for (names, _), f in zip(groups, fits):
         assert len(f.values) == len(names)
+
+
+def test_varied_parameters_scale_mass_damping_and_stiffness(params):
+    """Factors 1 give the committed Str2; the mass factor moves the blocks and the total by the
+    blocks' mass only; the damping factor scales both strip coefficients; thickness goes through
+    scaled_strips (bending stiffness ~ t^3: the clamped mode rises with it)."""
+    same = str2.varied_parameters(params)
+    assert str2.mass_budget(same)["total"] == pytest.approx(str2.mass_budget(params)["total"], rel=1e-12)
+    blocks = sum(b["mass"] for b in params["blocks"])
+    heavy = str2.varied_parameters(params, mass_factor=1.5)
+    assert str2.mass_budget(heavy)["total"] == pytest.approx(str2.mass_budget(params)["total"] + 0.5 * blocks,
+                                                             rel=1e-12)
+    damp = str2.varied_parameters(params, damping_factor=0.25)
+    for key in ("beta_dir1", "beta_dir2"):
+        assert damp["strips"][key] == pytest.approx(0.25 * params["strips"][key], rel=1e-15)
+    w0 = str2.clamped_modes(params, damped=False)["dir1"][0]
+    w1 = str2.clamped_modes(str2.varied_parameters(params, thickness_factor=1.1), damped=False)["dir1"][0]
+    assert w1 > w0
+    assert params["blocks"][0]["mass"] == str2.load_parameters()["blocks"][0]["mass"]   # input untouched
+    for bad in (0.0, -1.0, float("nan"), True):
+        with pytest.raises(ValueError, match="factor"):
+            str2.varied_parameters(params, mass_factor=bad)

@@ -211,6 +211,7 @@ __all__ = [
     "top_face_map",
     "sensor_rows",
     "scaled_strips",
+    "varied_parameters",
     "measure_case_frf",
     "measure_bolted_frf",
     "damped_modes",
@@ -601,6 +602,41 @@ def scaled_strips(params: dict[str, Any] | None = None, thickness_factor: float 
     p["strips"]["thickness"] = float(p["strips"]["thickness"]) * float(thickness_factor)
     _close_budget(p)
     return p
+
+
+def varied_parameters(params: dict[str, Any] | None = None, thickness_factor: float = 1.0,
+                      damping_factor: float = 1.0, mass_factor: float = 1.0) -> dict[str, Any]:
+    """Str2 parameters varied for a docking study (the Chapter 7 map, issue 14).
+
+    Stiffness by the strip thickness (:func:`scaled_strips`), damping by a
+    factor on both strip damping coefficients (``beta_dir1``, ``beta_dir2``),
+    mass by a factor on the two blocks; the fasteners keep their mass, so
+    the total mass target moves with the blocks.
+
+    Parameters
+    ----------
+    params : dict, optional
+        Tuned parameters (default: the committed ``data/str2_truth.json``).
+    thickness_factor, damping_factor, mass_factor : float
+        Positive factors (1 = the committed Str2).
+
+    Returns
+    -------
+    dict
+        A modified deep copy.
+    """
+    for v, name in ((thickness_factor, "thickness_factor"), (damping_factor, "damping_factor"),
+                    (mass_factor, "mass_factor")):
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) \
+                or not np.isfinite(v) or v <= 0:
+            raise ValueError(f"{name} must be a positive number, got {v!r}")
+    p = copy.deepcopy(_resolve(params))
+    for blk in p["blocks"]:
+        p["total_mass_target"] += (mass_factor - 1.0) * blk["mass"]
+        blk["mass"] *= mass_factor
+    for key in ("beta_dir1", "beta_dir2"):
+        p["strips"][key] *= damping_factor
+    return scaled_strips(p, thickness_factor=thickness_factor)
 
 
 def bolted_flexible_mode(params: dict[str, Any] | None = None, cfs_params: dict[str, Any] | None = None,

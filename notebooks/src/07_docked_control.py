@@ -785,23 +785,9 @@ show_table(rows, ["loop", "ω (rad/s)", "ζ"], caption="Least-damped pole near t
 # never sees the truth.
 
 # %%
-str2_base = str2.load_parameters()    # truth side (evaluation only)
-
-
-def str2_point_params(thickness, damping, mass):
-    """Str2 truth parameters at one map point (truth side): strip thickness, strip damping, block masses."""
-    p = json.loads(json.dumps(str2_base))
-    for blk in p["blocks"]:                      # the fasteners keep their mass: the total moves with the blocks
-        p["total_mass_target"] += (mass - 1.0) * blk["mass"]
-        blk["mass"] *= mass
-    for key in ("beta_dir1", "beta_dir2"):
-        p["strips"][key] *= damping
-    return str2.scaled_strips(p, thickness_factor=thickness)
-
-
 def docked_truth(orientation, thickness, damping, mass):
     """The bolted truth at one map point (truth side), residualised above f_nyquist_keep, and its Str2 mode."""
-    p = str2_point_params(thickness, damping, mass)
+    p = str2.varied_parameters(thickness_factor=thickness, damping_factor=damping, mass_factor=mass)
     plant = cd.residualize_fast_modes(str2.str2_bolted_to_cfs(params=p, orientation=orientation), f_nyquist_keep)[0]
     return dmap.DockedPoint(plant, str2.bolted_flexible_mode(p)[0])
 
