@@ -30,16 +30,25 @@ BOOK_FLAGS := $(if $(FRESH),--fresh) $(if $(JOBS),--jobs $(JOBS))
 .PHONY: book test chapter venv browser clean data bench bench-book lint setup
 
 # requirements.txt is a complete freeze, so pip installs it without resolving (--no-deps; `pip check` then
-# fails loudly if a dependency is missing) and without compiling (--no-compile): compileall does that on
-# both cores (measured on 2 cores: pip 86 s of CPU with deps and compile, 40 s without; compileall 34 s
-# of CPU in half the wall time).  `pip freeze` leaves out wheel, which sphinx-togglebutton requires: it is
-# pinned in requirements.txt by hand, at the version the resolver chose.
+# fails loudly if a dependency is missing) and without compiling (--no-compile).  Two pip processes install
+# alternate lines of it side by side, one per core: pip works one package at a time, and most of its CPU is
+# reading the registries' index pages (measured: 43 s of CPU with the index pages, 19 s installing the same
+# wheels from a local directory).  The packages are disjoint and installed without dependencies, so the two
+# never write the same file.  Bytecode: tools/warm_bytecode.py imports, in one process, what the test runs
+# import when they start together, and Python caches the rest on first import (measured: compiling the whole
+# virtualenv was 7,700 files and 44 s of CPU; the warm-up 2,400 files and 10 s).  `pip freeze` leaves out
+# wheel, which sphinx-togglebutton requires: it is pinned in requirements.txt by hand, at the version the
+# resolver chose.
+PIP_INSTALL := $(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-compile
 $(STAMP): requirements.txt pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-compile -r requirements.txt
-	$(PY) -m compileall -q -j 2 $(VENV)/lib >/dev/null 2>&1 || true
-	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps -e .
+	grep -vE '^[[:space:]]*(#|$$)' requirements.txt | awk 'NR % 2 == 1' > $(VENV)/requirements-odd.txt
+	grep -vE '^[[:space:]]*(#|$$)' requirements.txt | awk 'NR % 2 == 0' > $(VENV)/requirements-even.txt
+	$(PIP_INSTALL) -r $(VENV)/requirements-odd.txt & odd=$$!; \
+	  $(PIP_INSTALL) -r $(VENV)/requirements-even.txt; even=$$?; wait $$odd && [ $$even = 0 ]
+	$(PIP_INSTALL) -e .
 	$(PY) -m pip check --disable-pip-version-check
+	env -u PYTHONDONTWRITEBYTECODE $(PY) tools/warm_bytecode.py
 	touch $(STAMP)
 
 venv: $(STAMP)
