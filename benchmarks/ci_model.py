@@ -12,7 +12,7 @@ notebook execution), and writes ``benchmarks/results_ci.json``.
 On a shared machine the wall times are inflated by the other users; CPU times are not (much).  The
 model of an idle machine with two cores:
 
-* set-up: its measured wall time (one pip process, then compileall on both cores, with the downloads of
+* set-up: its measured wall time (two pip processes side by side, then the bytecode warm-up, with the downloads of
   the packages not in the machine's local index; the load of a shared machine only slows it, so the
   measurement bounds the idle machine's time from above);
 * the four runs, started together after set-up: at least half their total CPU time (two cores, never
