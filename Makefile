@@ -88,7 +88,7 @@ lint: $(STAMP)
 # Logs: $(LOGS)/<run>.log.  The exit status is non-zero if ruff or any run failed.
 KERNEL_FREE_TESTS := test_package_layout.py test_hard_wall.py test_pipeline.py test_pages.py test_cache.py \
   test_determinism.py test_nofigures.py test_plotting.py test_sweep.py test_results.py test_uff.py \
-  test_validation.py test_truth_parameters.py
+  test_validation.py test_truth_parameters.py test_warm_bytecode.py
 KERNEL_IGNORE := $(foreach t,$(KERNEL_FREE_TESTS),--ignore=tests/$(t))
 PYTEST := $(PY) -m pytest -q -p no:cacheprovider
 RUNS := unit unit-$(KERNEL_A) unit-$(KERNEL_B) pipeline
