@@ -31,7 +31,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .modal import ModalModel, modal_factor
+from .modal import ModalModel, modal_factor, modal_sum
 from .validation import as_comparison_pair, as_frd_array, as_frd_data, as_frequency_grid
 
 __all__ = [
@@ -545,7 +545,7 @@ def sampled_frd(model: ModalModel, omega: ArrayLike, hold_fs: float | None = Non
     for k, j in enumerate(model.actuator_inputs):
         K[:, j] = zoh_actuator_terms(w, g[k], a1[k], a0[k], T)[0] - Z * A[:, j]
     Q = modal_factor(w, model.f, model.zeta, model.form)
-    S = np.einsum("km,im,mj->kij", Q, model.c, model.b, optimize=True) + model.residual[None]
+    S = modal_sum(Q, model.c, model.b) + model.residual[None]
     Sinf = high_frequency_fraction(model.form) * (model.c @ model.b) + model.residual
     return Z[:, None, None] * S * A[:, None, :] + K[:, None, :] * Sinf[None]
 
@@ -700,7 +700,6 @@ class ModalParameterLayout:
     def __init__(self, M: int, ny: int, nu: int, form: str, residual: str, actuator_inputs: Sequence[int],
                  hold_T: float | None = None) -> None:
         self.hold_T = hold_T
-        self._paths = {}
         if residual not in ("rank1", "full", "none"):
             raise ValueError(f"residual must be 'rank1', 'full' or 'none', got {residual!r}")
         if form != "inertance" and residual != "none":
@@ -789,8 +788,6 @@ class ModalParameterLayout:
         M, ny, nu = self.M, self.ny, self.nu
         b, c, f, z, R = self.parts(x)
         nf = w.size
-        W = w[:, None]
-        den = (f[None, :] ** 2 - W**2) + 2j * f[None, :] * z[None, :] * W
         Q = modal_factor(w, f, z, self.form)
         A = np.ones((nf, nu), complex)
         act_terms = []
@@ -798,19 +795,19 @@ class ModalParameterLayout:
             Aj, A1, dA1, dA0 = actuator_terms(w, x[self.sl["gain"]][k], x[self.sl["a1"]][k], x[self.sl["a0"]][k])
             A[:, j] = Aj
             act_terms.append((j, A1, dA1, dA0))
-        # the contraction order of optimize=True (greedy), found once per shape: the same arithmetic,
-        # without the path search on every call (40 % of a thesis fit)
-        key = (Q.shape, c.shape, b.shape)
-        if key not in self._paths:
-            self._paths[key] = np.einsum_path("km,im,mj->kij", Q, c, b, optimize="greedy")[0]
-        Tb = np.einsum("km,im,mj->kij", Q, c, b, optimize=self._paths[key]) + R[None]
-        T = Tb * A[:, None, :]
+        # einsum's greedy contraction order as one matmul (modal_sum): the same arithmetic, without einsum's
+        # per-call parsing (most of a thesis fit on the small problems of Tables 3.1-3.2)
+        Tb = modal_sum(Q, c, b) + R[None]
+        # A_j = 1 without actuator dynamics: the product would copy Tb unchanged
+        T = Tb * A[:, None, :] if self.act else Tb
         if self.hold_T is not None:
             Z, K, zoh_terms = self._hold_terms(x, w, A)
             Sinf = high_frequency_fraction(self.form) * (c @ b) + R
             T = Z[:, None, None] * T + K[:, None, :] * Sinf[None]
         if not jac:
             return T, None
+        W = w[:, None]
+        den = (f[None, :] ** 2 - W**2) + 2j * f[None, :] * z[None, :] * W
         d = np.zeros((nf, ny, nu, self.N), complex)
         # b_mj: A_j Q_m c_im on column j
         db = np.zeros((nf, ny, nu, M, nu), complex)

@@ -47,6 +47,7 @@ __all__ = [
     "FormMismatchWarning",
     "canonical_form",
     "modal_factor",
+    "modal_sum",
     "actuator_factor",
     "synthesised_attachment_model",
     "real_mode_model",
@@ -127,6 +128,35 @@ def modal_factor(omega: ArrayLike, f: ArrayLike, zeta: ArrayLike, form: str = "i
     z = np.asarray(zeta, float)[None, :]
     den = (f**2 - w**2) + 2j * f * z * w
     return _numerator(w, form) / den
+
+
+def modal_sum(Q: np.ndarray, c: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The modal sum of eq. 3.1, ``S[k, i, j] = sum_m Q[k, m] c[i, m] b[m, j]``.
+
+    The same arithmetic as ``np.einsum("km,im,mj->kij", Q, c, b, optimize=True)``
+    (the greedy order: the real residues ``c_i^(m) b_j^(m)`` first, then one
+    matrix product with ``Q``), without einsum's per-call path parsing, which
+    dominates the cost on the small problems of Tables 3.1-3.2 (the thesis
+    algorithm evaluates the model some 10^5 times there).
+
+    Parameters
+    ----------
+    Q : (nf, M) complex array
+        Modal fractions (:func:`modal_factor`).
+    c : (ny, M) array
+        Output weights ``c_i^(m)``.
+    b : (M, nu) array
+        Input weights ``b_j^(m)``.
+
+    Returns
+    -------
+    S : (nf, ny, nu) complex array
+        (A transposed view of the ``(ny, nu, nf)`` product.)
+    """
+    ny, M = c.shape
+    nu = b.shape[1]
+    residues = b.T.reshape(1, nu, M) * c.reshape(ny, 1, M)  # (ny, nu, M): c_i^(m) b_j^(m)
+    return np.matmul(residues.reshape(ny * nu, M), Q.T).reshape(ny, nu, Q.shape[0]).transpose(2, 0, 1)
 
 
 def actuator_factor(omega: ArrayLike, gain: float, poles: ArrayLike) -> np.ndarray:
@@ -294,7 +324,7 @@ class ModalModel:
         w = as_frequency_grid(omega)
         idx = np.arange(self.n_modes) if modes is None else np.asarray(modes, int)
         Q = modal_factor(w, self.f[idx], self.zeta[idx], self.form)
-        H = np.einsum("km,im,mj->kij", Q, self.c[:, idx], self.b[idx, :], optimize=True)
+        H = modal_sum(Q, self.c[:, idx], self.b[idx, :])
         if modes is None:
             H = H + self.residual[None, :, :]
         if self.actuator_inputs:
