@@ -26,12 +26,12 @@ The continuous FRF itself is :meth:`cfs_support.modal.ModalModel.frd`.
 """
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .modal import ModalModel, modal_factor, modal_sum
+from .modal import ModalModel, modal_factor, modal_factor_on_grid, modal_sum
 from .validation import as_comparison_pair, as_frd_array, as_frd_data, as_frequency_grid
 
 __all__ = [
@@ -784,11 +784,48 @@ class ModalParameterLayout:
         return out
 
     def evaluate(self, x: np.ndarray, w: np.ndarray, jac: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
-        """Model FRF ``T`` (nf, ny, nu) and, if asked, ``dT/dx`` (nf, ny, nu, N)."""
+        """Model FRF ``T`` (nf, ny, nu) and, if asked, ``dT/dx`` (nf, ny, nu, N).
+
+        For many evaluations on one grid, :meth:`on_grid` gives the same
+        result with the grid's terms computed once.
+        """
+        return self.on_grid(w)(x, jac)
+
+    def on_grid(self, w: np.ndarray) -> Callable[..., tuple[np.ndarray, np.ndarray | None]]:
+        """:meth:`evaluate` on a fixed frequency grid: ``T_of(x, jac=False) -> (T, dT/dx or None)``.
+
+        The terms that depend on the grid alone (the modal fractions'
+        ``w**2`` and numerator, :func:`cfs_support.modal.modal_factor_on_grid`;
+        the hold factor ``Z`` of :func:`zoh_factor`) are computed once; each
+        call gives exactly what :meth:`evaluate` gives (the same arithmetic).
+        The fitters of 3.2 evaluate the model thousands of times on one grid.
+
+        Parameters
+        ----------
+        w : (nf,) array
+            Frequencies, rad/s (not copied: do not change it while the
+            function is in use).
+
+        Returns
+        -------
+        callable
+        """
+        q = modal_factor_on_grid(w, self.form)
+        Z = None
+        if self.hold_T is not None:
+            xw = w * self.hold_T
+            Z = -np.expm1(-1j * xw) / (1j * xw)
+
+        def T_of(x: np.ndarray, jac: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
+            return self._evaluate(x, w, q, Z, jac)
+
+        return T_of
+
+    def _evaluate(self, x, w, q, Z, jac):
         M, ny, nu = self.M, self.ny, self.nu
         b, c, f, z, R = self.parts(x)
         nf = w.size
-        Q = modal_factor(w, f, z, self.form)
+        Q = q(f, z)
         A = np.ones((nf, nu), complex)
         act_terms = []
         for k, j in enumerate(self.act):
@@ -801,7 +838,7 @@ class ModalParameterLayout:
         # A_j = 1 without actuator dynamics: the product would copy Tb unchanged
         T = Tb * A[:, None, :] if self.act else Tb
         if self.hold_T is not None:
-            Z, K, zoh_terms = self._hold_terms(x, w, A)
+            K, zoh_terms = self._hold_terms(x, w, A, Z, jac)
             Sinf = high_frequency_fraction(self.form) * (c @ b) + R
             T = Z[:, None, None] * T + K[:, None, :] * Sinf[None]
         if not jac:
@@ -849,19 +886,20 @@ class ModalParameterLayout:
                     d[:, :, j, self.sl[key].start + k] += (a_d - Z * a_c)[:, None] * Sinf[None, :, j]
         return T, d
 
-    def _hold_terms(self, x, w, A):
-        """``Z``, ``K_j = A_j^ZOH - Z A_j`` and per actuator the ZOH factor's derivatives."""
+    def _hold_terms(self, x, w, A, Z, jac):
+        """``K_j = A_j^ZOH - Z A_j`` and, with ``jac``, per actuator the ZOH factor's derivatives."""
         T = self.hold_T
-        xw = w * T
-        Z = -np.expm1(-1j * xw) / (1j * xw)
         K = 1.0 - Z[:, None] * A
         terms = []
         for k, j in enumerate(self.act):
-            Ad, Ad1, dAd1, dAd0 = zoh_actuator_terms(w, x[self.sl["gain"]][k], x[self.sl["a1"]][k],
-                                                  x[self.sl["a0"]][k], T)
+            g, a1, a0 = x[self.sl["gain"]][k], x[self.sl["a1"]][k], x[self.sl["a0"]][k]
+            if jac:
+                Ad, Ad1, dAd1, dAd0 = zoh_actuator_terms(w, g, a1, a0, T)
+                terms.append((Ad1, dAd1, dAd0))
+            else:  # the factor alone (zoh_actuator_terms' first term), without its finite-difference derivatives
+                Ad = g * zoh_inertance_fraction(w, a1, a0, T)
             K[:, j] = Ad - Z * A[:, j]
-            terms.append((Ad1, dAd1, dAd0))
-        return Z, K, terms
+        return K, terms
 
     def _sinf_jacobian(self, x):
         """Derivatives ``(ny, nu, N)`` of the high-frequency limit ``S^inf = q_inf c b + R``."""

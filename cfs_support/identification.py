@@ -313,19 +313,25 @@ def fit_thesis(
     unit_free = unit[mask]
 
     def project(x):
+        # called for every trial point of the line searches: only what changes is written
         x = x.copy()
         f = x[fs]
         out = (f < fmin) | (f > fmax)
-        f[out] = f_init[out]
+        nf = int(np.count_nonzero(out))
+        if nf:
+            f[out] = f_init[out]
         z = x[zs]
-        nz = int(np.sum((z < zlo) | (z > zhi)))
-        x[zs] = np.clip(z, zlo, zhi)
-        return x, int(out.sum()), nz
+        nz = int(np.count_nonzero((z < zlo) | (z > zhi)))
+        if nz:
+            x[zs] = np.clip(z, zlo, zhi)
+        return x, nf, nz
+
+    T_of = lay.on_grid(w)  # = lay.evaluate(x, w, jac) with the grid's terms computed once
 
     def F_of(x, jac=False):
-        T, d = lay.evaluate(x, w, jac=jac)
+        T, d = T_of(x, jac)
         E = T - A
-        F = np.sum(E.real**2 + E.imag**2, axis=0)
+        F = np.add.reduce(E.real**2 + E.imag**2, axis=0)  # np.sum(..., axis=0) without its wrapper
         if not jac:
             return F, None
         JF = 2 * np.real(np.einsum("kij,kijn->ijn", np.conj(E), d, optimize=True))
@@ -1126,6 +1132,7 @@ def _lm_polish(lay, model, w, A, Wc, free, zeta_bounds, fit_act, max_nfev, tol, 
         lb[lay.sl[key]] = 1e-12
     x0 = np.clip(x0, lb, ub)
     Wf = Wc[None]
+    T_of = lay.on_grid(w)  # = lay.evaluate(x, w, jac) with the grid's terms computed once
 
     def full(xf):
         x = x0.copy()
@@ -1133,13 +1140,13 @@ def _lm_polish(lay, model, w, A, Wc, free, zeta_bounds, fit_act, max_nfev, tol, 
         return x
 
     def fun(xf):
-        T, _ = lay.evaluate(full(xf), w)
+        T, _ = T_of(full(xf))
         E = (T - A) * Wf
         return float(np.sum(E.real**2 + E.imag**2))
 
     def fun_jac(xf):
         x = full(xf)
-        T, d = lay.evaluate(x, w, jac=True)
+        T, d = T_of(x, jac=True)
         d = (d[..., mask] * Wf[..., None]).reshape(-1, int(mask.sum()))
         E = ((T - A) * Wf).ravel()
         J = np.vstack([d.real, d.imag])  # real stacking: much faster BLAS than complex d^H d

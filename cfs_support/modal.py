@@ -30,7 +30,7 @@ The model is unique up to one *modal weight* per mode (5.3.1):
 """
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 
 import control
@@ -47,6 +47,7 @@ __all__ = [
     "FormMismatchWarning",
     "canonical_form",
     "modal_factor",
+    "modal_factor_on_grid",
     "modal_sum",
     "actuator_factor",
     "synthesised_attachment_model",
@@ -122,12 +123,45 @@ def modal_factor(omega: ArrayLike, f: ArrayLike, zeta: ArrayLike, form: str = "i
     Returns
     -------
     Q : (nf, M) complex array
+
+    See Also
+    --------
+    modal_factor_on_grid : the same with the grid's terms computed once, for many evaluations.
+    """
+    return modal_factor_on_grid(omega, form)(f, zeta)
+
+
+def modal_factor_on_grid(omega: ArrayLike, form: str = "inertance") -> Callable[[ArrayLike, ArrayLike], np.ndarray]:
+    """:func:`modal_factor` on a fixed frequency grid, as a function of the poles.
+
+    The terms of the grid alone (``w_k**2`` and the numerator ``n(w_k)``) are
+    computed once; each call then costs only the pole-dependent arithmetic
+    (the fits of 3.2 evaluate the model many thousand times on one grid).
+    A call gives exactly what :func:`modal_factor` gives (the same operations
+    in the same order; :func:`modal_factor` is this function).
+
+    Parameters
+    ----------
+    omega : (nf,) array
+        Frequencies in rad/s.
+    form : {'inertance', 'mobility', 'receptance'}
+
+    Returns
+    -------
+    callable
+        ``q(f, zeta) -> Q``, the ``(nf, M)`` complex modal fractions of
+        natural frequencies ``f`` (rad/s) and damping ratios ``zeta``.
     """
     w = np.asarray(omega, float)[:, None]
-    f = np.asarray(f, float)[None, :]
-    z = np.asarray(zeta, float)[None, :]
-    den = (f**2 - w**2) + 2j * f * z * w
-    return _numerator(w, form) / den
+    w2 = w**2
+    num = -w2 + 0j if form == "inertance" else _numerator(w, form)
+
+    def q(f: ArrayLike, zeta: ArrayLike) -> np.ndarray:
+        f = np.asarray(f, float)[None, :]
+        z = np.asarray(zeta, float)[None, :]
+        return num / ((f**2 - w2) + 2j * f * z * w)
+
+    return q
 
 
 def modal_sum(Q: np.ndarray, c: np.ndarray, b: np.ndarray) -> np.ndarray:
