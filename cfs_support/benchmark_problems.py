@@ -174,10 +174,15 @@ def run_benchmark(name: str, method: str = "thesis", max_iter: int = 150, seed: 
         res = fit_modal(w, H, initial=P["initial"], residual="none", progress=progress)
     else:
         raise ValueError(f"method must be 'thesis' or 'best', got {method!r}")
+    return _summary(res, P)
+
+
+def _summary(res, P):
+    """:func:`run_benchmark`'s dict of one fit ``res`` of the problem ``P``."""
     model, _ = res.model.normalized(input=0)
     return {"result": res, "model": model, "initial_error": res.initial_error, "final_error": res.final_error,
-            "noise_floor": total_error(P["exact"], w, H), "iterations": res.n_iter, "wall_time": res.wall_time,
-            "problem": P}
+            "noise_floor": total_error(P["exact"], P["omega"], P["H"]), "iterations": res.n_iter,
+            "wall_time": res.wall_time, "problem": P}
 
 
 def run_benchmark_ensemble(name: str, n_starts: int = 9, max_iter: int = 150, *, perturbation: float = 1e-12,
@@ -210,10 +215,14 @@ def run_benchmark_ensemble(name: str, n_starts: int = 9, max_iter: int = 150, *,
     -------
     dict
         ``ensemble`` (:class:`cfs_support.identification.FitEnsemble`),
-        ``noise_floor`` (error of the exact model) and ``problem``.
+        ``noise_floor`` (error of the exact model), ``problem`` and
+        ``unperturbed``: member 0, the run from the thesis's own start,
+        summarised as :func:`run_benchmark` does (the same run as
+        ``run_benchmark(name, 'thesis', max_iter)``, not computed twice).
     """
     P = benchmark_problem(name, damping_reading=damping_reading)
     ens: FitEnsemble = fit_thesis_ensemble(P["omega"], P["H"], P["initial"], n_starts=n_starts,
                                            perturbation=perturbation, seed=seed, normalize_input=0,
                                            n_jobs=n_jobs, progress=progress, residual="none", max_iter=max_iter)
-    return {"ensemble": ens, "noise_floor": total_error(P["exact"], P["omega"], P["H"]), "problem": P}
+    return {"ensemble": ens, "noise_floor": total_error(P["exact"], P["omega"], P["H"]), "problem": P,
+            "unperturbed": _summary(ens.results[0], P)}

@@ -115,6 +115,10 @@ def test_table_3_2_thesis_algorithm_ensemble_median():
     # member 0 is the unperturbed start: the same as run_benchmark's single run
     single = run_benchmark("table_3_2", "thesis")
     assert np.array_equal(ens.results[0].history, single["result"].history)
+    # ... and its summary is run_benchmark's
+    un = out["unperturbed"]
+    assert un["result"] is ens.results[0] and un["iterations"] == single["iterations"]
+    assert un["final_error"] == single["final_error"] and np.array_equal(un["model"].b, single["model"].b)
     assert out["noise_floor"] == 0.0
 def test_run_benchmark():
     out = run_benchmark("table_3_1_uncorrupted", method="best")

@@ -221,12 +221,14 @@ res.figure_caption("benchmark_sdof_fits")
 # the table.
 
 # %%
-runs32 = {m: run_benchmark("table_3_2", m, max_iter=thesis_iter_benchmark) for m in ("thesis", "best")}
+out32 = run_benchmark_ensemble("table_3_2", thesis_ensemble_size, thesis_iter_benchmark, seed=seed,
+                               n_jobs=thesis_ensemble_jobs)
+ens32 = out32["ensemble"]
+# the single thesis-algorithm run of the tables is the ensemble's member 1, from the thesis's own start
+runs32 = {"thesis": out32["unperturbed"], "best": run_benchmark("table_3_2", "best", max_iter=thesis_iter_benchmark)}
 if thesis_iter_long:
     runs32["thesis_long"] = run_benchmark("table_3_2", "thesis", max_iter=thesis_iter_long)
 P32 = runs32["thesis"]["problem"]
-ens32 = run_benchmark_ensemble("table_3_2", thesis_ensemble_size, thesis_iter_benchmark, seed=seed,
-                               n_jobs=thesis_ensemble_jobs)["ensemble"]
 
 # %% [markdown]
 # The table: exact, initial and final columns of the thesis (targets) beside the runs here.
