@@ -71,6 +71,26 @@ def test_hold_model_jacobian_matches_finite_differences():
             assert np.max(np.abs(fd - d[..., n])) <= 1e-5 * max(np.max(np.abs(fd)), 1e-9), lay.names()[n]
 
 
+def test_on_grid_is_evaluate_and_the_jacobian_free_path_gives_the_same_frf():
+    """on_grid(w)(x, jac) is evaluate(x, w, jac) (the same arithmetic: bitwise), for the continuous and the
+    hold model; without the Jacobian the hold model's actuator factor skips its finite-difference
+    derivatives, and T is bitwise the same as with it; T is sampled_frd of the model (independent path)."""
+    m = _zoh_model()
+    w = np.geomspace(2, 40, 40)
+    for hold_T in (None, 1 / 200.0):
+        lay = ModalParameterLayout(4, 3, 3, "inertance", "rank1", (2,), hold_T=hold_T)
+        x = lay.pack(m)
+        T_of = lay.on_grid(w)
+        T, d = T_of(x, jac=True)
+        T0, none = T_of(x)
+        assert none is None and np.array_equal(T0, T)
+        Te, de = lay.evaluate(x, w, jac=True)
+        assert np.array_equal(Te, T) and np.array_equal(de, d)
+        assert np.array_equal(lay.evaluate(x, w)[0], T0)
+        ref = sampled_frd(lay.model(x), w, None if hold_T is None else 1 / hold_T)
+        assert np.allclose(T0, ref, rtol=0, atol=1e-12 * np.max(np.abs(ref)))
+
+
 def test_bad_input_hold_fs():
     m = _zoh_model()
     w = np.linspace(3, 45, 50)

@@ -84,16 +84,20 @@ def test_staged_procedure_3_5_2():
 
 def test_keyboard_interrupt_returns_best_so_far(monkeypatch):
     P = benchmark_problem("table_3_1_uncorrupted")
-    orig = frf_model.ModalParameterLayout.evaluate
+    orig = frf_model.ModalParameterLayout.on_grid  # what the fitters (and evaluate) evaluate the model with
     calls = {"n": 0}
 
-    def flaky(self, x, w, jac=False):
+    def flaky_grid(self, w):
+        T_of = orig(self, w)
+        return lambda x, jac=False: flaky(T_of, x, jac)
+
+    def flaky(T_of, x, jac=False):
         calls["n"] += 1
         if calls["n"] == 200:  # once, as a user pressing Ctrl-C mid-fit
             raise KeyboardInterrupt
-        return orig(self, x, w, jac)
+        return T_of(x, jac)
 
-    monkeypatch.setattr(frf_model.ModalParameterLayout, "evaluate", flaky)
+    monkeypatch.setattr(frf_model.ModalParameterLayout, "on_grid", flaky_grid)
     res = fit_thesis(P["omega"], P["H"], P["initial"], residual="none", max_iter=150, progress=True)
     assert not res.converged and "interrupted" in res.message
     assert 0 < res.n_iter < 150 and res.final_error < res.initial_error
@@ -160,16 +164,20 @@ def test_bad_input_damping_bounds():
 
 def test_fit_modal_interrupt_returns_a_model(monkeypatch):
     P = benchmark_problem("table_3_2")
-    orig = frf_model.ModalParameterLayout.evaluate
+    orig = frf_model.ModalParameterLayout.on_grid  # what the fitters (and evaluate) evaluate the model with
     calls = {"n": 0}
 
-    def flaky(self, x, w, jac=False):
+    def flaky_grid(self, w):
+        T_of = orig(self, w)
+        return lambda x, jac=False: flaky(T_of, x, jac)
+
+    def flaky(T_of, x, jac=False):
         calls["n"] += 1
         if calls["n"] == 2:
             raise KeyboardInterrupt
-        return orig(self, x, w, jac)
+        return T_of(x, jac)
 
-    monkeypatch.setattr(frf_model.ModalParameterLayout, "evaluate", flaky)
+    monkeypatch.setattr(frf_model.ModalParameterLayout, "on_grid", flaky_grid)
     res = fit_modal(P["omega"], P["H"], initial=P["initial"], residual="none", progress=False)
     assert not res.converged and "interrupted" in res.message
     assert res.final_error < res.initial_error  # the poles were already found by variable projection
@@ -265,15 +273,19 @@ def test_fit_thesis_ensemble_bad_input_and_interrupt(monkeypatch):
     with pytest.raises(TypeError, match="ModalModel"):
         fit_thesis_ensemble(w, H, "model", progress=False)
     # Ctrl-C in a member stops the ensemble after that member, flagged
-    orig = frf_model.ModalParameterLayout.evaluate
+    orig = frf_model.ModalParameterLayout.on_grid  # what the fitters (and evaluate) evaluate the model with
     calls = {"n": 0}
 
-    def flaky(self, x, w, jac=False):
+    def flaky_grid(self, w):
+        T_of = orig(self, w)
+        return lambda x, jac=False: flaky(T_of, x, jac)
+
+    def flaky(T_of, x, jac=False):
         calls["n"] += 1
         if calls["n"] == 40:
             raise KeyboardInterrupt
-        return orig(self, x, w, jac)
+        return T_of(x, jac)
 
-    monkeypatch.setattr(frf_model.ModalParameterLayout, "evaluate", flaky)
+    monkeypatch.setattr(frf_model.ModalParameterLayout, "on_grid", flaky_grid)
     e = fit_thesis_ensemble(w, H, ini, n_starts=4, residual="none", max_iter=20, progress=False)
     assert e.interrupted and e.n_members == 1 and not e.results[0].converged

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from cfs_support.modal import ModalModel, actuator_factor, modal_factor
+from cfs_support.modal import ModalModel, actuator_factor, modal_factor, modal_factor_on_grid, modal_sum
 
 
 def _random_model(seed, M=3, ny=2, nu=3, form="inertance", actuators=True):
@@ -304,3 +304,33 @@ def test_undamped_frequencies_and_complex_mode_shapes_of_a_chain():
         undamped_frequencies(np.ones((2, 3)), K)
     with pytest.raises(ValueError, match="invertible"):
         complex_mode_shapes(np.zeros((2, 2)), D, K)
+
+
+def test_modal_factor_on_grid_and_modal_sum_against_the_explicit_sum():
+    """modal_factor_on_grid(w, form)(f, zeta) is modal_factor (bitwise: the same function) and both match
+    the scalar formula of eq. 3.1 term by term (Python complex arithmetic, independent; one rounding per
+    operation, so a few ulps); modal_sum matches the explicit triple loop of eq. 3.1 to round-off of the
+    M-term sum, and is bitwise numpy's einsum with optimize=True (the same matmul in the same order)."""
+    rng = np.random.default_rng(3)
+    w = np.sort(rng.uniform(0.5, 60.0, 37))
+    f, z = rng.uniform(2.0, 50.0, 5), rng.uniform(1e-3, 0.3, 5)
+    num = {"inertance": lambda x: -x * x, "mobility": lambda x: 1j * x, "receptance": lambda x: 1.0}
+    for form in ("inertance", "mobility", "receptance"):
+        Q = modal_factor_on_grid(w, form)(f, z)
+        assert np.array_equal(Q, modal_factor(w, f, z, form))
+        ref = np.array([[num[form](wk) / ((fm * fm - wk * wk) + 2j * fm * zm * wk) for fm, zm in zip(f, z)]
+                        for wk in w])
+        assert np.allclose(Q, ref, rtol=1e-13, atol=0)
+    Q = modal_factor(w, f, z)
+    for ny, nu in ((1, 1), (3, 2), (6, 6), (6, 1)):
+        c, b = rng.normal(size=(ny, 5)), rng.normal(size=(5, nu))
+        S = modal_sum(Q, c, b)
+        loop = np.zeros((w.size, ny, nu), complex)
+        for k in range(w.size):
+            for i in range(ny):
+                for j in range(nu):
+                    loop[k, i, j] = sum(Q[k, m] * c[i, m] * b[m, j] for m in range(5))
+        scale = np.abs(Q) @ np.abs(c.T[:, :, None] * b[:, None, :]).reshape(5, -1)
+        assert np.all(np.abs(S - loop).reshape(w.size, -1) <= 1e-14 * scale)
+        assert np.array_equal(S, np.einsum("km,im,mj->kij", Q, c, b, optimize=True))
+        assert np.array_equal(modal_sum(Q, c.T.copy().T, b.T.copy().T), S)  # layout of c, b does not matter
