@@ -826,7 +826,8 @@ class ModalParameterLayout:
         b, c, f, z, R = self.parts(x)
         nf = w.size
         Q = q(f, z)
-        A = np.ones((nf, nu), complex)
+        # A_j = 1 without actuator dynamics; not needed at all by the continuous model without them and a Jacobian
+        A = np.ones((nf, nu), complex) if (self.act or jac or self.hold_T is not None) else None
         act_terms = []
         for k, j in enumerate(self.act):
             Aj, A1, dA1, dA0 = actuator_terms(w, x[self.sl["gain"]][k], x[self.sl["a1"]][k], x[self.sl["a0"]][k])
@@ -834,7 +835,7 @@ class ModalParameterLayout:
             act_terms.append((j, A1, dA1, dA0))
         # einsum's greedy contraction order as one matmul (modal_sum): the same arithmetic, without einsum's
         # per-call parsing (most of a thesis fit on the small problems of Tables 3.1-3.2)
-        Tb = modal_sum(Q, c, b) + R[None]
+        Tb = modal_sum(Q, c, b) + R[None]  # (also without a residual: a C-ordered T, as the error sums expect)
         # A_j = 1 without actuator dynamics: the product would copy Tb unchanged
         T = Tb * A[:, None, :] if self.act else Tb
         if self.hold_T is not None:
@@ -847,14 +848,12 @@ class ModalParameterLayout:
         den = (f[None, :] ** 2 - W**2) + 2j * f[None, :] * z[None, :] * W
         d = np.zeros((nf, ny, nu, self.N), complex)
         # b_mj: A_j Q_m c_im on column j
-        db = np.zeros((nf, ny, nu, M, nu), complex)
+        db = d[..., self.sl["b"]].reshape(nf, ny, nu, M, nu)  # views of d: written in place
         for j in range(nu):
             db[:, :, j, :, j] = A[:, j, None, None] * Q[:, None, :] * c[None, :, :]
-        d[..., self.sl["b"]] = db.reshape(nf, ny, nu, M * nu)
-        dc = np.zeros((nf, ny, nu, M, ny), complex)
+        dc = d[..., self.sl["c"]].reshape(nf, ny, nu, M, ny)
         for i in range(ny):
             dc[:, i, :, :, i] = A[:, :, None] * Q[:, None, :] * b.T[None, :, :]
-        d[..., self.sl["c"]] = dc.reshape(nf, ny, nu, M * ny)
         dQf = -Q * (2 * f[None, :] + 2j * z[None, :] * W) / den
         dQz = -Q * (2j * f[None, :] * W) / den
         cb = c[:, None, :] * b.T[None, :, :]  # (ny, nu, M)

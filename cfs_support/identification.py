@@ -1147,9 +1147,15 @@ def _lm_polish(lay, model, w, A, Wc, free, zeta_bounds, fit_act, max_nfev, tol, 
     def fun_jac(xf):
         x = full(xf)
         T, d = T_of(x, jac=True)
-        d = (d[..., mask] * Wf[..., None]).reshape(-1, int(mask.sum()))
+        d = d[..., mask]
+        # real stacking J = [Re d; Im d] * weight (much faster BLAS than complex d^H d), written in place
+        # (the weights are real: (d * weight).real and .imag without the complex product's copy), column-major
+        # as the stacking of d[..., mask] gives it (BLAS then sums J^T J and J^T r in the same order)
+        Jt = np.empty((d.shape[-1], 2) + d.shape[:-1])
+        np.multiply(d.real, Wf[..., None], out=np.moveaxis(Jt[:, 0], 0, -1))
+        np.multiply(d.imag, Wf[..., None], out=np.moveaxis(Jt[:, 1], 0, -1))
+        J = Jt.reshape(d.shape[-1], -1).T
         E = ((T - A) * Wf).ravel()
-        J = np.vstack([d.real, d.imag])  # real stacking: much faster BLAS than complex d^H d
         r = np.concatenate([E.real, E.imag])
         JTJ = J.T @ J
         JTr = J.T @ r
