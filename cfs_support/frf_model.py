@@ -816,12 +816,14 @@ class ModalParameterLayout:
             xw = w * self.hold_T
             Z = -np.expm1(-1j * xw) / (1j * xw)
 
+        zoh_cache = {}  # (a1, a0) -> sampled actuator fraction: the poles are held in the thesis fits
+
         def T_of(x: np.ndarray, jac: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
-            return self._evaluate(x, w, q, Z, jac)
+            return self._evaluate(x, w, q, Z, jac, zoh_cache)
 
         return T_of
 
-    def _evaluate(self, x, w, q, Z, jac):
+    def _evaluate(self, x, w, q, Z, jac, zoh_cache=None):
         M, ny, nu = self.M, self.ny, self.nu
         b, c, f, z, R = self.parts(x)
         nf = w.size
@@ -839,7 +841,7 @@ class ModalParameterLayout:
         # A_j = 1 without actuator dynamics: the product would copy Tb unchanged
         T = Tb * A[:, None, :] if self.act else Tb
         if self.hold_T is not None:
-            K, zoh_terms = self._hold_terms(x, w, A, Z, jac)
+            K, zoh_terms = self._hold_terms(x, w, A, Z, jac, {} if zoh_cache is None else zoh_cache)
             Sinf = high_frequency_fraction(self.form) * (c @ b) + R
             T = Z[:, None, None] * T + K[:, None, :] * Sinf[None]
         if not jac:
@@ -885,8 +887,12 @@ class ModalParameterLayout:
                     d[:, :, j, self.sl[key].start + k] += (a_d - Z * a_c)[:, None] * Sinf[None, :, j]
         return T, d
 
-    def _hold_terms(self, x, w, A, Z, jac):
-        """``K_j = A_j^ZOH - Z A_j`` and, with ``jac``, per actuator the ZOH factor's derivatives."""
+    def _hold_terms(self, x, w, A, Z, jac, cache):
+        """``K_j = A_j^ZOH - Z A_j`` and, with ``jac``, per actuator the ZOH factor's derivatives.
+
+        ``cache`` maps ``(a1, a0)`` to the unit-gain sampled factor (:func:`zoh_inertance_fraction`, a
+        matrix exponential per actuator) already computed on this grid.
+        """
         T = self.hold_T
         K = 1.0 - Z[:, None] * A
         terms = []
@@ -896,7 +902,12 @@ class ModalParameterLayout:
                 Ad, Ad1, dAd1, dAd0 = zoh_actuator_terms(w, g, a1, a0, T)
                 terms.append((Ad1, dAd1, dAd0))
             else:  # the factor alone (zoh_actuator_terms' first term), without its finite-difference derivatives
-                Ad = g * zoh_inertance_fraction(w, a1, a0, T)
+                key = (float(a1), float(a0))
+                if key not in cache:
+                    if len(cache) >= 64:
+                        cache.clear()
+                    cache[key] = zoh_inertance_fraction(w, a1, a0, T)
+                Ad = g * cache[key]
             K[:, j] = Ad - Z * A[:, j]
         return K, terms
 

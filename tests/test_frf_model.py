@@ -89,6 +89,12 @@ def test_on_grid_is_evaluate_and_the_jacobian_free_path_gives_the_same_frf():
         assert np.array_equal(lay.evaluate(x, w)[0], T0)
         ref = sampled_frd(lay.model(x), w, None if hold_T is None else 1 / hold_T)
         assert np.allclose(T0, ref, rtol=0, atol=1e-12 * np.max(np.abs(ref)))
+        # the hold model keeps the sampled actuator factor of poles it has seen: again, and after a pole move
+        assert np.array_equal(T_of(x)[0], T0)
+        x2 = x.copy()
+        x2[lay.sl["a1"]] *= 1.1
+        assert np.array_equal(T_of(x2)[0], lay.evaluate(x2, w)[0]) and not np.array_equal(T_of(x2)[0], T0)
+        assert np.array_equal(T_of(x)[0], T0)
 
 
 def test_bad_input_hold_fs():
