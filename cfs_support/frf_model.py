@@ -26,12 +26,12 @@ The continuous FRF itself is :meth:`cfs_support.modal.ModalModel.frd`.
 """
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .modal import ModalModel, modal_factor
+from .modal import ModalModel, modal_factor, modal_factor_on_grid, modal_sum
 from .validation import as_comparison_pair, as_frd_array, as_frd_data, as_frequency_grid
 
 __all__ = [
@@ -545,7 +545,7 @@ def sampled_frd(model: ModalModel, omega: ArrayLike, hold_fs: float | None = Non
     for k, j in enumerate(model.actuator_inputs):
         K[:, j] = zoh_actuator_terms(w, g[k], a1[k], a0[k], T)[0] - Z * A[:, j]
     Q = modal_factor(w, model.f, model.zeta, model.form)
-    S = np.einsum("km,im,mj->kij", Q, model.c, model.b, optimize=True) + model.residual[None]
+    S = modal_sum(Q, model.c, model.b) + model.residual[None]
     Sinf = high_frequency_fraction(model.form) * (model.c @ model.b) + model.residual
     return Z[:, None, None] * S * A[:, None, :] + K[:, None, :] * Sinf[None]
 
@@ -700,7 +700,6 @@ class ModalParameterLayout:
     def __init__(self, M: int, ny: int, nu: int, form: str, residual: str, actuator_inputs: Sequence[int],
                  hold_T: float | None = None) -> None:
         self.hold_T = hold_T
-        self._paths = {}
         if residual not in ("rank1", "full", "none"):
             raise ValueError(f"residual must be 'rank1', 'full' or 'none', got {residual!r}")
         if form != "inertance" and residual != "none":
@@ -785,42 +784,78 @@ class ModalParameterLayout:
         return out
 
     def evaluate(self, x: np.ndarray, w: np.ndarray, jac: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
-        """Model FRF ``T`` (nf, ny, nu) and, if asked, ``dT/dx`` (nf, ny, nu, N)."""
+        """Model FRF ``T`` (nf, ny, nu) and, if asked, ``dT/dx`` (nf, ny, nu, N).
+
+        For many evaluations on one grid, :meth:`on_grid` gives the same
+        result with the grid's terms computed once.
+        """
+        return self.on_grid(w)(x, jac)
+
+    def on_grid(self, w: np.ndarray) -> Callable[..., tuple[np.ndarray, np.ndarray | None]]:
+        """:meth:`evaluate` on a fixed frequency grid: ``T_of(x, jac=False) -> (T, dT/dx or None)``.
+
+        The terms that depend on the grid alone (the modal fractions'
+        ``w**2`` and numerator, :func:`cfs_support.modal.modal_factor_on_grid`;
+        the hold factor ``Z`` of :func:`zoh_factor`) are computed once; each
+        call gives exactly what :meth:`evaluate` gives (the same arithmetic).
+        The fitters of 3.2 evaluate the model thousands of times on one grid.
+
+        Parameters
+        ----------
+        w : (nf,) array
+            Frequencies, rad/s (not copied: do not change it while the
+            function is in use).
+
+        Returns
+        -------
+        callable
+        """
+        q = modal_factor_on_grid(w, self.form)
+        Z = None
+        if self.hold_T is not None:
+            xw = w * self.hold_T
+            Z = -np.expm1(-1j * xw) / (1j * xw)
+
+        zoh_cache = {}  # (a1, a0) -> sampled actuator fraction: the poles are held in the thesis fits
+
+        def T_of(x: np.ndarray, jac: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
+            return self._evaluate(x, w, q, Z, jac, zoh_cache)
+
+        return T_of
+
+    def _evaluate(self, x, w, q, Z, jac, zoh_cache=None):
         M, ny, nu = self.M, self.ny, self.nu
         b, c, f, z, R = self.parts(x)
         nf = w.size
-        W = w[:, None]
-        den = (f[None, :] ** 2 - W**2) + 2j * f[None, :] * z[None, :] * W
-        Q = modal_factor(w, f, z, self.form)
-        A = np.ones((nf, nu), complex)
+        Q = q(f, z)
+        # A_j = 1 without actuator dynamics; not needed at all by the continuous model without them and a Jacobian
+        A = np.ones((nf, nu), complex) if (self.act or jac or self.hold_T is not None) else None
         act_terms = []
         for k, j in enumerate(self.act):
             Aj, A1, dA1, dA0 = actuator_terms(w, x[self.sl["gain"]][k], x[self.sl["a1"]][k], x[self.sl["a0"]][k])
             A[:, j] = Aj
             act_terms.append((j, A1, dA1, dA0))
-        # the contraction order of optimize=True (greedy), found once per shape: the same arithmetic,
-        # without the path search on every call (40 % of a thesis fit)
-        key = (Q.shape, c.shape, b.shape)
-        if key not in self._paths:
-            self._paths[key] = np.einsum_path("km,im,mj->kij", Q, c, b, optimize="greedy")[0]
-        Tb = np.einsum("km,im,mj->kij", Q, c, b, optimize=self._paths[key]) + R[None]
-        T = Tb * A[:, None, :]
+        # einsum's greedy contraction order as one matmul (modal_sum): the same arithmetic, without einsum's
+        # per-call parsing (most of a thesis fit on the small problems of Tables 3.1-3.2)
+        Tb = modal_sum(Q, c, b) + R[None]  # (also without a residual: a C-ordered T, as the error sums expect)
+        # A_j = 1 without actuator dynamics: the product would copy Tb unchanged
+        T = Tb * A[:, None, :] if self.act else Tb
         if self.hold_T is not None:
-            Z, K, zoh_terms = self._hold_terms(x, w, A)
+            K, zoh_terms = self._hold_terms(x, w, A, Z, jac, {} if zoh_cache is None else zoh_cache)
             Sinf = high_frequency_fraction(self.form) * (c @ b) + R
             T = Z[:, None, None] * T + K[:, None, :] * Sinf[None]
         if not jac:
             return T, None
+        W = w[:, None]
+        den = (f[None, :] ** 2 - W**2) + 2j * f[None, :] * z[None, :] * W
         d = np.zeros((nf, ny, nu, self.N), complex)
         # b_mj: A_j Q_m c_im on column j
-        db = np.zeros((nf, ny, nu, M, nu), complex)
+        db = d[..., self.sl["b"]].reshape(nf, ny, nu, M, nu)  # views of d: written in place
         for j in range(nu):
             db[:, :, j, :, j] = A[:, j, None, None] * Q[:, None, :] * c[None, :, :]
-        d[..., self.sl["b"]] = db.reshape(nf, ny, nu, M * nu)
-        dc = np.zeros((nf, ny, nu, M, ny), complex)
+        dc = d[..., self.sl["c"]].reshape(nf, ny, nu, M, ny)
         for i in range(ny):
             dc[:, i, :, :, i] = A[:, :, None] * Q[:, None, :] * b.T[None, :, :]
-        d[..., self.sl["c"]] = dc.reshape(nf, ny, nu, M * ny)
         dQf = -Q * (2 * f[None, :] + 2j * z[None, :] * W) / den
         dQz = -Q * (2j * f[None, :] * W) / den
         cb = c[:, None, :] * b.T[None, :, :]  # (ny, nu, M)
@@ -852,19 +887,29 @@ class ModalParameterLayout:
                     d[:, :, j, self.sl[key].start + k] += (a_d - Z * a_c)[:, None] * Sinf[None, :, j]
         return T, d
 
-    def _hold_terms(self, x, w, A):
-        """``Z``, ``K_j = A_j^ZOH - Z A_j`` and per actuator the ZOH factor's derivatives."""
+    def _hold_terms(self, x, w, A, Z, jac, cache):
+        """``K_j = A_j^ZOH - Z A_j`` and, with ``jac``, per actuator the ZOH factor's derivatives.
+
+        ``cache`` maps ``(a1, a0)`` to the unit-gain sampled factor (:func:`zoh_inertance_fraction`, a
+        matrix exponential per actuator) already computed on this grid.
+        """
         T = self.hold_T
-        xw = w * T
-        Z = -np.expm1(-1j * xw) / (1j * xw)
         K = 1.0 - Z[:, None] * A
         terms = []
         for k, j in enumerate(self.act):
-            Ad, Ad1, dAd1, dAd0 = zoh_actuator_terms(w, x[self.sl["gain"]][k], x[self.sl["a1"]][k],
-                                                  x[self.sl["a0"]][k], T)
+            g, a1, a0 = x[self.sl["gain"]][k], x[self.sl["a1"]][k], x[self.sl["a0"]][k]
+            if jac:
+                Ad, Ad1, dAd1, dAd0 = zoh_actuator_terms(w, g, a1, a0, T)
+                terms.append((Ad1, dAd1, dAd0))
+            else:  # the factor alone (zoh_actuator_terms' first term), without its finite-difference derivatives
+                key = (float(a1), float(a0))
+                if key not in cache:
+                    if len(cache) >= 64:
+                        cache.clear()
+                    cache[key] = zoh_inertance_fraction(w, a1, a0, T)
+                Ad = g * cache[key]
             K[:, j] = Ad - Z * A[:, j]
-            terms.append((Ad1, dAd1, dAd0))
-        return Z, K, terms
+        return K, terms
 
     def _sinf_jacobian(self, x):
         """Derivatives ``(ny, nu, N)`` of the high-frequency limit ``S^inf = q_inf c b + R``."""

@@ -30,7 +30,7 @@ The model is unique up to one *modal weight* per mode (5.3.1):
 """
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 
 import control
@@ -47,6 +47,8 @@ __all__ = [
     "FormMismatchWarning",
     "canonical_form",
     "modal_factor",
+    "modal_factor_on_grid",
+    "modal_sum",
     "actuator_factor",
     "synthesised_attachment_model",
     "real_mode_model",
@@ -121,12 +123,74 @@ def modal_factor(omega: ArrayLike, f: ArrayLike, zeta: ArrayLike, form: str = "i
     Returns
     -------
     Q : (nf, M) complex array
+
+    See Also
+    --------
+    modal_factor_on_grid : the same with the grid's terms computed once, for many evaluations.
+    """
+    return modal_factor_on_grid(omega, form)(f, zeta)
+
+
+def modal_factor_on_grid(omega: ArrayLike, form: str = "inertance") -> Callable[[ArrayLike, ArrayLike], np.ndarray]:
+    """:func:`modal_factor` on a fixed frequency grid, as a function of the poles.
+
+    The terms of the grid alone (``w_k**2`` and the numerator ``n(w_k)``) are
+    computed once; each call then costs only the pole-dependent arithmetic
+    (the fits of 3.2 evaluate the model many thousand times on one grid).
+    A call gives exactly what :func:`modal_factor` gives (the same operations
+    in the same order; :func:`modal_factor` is this function).
+
+    Parameters
+    ----------
+    omega : (nf,) array
+        Frequencies in rad/s.
+    form : {'inertance', 'mobility', 'receptance'}
+
+    Returns
+    -------
+    callable
+        ``q(f, zeta) -> Q``, the ``(nf, M)`` complex modal fractions of
+        natural frequencies ``f`` (rad/s) and damping ratios ``zeta``.
     """
     w = np.asarray(omega, float)[:, None]
-    f = np.asarray(f, float)[None, :]
-    z = np.asarray(zeta, float)[None, :]
-    den = (f**2 - w**2) + 2j * f * z * w
-    return _numerator(w, form) / den
+    w2 = w**2
+    num = -w2 + 0j if form == "inertance" else _numerator(w, form)
+
+    def q(f: ArrayLike, zeta: ArrayLike) -> np.ndarray:
+        f = np.asarray(f, float)[None, :]
+        z = np.asarray(zeta, float)[None, :]
+        return num / ((f**2 - w2) + 2j * f * z * w)
+
+    return q
+
+
+def modal_sum(Q: np.ndarray, c: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The modal sum of eq. 3.1, ``S[k, i, j] = sum_m Q[k, m] c[i, m] b[m, j]``.
+
+    The same arithmetic as ``np.einsum("km,im,mj->kij", Q, c, b, optimize=True)``
+    (the greedy order: the real residues ``c_i^(m) b_j^(m)`` first, then one
+    matrix product with ``Q``), without einsum's per-call path parsing, which
+    dominates the cost on the small problems of Tables 3.1-3.2 (the thesis
+    algorithm evaluates the model some 10^5 times there).
+
+    Parameters
+    ----------
+    Q : (nf, M) complex array
+        Modal fractions (:func:`modal_factor`).
+    c : (ny, M) array
+        Output weights ``c_i^(m)``.
+    b : (M, nu) array
+        Input weights ``b_j^(m)``.
+
+    Returns
+    -------
+    S : (nf, ny, nu) complex array
+        (A transposed view of the ``(ny, nu, nf)`` product.)
+    """
+    ny, M = c.shape
+    nu = b.shape[1]
+    residues = b.T.reshape(1, nu, M) * c.reshape(ny, 1, M)  # (ny, nu, M): c_i^(m) b_j^(m)
+    return np.matmul(residues.reshape(ny * nu, M), Q.T).reshape(ny, nu, Q.shape[0]).transpose(2, 0, 1)
 
 
 def actuator_factor(omega: ArrayLike, gain: float, poles: ArrayLike) -> np.ndarray:
@@ -294,7 +358,7 @@ class ModalModel:
         w = as_frequency_grid(omega)
         idx = np.arange(self.n_modes) if modes is None else np.asarray(modes, int)
         Q = modal_factor(w, self.f[idx], self.zeta[idx], self.form)
-        H = np.einsum("km,im,mj->kij", Q, self.c[:, idx], self.b[idx, :], optimize=True)
+        H = modal_sum(Q, self.c[:, idx], self.b[idx, :])
         if modes is None:
             H = H + self.residual[None, :, :]
         if self.actuator_inputs:
