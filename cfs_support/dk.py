@@ -92,7 +92,7 @@ import itertools
 import time
 import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import control
 import numpy as np
@@ -101,7 +101,7 @@ import scipy.optimize
 from numpy.typing import ArrayLike
 from tqdm import tqdm
 
-from .mu import BlockStructure, mu_bounds
+from .mu import BlockStructure, MuResult, mu_bounds
 from .synthesis import DeltaBlock, HinfResult, SynthesisSetup, hinfsyn_checked
 from .validation import as_frequency_grid
 
@@ -474,7 +474,11 @@ class DKIteration:
     gamma, gamma_opt, rho : float
         H-infinity level used, optimal level, ``rho(X_inf Y_inf)/gamma^2`` (6.5.3).
     mu_upper, mu_lower : ndarray, shape (nf,)
-        mu bounds of ``F_l(P, K)`` on the grid.
+        mu bounds of ``F_l(P, K)`` on the grid (``mu_lower`` is computed when
+        first read: the D-K iteration itself needs only the upper bound).
+    mu : cfs_support.mu.MuResult
+        The mu analysis of ``F_l(P, K)`` on the grid (both bounds, the
+        D-scales, the lower bound's perturbation).
     mu_peak : float
         ``max(mu_upper)``.
     mu_peak_omega : float
@@ -501,7 +505,7 @@ class DKIteration:
     gamma_opt: float | None
     rho: float
     mu_upper: np.ndarray
-    mu_lower: np.ndarray
+    mu: MuResult = field(repr=False)
     mu_peak: float
     mu_peak_omega: float
     d_data: list
@@ -510,6 +514,11 @@ class DKIteration:
     n_states_K: int
     seconds: float
     recovery: str = ""
+
+    @property
+    def mu_lower(self) -> np.ndarray:
+        """The mu lower bound of ``F_l(P, K)`` on the grid (computed on first read)."""
+        return np.asarray(self.mu.lower, float)
 
     def d_magnitude(self, block: int) -> float | None:
         """Average magnitude over the grid of a block's D-scale data (6.5.5)."""
@@ -772,6 +781,7 @@ def dk_iteration(setup: SynthesisSetup | control.StateSpace, omega: ArrayLike, *
         raise ValueError(f"fit_options: unknown key(s) {unknown}; allowed: 'corner_range', 'axis_margin'")
     mopt = dict(mu_options or {})
     mopt.setdefault("progress", False)
+    mopt.setdefault("defer_lower", True)   # the D-step needs only the upper bound; mu_lower is read on demand
 
     t_start = time.perf_counter()
     records: list[DKIteration] = []
@@ -827,7 +837,6 @@ def dk_iteration(setup: SynthesisSetup | control.StateSpace, omega: ArrayLike, *
             Mf = closed_loop_frd(M, w)
             mres = mu_bounds(Mf, structure, **mopt)
             up = np.asarray(mres.upper, float)
-            lo = np.asarray(mres.lower, float)
             kpk = int(np.argmax(up))
             d_data = []
             for k in range(nblocks):
@@ -839,7 +848,7 @@ def dk_iteration(setup: SynthesisSetup | control.StateSpace, omega: ArrayLike, *
                     Dk = np.asarray(mres.d_scales[k])
                     d_data.append(np.abs(np.diagonal(Dk, axis1=1, axis2=2)).astype(float))
             rec = DKIteration(iteration=it, K=K, gamma=res.gamma, gamma_opt=res.gamma_opt,
-                              rho=res.rho, mu_upper=up, mu_lower=lo, mu_peak=float(up[kpk]),
+                              rho=res.rho, mu_upper=up, mu=mres, mu_peak=float(up[kpk]),
                               mu_peak_omega=float(w[kpk]), d_data=d_data, d_fits_used=used,
                               n_states_plant=Ps.nstates, n_states_K=K.nstates,
                               seconds=time.perf_counter() - t0, recovery="; ".join(notes))

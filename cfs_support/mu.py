@@ -68,6 +68,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import partial
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -85,6 +87,30 @@ __all__ = [
     "mu_lower_bound",
     "scaled_matrix",
 ]
+
+
+class _Deferred:
+    """A :class:`MuResult` field (``lower``, ``delta``) that a deferred lower bound fills on first read.
+
+    A data descriptor on a dataclass field (no default: ``__get__(None, cls)``
+    raises ``AttributeError``).  The value lives in the instance's
+    ``__dict__``; while it is missing, the first read runs the pending
+    computation ``__dict__["_pending_lower"]`` (which returns both fields).
+    """
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+
+    def __get__(self, obj: Any, objtype: type | None = None) -> Any:
+        if obj is None:
+            raise AttributeError(self.name)
+        d = obj.__dict__
+        if self.name not in d:
+            d.update(d.pop("_pending_lower")())
+        return d[self.name]
+
+    def __set__(self, obj: Any, value: Any) -> None:
+        obj.__dict__[self.name] = value
 
 
 @dataclass
@@ -108,13 +134,18 @@ class MuResult:
         Structured perturbation with ``sigma_max(delta) <= 1`` whose
         ``rho(M delta)`` (real eigenvalues only with real blocks) is ``lower``.
     structure : BlockStructure
+
+    Notes
+    -----
+    From ``mu_bounds(..., defer_lower=True)`` the lower bound (``lower`` and
+    ``delta``) is computed when one of them is first read.
     """
 
     upper: np.ndarray
-    lower: np.ndarray
+    lower: np.ndarray = _Deferred()
     d_scales: list
     g_scales: list
-    delta: np.ndarray
+    delta: np.ndarray = _Deferred()
     structure: BlockStructure
     info: dict = field(default_factory=dict)
 
@@ -265,7 +296,7 @@ def mu_lower_bound(M: ArrayLike, structure: BlockStructure | Sequence, *, progre
 
 def mu_bounds(M: ArrayLike, structure: BlockStructure | Sequence, *, progress: bool = True,
               n_restarts: int = 3, iters: int = 30, seed: int = 0, chunk: int = 2000,
-              mixed: bool = True) -> MuResult:
+              mixed: bool = True, defer_lower: bool = False) -> MuResult:
     """Upper and lower bounds of mu (eq. 6.5) and the D-scales at every frequency.
 
     Parameters
@@ -286,6 +317,12 @@ def mu_bounds(M: ArrayLike, structure: BlockStructure | Sequence, *, progress: b
         Frequencies processed together.
     mixed : bool
         With real blocks, use the D-G (mixed mu) upper bound.
+    defer_lower : bool
+        Compute the lower bound (``lower`` and ``delta``) only when one of
+        them is first read, with the same numbers (the power iteration is
+        seeded by ``seed`` and starts from this upper bound's scaled matrix).
+        For callers that may need only the upper bound and its D-scales,
+        such as the D-step of :func:`cfs_support.dk.dk_iteration`.
 
     Returns
     -------
@@ -310,6 +347,19 @@ def mu_bounds(M: ArrayLike, structure: BlockStructure | Sequence, *, progress: b
     s = as_structure(structure)
     M = as_mu_matrix(M, s)
     res, A = _upper_result(M, s, progress, chunk, mixed)
+    lower = partial(_lower_fields, M, s, res, A, progress=progress, n_restarts=n_restarts, iters=iters, seed=seed,
+                    chunk=chunk)
+    if defer_lower:
+        del res.__dict__["lower"], res.__dict__["delta"]
+        res.__dict__["_pending_lower"] = lower
+    else:
+        res.__dict__.update(lower())
+    return res
+
+
+def _lower_fields(M: np.ndarray, s: BlockStructure, res: MuResult, A: np.ndarray, *, progress: bool,
+                  n_restarts: int, iters: int, seed: int, chunk: int) -> dict[str, np.ndarray]:
+    """``lower`` and ``delta`` of :func:`mu_bounds`, from the upper bound ``res`` and its scaled matrices ``A``."""
     # start the power iteration from the top singular vectors of D M D^-1
     U, S, Vh = np.linalg.svd(A)
     u = U[:, :, 0]
@@ -319,9 +369,8 @@ def mu_bounds(M: ArrayLike, structure: BlockStructure | Sequence, *, progress: b
     z0 = np.einsum("fji,fj->fi", np.conj(DL), u)
     lo = mu_lower_bound(M, s, progress=progress, n_restarts=n_restarts, iters=iters, seed=seed,
                         chunk=chunk, _starts=[(a0, z0)], _upper=res.upper)
-    res.lower = lo.lower          # not clipped: may exceed upper by rounding (~1e-14)
-    res.delta = lo.delta
-    return res
+    # not clipped: may exceed upper by rounding (~1e-14)
+    return {"lower": lo.lower, "delta": lo.delta}
 
 
 

@@ -162,6 +162,16 @@ def test_dk_mu_is_recomputable_from_returned_controller(setup3, dk_run):
     assert np.all(res.upper <= smax * (1 + 1e-6))
 
 
+def test_dk_lower_bound_on_demand_is_mu_bounds_of_the_iteration(setup3, dk_run):
+    """The iteration's mu_lower (computed when first read) is mu_bounds' lower bound of its own closed loop."""
+    it = dk_run.iterations[-1]
+    Mf = closed_loop_frd(setup3.P.lft(it.K, ny=setup3.nmeas, nu=setup3.ncon), W)
+    ref = mumod.mu_bounds(Mf, to_mu_structure(setup3.blocks), progress=False)
+    np.testing.assert_array_equal(it.mu_upper, ref.upper)
+    np.testing.assert_array_equal(it.mu_lower, ref.lower)
+    np.testing.assert_array_equal(it.mu.delta, ref.delta)
+
+
 def test_dk_interrupt_returns_best_so_far(setup3, monkeypatch):
     real = mumod.mu_bounds
     calls = {"n": 0}

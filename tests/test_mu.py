@@ -563,3 +563,17 @@ def test_ab13md_method_needs_an_ab13md_structure():
         mu_upper_bound(M, [(3, 3, "scalar")], progress=False, method="ab13md")
     with pytest.raises(ValueError, match="method must be"):
         mu_upper_bound(M, [3], progress=False, method="lmi")
+
+
+def test_deferred_lower_bound_is_the_same_computation():
+    """mu_bounds(defer_lower=True): nothing of the lower bound is computed until read, then the same numbers."""
+    rng = np.random.default_rng(31)
+    Ms = _crandn(rng, 6, 6, 6)
+    structure = [(2, 2, "real"), 1, 3]
+    eager = mu_bounds(Ms, structure, progress=False)
+    lazy = mu_bounds(Ms, structure, progress=False, defer_lower=True)
+    assert "lower" not in vars(lazy) and "delta" not in vars(lazy)
+    np.testing.assert_array_equal(lazy.upper, eager.upper)
+    np.testing.assert_array_equal(lazy.delta, eager.delta)     # the first read computes both fields
+    assert "_pending_lower" not in vars(lazy)
+    np.testing.assert_array_equal(lazy.lower, eager.lower)
