@@ -49,6 +49,7 @@ The captions here are plain cell outputs instead, numbered from the data file.
 """
 from __future__ import annotations
 
+import functools
 import html
 import re
 from dataclasses import dataclass
@@ -152,10 +153,21 @@ def load_figures(path: str | Path = FIGURES_FILE) -> dict[str, Figure]:
     ------
     ValueError
         A malformed entry, or two figures sharing an id or a number.
+
+    Notes
+    -----
+    The parse of the file's text is kept (keyed by the text itself): a
+    notebook captions a dozen figures, one call each.
     """
+    return dict(_parsed_figures(str(path), Path(path).read_text(encoding="utf-8")))
+
+
+@functools.lru_cache(maxsize=4)
+def _parsed_figures(path: str, text: str) -> dict[str, Figure]:
+    """:func:`load_figures` of one text of the file (``path`` for the messages)."""
     import yaml
 
-    data = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    data = yaml.safe_load(text)
     if not isinstance(data, dict) or not isinstance(data.get("figures"), list):
         raise ValueError(f"{path}: expected a mapping with a 'figures' list")
     out: dict[str, Figure] = {}

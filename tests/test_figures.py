@@ -221,3 +221,14 @@ def test_caption_refuses_unknown_or_foreign_figures():
         figures.figure_caption_html("nope")
     with pytest.raises(ValueError, match="belongs to notebook '07_docked_control', not '03_identification'"):
         figures.figure_caption_html("voice_coil_rms", notebook="03_identification")
+
+
+def test_load_figures_follows_the_file_it_reads(tmp_path):
+    """The parse is kept per text of the file: a rewritten file (even of the same size) is read anew."""
+    p = _write(tmp_path, [_entry(id="a_fig")])
+    first = figures.load_figures(p)
+    assert list(first) == ["a_fig"] and figures.load_figures(p) == first
+    first.clear()                                        # the caller's dict is its own
+    assert list(figures.load_figures(p)) == ["a_fig"]
+    _write(tmp_path, [_entry(id="b_fig")])
+    assert list(figures.load_figures(p)) == ["b_fig"]
