@@ -60,8 +60,9 @@ def invariant_subspace(H: npt.ArrayLike, part: str = "stable",
                        what: str = "Hamiltonian") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Basis ``[U1; U2]`` of the stable or anti-stable invariant subspace of ``H``.
 
-    Ordered real Schur form (:func:`scipy.linalg.schur` with
-    ``sort="lhp"``/``"rhp"``).  It does not form ``U2 U1^-1``, so callers can
+    Ordered real Schur form (:func:`scipy.linalg.schur`, selecting as its
+    ``sort="lhp"``/``"rhp"``); the eigenvalues (returned, and tested for the
+    imaginary axis) are those of that Schur form.  It does not form ``U2 U1^-1``, so callers can
     look at the conditioning of ``U1`` (the "stable subspace is not a graph"
     failure) and use either graph form ``[I; X]`` or ``[Y; I]`` (Figs. i.1,
     i.2; see :func:`subspace_graph`).
@@ -95,11 +96,29 @@ def invariant_subspace(H: npt.ArrayLike, part: str = "stable",
         raise ValueError(f"H must be square of even size, got {H.shape}")
     _check_part(part)
     n = H.shape[0] // 2
-    ev = np.linalg.eigvals(H)
+    seen = []
+
+    def select(re: float, im: float) -> bool:
+        """SciPy's "lhp" / "rhp" selection, recording what LAPACK DGEES passes it.
+
+        DGEES calls it once per eigenvalue to choose, then, when the
+        reordering succeeded, once more per eigenvalue of the reordered form.
+        """
+        seen.append(complex(re, im))
+        return re < 0.0 if part == "stable" else re >= 0.0
+
+    failure = None
+    try:   # the eigenvalues come from the Schur form itself (no separate eigenvalue solve)
+        _, Z, sdim = sla.schur(H, output="real", sort=select)
+    except np.linalg.LinAlgError as exc:    # could not reorder: say so below, after the axis test
+        failure = exc
+    # the eigenvalues of the reordered Schur form (its second pass), else a separate solve
+    ev = np.asarray(seen[H.shape[0]:], complex) if len(seen) == 2 * H.shape[0] else np.linalg.eigvals(H)
     if np.min(np.abs(ev.real)) <= AXIS_TOL * float(np.abs(ev).max()):
         raise ValueError(f"{what} has eigenvalues on the imaginary axis: no stable/anti-stable "
                          f"subspace of dimension n")
-    _, Z, sdim = sla.schur(H, output="real", sort="lhp" if part == "stable" else "rhp")
+    if failure is not None:
+        raise failure
     if sdim != n:
         raise ValueError(f"{what} has {sdim} {part} eigenvalues, expected {n}")
     return Z[:n, :n], Z[n:, :n], ev

@@ -87,3 +87,23 @@ def test_hamiltonian_closed_loop_eigenvalues_are_the_subspace_eigenvalues():
         ric.hamiltonian_closed_loop_eigenvalues(np.eye(3), np.eye(1))
     with pytest.raises(ValueError, match="X"):
         ric.hamiltonian_closed_loop_eigenvalues(H, np.eye(3))
+
+
+def test_invariant_subspace_eigenvalues_are_those_of_h():
+    """The eigenvalues read from the ordered Schur form are H's (against an independent eigenvalue solve),
+    for both parts, and the basis spans the chosen invariant subspace."""
+    from cfs_support.results import pole_distance
+
+    rng = np.random.default_rng(11)
+    A = rng.normal(size=(6, 6))
+    B = rng.normal(size=(6, 3))
+    H = _lq_hamiltonian(A, B, np.eye(6))
+    ref = np.linalg.eigvals(H)
+    for part in ("stable", "antistable"):
+        U1, U2, ev = ric.invariant_subspace(H, part)
+        assert ev.shape == (12,)
+        # a well-conditioned 12x12 problem: relative agreement to a few hundred eps
+        assert pole_distance(ev, ref) < 1e-10
+        U = np.vstack([U1, U2])
+        HU = H @ U
+        assert np.linalg.norm(HU - U @ np.linalg.lstsq(U, HU, rcond=None)[0]) < 1e-10 * np.linalg.norm(H)
