@@ -99,7 +99,7 @@ pm_noise_level = 1.0     # sensor-noise weight of the proof-mass design (see tex
 pm_max_controller_gain = 0.1   # effort weight 1/0.1 (command in m per m/s^2)
 pm_amplitudes = [0.05, 2.0, 13.0]   # N, peak voice-coil-1 chirp: small, medium, large (7.2.4)
 pm_stroke = 0.0127       # m, finite travel used with the large disturbance (assumption: +-1/2 inch)
-pm_duration = 40.96      # s, chirp record of the nonlinear experiments
+pm_duration = 40.96      # s, chirp record of the nonlinear experiments (Figs. 7.5, 7.6)
 pm_n_avg = 3             # averages of the Fig. 7.6 experiment
 # --- docking in the time domain (beyond the thesis)
 sim_t_dock = 8.0         # s, docking instant of the time-domain simulation
@@ -1163,7 +1163,7 @@ res.claim("fig_7_5.stiction_small_disturbance", bool(np.mean(small.stuck_fractio
 # friction- and noise-free reference.
 
 # %%
-fr76 = pmod.measure_proof_mass_frf(5e-3, actuator=0, n_avg=pm_n_avg, model=pm_model, rng=seed)
+fr76 = pmod.measure_proof_mass_frf(5e-3, actuator=0, duration=pm_duration, n_avg=pm_n_avg, model=pm_model, rng=seed)
 w76 = fr76.omega
 H_mod76 = model_pm.frd(w76)[:, 3, 3]
 fig, ax = plt.subplots(figsize=(7.5, 4.2))
