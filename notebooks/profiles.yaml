@@ -20,10 +20,10 @@ A_full_information:
   full: {id_w_max: 60.0, id_step: 1, id_max_nfev: 200, n_freq_mu: 1000, n_iter: 4, dscale_order: 1,
          n_coarse: 40, n_fine: 2000, n_eval: 4000}
 07_docked_control:
-  quick: {id_step: 1, id_max_nfev: 30, n_freq_mu: 40, n_iter: 2, dscale_order: 0, n_eval: 1000, alpha_stride: 4,
+  quick: {id_step: 1, id_max_nfev: 30, n_freq_mu: 30, n_iter: 2, dscale_order: 0, n_eval: 1000, alpha_stride: 4,
           pm_id_max_nfev: 6, pm_duration: 10.24, pm_n_avg: 1, sim_duration: 20.48,
           level_steps: 3, level_n_iter: 1, map_orientations_deg: [0.0, 45.0, 90.0, 135.0],
-          map_thickness: [0.9, 1.0, 1.06], map_damping: [0.25, 1.0], map_mass: [0.9, 1.1], map_levels: [2.0]}
+          map_thickness: [0.9, 1.0, 1.06], map_damping: [0.25, 1.0], map_mass: [1.0], map_levels: [2.0]}
   full: {id_step: 1, id_max_nfev: 60, n_freq_mu: 200, n_iter: 2, dscale_order: 0, n_eval: 3000, alpha_stride: 2,
          pm_id_max_nfev: 20, pm_duration: 40.96, pm_n_avg: 3, sim_duration: 40.96,
          level_steps: 5, level_n_iter: 2, map_orientations_deg: [0.0, 30.0, 60.0, 90.0, 120.0, 150.0],
