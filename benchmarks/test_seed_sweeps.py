@@ -13,12 +13,42 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 
-from test_own_data import check_hint_of_too_many_modes  # noqa: E402
+import test_own_data as own  # noqa: E402
 
-from cfs_support.truth.lumped_chain import chain_modal_test  # noqa: E402
+SEEDS = [0, 1, 2, 3]
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+@pytest.mark.parametrize("seed", SEEDS)
 def test_the_hint_of_too_many_modes_works_on_every_seed(seed):
     """tests/test_own_data.py::test_the_hint_of_too_many_modes_works (seed 0 only) on the module's four seeds."""
-    check_hint_of_too_many_modes(chain_modal_test(seed))
+    own.check_hint_of_too_many_modes(own.noisy_test(seed))
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_poly_reference_stabilisation_sees_both_members_of_the_pair_on_every_seed(seed):
+    """tests/test_own_data.py::test_poly_reference_stabilisation_sees_both_members_of_the_pair (seed 0 only)."""
+    own.check_poly_reference_sees_both_members_of_the_pair(seed)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_a_stage_at_its_evaluation_limit_is_not_converged_and_the_remedy_works_on_every_seed(seed):
+    """tests/test_own_data.py::test_a_stage_at_its_evaluation_limit_is_not_converged_and_the_remedy_works (seed 0)."""
+    own.check_evaluation_limit_is_not_converged_and_the_remedy_works(seed)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_a_missing_mode_is_far_above_the_noise_floor_and_the_remedy_works_on_every_seed(seed):
+    """tests/test_own_data.py::test_a_missing_mode_is_far_above_the_noise_floor_and_the_remedy_works (seed 0)."""
+    own.check_missing_mode_is_far_above_the_noise_floor_and_the_remedy_works(seed)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_wrong_form_warns_and_right_form_does_not_on_every_seed(seed):
+    """tests/test_own_data.py::test_wrong_form_warns_and_right_form_does_not (seed 0 only)."""
+    own.check_wrong_form_warns_and_right_form_does_not(seed)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_output_first_layout_through_an_explicit_argument_on_every_seed(seed):
+    """tests/test_own_data.py::test_output_first_layout_through_an_explicit_argument (seed 0 only)."""
+    own.check_output_first_layout_through_an_explicit_argument(seed)

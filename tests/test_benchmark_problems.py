@@ -15,6 +15,14 @@ def _relerr(a, b):
     return np.max(np.abs(np.asarray(a) - np.asarray(b)) / np.abs(np.asarray(b)))
 
 
+@pytest.fixture(scope="module")
+def thesis_run_3_2():
+    """run_benchmark("table_3_2", "thesis"): fit_thesis from Table 3.2's initial estimates, residual "none",
+    150 iterations (2 s).  Computed once for the two tests that assert on it (the single-run bounds and
+    the ensemble's unperturbed member); the tests only read it."""
+    return run_benchmark("table_3_2", "thesis")
+
+
 def test_benchmark_definitions_are_thesis_values():
     tb = thesis_benchmarks()
     assert tb["table_3_1"]["exact"]["f"] == 18.8496
@@ -75,7 +83,7 @@ def test_table_3_2_best_method_recovers_exact(reading):
         assert _relerr(got, want) < 1e-3
 
 
-def test_table_3_2_thesis_algorithm():
+def test_table_3_2_thesis_algorithm(thesis_run_3_2):
     """150 iterations: error 6.47e5 -> 1.3e3..4.4e3.  The end point is chaotic in the last bits
     (f_1 = 18.8035 / 18.8487 / 18.8453 under OpenBLAS Haswell / Sandybridge / Nehalem), so the
     bounds are those of every member of 27 measured runs (9 starts perturbed at 1e-12 under each
@@ -85,7 +93,8 @@ def test_table_3_2_thesis_algorithm():
     (then c = 0.90, 0.10, -0.24, -1.00; b2 = 0.51, -15.08; zeta = 1.13 %, 1.00 %, compare
     Table 3.2's final 0.853, 0.099, -0.206, -0.998; 0.484, -15.02; 0.011, 0.010)."""
     P = benchmark_problem("table_3_2")
-    res = fit_thesis(P["omega"], P["H"], P["initial"], residual="none", max_iter=150, progress=False)
+    res = thesis_run_3_2["result"]   # fit_thesis(P["omega"], P["H"], P["initial"], residual="none", max_iter=150)
+    assert res.n_iter == 150 and np.array_equal(thesis_run_3_2["problem"]["H"], P["H"])
     assert res.final_error < 0.01 * res.initial_error
     assert np.all(np.diff(res.history) <= 1e-9 * res.history[0])  # line minimisation never increases
     m, _ = res.model.normalized(input=0)
@@ -95,7 +104,7 @@ def test_table_3_2_thesis_algorithm():
     assert m.c[1, 0] < 0 and m.c[1, 1] < 0
 
 
-def test_table_3_2_thesis_algorithm_ensemble_median():
+def test_table_3_2_thesis_algorithm_ensemble_median(thesis_run_3_2):
     """The ensemble median is what does not depend on the kernel: over 9 starts (1 unperturbed,
     8 perturbed at 1e-12) the median f_1 is 18.8396..18.8400 under the three kernels (0.55e-3
     below exact, the members 18.80..18.85), the median b_2^(2) -17.11..-17.18.  Asserted with 5
@@ -113,7 +122,7 @@ def test_table_3_2_thesis_algorithm_ensemble_median():
     assert np.all(st["f"]["min"] <= st["f"]["median"]) and np.all(st["f"]["median"] <= st["f"]["max"])
     assert np.all(ens.relative_spread("f") > 0)                     # the members differ: a spread, not a copy
     # member 0 is the unperturbed start: the same as run_benchmark's single run
-    single = run_benchmark("table_3_2", "thesis")
+    single = thesis_run_3_2
     assert np.array_equal(ens.results[0].history, single["result"].history)
     assert out["noise_floor"] == 0.0
 def test_run_benchmark():

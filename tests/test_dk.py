@@ -52,9 +52,19 @@ def test_dfit_order0_is_weighted_log_mean():
     assert np.isclose(fit_dscale(W, d, 0, weights=wts).gain, d[10])
 
 
-@settings(max_examples=20, deadline=None)
-@given(order=st.integers(0, 4), seed=st.integers(0, 10_000))
+@pytest.mark.parametrize("order", [0, 1, 2, 3, 4])
+@settings(max_examples=2, deadline=None)
+@given(seed=st.integers(0, 10_000))
 def test_dfit_is_stable_and_minimum_phase_and_no_worse_than_constant(order, seed):
+    """Random rough D-scale data, two data sets per order (every order each run).
+
+    Issue 12: this was 20 examples over a random order (12 s, 1/3 of the module); an order-3/4 fit is a
+    24-start multi-start (0.2-1.8 s).  What a data set can break is the same at every draw: no worse
+    than constant holds by construction (the unshifted start of ``_initial_thetas`` is the constant fit,
+    and the trust-region steps never increase the cost), stability and minimum phase by the log-domain
+    parametrisation within bounds (a bound-hitting root is what the axis-margin check would refuse), so
+    two draws per order (before: ~4, and possibly none for some order) check the same properties.
+    """
     rng = np.random.default_rng(seed)
     # rough, positive "D-scale data": smooth trend times noise
     logd = np.cumsum(rng.normal(0, 0.15, W.size)) + rng.normal(0, 0.05, W.size)

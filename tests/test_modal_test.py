@@ -1,5 +1,6 @@
 """End-to-end tests of the experimenter's entry point: python -m cfs_support identify my.uff."""
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -27,8 +28,10 @@ def _three_dof(w, zeta=(0.02, 0.015, 0.01)):
     return f, z, H
 
 
-@pytest.fixture
-def uff_file(tmp_path):
+@pytest.fixture(scope="module")
+def uff_file(tmp_path_factory):
+    """The noisy 3-mode receptance test as a UFF-58 file (written once; the tests only read it)."""
+    tmp_path = tmp_path_factory.mktemp("uff")
     w = 2 * np.pi * np.linspace(1.0, 12.0, 441)
     f, z, H = _three_dof(w)
     rng = np.random.default_rng(3)
@@ -38,11 +41,30 @@ def uff_file(tmp_path):
     return p, f, z
 
 
-def test_cli_identify_writes_model_diagram_report_and_overlays(uff_file, tmp_path):
-    path, f, z = uff_file
-    out = tmp_path / "out"
-    code = main(["identify", str(path), "--out", str(out)])
-    assert code == 0
+@pytest.fixture(scope="module")
+def dash_m_run(uff_file, tmp_path_factory):
+    """``python -m cfs_support identify my.uff --out DIR`` in a subprocess (the entry point's ``main``, run once).
+
+    Issue 12: the identification, its report and its figures were computed twice, once in-process by
+    ``main([...])`` and once by this subprocess; both tests now assert on the subprocess's run (its exit
+    status is ``main``'s return value).  ``main`` itself still runs in-process in test_cli_modes_and_band
+    and test_cli_bad_input_exit_status.  The OpenBLAS kernel under test is passed on.
+    """
+    path, _, _ = uff_file
+    out = tmp_path_factory.mktemp("dash_m") / "m"
+    env = {"PYTHONPATH": str(ROOT), "OPENBLAS_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
+    if "OPENBLAS_CORETYPE" in os.environ:
+        env["OPENBLAS_CORETYPE"] = os.environ["OPENBLAS_CORETYPE"]
+    proc = subprocess.run([sys.executable, "-m", "cfs_support", "identify", str(path), "--out", str(out)],
+                          capture_output=True, text=True, cwd=ROOT, env=env)
+    return proc, out
+
+
+def test_cli_identify_writes_model_diagram_report_and_overlays(uff_file, dash_m_run):
+    _, f, z = uff_file
+    proc, out = dash_m_run
+    code = proc.returncode                     # main(["identify", path, "--out", out])'s return value
+    assert code == 0, proc.stderr
     for name in ("modal_model.uff", "modal_model.json", "stabilisation.png", "stabilisation.svg",
                  "fit_report.txt", "fit_report.json", "frf_overlay.png"):
         assert (out / name).stat().st_size > 0, name
@@ -81,13 +103,8 @@ def test_cli_bad_input_exit_status(tmp_path, capsys):
     assert "does not exist" in capsys.readouterr().err
 
 
-def test_python_dash_m_runs(uff_file, tmp_path):
-    path, _, _ = uff_file
-    out = tmp_path / "m"
-    proc = subprocess.run([sys.executable, "-m", "cfs_support", "identify", str(path), "--out", str(out)],
-                          capture_output=True, text=True, cwd=ROOT, env={"PYTHONPATH": str(ROOT),
-                                                                         "OPENBLAS_NUM_THREADS": "1",
-                                                                         "MPLBACKEND": "Agg"})
+def test_python_dash_m_runs(dash_m_run):
+    proc, out = dash_m_run
     assert proc.returncode == 0, proc.stderr
     assert "converged" in proc.stdout and (out / "fit_report.json").exists()
 

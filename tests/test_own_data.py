@@ -7,7 +7,13 @@ frequencies rtol 1e-3, damping rtol 2e-2, MAC >= 0.995 for the mode shapes and t
 They are what the data determine: the least-squares optimum started from the truth meets them with
 margin on every seed (worst seen over 8 seeds: f 2.4e-5, zeta 4.2e-3, MAC 0.9995), so a failure here is
 a failure of the automatic path, not of the data.
+
+The accuracy test runs on the four noise seeds; every other test on noisy data runs on seed 0, its four-seed
+sweep is benchmarks/test_seed_sweeps.py (issue 12: the sweeps were 60 % of this module's CPU time).  The data
+of each seed and their default 6-mode fit are computed once (``noisy_test``, ``default_fit``) and shared by the
+tests that assert on them: every test still runs its own other fits.
 """
+import functools
 import warnings
 
 import numpy as np
@@ -32,13 +38,22 @@ def _errors(model, system):
     return fe, ze, mc, mb
 
 
-@pytest.fixture(scope="module", params=[0, 1, 2, 3])
-def noisy(request):
-    return chain_modal_test(request.param)
+@functools.cache
+def noisy_test(seed):
+    """The noisy modal test of one seed (computed once; the tests only read it)."""
+    return chain_modal_test(seed)
 
 
-def test_defaults_identify_close_pairs_on_noisy_h1_data(noisy):
-    r = fit_modal(noisy.omega, noisy.H, 6, form="receptance", progress=False)
+@functools.cache
+def default_fit(seed):
+    """The default automatic 6-mode receptance fit of ``noisy_test(seed)`` (computed once; only read)."""
+    t = noisy_test(seed)
+    return fit_modal(t.omega, t.H, 6, form="receptance", progress=False)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_defaults_identify_close_pairs_on_noisy_h1_data(seed):
+    noisy, r = noisy_test(seed), default_fit(seed)
     fe, ze, mc, mb = _errors(r.model, noisy.system)
     assert fe <= 1e-3 and ze <= 2e-2, (fe, ze)
     assert mc >= 0.995 and mb >= 0.995, (mc, mb)
@@ -57,7 +72,14 @@ def test_defaults_at_wider_separations(separation):
     assert r.converged and fe <= 1e-3 and ze <= 2e-2 and mc >= 0.995 and mb >= 0.995, (fe, ze, mc, mb)
 
 
-def test_poly_reference_stabilisation_sees_both_members_of_the_pair(noisy):
+def test_poly_reference_stabilisation_sees_both_members_of_the_pair():
+    """Seed 0; the four-seed sweep is benchmarks/test_seed_sweeps.py."""
+    check_poly_reference_sees_both_members_of_the_pair(0)
+
+
+def check_poly_reference_sees_both_members_of_the_pair(seed):
+    """The scalar LSCF merges the closest pair; the default poly-reference LSCF sees both members."""
+    noisy = noisy_test(seed)
     lscf = stabilisation(noisy.omega, noisy.H, 6, method="lscf")
     auto = stabilisation(noisy.omega, noisy.H, 6)
     assert lscf["n_stable"] < 6                      # the scalar denominator merges the closest pair
@@ -67,9 +89,15 @@ def test_poly_reference_stabilisation_sees_both_members_of_the_pair(noisy):
         assert np.min(np.abs(f_st - f_true)) < 0.25 * np.diff(noisy.system.f[4:])[0]
 
 
-def test_exact_data_stay_exact():
+@functools.cache
+def exact_test():
+    """Noise-free data of seed 0 and their 6-mode receptance fit (computed once; only read)."""
     t = chain_modal_test(0, noise=0.0, n_realizations=2)
-    r = fit_modal(t.omega, t.H_exact, 6, form="receptance", progress=False)
+    return t, fit_modal(t.omega, t.H_exact, 6, form="receptance", progress=False)
+
+
+def test_exact_data_stay_exact():
+    t, r = exact_test()
     m = r.model.sorted()
     # exact data: the fit stops at round-off; the closest pair's parameters are conditioned by
     # 1 / separation ~ 20 relative to the others, hence 1e-10 rather than 1e-14
@@ -79,7 +107,14 @@ def test_exact_data_stay_exact():
     assert r.converged
 
 
-def test_a_stage_at_its_evaluation_limit_is_not_converged_and_the_remedy_works(noisy):
+def test_a_stage_at_its_evaluation_limit_is_not_converged_and_the_remedy_works():
+    """Seed 0; the four-seed sweep is benchmarks/test_seed_sweeps.py."""
+    check_evaluation_limit_is_not_converged_and_the_remedy_works(0)
+
+
+def check_evaluation_limit_is_not_converged_and_the_remedy_works(seed):
+    """A stage stopped at max_nfev is reported NOT converged, with a remedy that works."""
+    noisy = noisy_test(seed)
     r = fit_modal(noisy.omega, noisy.H, 6, form="receptance", max_nfev=2, progress=False)
     assert not r.converged
     assert "NOT converged" in r.report()
@@ -94,12 +129,19 @@ def test_a_stage_at_its_evaluation_limit_is_not_converged_and_the_remedy_works(n
     assert r2.converged, r2.message
 
 
-def test_a_missing_mode_is_far_above_the_noise_floor_and_the_remedy_works(noisy):
+def test_a_missing_mode_is_far_above_the_noise_floor_and_the_remedy_works():
+    """Seed 0; the four-seed sweep is benchmarks/test_seed_sweeps.py."""
+    check_missing_mode_is_far_above_the_noise_floor_and_the_remedy_works(0)
+
+
+def check_missing_mode_is_far_above_the_noise_floor_and_the_remedy_works(seed):
+    """A 5-mode fit of 6-mode data is far above the noise floor and says n_modes=6, which converges."""
+    noisy = noisy_test(seed)
     r = fit_modal(noisy.omega, noisy.H, 5, form="receptance", allow_unstable=True, progress=False)
     assert not r.converged
     assert r.info["noise_ratio"] > 20
     assert "times the noise floor" in r.message and "n_modes=6" in r.message
-    r6 = fit_modal(noisy.omega, noisy.H, 6, form="receptance", progress=False)
+    r6 = default_fit(seed)                       # the remedy: the default 6-mode fit
     assert r6.converged
 
 
@@ -109,7 +151,7 @@ def test_the_hint_of_too_many_modes_works():
     The 9-mode fit is the suite's most expensive (7 s a seed, under each of three BLAS kernels) and what it
     checks -- the hint leads to a start that fits -- is not a statistical property of the noise.
     """
-    check_hint_of_too_many_modes(chain_modal_test(0))
+    check_hint_of_too_many_modes(noisy_test(0))
 
 
 def check_hint_of_too_many_modes(noisy):
@@ -122,7 +164,14 @@ def check_hint_of_too_many_modes(noisy):
     assert r.model.n_modes == 9 and isinstance(r.converged, bool)
 
 
-def test_wrong_form_warns_and_right_form_does_not(noisy):
+def test_wrong_form_warns_and_right_form_does_not():
+    """Seed 0; the four-seed sweep is benchmarks/test_seed_sweeps.py."""
+    check_wrong_form_warns_and_right_form_does_not(0)
+
+
+def check_wrong_form_warns_and_right_form_does_not(seed):
+    """initial_estimates warns (naming the right form) when the data do not fit the form given."""
+    noisy = noisy_test(seed)
     with pytest.warns(FormMismatchWarning, match="pass form='receptance'"):
         initial_estimates(noisy.omega, noisy.H, 6)              # default form: inertance
     with pytest.warns(FormMismatchWarning, match="pass form='receptance'"):
@@ -148,18 +197,24 @@ def test_form_aliases():
     assert m.form == "receptance"
     with pytest.raises(ValueError, match="accelerance.*compliance"):
         canonical_form("impedance")
-    t = chain_modal_test(0, noise=0.0, n_realizations=2)
+    t, b = exact_test()                          # b: the same data fitted with form="receptance"
     a = fit_modal(t.omega, t.H_exact, 6, form="dynamic flexibility", progress=False)
-    b = fit_modal(t.omega, t.H_exact, 6, form="receptance", progress=False)
     assert a.model.form == "receptance" and np.array_equal(a.model.f, b.model.f)
 
 
-def test_output_first_layout_through_an_explicit_argument(noisy):
+def test_output_first_layout_through_an_explicit_argument():
+    """Seed 0; the four-seed sweep is benchmarks/test_seed_sweeps.py."""
+    check_output_first_layout_through_an_explicit_argument(0)
+
+
+def check_output_first_layout_through_an_explicit_argument(seed):
+    """Output-first FRF arrays are refused with the layout to pass, and with it fit like the default."""
+    noisy = noisy_test(seed)
     Hy = np.transpose(noisy.H, (1, 0, 2))                      # (n_out, n_freq, n_in)
     with pytest.raises(ValueError, match="pass layout='ny,nf,nu'"):
         fit_modal(noisy.omega, Hy, 6, form="receptance", progress=False)
     a = fit_modal(noisy.omega, Hy, 6, form="receptance", layout="ny,nf,nu", progress=False)
-    b = fit_modal(noisy.omega, noisy.H, 6, form="receptance", progress=False)
+    b = default_fit(seed)                        # the same data in the default layout
     assert np.array_equal(a.model.f, b.model.f)
 
 
