@@ -49,6 +49,7 @@ The captions here are plain cell outputs instead, numbered from the data file.
 """
 from __future__ import annotations
 
+import functools
 import html
 import re
 from dataclasses import dataclass
@@ -326,4 +327,10 @@ def quote_in_text(quote: str, text: str) -> bool:
     bool
     """
     q = normalise_thesis_text(quote)
-    return bool(q) and q in normalise_thesis_text(text)
+    return bool(q) and q in (_normalised_text(text) if isinstance(text, str) else normalise_thesis_text(text))
+
+
+@functools.lru_cache(maxsize=4)
+def _normalised_text(text: str) -> str:
+    """:func:`normalise_thesis_text` of a text searched for many quotes (the thesis: 340 kB), computed once."""
+    return normalise_thesis_text(text)

@@ -17,10 +17,30 @@ def _second_order(w0, zeta):
     return control.ss(control.tf([1.0], [1.0, 2 * zeta * w0, w0 ** 2]))
 
 
+def _second_order_frd(w, *modes):
+    """FRD (nf, 1, 1) of the sum of ``1 / (s^2 + 2 zeta w0 s + w0^2)`` over ``modes = (w0, zeta), ...``
+    at ``s = j w``: the closed form of ``frd(parallel(_second_order(w0, zeta), ...), w)``
+    (test_second_order_frd_is_the_state_space_frd), without a state-space evaluation per frequency
+    (issue 12: 2.3 s of CPU on these 160 000-point grids)."""
+    H = sum(1.0 / (w0 ** 2 - w ** 2 + 2j * zeta * w0 * w) for w0, zeta in modes)
+    return H[:, None, None]
+
+
+def test_second_order_frd_is_the_state_space_frd():
+    w = np.linspace(3.0, 25.0, 301)
+    for modes in (((5.0, 0.01), (20.0, 0.02)), ((5.0, 0.1), (20.0, 0.02)), ((5.0, 0.01),)):
+        sys = _second_order(*modes[0])
+        for m in modes[1:]:
+            sys = control.parallel(sys, _second_order(*m))
+        # both are backward-stable evaluations of the same rational function; the relative error is
+        # eps times the cancellation between the two modes (|H| spans 4e3 on this grid): measured 2.3e-14
+        np.testing.assert_allclose(_second_order_frd(w, *modes), frd(sys, w), rtol=1e-11)
+
+
 def test_peak_reduction_known_ratio():
     w = np.linspace(3.0, 25.0, 60001)
-    op = frd(control.parallel(_second_order(5.0, 0.01), _second_order(20.0, 0.02)), w)
-    cl = frd(control.parallel(_second_order(5.0, 0.1), _second_order(20.0, 0.02)), w)
+    op = _second_order_frd(w, (5.0, 0.01), (20.0, 0.02))
+    cl = _second_order_frd(w, (5.0, 0.1), (20.0, 0.02))
     r = ev.peak_reduction(w, op[:, 0, 0], cl[:, 0, 0], [5.0, 20.0], halfwidth=0.1)
     exact = 0.1 * np.sqrt(1 - 0.1 ** 2) / (0.01 * np.sqrt(1 - 0.01 ** 2))
     assert r.ratio[0] == pytest.approx(exact, rel=2e-3)    # ~9.95:1 (other mode's tail)
@@ -34,7 +54,7 @@ def test_peak_reduction_known_ratio():
     assert r.max_amplification > 1
     # isolated mode: exact to grid resolution
     w1 = np.linspace(4.0, 6.0, 20001)
-    r1 = ev.peak_reduction(w1, frd(_second_order(5, 0.01), w1), frd(_second_order(5, 0.1), w1), [5])
+    r1 = ev.peak_reduction(w1, _second_order_frd(w1, (5.0, 0.01)), _second_order_frd(w1, (5.0, 0.1)), [5])
     assert r1.ratio[0] == pytest.approx(exact, rel=1e-5)
     assert r1.ratio_db[0] == pytest.approx(20 * np.log10(exact), rel=1e-5)
     # MIMO rms sum: two identical channels give the same ratio

@@ -21,6 +21,7 @@
 from __future__ import annotations
 
 import ast
+import functools
 import os
 import re
 from pathlib import Path
@@ -174,10 +175,16 @@ def test_the_caption_check_sees_a_missing_caption():
     assert figure_captions(src) == [(3, "x"), (6, None), (7, None)]
 
 
+@functools.cache
+def _notebook_claim_patterns(stem: str) -> tuple[set[str], list[re.Pattern]]:
+    """source_claim_patterns of one notebook source, parsed once for all of its figures (only read)."""
+    return source_claim_patterns((SRC / f"{stem}.py").read_text(encoding="utf-8"))
+
+
 @pytest.mark.parametrize("fid", list(FIGS))
 def test_caption_claims_are_recorded_by_the_notebook(fid):
     f = FIGS[fid]
-    literals, templates = source_claim_patterns((SRC / f"{f.notebook}.py").read_text(encoding="utf-8"))
+    literals, templates = _notebook_claim_patterns(f.notebook)
     unknown = [c for c in f.claims if c not in literals and not any(t.match(c) for t in templates)]
     assert not unknown, f"figure {fid}: claims not recorded by {f.notebook}: {unknown}"
 

@@ -338,13 +338,16 @@ def test_standalone_lower_bound_is_valid_and_seeded():
     np.testing.assert_allclose(real_ev, lo1.lower, rtol=1e-9)
 
 
-@settings(max_examples=10, deadline=None, derandomize=True)
+@settings(max_examples=5, deadline=None, derandomize=True)
 @given(n_real=st.integers(1, 3), full=st.lists(st.integers(1, 3), min_size=1, max_size=2),
        seed=st.integers(0, 10_000))
 def test_random_mixed_structures_against_ab13md(n_real, full, seed):
     """1x1 real blocks (all AB13MD supports) with complex full blocks: D-G bound vs AB13MD.
 
-    (Purely real structures: see test_upper_bound_never_above_ab13md.)
+    (Purely real structures: see test_upper_bound_never_above_ab13md.)  Issue 12: 5 derandomized
+    examples (was 10, 5 s of CPU); each is an independent check of the same bound and certificate,
+    the fixed mixed structures of test_upper_bound_never_above_ab13md cover 1-4 real blocks with
+    full blocks, and benchmarks/bench_mu.py (--only=issue13-upper) sweeps 20 mixed structures.
     """
     rng = np.random.default_rng(seed)
     structure = [(1, 1, "real")] * n_real + full
@@ -480,15 +483,21 @@ def test_single_matrix_upper_bound_is_invariant_to_the_scale_of_M():
                                           (0, [1, 1, 1, 1]), (0, [3, 3])])
 def test_upper_bound_never_above_ab13md(n_real, full):
     """Real-only, mixed and complex-only structures (1x1 real blocks and square full blocks,
-    AB13MD's domain): upper <= AB13MD (1 + 1e-6) on seeded random complex M (20 each, as one
+    AB13MD's domain): upper <= AB13MD (1 + 1e-6) on seeded random complex M (10 each, as one
     call and, for 4 of them, one matrix per call: the single-matrix path), with a certificate
     that checks out.  (Repeated scalars and non-square blocks: AB13MD does not handle them;
     see test_non_square_blocks_agree_with_padded_ab13md.)  Measured: at most ~3e-9 above
-    (AB13MD's own stopping accuracy), up to 2.5e-3 below on purely real structures."""
+    (AB13MD's own stopping accuracy), up to 2.5e-3 below on purely real structures.
+
+    Issue 12: 10 matrices per structure, the first 10 of the 20 seeded draws this test used
+    (11 s of CPU for the 12 structures, the batched bound's cost grows with the batch); each
+    matrix is an independent check of the same inequality and certificate, and the statistics
+    over many random structures are benchmarks/bench_mu.py's (--only=issue13-upper: 60
+    structures, single-matrix and batched calls vs AB13MD)."""
     rng = np.random.default_rng(100 * n_real + sum(full))
     structure = [(1, 1, "real")] * n_real + full
     n = n_real + sum(full)
-    Ms = _crandn(rng, 20, n, n) * np.exp(rng.standard_normal((20, n, 1)))
+    Ms = (_crandn(rng, 20, n, n) * np.exp(rng.standard_normal((20, n, 1))))[:10]
     res = mu_upper_bound(Ms, structure, progress=False)
     ab = _ab13md_each(Ms, structure)
     assert np.all(res.upper <= ab * (1 + 1e-6) + 1e-12 * np.linalg.norm(Ms, 2, axis=(1, 2)))

@@ -15,6 +15,7 @@ and each failure names the file, the line and the name.
 from __future__ import annotations
 
 import ast
+import functools
 import importlib
 import inspect
 from pathlib import Path
@@ -24,6 +25,13 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 PKG = ROOT / "cfs_support"
 MODULE_FILES = sorted(p for p in PKG.rglob("*.py") if "__pycache__" not in p.parts)
+
+
+@functools.cache
+def _tree(source: str) -> ast.Module:
+    """The AST of a source text, parsed once per text (each file is read by two checks; the trees are only
+    walked, never changed)."""
+    return ast.parse(source)
 
 
 def _module_name(path: Path) -> str:
@@ -47,7 +55,7 @@ def _resolve(node: ast.ImportFrom, importer: str, is_package: bool) -> str:
 
 def _private_imports(path: Path) -> list[str]:
     importer = _module_name(path)
-    tree = ast.parse(path.read_text())
+    tree = _tree(path.read_text())
     bad = []
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom):
@@ -63,7 +71,7 @@ def _private_imports(path: Path) -> list[str]:
 def _attribute_privates(path: Path) -> list[str]:
     """``import cfs_support.x as m`` / ``from . import x`` then ``m._name``."""
     importer = _module_name(path)
-    tree = ast.parse(path.read_text())
+    tree = _tree(path.read_text())
     aliases = {}
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom):
@@ -160,7 +168,7 @@ def test_public_signatures_carry_type_hints(name):
 
 
 def _imports_from_cfs_support(path: Path) -> list[tuple[str, str, int]]:
-    tree = ast.parse(path.read_text())
+    tree = _tree(path.read_text())
     out = []
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("cfs_support"):
@@ -189,7 +197,7 @@ def test_every_name_a_notebook_imports_is_public(path):
         if name not in getattr(mod, "__all__", ()):
             bad.append(f"line {line}: {module}.{name} is not in {module}.__all__")
     # module aliases: ``from cfs_support import identification as idf`` then ``idf.fit_modal``
-    tree = ast.parse(path.read_text())
+    tree = _tree(path.read_text())
     aliases = {}
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("cfs_support"):

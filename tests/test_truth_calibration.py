@@ -1,5 +1,6 @@
 """Tests of cfs_support.truth.calibration: declared targets, evaluation, fit (issue 14)."""
 import copy
+import functools
 import re
 
 import numpy as np
@@ -57,11 +58,18 @@ def test_calibration_checks_name_the_claims_that_score_targets(targets):
     assert not any(o.matches_claim(c) for c in checks for o in targets.outcomes)
 
 
+@functools.cache
+def _declared_targets() -> dict:
+    """The committed targets file as parsed YAML, read once (each test mutates its own deep copy)."""
+    return yaml.safe_load(cal.TARGETS_FILE.read_text())
+
+
 def _write_with(tmp_path, mutate):
-    data = yaml.safe_load(cal.TARGETS_FILE.read_text())
+    data = copy.deepcopy(_declared_targets())
     mutate(data)
     p = tmp_path / "targets.yaml"
-    p.write_text(yaml.safe_dump(data))
+    # libyaml's emitter where PyYAML has it (the same YAML as safe_dump's, in a third of the time)
+    p.write_text(yaml.dump(data, Dumper=getattr(yaml, "CSafeDumper", yaml.SafeDumper)))
     return p
 
 
