@@ -321,12 +321,18 @@ def fit_dscale(omega: ArrayLike, d: ArrayLike, order: int, *, weights: ArrayLike
         k0 = float(np.sum(wt * logd) / wt.sum())
         theta = np.array([k0])
     else:
+        last = {}  # the Jacobian computed with the last residual: least_squares asks for it at that point
+
         def fun(th):
-            v, _ = _logmag_and_jac(th, w2, order)
+            v, J = _logmag_and_jac(th, w2, order)
+            last["theta"], last["J"] = np.array(th, copy=True), J
             return sw * (v - logd)
 
         def jac(th):
-            _, J = _logmag_and_jac(th, w2, order)
+            if "theta" in last and np.array_equal(th, last["theta"]):
+                J = last["J"]
+            else:
+                _, J = _logmag_and_jac(th, w2, order)
             return sw[:, None] * J
 
         margin = 6.0 if corner_range is None else float(np.log(corner_range))
