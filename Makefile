@@ -79,8 +79,8 @@ lint: $(STAMP)
 #   unit       every unit test, under the machine's own OpenBLAS kernel
 #   unit-$(KERNEL_A), unit-$(KERNEL_B)
 #              the unit tests under the two other kernels: every test module except the kernel-free ones
-#              (KERNEL_FREE_TESTS: layout, imports, caching, page generation, parallel-map plumbing,
-#              figures, validation and file formats -- no floating-point linear algebra, so nothing
+#              (KERNEL_FREE_TESTS: layout, imports, caching, page generation, parallel-map and runner plumbing,
+#              figure captions, plotting, validation and file formats -- no floating-point linear algebra, so nothing
 #              a BLAS kernel can change); a new test module runs under all three kernels unless listed.
 #              These two run at the lowest priority (nice 19): they take the CPU the others leave
 #              (while a notebook worker waits for its last chapter, during the book build and the
@@ -88,7 +88,7 @@ lint: $(STAMP)
 # Logs: $(LOGS)/<run>.log.  The exit status is non-zero if ruff or any run failed.
 KERNEL_FREE_TESTS := test_package_layout.py test_hard_wall.py test_pipeline.py test_pages.py test_cache.py \
   test_determinism.py test_nofigures.py test_plotting.py test_sweep.py test_results.py test_uff.py \
-  test_validation.py test_truth_parameters.py test_warm_bytecode.py
+  test_validation.py test_truth_parameters.py test_warm_bytecode.py test_figures.py test_runner.py
 KERNEL_IGNORE := $(foreach t,$(KERNEL_FREE_TESTS),--ignore=tests/$(t))
 PYTEST := $(PY) -m pytest -q -p no:cacheprovider
 RUNS := unit unit-$(KERNEL_A) unit-$(KERNEL_B) pipeline
