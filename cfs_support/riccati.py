@@ -37,6 +37,7 @@ __all__ = [
     "AXIS_TOL",
     "GRAPH_COND",
     "invariant_subspace",
+    "schur_eigenvalues",
     "subspace_graph",
     "riccati_from_hamiltonian",
     "psd_test",
@@ -60,12 +61,13 @@ def invariant_subspace(H: npt.ArrayLike, part: str = "stable",
                        what: str = "Hamiltonian") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Basis ``[U1; U2]`` of the stable or anti-stable invariant subspace of ``H``.
 
-    Ordered real Schur form (:func:`scipy.linalg.schur`, selecting as its
+    Ordered real Schur form (:func:`scipy.linalg.schur` with
     ``sort="lhp"``/``"rhp"``); the eigenvalues (returned, and tested for the
-    imaginary axis) are those of that Schur form.  It does not form ``U2 U1^-1``, so callers can
-    look at the conditioning of ``U1`` (the "stable subspace is not a graph"
-    failure) and use either graph form ``[I; X]`` or ``[Y; I]`` (Figs. i.1,
-    i.2; see :func:`subspace_graph`).
+    imaginary axis) are read from that Schur form (:func:`schur_eigenvalues`).
+    It does not form ``U2 U1^-1``, so callers can look at the conditioning of
+    ``U1`` (the "stable subspace is not a graph" failure) and use either
+    graph form ``[I; X]`` or ``[Y; I]`` (Figs. i.1, i.2; see
+    :func:`subspace_graph`).
 
     Parameters
     ----------
@@ -96,24 +98,12 @@ def invariant_subspace(H: npt.ArrayLike, part: str = "stable",
         raise ValueError(f"H must be square of even size, got {H.shape}")
     _check_part(part)
     n = H.shape[0] // 2
-    seen = []
-
-    def select(re: float, im: float) -> bool:
-        """SciPy's "lhp" / "rhp" selection, recording what LAPACK DGEES passes it.
-
-        DGEES calls it once per eigenvalue to choose, then, when the
-        reordering succeeded, once more per eigenvalue of the reordered form.
-        """
-        seen.append(complex(re, im))
-        return re < 0.0 if part == "stable" else re >= 0.0
-
     failure = None
-    try:   # the eigenvalues come from the Schur form itself (no separate eigenvalue solve)
-        _, Z, sdim = sla.schur(H, output="real", sort=select)
-    except np.linalg.LinAlgError as exc:    # could not reorder: say so below, after the axis test
-        failure = exc
-    # the eigenvalues of the reordered Schur form (its second pass), else a separate solve
-    ev = np.asarray(seen[H.shape[0]:], complex) if len(seen) == 2 * H.shape[0] else np.linalg.eigvals(H)
+    try:
+        T, Z, sdim = sla.schur(H, output="real", sort="lhp" if part == "stable" else "rhp")
+        ev = schur_eigenvalues(T)   # from the Schur form itself: no second eigenvalue solve
+    except np.linalg.LinAlgError as exc:    # could not reorder: say why below, after the axis test
+        failure, ev = exc, np.linalg.eigvals(H)
     if np.min(np.abs(ev.real)) <= AXIS_TOL * float(np.abs(ev).max()):
         raise ValueError(f"{what} has eigenvalues on the imaginary axis: no stable/anti-stable "
                          f"subspace of dimension n")
@@ -122,6 +112,48 @@ def invariant_subspace(H: npt.ArrayLike, part: str = "stable",
     if sdim != n:
         raise ValueError(f"{what} has {sdim} {part} eigenvalues, expected {n}")
     return Z[:n, :n], Z[n:, :n], ev
+
+
+def schur_eigenvalues(T: npt.ArrayLike) -> np.ndarray:
+    """Eigenvalues of a real Schur form, read from its diagonal blocks.
+
+    A real Schur form (:func:`scipy.linalg.schur` with ``output="real"``) is
+    quasi upper triangular: a 1x1 diagonal block is a real eigenvalue, a 2x2
+    block ``[[a, b], [c, d]]`` (non-zero ``c`` below the diagonal) a complex
+    pair ``(a + d)/2 +- i sqrt(-((a - d)/2)^2 - b c)``.  Reading them costs
+    O(n) instead of the O(n^3) of a second eigenvalue solve of the original
+    matrix (measured: about a third of a 120x120 Hamiltonian's
+    :func:`invariant_subspace`).
+
+    Parameters
+    ----------
+    T : array_like, shape (n, n)
+        Real quasi upper triangular matrix.
+
+    Returns
+    -------
+    ndarray of complex, shape (n,)
+        Its eigenvalues, in the order of the diagonal.
+
+    Raises
+    ------
+    ValueError
+        ``T`` not square, or two consecutive non-zero subdiagonal entries
+        (not a quasi-triangular form).
+    """
+    T = as_finite_matrix(T, "T")
+    if T.shape[0] != T.shape[1]:
+        raise ValueError(f"T must be square, got {T.shape}")
+    ev = np.diag(T).astype(complex)
+    k = np.flatnonzero(np.diag(T, -1) != 0.0)        # a 2x2 block in rows/columns k, k+1
+    if np.any(np.diff(k) == 1):
+        raise ValueError("T is not quasi upper triangular (two consecutive non-zero subdiagonal entries)")
+    a, d, b, c = T[k, k], T[k + 1, k + 1], T[k, k + 1], T[k + 1, k]
+    mean, disc = 0.5 * (a + d), (0.5 * (a - d)) ** 2 + b * c
+    root = np.sqrt(np.abs(disc))
+    ev[k] = np.where(disc < 0.0, mean + 1j * root, mean + root)
+    ev[k + 1] = np.where(disc < 0.0, mean - 1j * root, mean - root)
+    return ev
 
 
 def subspace_graph(U_top: npt.ArrayLike, U_bot: npt.ArrayLike, what: str = "Riccati solution") -> np.ndarray:

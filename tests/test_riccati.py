@@ -107,3 +107,29 @@ def test_invariant_subspace_eigenvalues_are_those_of_h():
         U = np.vstack([U1, U2])
         HU = H @ U
         assert np.linalg.norm(HU - U @ np.linalg.lstsq(U, HU, rcond=None)[0]) < 1e-10 * np.linalg.norm(H)
+
+
+def test_schur_eigenvalues_read_from_the_blocks_are_an_independent_solves():
+    """Real and complex eigenvalues read from the 1x1 / 2x2 blocks of a real Schur form agree with numpy's
+    solve of the original matrix (relative to its norm: a backward-stable solve of a random 9x9, a few hundred
+    eps), in the order of the diagonal; a matrix that is not quasi triangular is refused."""
+    import scipy.linalg as sla
+
+    from cfs_support.results import pole_distance
+
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        A = rng.normal(size=(9, 9))
+        T, _ = sla.schur(A, output="real")
+        ev = ric.schur_eigenvalues(T)
+        assert np.any(ev.imag != 0) and np.any(ev.imag == 0)
+        assert pole_distance(ev, np.linalg.eigvals(A)) < 1e-12 * np.linalg.norm(A)
+        k = np.flatnonzero(np.diag(T, -1))
+        single = np.ones(9, bool)
+        single[k] = single[k + 1] = False
+        assert np.array_equal(ev[single], np.diag(T)[single].astype(complex))   # a 1x1 block is its eigenvalue
+        assert np.all(ev[k].imag > 0) and np.array_equal(ev[k + 1], np.conj(ev[k]))   # a 2x2 block: a pair
+    with pytest.raises(ValueError, match="square"):
+        ric.schur_eigenvalues(np.ones((2, 3)))
+    with pytest.raises(ValueError, match="quasi upper triangular"):
+        ric.schur_eigenvalues(np.tril(np.ones((3, 3))))
