@@ -338,3 +338,64 @@ def test_exact_modal_weights_are_inverse_modal_masses_in_the_gauge():
         exact_modal_weights(M, K, gauge_dof=2)
     with pytest.raises(ValueError, match="zero modal mass"):
         inverse_modal_masses(np.zeros((2, 1)), M)
+
+
+def _hanging_bending_torsion(added, weight):
+    """A hanging structure like the CFS (5.5.1): a lateral chain (x1..x3) and a torsion chain
+    (theta1..theta3) from the ceiling, decoupled; each bay's lateral stiffness is elastic plus
+    the tension ``g/L`` times the mass hanging below it, its twist stiffness elastic plus
+    ``g R^2/L`` times that mass.  ``added`` is a point mass at x3 (no polar inertia); with
+    ``weight`` its weight also hangs from every bay (the truth's ``gravity_stiffening``)."""
+    m, J = np.array([1.0, 0.8, 0.6]), np.array([0.05, 0.04, 0.03])
+    g_L, R2 = 2.0, 0.005
+    hang = np.cumsum(m[::-1])[::-1] + (added if weight else 0.0)
+
+    def chain(kb):
+        K = np.diag(kb + np.append(kb[1:], 0.0))
+        return K - np.diag(kb[1:], 1) - np.diag(kb[1:], -1)
+    K = sla.block_diag(chain(np.array([1.0, 1.5, 1.0]) + g_L * hang),
+                       chain(np.array([0.1, 0.12, 0.1]) + g_L * R2 * hang))
+    return sla.block_diag(np.diag(m + [0.0, 0.0, added]), np.diag(J)), K
+
+
+def test_a_weight_that_stiffens_the_structure_is_refused_by_the_mass_lft():
+    """Why the CFS alpha fit of 05b fails since the truth hangs the test mass's weight from the
+    bays (diagnosis in the commit message).  Fig. 5.1's LFT is a pure mass: it can only lower
+    frequencies and moves only modes the mass loads.  An off-centre force excites both chains
+    of :func:`_hanging_bending_torsion`; 0.3 at x3.  As a pure mass: the three loaded (lateral)
+    weights 1/s^2 are recovered (measured rel. error 1.5e-15) and the fit converges.  With its
+    weight in the tensions the torsion modes, which the mass does not load, rise by 1.2-1.3 %
+    (damping 0.4-1.6 %), the first lateral one falls 5.6 % instead of 12.3 % and the others
+    rise 2.6 and 6.6 % (gravity-dominated): the fit must not say converged,
+    from the start at the true modified frequencies (measured error 0.78 of the unmodified
+    model's) nor from the true weights (0.95).  (The lateral chain alone is 'explained' with a
+    negative weight.)"""
+    M0, K0 = _hanging_bending_torsion(0.0, False)
+    lam, phi = sla.eigh(K0, M0)
+    gauge = np.array([1.3, 0.7, 2.1, 0.9, 1.6, 0.5])
+    Bf = np.zeros((6, 1))
+    Bf[2, 0], Bf[5, 0] = 1.0, 0.1                      # force at x3 with a 0.1 arm
+    f = np.sqrt(lam)
+    base = ModalModel(f=f, zeta=0.005 * f, c=phi * gauge, b=(phi / gauge).T @ Bf)
+    a_true = 1 / gauge ** 2
+
+    def accelerance(M, K):
+        return _accelerance(M, 0.01 * K, K, W) @ Bf
+    assert np.max(np.abs(base.frd(W) - accelerance(M0, K0))) < 1e-10 * np.max(np.abs(accelerance(M0, K0)))
+    for weight in (False, True):
+        M1, K1 = _hanging_bending_torsion(0.3, weight)
+        f1 = np.sqrt(sla.eigh(K1, M1)[0])
+        Hm = accelerance(M1, K1)
+        if not weight:
+            res = identify_modal_weights(base, W, Hm, base.c[[2]], 0.3, f_modified=f1, progress=False)
+            assert res.converged, res.message
+            loaded = res.identifiable
+            assert loaded.tolist() == (np.abs(phi[2]) > 1e-8).tolist() and loaded.sum() == 3
+            assert _relerr(res.alpha[loaded], a_true[loaded]) < 1e-8
+            continue
+        assert np.all(f1[~loaded] > 1.01 * f[~loaded])   # both sorted, the chains interleave alike
+        for start in ({"f_modified": f1}, {"alpha0": a_true}):
+            with pytest.warns(RuntimeWarning, match="did NOT converge"):
+                res = identify_modal_weights(base, W, Hm, base.c[[2]], 0.3, progress=False, **start)
+            assert not res.converged
+            assert res.relative_error > 0.5
