@@ -312,12 +312,29 @@ show_table(rows, ["case", "direction", "original (rad/s)", "modified (LFT, ident
            caption="Table 5.5, Str2 Cases 1 and 2 (thesis values are targets)")
 
 # %% [markdown]
-# For the CFS the identified model with the LFT of the identified weights
-# reproduces the modified truth to a few tenths of a percent; the simulated
-# CFS reacts more strongly to the 0.953 kg than the thesis's hardware (its
-# first pair falls to about 4.92–4.96 rad/s, the thesis's to 5.20–5.28),
-# so the "modified" entries of the first bending pairs differ from the
-# printed ones by more than the identification error.
+# **The CFS weight fit does not converge, and says so.**  The simulated CFS
+# hangs, as the hardware does (3.4), so the weight of the 0.953 kg on its
+# bottom plate adds to every bay's tension: the test is a mass *and* a
+# stiffness change (gravity stiffening, see the testbed chapter).  The LFT of
+# Fig. 5.1 is a pure mass: it can only lower natural frequencies, and only
+# those of modes the mass loads.  In the modified truth the torsion modes
+# rise and the bending pairs fall less than the mass alone would make them
+# fall, so no set of $\alpha^{(m)}$ explains the modified data: the fit stops
+# far above its bound (`table_5_5.lss.alpha_converged`, with the error in its
+# note), with negative (non-physical) weights for the torsion modes, and the
+# LFT's second bending pair, bent to absorb the misfit of the torsion modes,
+# misses the modified truth by about a tenth.  This is the model error, not
+# the optimiser: `tools/alpha_fit_diagnosis.py` fits the noise-free truth
+# from the truth's modified frequencies, from the pure-mass weights and from
+# random starts and finds the same minimum (the Jacobian is well
+# conditioned), while the same fit of the truth *without* the weight in the
+# tensions converges and reproduces the modified frequencies.  The modified
+# entries of Table 5.5 above are therefore not an identification result to
+# trust, and what uses these weights (Figs. 5.8–5.9, Table 5.6, Case 3)
+# carries the same error.  The thesis's hardware hung too: its Table 5.5,
+# which came from its own $\alpha^{(m)}$ identification, has six of nine
+# modes above the original ones, which a pure mass with positive weights
+# cannot give.
 #
 # The thesis's Str2 values are those of its hardware: Case 1's pendulum
 # modes near 8.3 rad/s (the simulated wire gives 3.65 and 8.84), Case 2's
@@ -1157,12 +1174,16 @@ res.claim("sec_5_7.case3_vs_case2.log_rms_ratio", metric[3] / metric[2], tol=1.0
 #   there, lowers the error further through the quasi-static terms (the
 #   Str2 mode's frequency is not determined by the combined data, see the
 #   improvement table).
-# * Case 3 (not in the thesis): with the fixture model fitted to the noise
+# * Case 3 (not in the thesis): the fixture model is fitted to the noise
 #   level (exact hold, suspension modes below the band, stiff local modes
-#   above it), every joined mode below 40 rad/s is predicted within 1 %, as
-#   with the simulator's exact fixture model: the identification of Str2's
-#   port no longer limits the prediction (what remains is the error of the
-#   exact fixture model's prediction too).
+#   above it), and the prediction with the simulator's exact fixture model
+#   is as good as with the identified one
+#   (`sec_5_7.case3_exact_fixture.max_mode_freq_err`): Str2's port no longer
+#   limits the prediction.  The CFS side does: its mass + inertia test has
+#   the same gravity stiffening as the mass test above, its weight fit does
+#   not converge (`sec_5_7.case3.cfs_inertia_test.alpha_converged`), and the
+#   joined modes near the second bending pair miss the truth by more than
+#   the 1 % of `sec_5_7.case3.max_mode_freq_err`.
 
 # %%
 pair = truth_modes[:2]
