@@ -50,6 +50,7 @@ __all__ = [
     "attach_mass_frd_with_residual",
     "ModalWeightResult",
     "identify_modal_weights",
+    "NON_POSITIVE_WEIGHTS",
     "AttachmentWeights",
     "identify_attachment_weights",
     "mass_ratio_normalisation",
@@ -270,6 +271,10 @@ def _alpha_from_frequencies(base, cx, mh, f_mod, free):
     return alpha_of(sol.x)
 
 
+#: What :func:`identify_modal_weights` says of a converged fit with a fitted weight ``<= 0``.
+NON_POSITIVE_WEIGHTS = "non-positive modal weights for modes"
+
+
 @dataclass
 class ModalWeightResult:
     """Outcome of :func:`identify_modal_weights`.
@@ -347,6 +352,11 @@ def identify_modal_weights(
     error is below ``max_relative_error`` times the error of the unmodified
     base model (i.e. the mass effect is explained).  Otherwise a
     ``RuntimeWarning`` is issued, or a ``RuntimeError`` raised if ``strict``.
+    A converged fit with a non-positive fitted weight also warns (and says
+    so in ``message``): a modal weight is an inverse modal mass, so the
+    fit explained the data with a model of the modification that is not a
+    mass -- e.g. a test mass whose weight also stiffens a hanging structure
+    (05b), which a loaded mode can absorb as a negative weight.
 
     Parameters
     ----------
@@ -478,6 +488,10 @@ def identify_modal_weights(
         message = "modal-weight fit did NOT converge: " + message
         if strict:
             raise RuntimeError(message)
+        warnings.warn(message, RuntimeWarning, stacklevel=2)
+    elif np.any(alpha[free] <= 0):
+        message += (f"; {NON_POSITIVE_WEIGHTS} {np.flatnonzero(free & (alpha <= 0)).tolist()}: a modal weight is "
+                    "an inverse modal mass (> 0), so the data are not those of a pure mass added (Fig. 5.1)")
         warnings.warn(message, RuntimeWarning, stacklevel=2)
     return ModalWeightResult(alpha=alpha, converged=bool(ok), message=message, error=err,
                              error_unmodified=err_unmod, n_iter=len(hist), wall_time=time.perf_counter() - t0,
@@ -765,7 +779,9 @@ def identify_attachment_weights(base: ModalModel, omega: ArrayLike, H_modified: 
                                            **kw)
                 a_prev = r.alpha
                 kw.pop("f_modified", None)
-    msgs = [str(c.message) for c in caught if "did NOT converge" not in str(c.message) or hold_fs is None]
+    # the non-positive weights are reported below, with the location, for the final weights only
+    msgs = [str(c.message) for c in caught if ("did NOT converge" not in str(c.message) or hold_fs is None)
+            and NON_POSITIVE_WEIGHTS not in str(c.message)]
     res_std = np.nan
     if hold_fs is not None and not r.converged:
         msgs.append(r.message)

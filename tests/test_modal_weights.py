@@ -17,7 +17,8 @@ from cfs_support.experiment import exact_frf
 from cfs_support.frf_model import sampled_frd
 from cfs_support.identification import fit_modal
 from cfs_support.modal import ModalModel
-from cfs_support.modal_weights import attach_mass_frd, attachment_weights, identify_modal_weights
+from cfs_support.modal_weights import (NON_POSITIVE_WEIGHTS, attach_mass_frd, attachment_weights,
+                                       identify_modal_weights)
 
 
 @pytest.fixture(scope="module")
@@ -399,3 +400,32 @@ def test_a_weight_that_stiffens_the_structure_is_refused_by_the_mass_lft():
                 res = identify_modal_weights(base, W, Hm, base.c[[2]], 0.3, progress=False, **start)
             assert not res.converged
             assert res.relative_error > 0.5
+
+
+def test_a_converged_fit_with_a_non_positive_weight_says_so():
+    """The lateral chain of :func:`_hanging_bending_torsion` alone (every mode loaded by the mass at x3):
+    as a pure mass, the weights are recovered with no warning; with the mass's weight in the tensions
+    the fit reaches 5 % of the unmodified error -- below ``max_relative_error`` -- only with a negative
+    weight (measured: mode 2, -0.58 against 2.04).  That is not a mass, so the result must say so
+    (message and warning), not pass silently."""
+    M0, K0 = (X[:3, :3] for X in _hanging_bending_torsion(0.0, False))
+    lam, phi = sla.eigh(K0, M0)
+    gauge = np.array([1.3, 0.7, 2.1])
+    Bf = np.zeros((3, 1))
+    Bf[2, 0] = 1.0
+    f = np.sqrt(lam)
+    base = ModalModel(f=f, zeta=0.005 * f, c=phi * gauge, b=(phi / gauge).T @ Bf)
+    for weight in (False, True):
+        M1, K1 = (X[:3, :3] for X in _hanging_bending_torsion(0.3, weight))
+        Hm = _accelerance(M1, 0.01 * K1, K1, W) @ Bf
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            res = identify_modal_weights(base, W, Hm, base.c[[2]], 0.3, progress=False)
+        said = [str(c.message) for c in caught if NON_POSITIVE_WEIGHTS in str(c.message)]
+        assert res.converged, res.message
+        if not weight:
+            assert _relerr(res.alpha, 1 / gauge ** 2) < 1e-8 and not said
+            continue
+        bad = np.flatnonzero(res.alpha <= 0).tolist()
+        assert bad, "the stiffening weight was absorbed without a non-positive weight: the test lost its point"
+        assert len(said) == 1 and f"{NON_POSITIVE_WEIGHTS} {bad}" in said[0] and said[0] == res.message
