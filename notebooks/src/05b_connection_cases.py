@@ -323,7 +323,8 @@ show_table(rows, ["case", "direction", "original (rad/s)", "modified (LFT, ident
 # far above its bound (`table_5_5.lss.alpha_converged`, with the error in its
 # note), with negative (non-physical) weights for the torsion modes, and the
 # LFT's second bending pair, bent to absorb the misfit of the torsion modes,
-# misses the modified truth by about a tenth.  This is the model error, not
+# misses the modified truth (`table_5_5.lss.modified_4_truth_err`,
+# `table_5_5.lss.modified_5_truth_err`).  This is the model error, not
 # the optimiser: `tools/alpha_fit_diagnosis.py` fits the noise-free truth
 # from the truth's modified frequencies, from the pure-mass weights and from
 # random starts and finds the same minimum (the Jacobian is well
